@@ -1,0 +1,287 @@
+!> The flat interface that f2py wraps: the only module Python sees.
+!>
+!> Simulations live in module-private slots addressed by an integer
+!> handle.  Every entry point takes plain scalars and explicit-shape
+!> arrays of C kinds and reports failure through (stat, errmsg); nothing
+!> here stops the Python process.  No physics is done here.
+module api
+    use, intrinsic :: iso_c_binding, only: c_int, c_double
+    use kinds, only: wp, ip, i8
+    use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, set_error
+    use particles, only: NFIELD, F_X, F_Z, F_U, F_W, F_RHO, F_P, F_MASS, F_TE
+    use integrators, only: simulation_t, sim_allocate
+    use config, only: config_set_int, config_set_real
+    use bodies, only: gate_t
+    use solver, only: sim_initialise, advance_sim => advance, energy_record
+    implicit none
+    private
+    public :: create, destroy, set_int, set_real, add_gate, set_state, &
+              get_state, initialise, advance, get_clock, get_lost, &
+              energy_now, nfield_expected
+
+    type :: slot_t
+        type(simulation_t), allocatable :: sim
+    end type slot_t
+
+    type(slot_t), allocatable, target, save :: slots(:)
+
+contains
+
+    !> Number of state columns this build expects.
+    subroutine nfield_expected(nf)
+        integer(c_int), intent(out) :: nf
+        nf = NFIELD
+    end subroutine nfield_expected
+
+    !> New simulation of np particles (nbf fixed, nb - nbf moving boundary).
+    subroutine create(np, nb, nbf, handle, stat, errmsg)
+        integer(c_int), intent(in) :: np, nb, nbf
+        integer(c_int), intent(out) :: handle
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        type(slot_t), allocatable :: grown(:)
+        integer :: k
+        errmsg = ''
+        stat = SPH_OK
+        handle = 0
+        if (np < 1 .or. nb < 0 .or. nbf < 0 .or. nbf > nb .or. nb > np) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'need np >= 1 and 0 <= nbf <= nb <= np')
+            return
+        end if
+        if (.not. allocated(slots)) allocate (slots(4))
+        do k = 1, size(slots)
+            if (.not. allocated(slots(k)%sim)) exit
+        end do
+        if (k > size(slots)) then
+            allocate (grown(2 * size(slots)))
+            do k = 1, size(slots)
+                call move_alloc(slots(k)%sim, grown(k)%sim)
+            end do
+            call move_alloc(grown, slots)
+            k = size(slots) / 2 + 1
+        end if
+        allocate (slots(k)%sim)
+        call sim_allocate(slots(k)%sim, int(np, ip), int(nb, ip), int(nbf, ip))
+        handle = k
+    end subroutine create
+
+    !> Free a simulation; unknown handles are ignored.
+    subroutine destroy(handle)
+        integer(c_int), intent(in) :: handle
+        if (.not. allocated(slots)) return
+        if (handle < 1 .or. handle > size(slots)) return
+        if (allocated(slots(handle)%sim)) deallocate (slots(handle)%sim)
+    end subroutine destroy
+
+    logical function valid(handle, stat, errmsg)
+        integer(c_int), intent(in) :: handle
+        integer(c_int), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        valid = .false.
+        stat = SPH_OK
+        if (allocated(slots)) then
+            if (handle >= 1 .and. handle <= size(slots)) then
+                valid = allocated(slots(handle)%sim)
+            end if
+        end if
+        if (.not. valid) call set_error(stat, errmsg, SPH_STATE_ERROR, &
+                                        'no simulation with this handle')
+    end function valid
+
+    !> Set an integer option by name (see `config`).
+    subroutine set_int(handle, name, value, stat, errmsg)
+        integer(c_int), intent(in) :: handle
+        character(len=*), intent(in) :: name
+        integer(c_int), intent(in) :: value
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        call config_set_int(slots(handle)%sim%cfg, name, int(value, ip), &
+                            stat, errmsg)
+    end subroutine set_int
+
+    !> Set a real option by name (see `config`).
+    subroutine set_real(handle, name, value, stat, errmsg)
+        integer(c_int), intent(in) :: handle
+        character(len=*), intent(in) :: name
+        real(c_double), intent(in) :: value
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        call config_set_real(slots(handle)%sim%cfg, name, real(value, wp), &
+                             stat, errmsg)
+    end subroutine set_real
+
+    !> A gate: particles first..last move at (vx, vz) from time t0.
+    subroutine add_gate(handle, first, last, vx, vz, t0, stat, errmsg)
+        integer(c_int), intent(in) :: handle, first, last
+        real(c_double), intent(in) :: vx, vz, t0
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        type(gate_t) :: g
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (first < sim%pt%nbf + 1 .or. last > sim%pt%nb .or. &
+                first > last) then
+                write (errmsg, '(a,i0,a,i0,a,i0,a,i0)') 'gate particles ', &
+                    first, '..', last, ' are not within the moving '// &
+                    'boundary range ', sim%pt%nbf + 1, '..', sim%pt%nb
+                stat = SPH_VALUE_ERROR
+                return
+            end if
+            g%first = first; g%last = last
+            g%vx = vx; g%vz = vz; g%t0 = t0
+            sim%gates = [sim%gates, g]
+        end associate
+    end subroutine add_gate
+
+    !> Copy the state in: columns x z u w rho p mass te; iflag 1 = active.
+    subroutine set_state(handle, np, nf, state, iflag, stat, errmsg)
+        integer(c_int), intent(in) :: handle, np, nf
+        real(c_double), intent(in) :: state(np, nf)
+        integer(c_int), intent(in) :: iflag(np)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (pt => slots(handle)%sim%pt)
+            if (np /= pt%np .or. nf /= NFIELD) then
+                write (errmsg, '(a,i0,a,i0,a,i0,a,i0,a)') 'state must be (', &
+                    pt%np, ', ', NFIELD, '); got (', np, ', ', nf, ')'
+                stat = SPH_VALUE_ERROR
+                return
+            end if
+            pt%x = state(:, F_X); pt%z = state(:, F_Z)
+            pt%u = state(:, F_U); pt%w = state(:, F_W)
+            pt%rho = state(:, F_RHO); pt%p = state(:, F_P)
+            pt%mass = state(:, F_MASS); pt%te = state(:, F_TE)
+            pt%iflag = iflag
+        end associate
+    end subroutine set_state
+
+    !> Copy the state out (same layout as `set_state`).
+    subroutine get_state(handle, np, nf, state, iflag, stat, errmsg)
+        integer(c_int), intent(in) :: handle, np, nf
+        real(c_double), intent(inout) :: state(np, nf)
+        integer(c_int), intent(inout) :: iflag(np)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (pt => slots(handle)%sim%pt)
+            if (np /= pt%np .or. nf /= NFIELD) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                               'state array has the wrong shape')
+                return
+            end if
+            state(:, F_X) = pt%x; state(:, F_Z) = pt%z
+            state(:, F_U) = pt%u; state(:, F_W) = pt%w
+            state(:, F_RHO) = pt%rho; state(:, F_P) = pt%p
+            state(:, F_MASS) = pt%mass; state(:, F_TE) = pt%te
+            iflag = pt%iflag
+        end associate
+    end subroutine get_state
+
+    !> Check options, derive constants; call after options and state.
+    subroutine initialise(handle, stat, errmsg)
+        integer(c_int), intent(in) :: handle
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        integer(ip) :: st
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        call sim_initialise(slots(handle)%sim, st, errmsg)
+        stat = st
+    end subroutine initialise
+
+    !> Run until an event; energy(:, 1:n_energy) are the ENERGY lines due.
+    subroutine advance(handle, t_until, max_steps, ncap, energy, n_energy, &
+                       event, stat, errmsg)
+        integer(c_int), intent(in) :: handle, max_steps, ncap
+        real(c_double), intent(in) :: t_until
+        real(c_double), intent(inout) :: energy(7, ncap)
+        integer(c_int), intent(out) :: n_energy, event
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        integer(ip) :: st, ev, ne
+        real(wp) :: e(7, ncap)
+        errmsg = ''
+        n_energy = 0
+        event = 0
+        if (.not. valid(handle, stat, errmsg)) return
+        if (.not. slots(handle)%sim%initialised) then
+            call set_error(stat, errmsg, SPH_STATE_ERROR, &
+                           'initialise must be called before advance')
+            return
+        end if
+        ne = 0
+        call advance_sim(slots(handle)%sim, real(t_until, wp), &
+                         int(max_steps, i8), ev, e, ne, st, errmsg)
+        energy(:, 1:ne) = e(:, 1:ne)
+        n_energy = ne
+        event = ev
+        stat = st
+    end subroutine advance
+
+    !> Clock and counters: time, dt, dt_1, dt_2, dt_new, itime, ngrab,
+    !> ngrab_det, lost count, h, c0, B, zmax_ini, container xmin xmax zmin.
+    subroutine get_clock(handle, info, stat, errmsg)
+        integer(c_int), intent(in) :: handle
+        real(c_double), intent(out) :: info(16)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        info = 0
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            info(1) = sim%time; info(2) = sim%dt
+            info(3) = sim%dt_1; info(4) = sim%dt_2; info(5) = sim%dt_new
+            info(6) = real(sim%itime, wp); info(7) = sim%ngrab
+            info(8) = sim%ngrab_det; info(9) = sim%lost%count
+            info(10) = sim%cfg%h; info(11) = sim%cfg%eos%c0
+            info(12) = sim%cfg%b; info(13) = sim%domain%zmax_ini
+            info(14) = sim%domain%xmin; info(15) = sim%domain%xmax
+            info(16) = sim%domain%zmin
+        end associate
+    end subroutine get_clock
+
+    !> The lost particles not yet returned (at most cap of them).
+    subroutine get_lost(handle, cap, idx, t, x, z, n, stat, errmsg)
+        integer(c_int), intent(in) :: handle, cap
+        integer(c_int), intent(out) :: idx(cap)
+        real(c_double), intent(out) :: t(cap), x(cap), z(cap)
+        integer(c_int), intent(out) :: n, stat
+        character(len=512), intent(out) :: errmsg
+        integer(ip) :: k, last
+        errmsg = ''
+        n = 0
+        idx = 0; t = 0; x = 0; z = 0
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (lost => slots(handle)%sim%lost)
+            last = min(lost%count, size(lost%index))
+            do k = lost%logged + 1, last
+                if (n >= cap) exit
+                n = n + 1
+                idx(n) = lost%index(k); t(n) = lost%time(k)
+                x(n) = lost%x(k); z(n) = lost%z(k)
+            end do
+            lost%logged = lost%logged + n
+        end associate
+    end subroutine get_lost
+
+    !> The ENERGY line of the current state.
+    subroutine energy_now(handle, e, stat, errmsg)
+        integer(c_int), intent(in) :: handle
+        real(c_double), intent(out) :: e(7)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        e = 0
+        if (.not. valid(handle, stat, errmsg)) return
+        e = energy_record(slots(handle)%sim)
+    end subroutine energy_now
+end module api

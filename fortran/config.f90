@@ -1,0 +1,168 @@
+!> Run options and the constants derived from them.
+!>
+!> Options are set by name from Python (`api`), checked once in
+!> `config_finalise`, and turned into the parameters of each part of the
+!> step (kernel, EOS, force sweep), so that hot loops never look at them.
+module config
+    use kinds, only: wp, ip
+    use status, only: SPH_OK, SPH_VALUE_ERROR, set_error
+    use kernels, only: kernel_t, kernel_init, kernel_valid
+    use eos, only: eos_t
+    use forces, only: force_params_t, VISC_ARTIFICIAL
+    use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
+    implicit none
+    private
+    public :: config_t, config_set_int, config_set_real, config_finalise, &
+              ALG_PREDICTOR_CORRECTOR, ALG_SYMPLECTIC, BC_DALRYMPLE
+
+    integer(ip), parameter :: ALG_PREDICTOR_CORRECTOR = 1
+    integer(ip), parameter :: ALG_SYMPLECTIC = 3
+    integer(ip), parameter :: BC_DALRYMPLE = 2   !< dynamic boundaries
+
+    type :: config_t
+        ! -- options (SPHysics names in comments) --
+        integer(ip) :: kernel = 5              !< i_kernel
+        integer(ip) :: algorithm = 1           !< i_algorithm
+        integer(ip) :: density_filter = 0      !< i_densityFilter
+        integer(ip) :: ndt_filter = 30         !< ndt_FilterPerform
+        integer(ip) :: viscosity = 1           !< i_viscos
+        integer(ip) :: bc = BC_DALRYMPLE       !< iBC
+        integer(ip) :: ndt_dbc = 1             !< ndt_DBCPerform
+        integer(ip) :: variable_dt = 1         !< ivar_dt
+        real(wp) :: h = 0                      !< smoothing length
+        real(wp) :: rho0 = 1000, gamma = 7, b = 0   !< Tait constants
+        real(wp) :: alpha = 0                  !< viscos_val (artificial)
+        real(wp) :: eps_xsph = 0.5_wp          !< eps
+        real(wp) :: cfl = 0.2_wp               !< CFL_number
+        real(wp) :: dt = 1.0e-4_wp             !< initial / fixed dt
+        real(wp) :: tmax = 1, out = 0.01_wp, trec_ini = 0
+        real(wp) :: dtrec_det = 0, t_sta_det = 0, t_end_det = -1
+        real(wp) :: gravity = 9.81_wp
+        ! -- runtime guards --
+        real(wp) :: rho_min_ratio = 0.5_wp     !< stop if fluid rho/rho0 below
+        real(wp) :: rho_max_ratio = 2.0_wp     !< stop if fluid rho/rho0 above
+        real(wp) :: max_lost_fraction = 0.1_wp !< stop if more fluid is lost
+        real(wp) :: dt_min = 0                 !< stop if dt falls below
+        ! -- derived --
+        type(kernel_t) :: ker
+        type(eos_t) :: eos
+        type(force_params_t) :: fp
+    end type config_t
+
+contains
+
+    !> Set integer option `name`; unknown names are an error.
+    subroutine config_set_int(c, name, value, stat, errmsg)
+        type(config_t), intent(inout) :: c
+        character(len=*), intent(in) :: name
+        integer(ip), intent(in) :: value
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        stat = SPH_OK
+        select case (name)
+        case ('kernel'); c%kernel = value
+        case ('algorithm'); c%algorithm = value
+        case ('density_filter'); c%density_filter = value
+        case ('ndt_filter'); c%ndt_filter = value
+        case ('viscosity'); c%viscosity = value
+        case ('bc'); c%bc = value
+        case ('ndt_dbc'); c%ndt_dbc = value
+        case ('variable_dt'); c%variable_dt = value
+        case default
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'unknown integer option "'//name//'"')
+        end select
+    end subroutine config_set_int
+
+    !> Set real option `name`; unknown names are an error.
+    subroutine config_set_real(c, name, value, stat, errmsg)
+        type(config_t), intent(inout) :: c
+        character(len=*), intent(in) :: name
+        real(wp), intent(in) :: value
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        stat = SPH_OK
+        select case (name)
+        case ('h'); c%h = value
+        case ('rho0'); c%rho0 = value
+        case ('gamma'); c%gamma = value
+        case ('b'); c%b = value
+        case ('alpha'); c%alpha = value
+        case ('eps_xsph'); c%eps_xsph = value
+        case ('cfl'); c%cfl = value
+        case ('dt'); c%dt = value
+        case ('tmax'); c%tmax = value
+        case ('out'); c%out = value
+        case ('trec_ini'); c%trec_ini = value
+        case ('dtrec_det'); c%dtrec_det = value
+        case ('t_sta_det'); c%t_sta_det = value
+        case ('t_end_det'); c%t_end_det = value
+        case ('gravity'); c%gravity = value
+        case ('rho_min_ratio'); c%rho_min_ratio = value
+        case ('rho_max_ratio'); c%rho_max_ratio = value
+        case ('max_lost_fraction'); c%max_lost_fraction = value
+        case ('dt_min'); c%dt_min = value
+        case default
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'unknown real option "'//name//'"')
+        end select
+    end subroutine config_set_real
+
+    !> Check the options and derive the constants of each part.
+    subroutine config_finalise(c, stat, errmsg)
+        type(config_t), intent(inout) :: c
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        character(len=200) :: buf
+        stat = SPH_OK
+        if (.not. kernel_valid(c%kernel)) then
+            write (buf, '(a,i0)') 'kernel must be 1, 2, 3 or 5; got ', c%kernel
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%algorithm /= ALG_PREDICTOR_CORRECTOR .and. &
+            c%algorithm /= ALG_SYMPLECTIC) then
+            write (buf, '(a,i0)') 'time stepping must be 1 (predictor-'// &
+                'corrector) or 3 (symplectic); got ', c%algorithm
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (all(c%density_filter /= [FILTER_NONE, FILTER_SHEPARD, &
+                                     FILTER_MLS])) then
+            write (buf, '(a,i0)') 'density filter must be 0, 1 or 2; got ', &
+                c%density_filter
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%viscosity /= VISC_ARTIFICIAL) then
+            write (buf, '(a,i0)') 'viscosity must be 1 (artificial); got ', &
+                c%viscosity
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%bc /= BC_DALRYMPLE) then
+            write (buf, '(a,i0)') 'boundary condition must be 2 '// &
+                '(dynamic, Dalrymple); got ', c%bc
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%ndt_dbc < 1 .or. (c%density_filter > 0 .and. c%ndt_filter < 1)) &
+            then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'ndt_DBCPerform and ndt_FilterPerform must be >= 1')
+            return
+        end if
+        if (.not. (c%h > 0 .and. c%rho0 > 0 .and. c%b > 0 .and. c%dt > 0 &
+                   .and. c%out > 0 .and. c%cfl > 0 .and. c%gamma > 0)) then
+            write (buf, '(a,7es11.3)') 'h, rho0, B, dt, out, CFL, gamma '// &
+                'must be positive; got ', c%h, c%rho0, c%b, c%dt, c%out, &
+                c%cfl, c%gamma
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        c%ker = kernel_init(c%kernel, c%h)
+        c%eos%rho0 = c%rho0
+        c%eos%b = c%b
+        c%eos%gamma = c%gamma
+        c%eos%i_gamma = nint(c%gamma)
+        c%eos%c0 = sqrt(c%gamma * c%b / c%rho0)
+        c%fp%kernel = c%ker
+        c%fp%viscosity = c%viscosity
+        c%fp%alpha = c%alpha
+        c%fp%eta2 = (0.1_wp * c%h)**2
+    end subroutine config_finalise
+end module config

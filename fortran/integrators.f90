@@ -1,0 +1,289 @@
+!> The simulation object and the time-stepping schemes of SPHysics2D.
+!>
+!> Both schemes evaluate the forces twice per step, as the original:
+!> - predictor-corrector (i_algorithm = 1): half steps from the old state
+!>   with the predicted and then the corrected rates, extrapolated to the
+!>   full step (phi = 2 phi_half - phi_old);
+!> - symplectic (i_algorithm = 3): position Verlet with the density update
+!>   rho = rho_old (2 - eps dt)/(2 + eps dt), eps = -(drho/dt)/rho.
+!> Dynamic boundaries update their density only every ndt_DBCPerform
+!> steps and never below rho0 (Hughes & Graham 2009), as the original.
+!>
+!> The clock advances by the time step computed during the step (the one
+!> the next step uses), not by the one just taken, exactly as SPHysics2D
+!> does; the difference is at most one dt over a run, and keeping it makes
+!> the DT and PART times match the original's.
+module integrators
+    use kinds, only: wp, ip, i8
+    use status, only: SPH_OK
+    use particles, only: particles_t, particles_alloc
+    use config, only: config_t, ALG_SYMPLECTIC, BC_DALRYMPLE
+    use eos, only: tait_pressure, tait_sound_speed
+    use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates
+    use filters, only: density_filter
+    use neighbours, only: cell_grid_t
+    use bodies, only: gate_t, move_gates
+    use boundaries, only: domain_t, lost_log_t, check_limits
+    implicit none
+    private
+    public :: simulation_t, sim_allocate, take_step, apply_density_filter, &
+              update_eos
+
+    !> Everything one run owns.
+    type :: simulation_t
+        type(config_t) :: cfg
+        type(particles_t) :: pt
+        real(wp), allocatable :: x0(:), z0(:), u0(:), w0(:), rho_old(:), &
+                                 te0(:)
+        real(wp), allocatable :: xdot(:), zdot(:), udot(:), wdot(:)
+        type(rates_t) :: rates
+        type(sweep_work_t) :: work
+        type(cell_grid_t) :: filter_grid
+        type(domain_t) :: domain
+        type(gate_t), allocatable :: gates(:)
+        type(lost_log_t) :: lost
+        ! -- clock and counters, as SPHysics keeps them --
+        real(wp) :: time = 0, dt = 0
+        real(wp) :: dt_1 = 0, dt_2 = 0, dt_new = 0   !< last time-step test
+        integer(i8) :: itime = 0       !< steps taken
+        integer(ip) :: ngrab = 0       !< PART files due so far
+        integer(ip) :: ngrab_det = 0   !< DETPART files due so far
+        real(wp) :: grab_e = 0, tdetail = 0
+        integer(ip) :: nstep_dbc = 0
+        integer(ip) :: phase = 0       !< where `advance` resumes
+        logical :: initialised = .false.
+    end type simulation_t
+
+contains
+
+    !> Allocate the state and work arrays of np particles.
+    subroutine sim_allocate(sim, np, nb, nbf)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(in) :: np, nb, nbf
+        call particles_alloc(sim%pt, np, nb, nbf)
+        allocate (sim%x0(np), sim%z0(np), sim%u0(np), sim%w0(np), &
+                  sim%rho_old(np), sim%te0(np), source=0.0_wp)
+        allocate (sim%xdot(np), sim%zdot(np), sim%udot(np), sim%wdot(np), &
+                  source=0.0_wp)
+        call rates_alloc(sim%rates, np)
+        allocate (sim%gates(0))
+    end subroutine sim_allocate
+
+    !> Pressure and sound speed of particles lo..hi from their density.
+    pure subroutine update_eos(sim, lo, hi)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(in) :: lo, hi
+        sim%pt%p(lo:hi) = tait_pressure(sim%cfg%eos, sim%pt%rho(lo:hi))
+        sim%pt%cs(lo:hi) = tait_sound_speed(sim%cfg%eos, sim%pt%rho(lo:hi))
+    end subroutine update_eos
+
+    !> Rates at the current state: the pair sweep, then gravity and XSPH.
+    subroutine evaluate(sim, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(ip) :: i
+        real(wp) :: g
+        call check_limits(sim%pt, sim%domain, sim%time, sim%x0, sim%z0, &
+                          sim%u0, sim%w0, sim%lost)
+        call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
+                           errmsg)
+        if (stat /= SPH_OK) return
+        g = sim%cfg%gravity
+        do i = sim%pt%nb + 1, sim%pt%np
+            sim%udot(i) = sim%rates%ax(i)
+            sim%wdot(i) = sim%rates%az(i) - g * sim%pt%iflag(i)
+            sim%xdot(i) = sim%pt%u(i) + sim%cfg%eps_xsph * sim%rates%ux(i)
+            sim%zdot(i) = sim%pt%w(i) + sim%cfg%eps_xsph * sim%rates%wx(i)
+        end do
+    end subroutine evaluate
+
+    !> SPHysics' variable time step from the last evaluation.
+    !>
+    !> dt_1 = sqrt(h / |a + g|) for the fluid particle of largest
+    !> interaction acceleration, dt_2 = h / (c_max + h max(v.r/(r^2+eta^2))),
+    !> dt_new = CFL min(dt_1, dt_2).
+    subroutine time_step_test(sim)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip) :: i, i_fa
+        real(wp) :: fa, fa_max, cs_max, g, h
+        g = sim%cfg%gravity
+        h = sim%cfg%h
+        fa_max = -1
+        cs_max = -1
+        i_fa = 0
+        do i = sim%pt%nb + 1, sim%pt%np
+            fa = sqrt(sim%rates%ax(i)**2 + sim%rates%az(i)**2)
+            if (fa >= fa_max) then
+                i_fa = i
+                fa_max = fa
+            end if
+            cs_max = max(cs_max, sim%pt%cs(i))
+        end do
+        if (i_fa > 0) then
+            sim%dt_1 = sqrt(h) / (sim%rates%ax(i_fa)**2 &
+                                  + (sim%rates%az(i_fa) - g)**2)**0.25_wp
+        else
+            sim%dt_1 = sqrt(h) / sqrt(g)
+        end if
+        if (cs_max > 0) then
+            sim%dt_2 = h / (cs_max + h * sim%rates%visc_dt)
+        else
+            sim%dt_2 = sim%dt_1
+        end if
+        sim%dt_new = sim%cfg%cfl * min(sim%dt_1, sim%dt_2)
+    end subroutine time_step_test
+
+    !> Half-step density (and thermal energy) of boundary particles.
+    pure subroutine dbc_half_step(sim, dt2)
+        type(simulation_t), intent(inout) :: sim
+        real(wp), intent(in) :: dt2
+        integer(ip) :: nb
+        nb = sim%pt%nb
+        sim%pt%rho(1:nb) = max(sim%rho_old(1:nb) + dt2 * sim%rates%ar(1:nb), &
+                               sim%cfg%rho0)
+        sim%pt%te(1:nb) = sim%te0(1:nb) + dt2 * sim%rates%ate(1:nb)
+    end subroutine dbc_half_step
+
+    !> One step of the chosen scheme; time and itime are advanced.
+    subroutine take_step(sim, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(ip) :: nb1, np, nb
+        real(wp) :: dt, dt2, ddt_p
+        logical :: dbc_now
+        np = sim%pt%np
+        nb = sim%pt%nb
+        nb1 = nb + 1
+        dt = sim%dt
+        dt2 = 0.5_wp * dt
+        sim%rates%visc_dt = 0
+        ddt_p = dt
+        ! ---- first evaluation, at the start of the step ----
+        call evaluate(sim, stat, errmsg)
+        if (stat /= SPH_OK) return
+        if (sim%cfg%variable_dt == 1) then
+            call time_step_test(sim)
+            ddt_p = sim%dt_new
+        end if
+        sim%x0 = sim%pt%x; sim%z0 = sim%pt%z
+        sim%u0 = sim%pt%u; sim%w0 = sim%pt%w
+        sim%rho_old = sim%pt%rho; sim%te0 = sim%pt%te
+        sim%pt%rho(nb1:np) = sim%rho_old(nb1:np) + dt2 * sim%rates%ar(nb1:np)
+        sim%pt%te(nb1:np) = sim%te0(nb1:np) + dt2 * sim%rates%ate(nb1:np)
+        call update_eos(sim, nb1, np)
+        dbc_now = .false.
+        if (sim%cfg%bc == BC_DALRYMPLE) then
+            sim%nstep_dbc = sim%nstep_dbc + 1
+            if (mod(sim%nstep_dbc, sim%cfg%ndt_dbc) == 0) then
+                call dbc_half_step(sim, dt2)
+                call update_eos(sim, 1_ip, nb)
+                dbc_now = .true.
+                sim%nstep_dbc = 0
+            end if
+        end if
+        sim%pt%x(nb1:np) = sim%x0(nb1:np) + dt2 * sim%xdot(nb1:np)
+        sim%pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * sim%zdot(nb1:np)
+        sim%pt%u(nb1:np) = sim%u0(nb1:np) + dt2 * sim%udot(nb1:np)
+        sim%pt%w(nb1:np) = sim%w0(nb1:np) + dt2 * sim%wdot(nb1:np)
+        ! ---- second evaluation, at the half step ----
+        call evaluate(sim, stat, errmsg)
+        if (stat /= SPH_OK) return
+        if (sim%cfg%algorithm == ALG_SYMPLECTIC) then
+            call symplectic_finish(sim, dt, dt2, dbc_now)
+            if (size(sim%gates) > 0) call move_gates(sim%pt, sim%gates, &
+                                                     sim%time, sim%dt, &
+                                                     sim%domain%zmax_ini)
+            if (sim%cfg%variable_dt == 1) then
+                call time_step_test(sim)
+                sim%dt = min(ddt_p, sim%dt_new)
+            end if
+        else
+            if (sim%cfg%variable_dt == 1) then
+                call time_step_test(sim)
+                sim%dt = min(ddt_p, sim%dt_new)
+            end if
+            call corrector_finish(sim, dt2, dbc_now)
+            if (size(sim%gates) > 0) call move_gates(sim%pt, sim%gates, &
+                                                     sim%time, sim%dt, &
+                                                     sim%domain%zmax_ini)
+        end if
+        sim%itime = sim%itime + 1
+        sim%time = sim%time + sim%dt
+    end subroutine take_step
+
+    !> Predictor-corrector: corrected half step, then extrapolation.
+    subroutine corrector_finish(sim, dt2, dbc_now)
+        type(simulation_t), intent(inout) :: sim
+        real(wp), intent(in) :: dt2
+        logical, intent(in) :: dbc_now
+        integer(ip) :: nb1, np, nb
+        np = sim%pt%np; nb = sim%pt%nb; nb1 = nb + 1
+        associate (pt => sim%pt)
+            pt%rho(nb1:np) = sim%rho_old(nb1:np) + dt2 * sim%rates%ar(nb1:np)
+            pt%te(nb1:np) = sim%te0(nb1:np) + dt2 * sim%rates%ate(nb1:np)
+            if (dbc_now) call dbc_half_step(sim, dt2)
+            pt%x(nb1:np) = sim%x0(nb1:np) + dt2 * sim%xdot(nb1:np)
+            pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * sim%zdot(nb1:np)
+            pt%u(nb1:np) = sim%u0(nb1:np) + dt2 * sim%udot(nb1:np)
+            pt%w(nb1:np) = sim%w0(nb1:np) + dt2 * sim%wdot(nb1:np)
+            ! extrapolate from the half step to the full step
+            pt%rho(nb1:np) = 2 * pt%rho(nb1:np) - sim%rho_old(nb1:np)
+            pt%te(nb1:np) = 2 * pt%te(nb1:np) - sim%te0(nb1:np)
+            call update_eos(sim, nb1, np)
+            if (dbc_now) then
+                pt%rho(1:nb) = max(2 * pt%rho(1:nb) - sim%rho_old(1:nb), &
+                                   sim%cfg%rho0)
+                pt%te(1:nb) = 2 * pt%te(1:nb) - sim%te0(1:nb)
+                call update_eos(sim, 1_ip, nb)
+            end if
+            pt%x(nb1:np) = 2 * pt%x(nb1:np) - sim%x0(nb1:np)
+            pt%z(nb1:np) = 2 * pt%z(nb1:np) - sim%z0(nb1:np)
+            pt%u(nb1:np) = 2 * pt%u(nb1:np) - sim%u0(nb1:np)
+            pt%w(nb1:np) = 2 * pt%w(nb1:np) - sim%w0(nb1:np)
+        end associate
+    end subroutine corrector_finish
+
+    !> Symplectic: density from the implicit-in-eps update, then kick-drift.
+    subroutine symplectic_finish(sim, dt, dt2, dbc_now)
+        type(simulation_t), intent(inout) :: sim
+        real(wp), intent(in) :: dt, dt2
+        logical, intent(in) :: dbc_now
+        integer(ip) :: nb1, np, nb, i
+        real(wp) :: eps_r
+        np = sim%pt%np; nb = sim%pt%nb; nb1 = nb + 1
+        associate (pt => sim%pt)
+            do i = nb1, np
+                eps_r = -sim%rates%ar(i) / pt%rho(i)
+                pt%rho(i) = sim%rho_old(i) * (2 - eps_r * dt) / (2 + eps_r * dt)
+                pt%te(i) = pt%te(i) + dt2 * sim%rates%ate(i)
+            end do
+            call update_eos(sim, nb1, np)
+            if (dbc_now) then
+                do i = 1, nb
+                    eps_r = -sim%rates%ar(i) / pt%rho(i)
+                    pt%rho(i) = max(sim%rho_old(i) * (2 - eps_r * dt) &
+                                    / (2 + eps_r * dt), sim%cfg%rho0)
+                    pt%te(i) = pt%te(i) + dt2 * sim%rates%ate(i)
+                end do
+                call update_eos(sim, 1_ip, nb)
+            end if
+            pt%u(nb1:np) = sim%u0(nb1:np) + dt * sim%udot(nb1:np)
+            pt%w(nb1:np) = sim%w0(nb1:np) + dt * sim%wdot(nb1:np)
+            pt%x(nb1:np) = sim%x0(nb1:np) + dt2 * (sim%u0(nb1:np) + pt%u(nb1:np))
+            pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * (sim%w0(nb1:np) + pt%w(nb1:np))
+        end associate
+    end subroutine symplectic_finish
+
+    !> Density filter of the fluid, then its pressure and sound speed.
+    subroutine apply_density_filter(sim, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        call density_filter(sim%pt, sim%cfg%ker, sim%cfg%density_filter, &
+                            sim%filter_grid, stat, errmsg)
+        if (stat /= SPH_OK) return
+        call update_eos(sim, sim%pt%nb + 1, sim%pt%np)
+    end subroutine apply_density_filter
+end module integrators

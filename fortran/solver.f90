@@ -1,0 +1,230 @@
+!> The run loop between output events, with SPHysics2D's output timing.
+!>
+!> `advance` takes steps until something needs Python: a PART or DETPART
+!> file is due (returned right after the step, before the density filter,
+!> which is where the original writes it), the energy buffer is full, the
+!> run has reached tmax, or a user limit (time or step count) is reached.
+!> It resumes where it returned on the next call.  After every step the
+!> runtime guards check the state; a tripped guard stops with a message
+!> that names it, the step, the time and the worst particle.
+module solver
+    use kinds, only: wp, ip, i8
+    use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_BLOWUP, set_error
+    use integrators, only: simulation_t, take_step, apply_density_filter, &
+                           update_eos
+    use boundaries, only: domain_init
+    use config, only: config_finalise
+    implicit none
+    private
+    public :: sim_initialise, advance, energy_record, ENERGY_CAP, &
+              EV_PART, EV_DETAIL, EV_DONE, EV_PAUSE, EV_FLUSH
+
+    integer(ip), parameter :: EV_PART = 1    !< a PART file is due
+    integer(ip), parameter :: EV_DETAIL = 2  !< a DETPART file is due
+    integer(ip), parameter :: EV_DONE = 3    !< time >= tmax
+    integer(ip), parameter :: EV_PAUSE = 4   !< the caller's limit reached
+    integer(ip), parameter :: EV_FLUSH = 5   !< energy buffer full
+    integer(ip), parameter :: ENERGY_CAP = 256
+
+contains
+
+    !> Derive constants, set p and cs from rho as the original's reader.
+    subroutine sim_initialise(sim, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        call config_finalise(sim%cfg, stat, errmsg)
+        if (stat /= SPH_OK) return
+        if (any(.not. (sim%pt%rho > 0)) .or. any(.not. (sim%pt%mass > 0))) &
+            then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'every particle needs a positive density and mass')
+            return
+        end if
+        call update_eos(sim, 1_ip, sim%pt%np)
+        call domain_init(sim%pt, sim%cfg%h, sim%domain)
+        sim%dt = sim%cfg%dt
+        sim%initialised = .true.
+    end subroutine sim_initialise
+
+    !> Energies as SPHysics2D `energy`: fluid then boundary particles,
+    !> each kinetic, potential (m g z) and thermal (m e).
+    pure function energy_record(sim) result(e)
+        type(simulation_t), intent(in) :: sim
+        real(wp) :: e(7)
+        integer(ip) :: nb
+        real(wp) :: g
+        g = sim%cfg%gravity
+        nb = sim%pt%nb
+        associate (pt => sim%pt)
+            e(1) = sim%time
+            e(2) = sum(0.5_wp * pt%mass(nb + 1:) * (pt%u(nb + 1:)**2 &
+                                                    + pt%w(nb + 1:)**2))
+            e(3) = sum(g * pt%mass(nb + 1:) * pt%z(nb + 1:))
+            e(4) = sum(pt%te(nb + 1:) * pt%mass(nb + 1:))
+            e(5) = sum(0.5_wp * pt%mass(1:nb) * (pt%u(1:nb)**2 + pt%w(1:nb)**2))
+            e(6) = sum(g * pt%mass(1:nb) * pt%z(1:nb))
+            e(7) = sum(pt%te(1:nb) * pt%mass(1:nb))
+        end associate
+    end function energy_record
+
+    !> Step until an event (see module doc); `energy` collects the ENERGY
+    !> lines due meanwhile (n_energy of them).
+    subroutine advance(sim, t_until, max_steps, event, energy, n_energy, &
+                       stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        real(wp), intent(in) :: t_until
+        integer(i8), intent(in) :: max_steps
+        integer(ip), intent(out) :: event
+        real(wp), intent(inout) :: energy(:, :)
+        integer(ip), intent(inout) :: n_energy
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(i8) :: steps
+        logical :: part_due
+        stat = SPH_OK
+        event = 0
+        steps = 0
+        do
+            select case (sim%phase)
+            case (0)
+                if (.not. (sim%time < sim%cfg%tmax)) then
+                    event = EV_DONE; return
+                end if
+                if (sim%time >= t_until .or. steps >= max_steps) then
+                    event = EV_PAUSE; return
+                end if
+                if (n_energy >= size(energy, 2)) then
+                    event = EV_FLUSH; return
+                end if
+                part_due = (sim%time - sim%cfg%trec_ini) &
+                           - sim%cfg%out * sim%ngrab >= sim%cfg%out
+                call take_step(sim, stat, errmsg)
+                if (stat /= SPH_OK) return
+                steps = steps + 1
+                call check_guards(sim, stat, errmsg)
+                if (stat /= SPH_OK) return
+                sim%phase = 1
+                if (part_due) then
+                    sim%ngrab = sim%ngrab + 1
+                    event = EV_PART; return
+                end if
+            case (1)
+                call after_output(sim, energy, n_energy, stat, errmsg)
+                if (stat /= SPH_OK) return
+                sim%phase = 0
+                sim%tdetail = sim%tdetail + sim%dt
+                if (sim%time >= sim%cfg%t_sta_det .and. &
+                    sim%time <= sim%cfg%t_end_det .and. &
+                    sim%tdetail >= sim%cfg%dtrec_det) then
+                    sim%tdetail = 0
+                    sim%ngrab_det = sim%ngrab_det + 1
+                    event = EV_DETAIL; return
+                end if
+            end select
+        end do
+    end subroutine advance
+
+    !> Filter and energy bookkeeping that follow the PART output.
+    subroutine after_output(sim, energy, n_energy, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        real(wp), intent(inout) :: energy(:, :)
+        integer(ip), intent(inout) :: n_energy
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        stat = SPH_OK
+        if (sim%cfg%density_filter > 0) then
+            if (mod(sim%itime, int(sim%cfg%ndt_filter, i8)) == 0) then
+                call apply_density_filter(sim, stat, errmsg)
+                if (stat /= SPH_OK) return
+            end if
+        end if
+        if (sim%grab_e > sim%cfg%out .or. sim%time == sim%cfg%trec_ini) then
+            n_energy = n_energy + 1
+            energy(:, n_energy) = energy_record(sim)
+            sim%grab_e = 0
+        else
+            sim%grab_e = sim%grab_e + sim%dt
+        end if
+    end subroutine after_output
+
+    !> Runtime guards: non-finite fields, density band, lost fraction, dt.
+    subroutine check_guards(sim, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(ip) :: i, worst, nfluid, nbad
+        real(wp) :: lo, hi, dev, worst_dev
+        character(len=400) :: buf
+        stat = SPH_OK
+        associate (pt => sim%pt)
+            nbad = 0
+            worst = 0
+            do i = 1, pt%np
+                if (.not. (abs(pt%x(i)) <= huge(1.0_wp) .and. &
+                           abs(pt%z(i)) <= huge(1.0_wp) .and. &
+                           abs(pt%u(i)) <= huge(1.0_wp) .and. &
+                           abs(pt%w(i)) <= huge(1.0_wp) .and. &
+                           abs(pt%rho(i)) <= huge(1.0_wp))) then
+                    nbad = nbad + 1
+                    if (worst == 0) worst = i
+                end if
+            end do
+            if (nbad > 0) then
+                write (buf, '(a,i0,a,es14.7,a,i0,a,i0,a,5es11.3)') &
+                    'guard "non-finite": step ', sim%itime, ', t = ', &
+                    sim%time, ': ', nbad, ' particles have NaN or Inf; '// &
+                    'first is particle ', worst, ' with x z u w rho =', &
+                    pt%x(worst), pt%z(worst), pt%u(worst), pt%w(worst), &
+                    pt%rho(worst)
+                call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
+            end if
+            lo = sim%cfg%rho_min_ratio * sim%cfg%rho0
+            hi = sim%cfg%rho_max_ratio * sim%cfg%rho0
+            worst = 0; worst_dev = 0; nbad = 0
+            do i = pt%nb + 1, pt%np
+                if (pt%iflag(i) == 0) cycle
+                if (pt%rho(i) < lo .or. pt%rho(i) > hi) then
+                    nbad = nbad + 1
+                    dev = abs(pt%rho(i) / sim%cfg%rho0 - 1)
+                    if (dev > worst_dev) then
+                        worst = i; worst_dev = dev
+                    end if
+                end if
+            end do
+            if (nbad > 0) then
+                write (buf, '(a,i0,a,es14.7,a,i0,a,2(f0.3,a),i0,a,es11.4,a,'// &
+                       '2es12.4)') 'guard "density": step ', sim%itime, &
+                    ', t = ', sim%time, ': ', nbad, &
+                    ' fluid particles outside rho/rho0 in [', &
+                    sim%cfg%rho_min_ratio, ', ', sim%cfg%rho_max_ratio, &
+                    ']; worst is particle ', worst, ' with rho = ', &
+                    pt%rho(worst), ' at x z =', pt%x(worst), pt%z(worst)
+                call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
+            end if
+            nfluid = pt%np - pt%nb
+            if (nfluid > 0) then
+                if (real(sim%lost%count, wp) > &
+                    sim%cfg%max_lost_fraction * nfluid) then
+                    write (buf, '(a,i0,a,es14.7,a,i0,a,i0,a,f0.3,a,i0,a,'// &
+                           '2es12.4)') 'guard "lost particles": step ', &
+                        sim%itime, ', t = ', sim%time, ': ', sim%lost%count, &
+                        ' of ', nfluid, ' fluid particles have left the '// &
+                        'domain (limit fraction ', sim%cfg%max_lost_fraction, &
+                        '); first was particle ', sim%lost%index(1), &
+                        ' at x z =', sim%lost%x(1), sim%lost%z(1)
+                    call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
+                end if
+            end if
+            if (sim%dt < sim%cfg%dt_min) then
+                write (buf, '(a,i0,a,es14.7,a,es11.4,a,es11.4,a,es11.4,a,'// &
+                       'es11.4)') 'guard "time step": step ', sim%itime, &
+                    ', t = ', sim%time, ': dt = ', sim%dt, &
+                    ' fell below dt_min = ', sim%cfg%dt_min, &
+                    ' (force limit dt1 = ', sim%dt_1, ', sound/viscous dt2 = ', &
+                    sim%dt_2
+                call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
+            end if
+        end associate
+    end subroutine check_guards
+end module solver

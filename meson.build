@@ -1,0 +1,57 @@
+project('sphysics2d', 'c', 'fortran',
+  version: '0.1.0',
+  license: 'GPL-3.0-or-later',
+  meson_version: '>= 1.1.0',
+  default_options: ['buildtype=release', 'b_ndebug=if-release',
+                    'fortran_std=f2018'])
+
+py = import('python').find_installation(pure: false)
+py_dep = py.dependency()
+
+# NumPy and f2py include folders, asked of the numpy that builds us
+incdir_numpy = run_command(py,
+  ['-c', 'import numpy; print(numpy.get_include())'], check: true
+).stdout().strip()
+incdir_f2py = run_command(py,
+  ['-c', 'import numpy.f2py; print(numpy.f2py.get_include())'], check: true
+).stdout().strip()
+inc_np = include_directories(incdir_numpy, incdir_f2py)
+
+# fortranobject.c is built once, as SciPy does
+fortranobject_lib = static_library('_fortranobject',
+  incdir_f2py / 'fortranobject.c',
+  dependencies: py_dep,
+  include_directories: inc_np,
+  c_args: ['-Wno-unused-function'],
+  gnu_symbol_visibility: 'hidden')
+fortranobject_dep = declare_dependency(link_with: fortranobject_lib,
+  include_directories: inc_np)
+
+# Optimisation of the core.  -ffast-math is not used: the runtime guards
+# test for NaN and Inf, and the comparison with the original wants
+# IEEE arithmetic.  -march is left to the builder (see README, SPH_NATIVE).
+fc = meson.get_compiler('fortran')
+core_args = fc.get_supported_arguments(['-fopenmp-simd', '-fno-range-check'])
+if get_option('native')
+  core_args += fc.get_supported_arguments(['-march=native'])
+endif
+
+subdir('fortran')
+
+f2py_out = custom_target('_core_f2py',
+  input: api_source,
+  output: ['_coremodule.c', '_core-f2pywrappers2.f90'],
+  command: [py, '-m', 'numpy.f2py', '@INPUT@', '-m', '_core', '--lower',
+            '--build-dir', '@OUTDIR@'])
+
+py.extension_module('_core',
+  [f2py_out],
+  c_args: ['-Wno-unused-function', '-Wno-missing-field-initializers'],
+  fortran_args: core_args,
+  link_with: sphcore,
+  link_language: 'fortran',
+  dependencies: [fortranobject_dep, py_dep],
+  install: true,
+  subdir: 'sphysics2d')
+
+subdir('python/sphysics2d')

@@ -1,0 +1,129 @@
+"""Thin layer over the compiled core ``_core``: the only place ``stat`` is read.
+
+Every call into Fortran returns ``(..., stat, errmsg)``; :func:`check` turns a
+non-zero status into :class:`SPHError` (or :class:`SPHBlowUp` for a runtime
+guard) with the core's message.  Arrays are cast once to the dtype and layout
+the core expects, so that f2py never copies them behind our back.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _core
+
+_api = _core.api
+
+#: Columns of the state array exchanged with the core (fortran/particles.f90).
+FIELDS = ("x", "z", "u", "w", "rho", "p", "mass", "te")
+
+#: Status codes (fortran/status.f90).
+SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, SPH_BLOWUP, SPH_LIMIT = range(5)
+
+#: Events returned by ``advance`` (fortran/solver.f90).
+EV_PART, EV_DETAIL, EV_DONE, EV_PAUSE, EV_FLUSH = range(1, 6)
+
+#: Fields of ``get_clock`` (fortran/api.f90).
+CLOCK_FIELDS = ("time", "dt", "dt_1", "dt_2", "dt_new", "itime", "ngrab",
+                "ngrab_det", "lost", "h", "c0", "B", "zmax_ini",
+                "xmin_container", "xmax_container", "zmin_container")
+
+
+class SPHError(RuntimeError):
+    """An error reported by the Fortran core."""
+
+
+class SPHBlowUp(SPHError):
+    """A runtime guard stopped the run (NaN, density, lost particles, dt)."""
+
+
+def _message(errmsg) -> str:
+    if isinstance(errmsg, bytes):
+        errmsg = errmsg.decode(errors="replace")
+    return str(errmsg).strip()
+
+
+def check(stat: int, errmsg) -> None:
+    """Raise the exception that matches a core status code."""
+    if stat == SPH_OK:
+        return
+    msg = _message(errmsg) or f"core failed with status {stat}"
+    if stat == SPH_BLOWUP:
+        raise SPHBlowUp(msg)
+    raise SPHError(msg)
+
+
+if _api.nfield_expected() != len(FIELDS):  # pragma: no cover - build mismatch
+    raise ImportError("sphysics2d._core was built for another state layout")
+
+
+class CoreHandle:
+    """One simulation inside the core, freed when this object is."""
+
+    def __init__(self, np_total: int, nb: int, nbf: int):
+        handle, stat, errmsg = _api.create(np_total, nb, nbf)
+        check(stat, errmsg)
+        self.handle = int(handle)
+        self.np_total, self.nb, self.nbf = np_total, nb, nbf
+        self.last_energy_lines = np.zeros((0, 7))
+
+    def __del__(self):
+        handle = getattr(self, "handle", 0)
+        if handle:
+            _api.destroy(handle)
+            self.handle = 0
+
+    def set_option(self, name: str, value) -> None:
+        if isinstance(value, (bool, np.bool_)):
+            value = int(value)
+        if isinstance(value, (int, np.integer)):
+            check(*_api.set_int(self.handle, name, int(value)))
+        else:
+            check(*_api.set_real(self.handle, name, float(value)))
+
+    def add_gate(self, first: int, last: int, vx: float, vz: float,
+                 t0: float) -> None:
+        check(*_api.add_gate(self.handle, first, last, vx, vz, t0))
+
+    def set_state(self, state: np.ndarray, iflag: np.ndarray) -> None:
+        check(*_api.set_state(self.handle, state, iflag))
+
+    def get_state(self, state: np.ndarray, iflag: np.ndarray) -> None:
+        check(*_api.get_state(self.handle, state, iflag))
+
+    def initialise(self) -> None:
+        check(*_api.initialise(self.handle))
+
+    def advance(self, t_until: float, max_steps: int, energy: np.ndarray):
+        """Run to the next event; returns (event, energy lines due)."""
+        max_steps = int(min(max_steps, 2**31 - 1))
+        n_energy, event, stat, errmsg = _api.advance(
+            self.handle, float(t_until), max_steps, energy)
+        lines = energy[:, :n_energy].T.copy()
+        # kept so that a caller can still write the lines of a failed call
+        self.last_energy_lines = lines
+        check(stat, errmsg)
+        return int(event), lines
+
+    def clock(self) -> dict:
+        info, stat, errmsg = _api.get_clock(self.handle)
+        check(stat, errmsg)
+        return dict(zip(CLOCK_FIELDS, info.tolist()))
+
+    def lost(self, cap: int = 1000):
+        """Lost particles not reported before: (index, time, x, z) rows."""
+        idx, t, x, z, n, stat, errmsg = _api.get_lost(self.handle, cap)
+        check(stat, errmsg)
+        return [(int(idx[k]), float(t[k]), float(x[k]), float(z[k]))
+                for k in range(n)]
+
+    def energy_now(self) -> np.ndarray:
+        e, stat, errmsg = _api.energy_now(self.handle)
+        check(stat, errmsg)
+        return np.array(e)
+
+
+def new_state(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A zeroed state array in the core's layout and its iflag array."""
+    return (np.zeros((n, len(FIELDS)), dtype=np.float64, order="F"),
+            np.ones(n, dtype=np.int32))

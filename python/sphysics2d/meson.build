@@ -1,0 +1,10 @@
+# Every Python file of the package, listed so that the wheel holds exactly these.
+python_sources = files(
+  '__init__.py',
+  'casefile.py',
+  'core.py',
+  'simulation.py',
+  'sphysics_bridge.py',
+  'sphysics_io.py',
+)
+py.install_sources(python_sources, subdir: 'sphysics2d')

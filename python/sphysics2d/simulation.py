@@ -1,0 +1,288 @@
+"""The :class:`Simulation`: state, stepping and outputs of one run.
+
+The time loop runs inside the Fortran core between output events; Python is
+called only when a file is due (and every step only if the user asks for it
+with :meth:`Simulation.step`).  After every return the state arrays held here
+are refreshed from the core; the public arrays are read-only views of them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable, Mapping
+
+import numpy as np
+
+from . import core
+
+#: Particle kinds returned by :attr:`Simulation.kind`.
+FIXED_BOUNDARY, MOVING_BOUNDARY, FLUID = 0, 1, 2
+
+#: Options of the core and their types; unknown keys are refused.
+INT_OPTIONS = ("kernel", "algorithm", "density_filter", "ndt_filter",
+               "viscosity", "bc", "ndt_dbc", "variable_dt")
+REAL_OPTIONS = ("h", "rho0", "gamma", "b", "alpha", "eps_xsph", "cfl", "dt",
+                "tmax", "out", "trec_ini", "dtrec_det", "t_sta_det",
+                "t_end_det", "gravity", "rho_min_ratio", "rho_max_ratio",
+                "max_lost_fraction", "dt_min")
+
+
+@dataclass(frozen=True)
+class GateSpec:
+    """A gate: moving boundary particles first..last (1-based, inclusive)
+    released at time t0 with velocity (vx, vz)."""
+
+    first: int
+    last: int
+    vx: float
+    vz: float
+    t0: float = 0.0
+
+
+@dataclass
+class RunLimits:
+    """Where a call to :meth:`Simulation.run` or :meth:`Simulation.step` stops."""
+
+    until: float = math.inf
+    max_steps: int = 2**62
+
+
+@dataclass
+class _Bookkeeping:
+    energy_buffer: np.ndarray = field(
+        default_factory=lambda: np.zeros((7, 256), order="F"))
+
+
+class Simulation:
+    """One SPH run: particles, options, and the compiled core that steps them.
+
+    Parameters
+    ----------
+    particles : mapping
+        Arrays ``x, z, u, w, rho, mass`` (and optionally ``p``, ``te``) of
+        length np, ordered as SPHysics orders them: fixed boundary particles
+        first, then moving boundary particles, then fluid.
+    nb, nbf : int
+        Number of boundary particles and, of these, fixed ones.
+    options : mapping
+        Core options by name (see ``INT_OPTIONS``, ``REAL_OPTIONS``).
+    gates : iterable of GateSpec
+        Moving gates.
+    name : str
+        A label for outputs.
+    generated : object, optional
+        The generator's output when the run comes from a SPHysics case file;
+        kept so that writers can reproduce the generator's files.
+    """
+
+    def __init__(self, particles: Mapping[str, np.ndarray], *, nb: int,
+                 nbf: int, options: Mapping[str, float | int],
+                 gates: Iterable[GateSpec] = (), name: str = "case",
+                 generated=None):
+        n = len(particles["x"])
+        if not 0 <= nbf <= nb <= n:
+            raise ValueError(f"need 0 <= nbf <= nb <= np; got nbf={nbf}, "
+                             f"nb={nb}, np={n}")
+        unknown = set(options) - set(INT_OPTIONS) - set(REAL_OPTIONS)
+        if unknown:
+            raise ValueError("unknown options: " + ", ".join(sorted(unknown))
+                             + "; known: " + ", ".join(INT_OPTIONS + REAL_OPTIONS))
+        self.name = name
+        self.generated = generated
+        self.options = dict(options)
+        self.gates = tuple(gates)
+        self._core = core.CoreHandle(n, nb, nbf)
+        self._state, self._iflag = core.new_state(n)
+        for col, key in enumerate(core.FIELDS):
+            if key in particles:
+                values = np.asarray(particles[key], dtype=np.float64)
+                if values.shape != (n,):
+                    raise ValueError(f"particle array {key!r} has shape "
+                                     f"{values.shape}, expected ({n},)")
+                self._state[:, col] = values
+            elif key not in ("p", "te"):
+                raise ValueError(f"particle array {key!r} is missing")
+        for key, value in self.options.items():
+            if key in INT_OPTIONS and not float(value).is_integer():
+                raise ValueError(f"option {key!r} must be an integer; got {value!r}")
+            self._core.set_option(key, int(value) if key in INT_OPTIONS
+                                  else float(value))
+        for g in self.gates:
+            self._core.add_gate(g.first, g.last, g.vx, g.vz, g.t0)
+        self._core.set_state(self._state, self._iflag)
+        self._core.initialise()
+        self._core.get_state(self._state, self._iflag)
+        self.nb, self.nbf, self.np = nb, nbf, n
+        kind = np.full(n, FLUID, dtype=np.int8)
+        kind[:nbf] = FIXED_BOUNDARY
+        kind[nbf:nb] = MOVING_BOUNDARY
+        self._kind = kind
+        self._book = _Bookkeeping()
+        self._clock = self._core.clock()
+        self.finished = False
+        self.writers: list = []
+        self.log_lines: list[str] = []
+
+    # ------------------------------------------------------------ construction
+    @classmethod
+    def from_sphysics_case(cls, case, **overrides) -> "Simulation":
+        """A run from an original SPHysics2D ``CaseN.txt`` (path or parsed case).
+
+        The generator runs in Python (see :mod:`sphysics2d.generator`); the
+        solver starts from the values the original solver would read back from
+        ``INDAT`` and ``IPART``.  ``overrides`` replace core options, e.g.
+        ``tmax=0.5``.
+        """
+        from .casefile import read_case_file
+        from .generator import generate
+        from .sphysics_bridge import solver_inputs
+
+        if isinstance(case, (str, Path)):
+            case = read_case_file(case)
+        gen = generate(case)
+        particles, options, gates = solver_inputs(gen)
+        options.update(overrides)
+        name = Path(str(getattr(gen, "source", "case"))).stem or "case"
+        return cls(particles, nb=gen.nb, nbf=gen.nbf, options=options,
+                   gates=gates, name=name, generated=gen)
+
+    # ------------------------------------------------------------ state views
+    def _column(self, key: str) -> np.ndarray:
+        view = self._state[:, core.FIELDS.index(key)]
+        view = view.view()
+        view.flags.writeable = False
+        return view
+
+    x = property(lambda self: self._column("x"), doc="x positions (m)")
+    z = property(lambda self: self._column("z"), doc="z positions (m), up")
+    u = property(lambda self: self._column("u"), doc="x velocities (m/s)")
+    w = property(lambda self: self._column("w"), doc="z velocities (m/s)")
+    rho = property(lambda self: self._column("rho"), doc="densities (kg/m^3)")
+    p = property(lambda self: self._column("p"), doc="pressures (Pa)")
+    mass = property(lambda self: self._column("mass"), doc="masses (kg/m)")
+    te = property(lambda self: self._column("te"),
+                  doc="specific thermal energy (J/kg)")
+
+    @property
+    def kind(self) -> np.ndarray:
+        """0 fixed boundary, 1 moving boundary, 2 fluid."""
+        view = self._kind.view()
+        view.flags.writeable = False
+        return view
+
+    @property
+    def active(self) -> np.ndarray:
+        """False for fluid particles that have left the domain."""
+        return self._iflag != 0
+
+    @property
+    def time(self) -> float:
+        return self._clock["time"]
+
+    @property
+    def dt(self) -> float:
+        """The time step the next step will use."""
+        return self._clock["dt"]
+
+    @property
+    def itime(self) -> int:
+        return int(self._clock["itime"])
+
+    @property
+    def clock(self) -> dict:
+        """Time, dt and its criteria (dt_1, dt_2, dt_new), counters, constants."""
+        return dict(self._clock)
+
+    def state_array(self) -> np.ndarray:
+        """A copy of x z u w rho p mass as the columns of an (np, 7) array."""
+        return np.array(self._state[:, :7])
+
+    def energy(self) -> np.ndarray:
+        """The current ENERGY line: time, fluid KE PE TE, boundary KE PE TE."""
+        return self._core.energy_now()
+
+    # ------------------------------------------------------------ running
+    def step(self, n: int = 1) -> None:
+        """Take n steps (outputs that fall due are written by the writers)."""
+        if n < 0:
+            raise ValueError("n must be >= 0")
+        self._drive(RunLimits(max_steps=n))
+
+    def run(self, until: float | None = None,
+            callback: Callable[["Simulation", str], None] | None = None) -> None:
+        """Run to ``until`` (default: the case's tmax).
+
+        ``callback(sim, event)`` is called at every output event ("part",
+        "detail", "done").
+        """
+        limit = math.inf if until is None else float(until)
+        self._drive(RunLimits(until=limit), callback)
+
+    def _drive(self, limits: RunLimits, callback=None) -> None:
+        if self.itime == 0 and not getattr(self, "_started", False):
+            self._started = True
+            for w in self.writers:
+                w.start(self)
+                w.energy(self, [self._core.energy_now()])
+        start_steps = self.itime
+        while True:
+            remaining = limits.max_steps - (self.itime_live() - start_steps)
+            try:
+                event, lines = self._core.advance(limits.until, remaining,
+                                                  self._book.energy_buffer)
+            except core.SPHBlowUp as err:
+                self._report_lost()
+                self.log(f"STOPPED: {err}")
+                for w in self.writers:
+                    w.energy(self, self._core.last_energy_lines)
+                    w.stopped(self, str(err))
+                raise
+            self._sync()
+            if len(lines):
+                for w in self.writers:
+                    w.energy(self, lines)
+            self._report_lost()
+            if event == core.EV_PART:
+                for w in self.writers:
+                    w.part(self, int(self._clock["ngrab"]))
+                if callback:
+                    callback(self, "part")
+            elif event == core.EV_DETAIL:
+                for w in self.writers:
+                    w.detail(self, int(self._clock["ngrab_det"]))
+                if callback:
+                    callback(self, "detail")
+            elif event == core.EV_DONE:
+                if not self.finished:
+                    self.finished = True
+                    for w in self.writers:
+                        w.final(self)
+                    if callback:
+                        callback(self, "done")
+                return
+            elif event == core.EV_PAUSE:
+                return
+
+    def itime_live(self) -> int:
+        return int(self._core.clock()["itime"])
+
+    def _sync(self) -> None:
+        self._core.get_state(self._state, self._iflag)
+        self._clock = self._core.clock()
+
+    def _report_lost(self) -> None:
+        for idx, t, x, z in self._core.lost():
+            self.log(f"Particle out of limits: {idx} at t = {t:.8g} s, "
+                     f"last x = {x:.9g}, last z = {z:.9g}")
+
+    def log(self, line: str) -> None:
+        self.log_lines.append(line)
+        for w in self.writers:
+            w.log(self, line)
+
+    def close(self) -> None:
+        """Close the writers (idempotent)."""
+        for w in self.writers:
+            w.close(self)

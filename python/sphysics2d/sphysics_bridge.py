@@ -1,0 +1,60 @@
+"""From the generator's output to the solver's inputs, as SPHysics2D hands them on.
+
+The original generator writes ``INDAT`` (list-directed REAL*4, nine digits,
+which give back the same single-precision value) and ``IPART`` (``7e16.8``,
+eight significant digits); the solver reads them into REAL*4 variables.  To
+start from exactly the numbers the original solver starts from, the values
+are rounded the same way here: IPART columns to eight significant digits and
+then to single precision, INDAT reals to single precision.  The core then
+computes in double precision.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .simulation import GateSpec
+
+
+def as_printed_e16_8(values) -> np.ndarray:
+    """Values as written by ``e16.8`` and read back into REAL*4, as float64."""
+    arr = np.asarray(values, dtype=np.float64)
+    printed = np.array([float(f"{v:.7e}") for v in arr.ravel()])
+    return printed.astype(np.float32).astype(np.float64).reshape(arr.shape)
+
+
+def real4(value) -> float:
+    """A REAL*4 value as a Python float."""
+    return float(np.float32(value))
+
+
+#: INDAT field -> core option, for the options this port runs.
+_INT_MAP = {"i_kernel": "kernel", "i_algorithm": "algorithm",
+            "i_densityFilter": "density_filter",
+            "ndt_FilterPerform": "ndt_filter", "i_viscos": "viscosity",
+            "iBC": "bc", "ndt_DBCPerform": "ndt_dbc", "ivar_dt": "variable_dt"}
+_REAL_MAP = {"h": "h", "rho0": "rho0", "gamma": "gamma", "B": "b",
+             "viscos_val": "alpha", "eps": "eps_xsph",
+             "CFL_number": "cfl", "dt": "dt", "tmax": "tmax", "out": "out",
+             "trec_ini": "trec_ini", "dtrec_det": "dtrec_det",
+             "t_sta_det": "t_sta_det", "t_end_det": "t_end_det"}
+
+
+def solver_inputs(gen):
+    """Particles, core options and gates of a generated SPHysics case."""
+    indat = gen.indat
+    particles = {key: as_printed_e16_8(getattr(gen, key))
+                 for key in ("x", "z", "u", "w", "rho", "p", "mass")}
+    options: dict[str, float | int] = {}
+    for src, dst in _INT_MAP.items():
+        options[dst] = int(indat[src])
+    for src, dst in _REAL_MAP.items():
+        options[dst] = real4(indat[src])
+    # SPHysics2D holds g = 9.81 in single precision
+    options["gravity"] = real4(9.81)
+    gates = []
+    for g in getattr(gen, "gates", []) or []:
+        gates.append(GateSpec(first=int(g["ngate_ini"]), last=int(g["ngate_end"]),
+                              vx=real4(g["VXgate"]), vz=real4(g["VZgate"]),
+                              t0=real4(g["tgate"])))
+    return particles, options, gates
