@@ -1,8 +1,14 @@
 # Every Python file of the package, listed so that the wheel holds exactly these.
 python_sources = files(
   '__init__.py',
+  '__main__.py',
   'casefile.py',
+  'cli.py',
+  'compare.py',
   'core.py',
+  'generator.py',
+  'outputs.py',
+  'plot.py',
   'simulation.py',
   'sphysics_bridge.py',
   'sphysics_io.py',

@@ -1,0 +1,207 @@
+"""The ``sphysics2d`` command: run cases, compare runs, make pictures."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BLOWUP = 0, 1, 2, 3
+
+#: Folder of the cases bundled with the source tree (used when present).
+BUNDLED_CASES = Path(__file__).resolve().parents[2] / "cases"
+
+
+def _resolve_case(name: str) -> Path:
+    path = Path(name)
+    if path.exists():
+        return path
+    for candidate in (BUNDLED_CASES / name, BUNDLED_CASES / f"{name}.txt"):
+        if candidate.exists():
+            return candidate
+    raise FileNotFoundError(f"{name}: no such case file (nor a bundled case "
+                            f"in {BUNDLED_CASES})")
+
+
+class _Progress:
+    """A one-line progress bar on a terminal, silence elsewhere."""
+
+    def __init__(self, t_end: float, enabled: bool):
+        self.t_end, self.enabled = t_end, enabled
+        self.start = time.perf_counter()
+
+    def __call__(self, sim, event: str) -> None:
+        if not self.enabled:
+            return
+        frac = min(1.0, sim.time / self.t_end) if self.t_end > 0 else 1.0
+        bar = "#" * int(30 * frac)
+        wall = time.perf_counter() - self.start
+        sys.stderr.write(f"\r[{bar:<30s}] t = {sim.time:8.4f} s  "
+                         f"step {sim.itime:7d}  dt {sim.dt:.2e}  {wall:6.1f} s")
+        if event == "done":
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def cmd_run(args) -> int:
+    from .casefile import CaseFileError
+    from .core import SPHBlowUp, SPHError
+    from .outputs import Hdf5Writer, SphysicsWriter
+    from .simulation import Simulation
+
+    try:
+        path = _resolve_case(args.case)
+        sim = Simulation.from_sphysics_case(path)
+    except (CaseFileError, FileNotFoundError, ValueError) as err:
+        print(f"sphysics2d: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    outdir = Path(args.output or f"runs/{path.stem}")
+    formats = {f.strip() for f in args.format.split(",") if f.strip()}
+    unknown = formats - {"sphysics", "hdf5"}
+    if unknown:
+        print(f"sphysics2d: unknown output format(s) {sorted(unknown)}; "
+              "use sphysics, hdf5", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if "sphysics" in formats:
+        sim.writers.append(SphysicsWriter(outdir))
+    if "hdf5" in formats:
+        sim.writers.append(Hdf5Writer(outdir / f"{path.stem}.h5",
+                                      {"case_file": str(path)}))
+    t_end = min(args.until, sim.options["tmax"]) if args.until else sim.options["tmax"]
+    progress = _Progress(t_end, sys.stderr.isatty() and not args.quiet)
+    start = time.perf_counter()
+    cpu0 = time.process_time()
+    try:
+        sim.run(until=args.until, callback=progress)
+    except SPHBlowUp as err:
+        sim.close()
+        print(f"\nsphysics2d: run stopped: {err}\nThe outputs written "
+              f"before it are intact in {outdir}.", file=sys.stderr)
+        return EXIT_BLOWUP
+    except SPHError as err:
+        sim.close()
+        print(f"\nsphysics2d: {err}", file=sys.stderr)
+        return EXIT_FAILED
+    wall = time.perf_counter() - start
+    cpu = time.process_time() - cpu0
+    if not sim.finished:
+        # stopped early by --until: keep the state as EPART-like last frame
+        for w in sim.writers:
+            w.final(sim)
+    sim.close()
+    psteps = max(sim.itime, 1) * sim.np
+    msg = (f"{sim.name}: {sim.np} particles, {sim.itime} steps to t = "
+           f"{sim.time:.5g} s in {wall:.2f} s wall, {cpu:.2f} s CPU "
+           f"({1e9 * wall / psteps:.0f} ns per particle-step); "
+           f"outputs in {outdir}")
+    if args.picture:
+        from .plot import picture_of_simulation
+
+        pic = picture_of_simulation(sim, outdir / "particles.png")
+        msg += f"; picture {pic}"
+    if not args.quiet:
+        print(msg)
+    return EXIT_OK
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare_runs, format_report
+
+    try:
+        c = compare_runs(args.ours, args.reference)
+    except FileNotFoundError as err:
+        print(f"sphysics2d: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(format_report(c))
+    failed = list(c.problems)
+    worst = c.worst_frame_rel()
+    if worst > args.rtol:
+        failed.append(f"particle fields differ by {worst:.2e} > rtol {args.rtol:g}")
+    if c.energy_rms_rel is not None:
+        e = float(max(c.energy_rms_rel[0], c.energy_rms_rel[1]))
+        if e > args.energy_rtol:
+            failed.append(f"fluid energies differ by {e:.2e} RMS > "
+                          f"{args.energy_rtol:g}")
+    if failed:
+        print("DIFFERENT: " + "; ".join(failed))
+        return EXIT_FAILED
+    print("SAME within tolerances")
+    return EXIT_OK
+
+
+def cmd_plot(args) -> int:
+    from .plot import picture_of_part_file
+    from .sphysics_io import read_indat
+
+    folder = Path(args.run)
+    if not folder.is_dir():
+        print(f"sphysics2d: {folder}: no such run folder", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    nb = int(read_indat(folder / "INDAT")["nb"]) if (folder / "INDAT").exists() else 0
+    names = args.files or ["EPART"]
+    for name in names:
+        part = folder / name
+        if not part.exists() and (folder / f"{name}.gz").exists():
+            part = folder / f"{name}.gz"
+        if not part.exists():
+            print(f"sphysics2d: {part}: no such file", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        out = picture_of_part_file(part, nb, folder / f"{Path(name).stem}.png")
+        print(out)
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="sphysics2d",
+        description="2D SPH of water (a port of SPHysics2D v2.2).")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run a case file",
+                       description="Run an original SPHysics2D case file "
+                       "(CaseN.txt) and write its outputs.")
+    r.add_argument("case", help="case file, or the name of a bundled case")
+    r.add_argument("-o", "--output", help="output folder (default runs/CASE)")
+    r.add_argument("--until", type=float, default=None,
+                   help="stop at this time (s) instead of the case's tmax")
+    r.add_argument("--format", default="sphysics,hdf5",
+                   help="comma-separated outputs: sphysics (PART, DT, ENERGY, "
+                   "...), hdf5 (default: both)")
+    r.add_argument("--picture", action="store_true",
+                   help="also save particles.png of the last state")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    r.set_defaults(func=cmd_run)
+
+    c = sub.add_parser("compare", help="compare two run folders",
+                       description="Frame-by-frame differences of PART/EPART "
+                       "files, DT lines and ENERGY series between two run "
+                       "folders (ours or the original's); exit status 1 "
+                       "beyond the tolerances.")
+    c.add_argument("ours")
+    c.add_argument("reference")
+    c.add_argument("--rtol", type=float, default=1e-4,
+                   help="largest allowed difference of a particle field, "
+                   "relative to the field's largest magnitude (default 1e-4)")
+    c.add_argument("--energy-rtol", type=float, default=0.01,
+                   help="largest allowed RMS difference of the fluid kinetic "
+                   "and potential energies, relative (default 0.01)")
+    c.set_defaults(func=cmd_compare)
+
+    pl = sub.add_parser("plot", help="pictures of particle files",
+                        description="Save PNG pictures of particle files of a "
+                        "run folder, coloured by speed.")
+    pl.add_argument("run", help="run folder")
+    pl.add_argument("files", nargs="*", help="PART_nnnn or EPART (default EPART)")
+    pl.set_defaults(func=cmd_plot)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,179 @@
+"""Writers of a run's outputs, called by :class:`~sphysics2d.simulation.Simulation`.
+
+* :class:`SphysicsWriter`: the original's files and timing (``PART_nnnn``,
+  ``DETPART_nnnn``, ``EPART``, ``DT``, ``ENERGY``, ``RESTART``,
+  ``Floating_Bodies.RESTART``, the log ``sph.out``) and, for a SPHysics case
+  file, the generator's files (``INDAT``, ``IPART``, ...), so that the
+  original's post-processing and :mod:`sphysics2d.compare` read them alike.
+* :class:`Hdf5Writer`: one HDF5 file with every frame and the run's
+  parameters.
+
+Nothing is ever half-written: text files are replaced atomically (the
+growing ``DT`` and ``ENERGY`` are rewritten whole, which costs little at
+output frequency; the log ``sph.out`` is appended a whole line at a time), and the HDF5 file is built as ``NAME.h5.part``,
+flushed after every frame and renamed when the run ends or stops.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .sphysics_io import (atomic_write_text, format_e16_8,
+                          format_list_directed_int,
+                          format_list_directed_real4, write_generator_files)
+
+
+class Writer:
+    """Interface of output writers (all hooks optional)."""
+
+    def start(self, sim): ...
+    def energy(self, sim, lines): ...
+    def part(self, sim, index: int): ...
+    def detail(self, sim, index: int): ...
+    def final(self, sim): ...
+    def log(self, sim, line: str): ...
+    def stopped(self, sim, message: str): ...
+    def close(self, sim): ...
+
+
+def _dt_line(clock: dict) -> str:
+    return "".join(format_list_directed_real4(clock[k])
+                   for k in ("time", "dt_1", "dt_2", "dt_new")) + "\n"
+
+
+class SphysicsWriter(Writer):
+    """The original SPHysics2D output files in ``outdir``."""
+
+    def __init__(self, outdir: str | Path):
+        self.outdir = Path(outdir)
+        self.outdir.mkdir(parents=True, exist_ok=True)
+        self._dt = [" time dt1 dt2 dt_new\n"]
+        self._energy: list[str] = []
+        (self.outdir / "sph.out").unlink(missing_ok=True)
+
+    def _write(self, name: str, text: str) -> None:
+        atomic_write_text(self.outdir / name, text)
+
+    def start(self, sim):
+        if sim.generated is not None:
+            write_generator_files(sim.generated, self.outdir)
+        self._write("DT", "".join(self._dt))
+
+    def energy(self, sim, lines):
+        if len(lines) == 0:
+            return
+        self._energy.append(format_e16_8(np.asarray(lines)))
+        self._write("ENERGY", "".join(self._energy))
+
+    def _particles(self, sim, name: str) -> None:
+        self._write(name, format_e16_8(sim.state_array()))
+        self._dt.append(_dt_line(sim.clock))
+        self._write("DT", "".join(self._dt))
+        # no floating bodies yet: the original writes the empty record
+        self._write("Floating_Bodies.RESTART",
+                    format_list_directed_int(0) + "\n"
+                    + format_list_directed_int(0) + "\n")
+
+    def part(self, sim, index):
+        self._particles(sim, f"PART_{index:04d}")
+        c = sim.clock
+        self._write("RESTART", f"{int(c['itime']):8d}"
+                    + format_e16_8(np.array([[c["time"]]])).rstrip("\n")
+                    + f"{int(c['ngrab']):8d}"
+                    + format_e16_8(np.array([[c["dt"]]])))
+        self.log(sim, f"PART_{index:04d} at t = {c['time']:.8g} s, "
+                      f"step {int(c['itime'])}")
+
+    def detail(self, sim, index):
+        self._particles(sim, f"DETPART_{index:04d}")
+
+    def final(self, sim):
+        self._particles(sim, "EPART")
+        self.log(sim, f"End at t = {sim.time:.8g} s after {sim.itime} steps")
+
+    def log(self, sim, line):
+        # the log is appended line by line (a whole line per write, flushed)
+        with open(self.outdir / "sph.out", "a", encoding="utf-8") as handle:
+            handle.write(line + "\n")
+            handle.flush()
+
+    def stopped(self, sim, message):
+        # the log already has the message; the last PART file stays as it was
+        pass
+
+
+class Hdf5Writer(Writer):
+    """Every frame of the run in one HDF5 file (``frames/NNNNNN``)."""
+
+    def __init__(self, path: str | Path, parameters: dict | None = None):
+        self.path = Path(path)
+        self.parameters = parameters or {}
+        self._file = None
+        self._nframes = 0
+
+    @property
+    def partial_path(self) -> Path:
+        return self.path.with_name(self.path.name + ".part")
+
+    def start(self, sim):
+        import h5py
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = h5py.File(self.partial_path, "w")
+        f = self._file
+        f.attrs["name"] = sim.name
+        f.attrs["np"] = sim.np
+        f.attrs["nb"] = sim.nb
+        f.attrs["nbf"] = sim.nbf
+        f.attrs["options"] = json.dumps(sim.options, sort_keys=True)
+        f.attrs["parameters"] = json.dumps(self.parameters, sort_keys=True,
+                                           default=str)
+        f.create_dataset("kind", data=np.asarray(sim.kind))
+        f.create_group("frames")
+        f.create_dataset("energy", shape=(0, 7), maxshape=(None, 7),
+                         dtype="f8", chunks=True)
+        self._frame(sim, "initial")
+
+    def _frame(self, sim, label: str) -> None:
+        f = self._file
+        g = f["frames"].create_group(f"{self._nframes:06d}")
+        c = sim.clock
+        for key in ("time", "dt", "dt_1", "dt_2", "dt_new", "itime"):
+            g.attrs[key] = c[key]
+        g.attrs["label"] = label
+        for key in ("x", "z", "u", "w", "rho", "p", "mass"):
+            g.create_dataset(key, data=np.asarray(getattr(sim, key)))
+        g.create_dataset("active", data=np.asarray(sim.active, dtype=np.int8))
+        self._nframes += 1
+        f.flush()
+
+    def energy(self, sim, lines):
+        if self._file is None or len(lines) == 0:
+            return
+        d = self._file["energy"]
+        n = d.shape[0]
+        d.resize(n + len(lines), axis=0)
+        d[n:] = np.asarray(lines)
+        self._file.flush()
+
+    def part(self, sim, index):
+        self._frame(sim, f"PART_{index:04d}")
+
+    def final(self, sim):
+        self._frame(sim, "EPART")
+        self.close(sim)
+
+    def stopped(self, sim, message):
+        if self._file is not None:
+            self._file.attrs["stopped"] = message
+        self.close(sim)
+
+    def close(self, sim):
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+            os.replace(self.partial_path, self.path)
