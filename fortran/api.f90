@@ -13,11 +13,12 @@ module api
     use config, only: config_set_int, config_set_real
     use bodies, only: gate_t
     use solver, only: sim_initialise, advance_sim => advance, energy_record
+    use kernels, only: kernel_t, kernel_init, kernel_w, kernel_f, kernel_valid
     implicit none
     private
     public :: create, destroy, set_int, set_real, add_gate, set_state, &
               get_state, initialise, advance, get_clock, get_lost, &
-              energy_now, nfield_expected
+              energy_now, nfield_expected, kernel_values
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -284,4 +285,28 @@ contains
         if (.not. valid(handle, stat, errmsg)) return
         e = energy_record(slots(handle)%sim)
     end subroutine energy_now
+
+    !> W(r) and F(r) = W'(r)/r of kernel `id` for smoothing length h, and
+    !> W(0); for tests and tools.
+    subroutine kernel_values(id, h, n, r, w, f, w0, stat, errmsg)
+        integer(c_int), intent(in) :: id, n
+        real(c_double), intent(in) :: h
+        real(c_double), intent(in) :: r(n)
+        real(c_double), intent(out) :: w(n), f(n), w0
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        type(kernel_t) :: k
+        errmsg = ''
+        stat = SPH_OK
+        w = 0; f = 0; w0 = 0
+        if (.not. kernel_valid(int(id, ip)) .or. .not. h > 0) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'kernel must be 1, 2, 3 or 5 and h positive')
+            return
+        end if
+        k = kernel_init(int(id, ip), real(h, wp))
+        w = kernel_w(k, real(r, wp))
+        f = kernel_f(k, real(r, wp))
+        w0 = k%w0
+    end subroutine kernel_values
 end module api

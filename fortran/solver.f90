@@ -193,7 +193,7 @@ contains
                 end if
             end do
             if (nbad > 0) then
-                write (buf, '(a,i0,a,es14.7,a,i0,a,2(f0.3,a),i0,a,es11.4,a,'// &
+                write (buf, '(a,i0,a,es14.7,a,i0,a,f5.3,a,f5.3,a,i0,a,es11.4,a,'// &
                        '2es12.4)') 'guard "density": step ', sim%itime, &
                     ', t = ', sim%time, ': ', nbad, &
                     ' fluid particles outside rho/rho0 in [', &

@@ -25,6 +25,24 @@ def _resolve_case(name: str) -> Path:
                             f"in {BUNDLED_CASES})")
 
 
+def _parse_overrides(items) -> dict:
+    """``--set name=value`` pairs as core options (ints stay ints)."""
+    from .simulation import INT_OPTIONS, REAL_OPTIONS
+
+    out = {}
+    for item in items or []:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or name not in INT_OPTIONS + REAL_OPTIONS:
+            raise ValueError(f"--set {item!r}: expected NAME=VALUE with NAME one "
+                             f"of {', '.join(INT_OPTIONS + REAL_OPTIONS)}")
+        try:
+            out[name] = int(text) if name in INT_OPTIONS else float(text)
+        except ValueError:
+            raise ValueError(f"--set {item!r}: {text!r} is not a number") from None
+    return out
+
+
 class _Progress:
     """A one-line progress bar on a terminal, silence elsewhere."""
 
@@ -52,9 +70,10 @@ def cmd_run(args) -> int:
     from .simulation import Simulation
 
     try:
+        overrides = _parse_overrides(args.set)
         path = _resolve_case(args.case)
-        sim = Simulation.from_sphysics_case(path)
-    except (CaseFileError, FileNotFoundError, ValueError) as err:
+        sim = Simulation.from_sphysics_case(path, **overrides)
+    except (CaseFileError, FileNotFoundError, ValueError, SPHError) as err:
         print(f"sphysics2d: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     outdir = Path(args.output or f"runs/{path.stem}")
@@ -169,6 +188,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--format", default="sphysics,hdf5",
                    help="comma-separated outputs: sphysics (PART, DT, ENERGY, "
                    "...), hdf5 (default: both)")
+    r.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a solver option, e.g. --set cfl=0.1 "
+                   "--set tmax=0.5 (repeatable)")
     r.add_argument("--picture", action="store_true",
                    help="also save particles.png of the last state")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")

@@ -4,6 +4,7 @@ python_sources = files(
   '__main__.py',
   'casefile.py',
   'cli.py',
+  'analysis.py',
   'compare.py',
   'core.py',
   'generator.py',

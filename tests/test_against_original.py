@@ -1,0 +1,120 @@
+"""The same case file gives the original's particles, time steps and fields.
+
+The original SPHysics2D computes in single precision (Cases 1 and 2 use
+single-precision positions); this port computes in double.  Over the first
+steps the two therefore agree to the original's own round-off, which is
+what these tolerances state (each relative to the field's largest
+magnitude in the reference):
+
+* x, z: 3e-6 (float32 spacing at x ~ 4 m is 2.4e-7 m, i.e. 6e-8
+  relative; twenty steps of single-precision updates accumulate ~1e-6);
+* u, w: 1e-4 (the accelerations are sums of large pressure terms that
+  nearly cancel against gravity: single-precision cancellation);
+* rho: 2e-6; p: 2e-4 (p amplifies rho's relative error by gamma rho0/...);
+* mass: 1e-7 (only the 8 printed digits of the PART files);
+* DT lines: time to 1e-6 (the original sums single-precision steps),
+  dt_new and dt2 to 2e-6 relative.
+
+One difference is by design: the original keeps reporting the gate speed
+for gate particles parked at the top of the domain; here they are at rest
+(see fortran/bodies.f90).  Those particles are left out of the w check.
+"""
+
+import numpy as np
+import pytest
+
+from refpaths import reference
+from sphysics2d.analysis import surge_front
+from sphysics2d.simulation import Simulation
+from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
+
+TOL = {"x": 3e-6, "z": 3e-6, "u": 1e-4, "w": 1e-4, "rho": 2e-6, "p": 2e-4,
+       "mass": 1e-7}
+COLS = ("x", "z", "u", "w", "rho", "p", "mass")
+
+
+class Recorder:
+    """Keeps every PART/EPART state and its clock in memory."""
+
+    def __init__(self):
+        self.frames = []
+        self.energy_lines = []
+
+    def start(self, sim): pass
+    def detail(self, sim, index): pass
+    def log(self, sim, line): pass
+    def stopped(self, sim, message): pass
+    def close(self, sim): pass
+
+    def energy(self, sim, lines):
+        self.energy_lines.extend(np.asarray(lines).tolist())
+
+    def part(self, sim, index):
+        self.frames.append((f"PART_{index:04d}", sim.state_array(), sim.clock))
+
+    def final(self, sim):
+        self.frames.append(("EPART", sim.state_array(), sim.clock))
+
+
+def run_case(folder, **overrides):
+    case_file = next(folder.glob("Case*.txt"))
+    sim = Simulation.from_sphysics_case(case_file, **overrides)
+    rec = Recorder()
+    sim.writers.append(rec)
+    rec.energy(sim, [sim.energy()])
+    sim.run()
+    return sim, rec
+
+
+@pytest.mark.parametrize("name", ["Case1_early", "Case2_early"])
+def test_early_steps_match_to_round_off(name):
+    folder = reference(name)
+    sim, rec = run_case(folder)
+    ref_dt = read_dt(folder / "DT")
+    n_part = len(list(folder.glob("PART_*.gz")))
+    assert len(rec.frames) == n_part + 1          # PART files and EPART
+    assert len(ref_dt) == len(rec.frames)
+    parked = np.zeros(sim.np, dtype=bool)
+    for g in sim.gates:
+        parked[g.first - 1:g.last] = True
+    for k, (fname, ours, clock) in enumerate(rec.frames):
+        ref = read_part_file(folder / f"{fname}.gz")
+        assert ours.shape == ref.shape
+        scale = np.abs(ref).max(axis=0)
+        for c, key in enumerate(COLS):
+            diff = np.abs(ours[:, c] - ref[:, c])
+            if key == "w":
+                top = parked & (ref[:, 1] >= clock["zmax_ini"] - 1e-6)
+                diff = np.where(top, 0.0, diff)
+            assert diff.max() <= TOL[key] * scale[c], (fname, key, diff.max() / scale[c])
+        t, dt1, dt2, dt_new = ref_dt[k]
+        assert clock["time"] == pytest.approx(t, rel=1e-6)
+        assert clock["dt_new"] == pytest.approx(dt_new, rel=2e-6)
+        assert clock["dt_2"] == pytest.approx(dt2, rel=2e-6)
+
+
+def test_case1_full_run_energy_and_front():
+    """Case1 to 3 s: ENERGY within 1 % RMS, surge front within 0.5 dx before impact."""
+    folder = reference("Case1")
+    sim, rec = run_case(folder)
+    ours = np.array(rec.energy_lines)
+    ref = read_energy(folder / "ENERGY")
+    for col in (1, 2):   # fluid kinetic and potential energy
+        ours_i = np.interp(ref[:, 0], ours[:, 0], ours[:, col])
+        rms = np.sqrt(np.mean((ours_i - ref[:, col]) ** 2))
+        assert rms <= 0.01 * np.sqrt(np.mean(ref[:, col] ** 2)), col
+    dx = 0.03
+    kinds = np.asarray(sim.kind)
+    checked = 0
+    for fname, state, clock in rec.frames:
+        path = folder / f"{fname}.gz"
+        if not path.exists():
+            continue
+        refp = read_part_file(path)
+        front_ref = surge_front(refp[:, 0], refp[:, 1], kinds)
+        if front_ref > 4.0 - 0.03 - 2 * dx:     # the front has reached the wall
+            break
+        front = surge_front(state[:, 0], state[:, 1], kinds)
+        assert abs(front - front_ref) <= 0.5 * dx, (fname, front, front_ref)
+        checked += 1
+    assert checked >= 3

@@ -1,0 +1,61 @@
+"""A run that blows up stops with a clear message and keeps its last good output."""
+
+import re
+
+import numpy as np
+import pytest
+
+from refpaths import CASES, reference
+from sphysics2d import cli
+from sphysics2d.core import SPHBlowUp
+from sphysics2d.simulation import Simulation
+from sphysics2d.sphysics_io import read_part_file
+
+
+def case1():
+    reference("Case1")          # skip cleanly where ../shared is absent
+    return CASES / "Case1.txt"
+
+
+def test_fixed_dt_far_above_the_limit_stops_with_a_named_guard(tmp_path, capsys):
+    out = tmp_path / "run"
+    # the stable step is ~1.7e-4 s; 2e-3 s fixed is twelve times over it
+    rc = cli.main(["run", str(case1()), "-o", str(out), "-q",
+                   "--set", "variable_dt=0", "--set", "dt=0.002",
+                   "--set", "out=0.002", "--set", "tmax=1.0"])
+    err = capsys.readouterr().err
+    assert rc == cli.EXIT_BLOWUP
+    assert re.search(r'guard "(non-finite|density|lost particles)": step \d+, t = ', err)
+    assert "intact" in err
+    log = (out / "sph.out").read_text()
+    assert "STOPPED: guard" in log
+    parts = sorted(out.glob("PART_*"))
+    assert parts, "the steps before the blow-up wrote PART files"
+    for p in parts:                       # every file written is whole
+        data = read_part_file(p)
+        assert data.shape == (5123, 7) and np.isfinite(data).all()
+    assert not list(out.glob(".*.tmp")), "no half-written temporary file left"
+    h5 = out / "Case1.h5"
+    assert h5.exists() and not (out / "Case1.h5.part").exists()
+    import h5py
+
+    with h5py.File(h5) as f:
+        assert "guard" in f.attrs["stopped"]
+        assert len(f["frames"]) == len(parts) + 1     # initial + PARTs
+
+
+def test_guard_raises_from_python_api():
+    sim = Simulation.from_sphysics_case(case1(), variable_dt=0, dt=0.01,
+                                        tmax=1.0)
+    x_before = np.array(sim.x)
+    with pytest.raises(SPHBlowUp, match="guard"):
+        sim.run()
+    # the Python-side state is the last good one, not the blown-up one
+    assert np.isfinite(sim.x).all()
+    assert sim.x.shape == x_before.shape
+
+
+def test_good_run_trips_no_guard():
+    sim = Simulation.from_sphysics_case(case1(), tmax=0.01)
+    sim.run()
+    assert sim.finished and np.isfinite(sim.x).all()
