@@ -1,0 +1,56 @@
+"""Shared paths and fixtures of the sphysics2d tests.
+
+The original SPHysics2D case files and the outputs of the original programs
+live beside the repository, in ``../shared`` (not part of the project); tests
+that need them skip with the reason when they are absent.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+#: Outputs of the original generator and solver (``CaseN/``, ``CaseN_early/``).
+REFERENCE_DIR = SHARED / "reference"
+#: The case files shipped with SPHysics2D v2.2.
+CASES_DIR = SHARED / "sphysics" / "cases"
+#: The numbers of the shipped 2-D cases.
+CASE_NUMBERS = (1, 2, 3, 4, 6, 7, 8)
+
+
+def reference_folder(name: str) -> Path:
+    """``REFERENCE_DIR / name``, or skip the calling test with the reason."""
+    folder = REFERENCE_DIR / name
+    if not folder.is_dir():
+        pytest.skip(f"outputs of the original SPHysics2D not found at {folder}")
+    return folder
+
+
+def shipped_case(number: int) -> Path:
+    """The shipped ``Case<number>.txt``, or skip the calling test."""
+    path = CASES_DIR / f"Case{number}.txt"
+    if not path.is_file():
+        pytest.skip(f"original SPHysics2D case file not found at {path}")
+    return path
+
+
+def reference_case_file(name: str) -> Path:
+    """The case file that produced the reference folder ``name``."""
+    folder = reference_folder(name)
+    candidates = sorted(folder.glob("Case*.txt"))
+    if not candidates:
+        pytest.skip(f"no case file in {folder}")
+    return candidates[0]
+
+
+@pytest.fixture
+def case_lines():
+    """Lines of a shipped case file (CRLF removed), for making variants."""
+
+    def lines(number: int) -> list[str]:
+        return shipped_case(number).read_text().replace("\r", "").split("\n")
+
+    return lines
