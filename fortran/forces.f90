@@ -48,11 +48,11 @@ module forces
         type(cell_grid_t) :: grid
         real(wp), allocatable :: x(:), z(:), u(:), w(:), rho(:), pr(:), &
                                  p(:), m(:), cs(:)
-        logical, allocatable :: fluid(:)
+        real(wp), allocatable :: fl(:)   !< 1 for fluid, 0 for boundary
         real(wp), allocatable :: ax(:), az(:), ar(:), ux(:), wx(:), ate(:)
         integer(ip) :: batch_size = 0
-        integer(ip), allocatable :: jb(:)
         real(wp), allocatable :: dxb(:), dzb(:), rr2b(:), wb(:), fb(:), tb(:)
+        integer(ip), allocatable :: jb(:)
     end type sweep_work_t
 
 contains
@@ -90,16 +90,16 @@ contains
             work%pr(s) = pt%p(i) / (pt%rho(i) * pt%rho(i))
             work%m(s) = pt%mass(i)
             work%cs(s) = pt%cs(i)
-            work%fluid(s) = i > pt%nb
+            work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
         work%ax(1:n) = 0; work%az(1:n) = 0; work%ar(1:n) = 0
         work%ux(1:n) = 0; work%wx(1:n) = 0; work%ate(1:n) = 0
         ! the largest batch: the candidates of five cells
         if (work%batch_size < 5 * work%grid%max_occupancy) then
             work%batch_size = 5 * work%grid%max_occupancy + 8
-            if (allocated(work%jb)) deallocate (work%jb, work%dxb, work%dzb, &
-                                                 work%rr2b, work%wb, work%fb, &
-                                                 work%tb)
+            if (allocated(work%dxb)) deallocate (work%dxb, work%dzb, &
+                                                  work%rr2b, work%wb, work%fb, &
+                                                  work%tb, work%jb)
             allocate (work%jb(work%batch_size), work%dxb(work%batch_size), &
                       work%dzb(work%batch_size), work%rr2b(work%batch_size), &
                       work%wb(work%batch_size), work%fb(work%batch_size), &
@@ -126,118 +126,146 @@ contains
         if (allocated(work%x)) then
             if (size(work%x) >= np) return
             deallocate (work%x, work%z, work%u, work%w, work%rho, work%pr, &
-                        work%p, work%m, work%cs, work%fluid, work%ax, &
+                        work%p, work%m, work%cs, work%fl, work%ax, &
                         work%az, work%ar, work%ux, work%wx, work%ate)
         end if
         allocate (work%x(np), work%z(np), work%u(np), work%w(np), &
                   work%rho(np), work%pr(np), work%p(np), work%m(np), &
-                  work%cs(np), work%fluid(np), work%ax(np), work%az(np), &
+                  work%cs(np), work%fl(np), work%ax(np), work%az(np), &
                   work%ar(np), work%ux(np), work%wx(np), work%ate(np))
     end subroutine ensure_work
 
-    !> Gather the neighbours of sorted particle s within 2h into the batch.
-    pure subroutine gather_batch(work, four_h2, s, lo, hi, nbat)
-        type(sweep_work_t), intent(inout) :: work
-        real(wp), intent(in) :: four_h2
-        integer(ip), intent(in) :: s, lo, hi
-        integer(ip), intent(inout) :: nbat
-        integer(ip) :: j
-        real(wp) :: xi, zi, drx, drz, rr2
-        logical :: fi, keep
-        xi = work%x(s); zi = work%z(s); fi = work%fluid(s)
-        do j = lo, hi
-            drx = xi - work%x(j)
-            drz = zi - work%z(j)
-            rr2 = drx * drx + drz * drz
-            ! store unconditionally, advance only on a neighbour: no branch
-            work%jb(nbat + 1) = j
-            work%dxb(nbat + 1) = drx
-            work%dzb(nbat + 1) = drz
-            work%rr2b(nbat + 1) = rr2
-            keep = rr2 < four_h2 .and. rr2 > 1.0e-18_wp .and. &
-                   (fi .or. work%fluid(j))
-            nbat = nbat + merge(1_ip, 0_ip, keep)
-        end do
-    end subroutine gather_batch
-
-    !> All pair terms between sorted particle s and its forward neighbours.
+    !> All pair terms between sorted particle s and its forward candidates.
     subroutine sweep_particle(work, fp, s, visc_dt)
         type(sweep_work_t), intent(inout) :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s
         real(wp), intent(inout) :: visc_dt
-        integer(ip) :: lo1, hi1, lo2, hi2, nbat, m, j
-        real(wp) :: ui, wi, rhoi, pri, mi, csi
+        integer(ip) :: lo(2), hi(2), t
+        real(wp) :: acc(6)
+        call grid_ranges(work%grid, s, lo(1), hi(1), lo(2), hi(2))
+        acc = 0
+        do t = 1, 2
+            if (hi(t) < lo(t)) cycle
+            ! plain array arguments: through derived-type components the
+            ! compiler reloads array descriptors in the loop and cannot
+            ! vectorise it
+            call sweep_range(fp, s, lo(t), hi(t) - lo(t) + 1, work%x, &
+                             work%z, work%u, work%w, work%rho, work%pr, &
+                             work%p, work%m, work%cs, work%fl, work%ax, &
+                             work%az, work%ar, work%ux, work%wx, work%ate, &
+                             work%dxb, work%dzb, work%rr2b, work%wb, &
+                             work%fb, work%tb, work%jb, acc, visc_dt)
+        end do
+        work%ax(s) = work%ax(s) + acc(1)
+        work%az(s) = work%az(s) + acc(2)
+        work%ar(s) = work%ar(s) + acc(3)
+        work%ux(s) = work%ux(s) + acc(4)
+        work%wx(s) = work%wx(s) + acc(5)
+        work%ate(s) = work%ate(s) + acc(6)
+    end subroutine sweep_particle
+
+    !> Pair terms of sorted particle s with its neighbours among the n
+    !> contiguous candidates from lo.
+    !>
+    !> The candidates within 2h (a third of them; coincident particles and
+    !> boundary-boundary pairs excluded) are first compacted into a batch,
+    !> then the kernel and the pair terms are evaluated on the batch only.
+    subroutine sweep_range(fp, s, lo, n, x, z, u, w, rho, pr, p, m, cs, fl, &
+                           ax, az, ar, ux, wx, ate, dxb, dzb, rr2b, wb, fb, &
+                           tb, jb, acc, visc_dt)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, lo, n
+        real(wp), intent(in) :: x(*), z(*), u(*), w(*), rho(*), pr(*), p(*), &
+                                m(*), cs(*), fl(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
+        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*), &
+                                   tb(*)
+        integer(ip), intent(inout) :: jb(*)
+        real(wp), intent(inout) :: acc(6), visc_dt
+        integer(ip) :: k, j, nb
+        real(wp) :: xi, zi, ui, wi, rhoi, pri, mi, csi, fi, ra, rb, fab
         real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
-        real(wp) :: dux, duz, frx, frz, dot, rhobar_inv, p_v, visc, coef, &
-                    dfu, mjw, miw, fab, ra, rb
-        call grid_ranges(work%grid, s, lo1, hi1, lo2, hi2)
-        nbat = 0
-        call gather_batch(work, fp%kernel%four_h2, s, lo1, hi1, nbat)
-        call gather_batch(work, fp%kernel%four_h2, s, lo2, hi2, nbat)
-        if (nbat == 0) return
-        call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
+        real(wp) :: dux, duz, frx, frz, dot, rhobar_inv, visc, coef, dfu, &
+                    mjw, miw, inv_r2, four_h2, eta2, ah, inv_wdp, drx, drz, rr2
+        logical :: keep
+        xi = x(s); zi = z(s); fi = fl(s)
+        four_h2 = fp%kernel%four_h2
+        nb = 0
+        do j = lo, lo + n - 1
+            drx = xi - x(j)
+            drz = zi - z(j)
+            rr2 = drx * drx + drz * drz
+            ! store always, advance only on a neighbour: no branch
+            jb(nb + 1) = j
+            dxb(nb + 1) = drx
+            dzb(nb + 1) = drz
+            rr2b(nb + 1) = rr2
+            keep = rr2 < four_h2 .and. rr2 > 1.0e-18_wp .and. &
+                   max(fi, fl(j)) > 0
+            nb = nb + merge(1_ip, 0_ip, keep)
+        end do
+        if (nb == 0) return
+        call kernel_eval(fp%kernel, nb, rr2b, wb, fb)
         if (fp%kernel%tensile) then
             ! Monaghan (2000) tensile correction with SPHysics' factors:
             ! (R_i + R_j) (W / W(dp))^4 added to the pressure term
-            ra = merge(0.01_wp * work%pr(s), 0.2_wp * abs(work%pr(s)), &
-                       work%p(s) > 0)
+            ra = merge(0.01_wp * pr(s), 0.2_wp * abs(pr(s)), p(s) > 0)
+            inv_wdp = fp%kernel%one_over_wdp
             !$omp simd private(j, fab, rb)
-            do m = 1, nbat
-                j = work%jb(m)
-                fab = work%wb(m) * fp%kernel%one_over_wdp
+            do k = 1, nb
+                j = jb(k)
+                fab = wb(k) * inv_wdp
                 fab = fab * fab
                 fab = fab * fab
-                rb = merge(0.01_wp * work%pr(j), 0.2_wp * abs(work%pr(j)), &
-                           work%p(j) > 0)
-                work%tb(m) = (ra + rb) * fab
+                rb = merge(0.01_wp * pr(j), 0.2_wp * abs(pr(j)), p(j) > 0)
+                tb(k) = (ra + rb) * fab
             end do
         else
-            work%tb(1:nbat) = 0
+            tb(1:nb) = 0
         end if
-        ui = work%u(s); wi = work%w(s); rhoi = work%rho(s)
-        pri = work%pr(s); mi = work%m(s); csi = work%cs(s)
-        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0; vdt = visc_dt
-        !$omp simd private(j, dux, duz, frx, frz, dot, rhobar_inv, p_v, &
-        !$omp& visc, coef, dfu, mjw, miw) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) reduction(max:vdt)
-        do m = 1, nbat
-            j = work%jb(m)
-            dux = ui - work%u(j)
-            duz = wi - work%w(j)
-            frx = work%fb(m) * work%dxb(m)
-            frz = work%fb(m) * work%dzb(m)
-            dot = work%dxb(m) * dux + work%dzb(m) * duz
-            vdt = max(vdt, dot / (work%rr2b(m) + fp%eta2))
-            rhobar_inv = 2 / (rhoi + work%rho(j))
-            p_v = pri + work%pr(j) + work%tb(m)
+        ui = u(s); wi = w(s); rhoi = rho(s)
+        pri = pr(s); mi = m(s); csi = cs(s)
+        eta2 = fp%eta2
+        ah = -fp%alpha * 0.5_wp * fp%kernel%h
+        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
+        vdt = visc_dt
+        !$omp simd private(j, dux, duz, frx, frz, dot, rhobar_inv, &
+        !$omp& visc, coef, dfu, mjw, miw, inv_r2) &
+        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
+        !$omp& reduction(max:vdt)
+        do k = 1, nb
+            j = jb(k)
+            dux = ui - u(j)
+            duz = wi - w(j)
+            frx = fb(k) * dxb(k)
+            frz = fb(k) * dzb(k)
+            dot = dxb(k) * dux + dzb(k) * duz
+            inv_r2 = 1 / (rr2b(k) + eta2)
+            vdt = max(vdt, dot * inv_r2)
+            rhobar_inv = 2 / (rhoi + rho(j))
             ! Monaghan artificial viscosity, acting on approaching pairs
-            visc = merge(-fp%alpha * 0.5_wp * (csi + work%cs(j)) &
-                         * fp%kernel%h * dot / (work%rr2b(m) + fp%eta2) &
-                         * rhobar_inv, 0.0_wp, dot <= 0)
-            coef = p_v + visc
-            axi = axi - work%m(j) * coef * frx
-            azi = azi - work%m(j) * coef * frz
-            work%ax(j) = work%ax(j) + mi * coef * frx
-            work%az(j) = work%az(j) + mi * coef * frz
+            ! (a merge of plain operands: a merge of expressions blocks SIMD)
+            visc = ah * (csi + cs(j)) * merge(dot, 0.0_wp, dot <= 0) &
+                   * inv_r2 * rhobar_inv
+            coef = pri + pr(j) + tb(k) + visc
+            axi = axi - m(j) * coef * frx
+            azi = azi - m(j) * coef * frz
+            ax(j) = ax(j) + mi * coef * frx
+            az(j) = az(j) + mi * coef * frz
             dfu = frx * dux + frz * duz
-            ari = ari + work%m(j) * dfu
-            work%ar(j) = work%ar(j) + mi * dfu
-            atei = atei + work%m(j) * 0.5_wp * coef * dfu
-            work%ate(j) = work%ate(j) + mi * 0.5_wp * coef * dfu
-            mjw = work%m(j) * work%wb(m) * rhobar_inv
-            miw = mi * work%wb(m) * rhobar_inv
+            ari = ari + m(j) * dfu
+            ar(j) = ar(j) + mi * dfu
+            atei = atei + m(j) * 0.5_wp * coef * dfu
+            ate(j) = ate(j) + mi * 0.5_wp * coef * dfu
+            mjw = m(j) * wb(k) * rhobar_inv
+            miw = mi * wb(k) * rhobar_inv
             uxi = uxi - dux * mjw
             wxi = wxi - duz * mjw
-            work%ux(j) = work%ux(j) + dux * miw
-            work%wx(j) = work%wx(j) + duz * miw
+            ux(j) = ux(j) + dux * miw
+            wx(j) = wx(j) + duz * miw
         end do
-        work%ax(s) = work%ax(s) + axi
-        work%az(s) = work%az(s) + azi
-        work%ar(s) = work%ar(s) + ari
-        work%ux(s) = work%ux(s) + uxi
-        work%wx(s) = work%wx(s) + wxi
-        work%ate(s) = work%ate(s) + atei
+        acc = acc + [axi, azi, ari, uxi, wxi, atei]
         visc_dt = vdt
-    end subroutine sweep_particle
+    end subroutine sweep_range
 end module forces

@@ -137,10 +137,11 @@ class Simulation:
         """
         from .casefile import read_case_file
         from .generator import generate
-        from .sphysics_bridge import solver_inputs
+        from .sphysics_bridge import check_solver_support, solver_inputs
 
         if isinstance(case, (str, Path)):
             case = read_case_file(case)
+        check_solver_support(case)
         gen = generate(case)
         particles, options, gates = solver_inputs(gen)
         options.update(overrides)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .casefile import UnsupportedFeature
 from .simulation import GateSpec
 
 
@@ -58,3 +59,50 @@ def solver_inputs(gen):
                               vx=real4(g["VXgate"]), vz=real4(g["VZgate"]),
                               t0=real4(g["tgate"])))
     return particles, options, gates
+
+
+def solver_unsupported(case) -> list[UnsupportedFeature]:
+    """Options of ``case`` the solver core does not run yet, in file order.
+
+    (What the generator cannot build is reported by the generator itself.)
+    """
+    found = []
+
+    def add(feature, name, detail=""):
+        found.append(UnsupportedFeature(feature, case.source,
+                                        case.lines.get(name), detail))
+
+    if case.restart_run in (1, 3):
+        add("restarting a run (i_restartRun = %d)" % case.restart_run,
+            "restart_run")
+    if case.algorithm == 2:
+        add("Verlet time stepping (i_algorithm = 2)", "algorithm")
+    elif case.algorithm == 4:
+        add("Beeman time stepping (i_algorithm = 4)", "algorithm")
+    if case.kernel_correction == 1:
+        add("kernel correction (i_kernelcorrection = 1)", "kernel_correction")
+    elif case.kernel_correction == 2:
+        add("kernel gradient correction (i_kernelcorrection = 2)",
+            "kernel_correction")
+    if case.viscosity == 2:
+        add("laminar viscosity (i_viscos = 2)", "viscosity")
+    elif case.viscosity == 3:
+        add("laminar + SPS viscosity (i_viscos = 3)", "viscosity")
+    if case.vorticity == 1:
+        add("vorticity output (i_vort = 1)", "vorticity")
+    if case.eos == 3:
+        add("Morris equation of state (i_EoS = 3)", "eos")
+    if case.periodic is not None and any(case.periodic):
+        add("periodic boundaries", "periodic")
+    found.sort(key=lambda f: f.line or 0)
+    return found
+
+
+def check_solver_support(case) -> None:
+    """Raise UnsupportedFeature for the first option the core cannot run."""
+    found = solver_unsupported(case)
+    if found:
+        first = found[0]
+        if len(found) > 1:
+            first.others = found[1:]
+        raise first

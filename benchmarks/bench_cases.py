@@ -1,0 +1,69 @@
+"""Speed of the solver on the original SPHysics2D cases: ns per particle-step.
+
+Runs each case for a window of simulated time (all outputs off) and prints
+one fixed-width table: particles, steps, wall and CPU seconds, ns per
+particle-step (wall and CPU, each step with its two force evaluations as in
+the original), and the original's figure on this machine kind from
+../shared/reference/README.md (user CPU over steps x np, gfortran -O3).
+
+    python benchmarks/bench_cases.py            # Case1, Case2 for 0.3 s
+    python benchmarks/bench_cases.py --full     # to each case's tmax
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+
+from sphysics2d.simulation import Simulation
+
+SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+ORIGINAL_NS = {"Case1": 1668, "Case2": 1716, "Case3": 1114, "Case4": 1216,
+               "Case6": 2507, "Case7": 2455, "Case8": 1714}
+BUNDLED = {"Case1": "dambreak_box.txt", "Case2": "dambreak_wet_bed_gate.txt"}
+
+
+def case_path(name: str) -> Path:
+    p = SHARED / "sphysics" / "cases" / f"{name}.txt"
+    if p.exists():
+        return p
+    return Path(__file__).resolve().parents[1] / "cases" / BUNDLED[name]
+
+
+def measure(name: str, until: float | None):
+    sim = Simulation.from_sphysics_case(case_path(name))
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    sim.run(until=until)
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    psteps = sim.itime * sim.np
+    return sim, wall, cpu, 1e9 * wall / psteps, 1e9 * cpu / psteps
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("cases", nargs="*", default=["Case1", "Case2"])
+    ap.add_argument("--until", type=float, default=0.3,
+                    help="simulated time per case (s), default 0.3")
+    ap.add_argument("--full", action="store_true", help="run to tmax")
+    args = ap.parse_args(argv)
+    print(f"machine: {platform.processor() or platform.machine()}, "
+          f"{os.cpu_count()} cores; threads used: 1; core flags: -O3 "
+          "-march=native -fopenmp-simd (meson release build)")
+    head = (f"{'case':6s} {'np':>6s} {'steps':>7s} {'t_end':>7s} {'wall s':>8s} "
+            f"{'CPU s':>8s} {'ns/ps wall':>11s} {'ns/ps CPU':>10s} "
+            f"{'original':>9s} {'speed-up':>9s}")
+    print(head)
+    print("-" * len(head))
+    for name in args.cases:
+        sim, wall, cpu, ns_wall, ns_cpu = measure(name, None if args.full else args.until)
+        orig = ORIGINAL_NS.get(name)
+        ratio = f"{orig / ns_cpu:8.1f}x" if orig else "       -"
+        print(f"{name:6s} {sim.np:6d} {sim.itime:7d} {sim.time:7.3f} {wall:8.2f} "
+              f"{cpu:8.2f} {ns_wall:11.0f} {ns_cpu:10.0f} {orig or '-':>9} {ratio:>9s}")
+
+
+if __name__ == "__main__":
+    main()
