@@ -40,7 +40,8 @@ def test_case1_values():
     assert not (c.walls or c.obstacles or c.wavemakers or c.gates or c.floating_bodies)
     assert (c.initial_condition, c.correct_boundary_pressure) == (2, 0)
     (region,) = c.fill_regions
-    assert (region.x_min, region.x_max, region.z_min, region.z_max) == (0.03, 1.0, 0.03, 2.0)
+    assert (region.x_min, region.x_max) == (0.03, 1.0)
+    assert (region.z_min, region.z_max) == (0.03, 2.0)
     assert region.lines == {"x_min": 28, "x_max": 28, "z_min": 29, "z_max": 29}
     assert (c.tmax, c.out, c.trec_ini) == (3.0, 0.02, 0.0)
     assert (c.dtrec_det, c.t_sta_det, c.t_end_det) == (0.0005, 1.0, -1.0)

@@ -94,11 +94,14 @@ class UnsupportedFeature(CaseFileError):
     ----------
     feature : str
         Short name of the feature (``"BEACH geometry"``, ``"gate"``, ...).
+    detail : str
+        Optional explanation, shown in brackets after the feature.
     """
 
     def __init__(self, feature: str, path: str | Path | None = None,
                  line: int | None = None, detail: str = "") -> None:
         self.feature = feature
+        self.detail = detail
         reason = f"{feature} is not supported yet"
         if detail:
             reason += f" ({detail})"

@@ -39,7 +39,7 @@ import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -271,11 +271,10 @@ def unsupported_features(case: SphysicsCase) -> list[UnsupportedFeature]:
 
 def _raise_unsupported(found: list[UnsupportedFeature]) -> None:
     first = found[0]
-    detail = first.reason.split(" is not supported yet", 1)[1].strip(" ()")
-    others = [f"{f.feature} (line {f.line})" for f in found[1:]]
-    if others:
-        detail = "; ".join(filter(None, [detail, "also not supported: "
-                                         + ", ".join(others)]))
+    detail = first.detail
+    if len(found) > 1:
+        others = ", ".join(f"{f.feature} (line {f.line})" for f in found[1:])
+        detail = "; ".join(filter(None, [detail, f"also not supported: {others}"]))
     error = UnsupportedFeature(first.feature, first.path, first.line, detail)
     error.others = found[1:]  # type: ignore[attr-defined]
     raise error
@@ -596,7 +595,9 @@ def generate(case: SphysicsCase) -> GeneratedCase:
     parts = box.particles
     n_total = parts.count
 
-    real4: Callable[[str], float] = lambda name: _real4_from_text(case.texts[name])
+    def real4(name: str) -> float:
+        return _real4_from_text(case.texts[name])
+
     dt = real4("dt")
     dtmax_courant, dtmax_viscous, warnings = _stability_checks(case, k, dt)
     # the original turns ndt_DBCPerform = 0 into 1 (no correction) and
