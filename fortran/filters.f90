@@ -14,7 +14,7 @@ module filters
     use status, only: SPH_OK
     use kernels, only: kernel_t, kernel_eval
     use particles, only: particles_t
-    use neighbours, only: cell_grid_t, grid_build, grid_ranges
+    use neighbours, only: cell_grid_t, grid_build, grid_ranges, MAX_RANGES
     implicit none
     private
     public :: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS, density_filter, &
@@ -37,7 +37,7 @@ contains
         integer(ip), allocatable :: mask(:)
         real(wp), allocatable :: xs(:), zs(:), ms(:), vs(:), a(:, :), &
                                  beta(:, :), rsum(:)
-        integer(ip) :: n, s, i, t, lo(2), hi(2), j
+        integer(ip) :: n, s, i, t, lo(MAX_RANGES), hi(MAX_RANGES), j, nr
         real(wp) :: drx, drz, rr2, wk(1), fk(1), wi, wj
         allocate (mask(pt%np))
         mask = 0
@@ -45,6 +45,7 @@ contains
         call grid_build(grid, pt%x, pt%z, mask, 2 * k%h, stat, errmsg)
         if (stat /= SPH_OK) return
         n = grid%n
+        nr = grid%nsub + 1
         allocate (xs(n), zs(n), ms(n), vs(n), rsum(n))
         do s = 1, n
             i = grid%order(s)
@@ -58,8 +59,8 @@ contains
         do s = 1, n
             a(1, s) = a(1, s) + k%w0 * vs(s)
             rsum(s) = rsum(s) + k%w0 * ms(s)
-            call grid_ranges(grid, s, lo(1), hi(1), lo(2), hi(2))
-            do t = 1, 2
+            call grid_ranges(grid, s, lo(1:nr), hi(1:nr))
+            do t = 1, nr
                 do j = lo(t), hi(t)
                     drx = xs(s) - xs(j); drz = zs(s) - zs(j)
                     rr2 = drx * drx + drz * drz
@@ -89,8 +90,8 @@ contains
         rsum = 0
         do s = 1, n
             rsum(s) = rsum(s) + beta(1, s) * k%w0 * ms(s)
-            call grid_ranges(grid, s, lo(1), hi(1), lo(2), hi(2))
-            do t = 1, 2
+            call grid_ranges(grid, s, lo(1:nr), hi(1:nr))
+            do t = 1, nr
                 do j = lo(t), hi(t)
                     drx = xs(s) - xs(j); drz = zs(s) - zs(j)
                     rr2 = drx * drx + drz * drz

@@ -18,7 +18,7 @@ module forces
     use status, only: SPH_OK
     use kernels, only: kernel_t, kernel_eval
     use particles, only: particles_t
-    use neighbours, only: cell_grid_t, grid_build, grid_ranges
+    use neighbours, only: cell_grid_t, grid_build, grid_ranges, MAX_RANGES
     implicit none
     private
     public :: force_params_t, rates_t, sweep_work_t, rates_alloc, &
@@ -94,9 +94,12 @@ contains
         end do
         work%ax(1:n) = 0; work%az(1:n) = 0; work%ar(1:n) = 0
         work%ux(1:n) = 0; work%wx(1:n) = 0; work%ate(1:n) = 0
-        ! the largest batch: the candidates of five cells
-        if (work%batch_size < 5 * work%grid%max_occupancy) then
-            work%batch_size = 5 * work%grid%max_occupancy + 8
+        ! the largest batch: all candidates, nsub + 1 + nsub (2 nsub + 1)
+        ! cells
+        if (work%batch_size < (2 * work%grid%nsub**2 + 2 * work%grid%nsub &
+                               + 1) * work%grid%max_occupancy + 1) then
+            work%batch_size = (2 * work%grid%nsub**2 + 2 * work%grid%nsub &
+                               + 1) * work%grid%max_occupancy + 8
             if (allocated(work%dxb)) deallocate (work%dxb, work%dzb, &
                                                   work%rr2b, work%wb, work%fb, &
                                                   work%tb, work%jb)
@@ -141,22 +144,25 @@ contains
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s
         real(wp), intent(inout) :: visc_dt
-        integer(ip) :: lo(2), hi(2), t
+        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat
         real(wp) :: acc(6)
-        call grid_ranges(work%grid, s, lo(1), hi(1), lo(2), hi(2))
-        acc = 0
-        do t = 1, 2
-            if (hi(t) < lo(t)) cycle
-            ! plain array arguments: through derived-type components the
-            ! compiler reloads array descriptors in the loop and cannot
-            ! vectorise it
-            call sweep_range(fp, s, lo(t), hi(t) - lo(t) + 1, work%x, &
-                             work%z, work%u, work%w, work%rho, work%pr, &
-                             work%p, work%m, work%cs, work%fl, work%ax, &
-                             work%az, work%ar, work%ux, work%wx, work%ate, &
-                             work%dxb, work%dzb, work%rr2b, work%wb, &
-                             work%fb, work%tb, work%jb, acc, visc_dt)
+        nr = work%grid%nsub + 1
+        call grid_ranges(work%grid, s, lo(1:nr), hi(1:nr))
+        nbat = 0
+        do t = 1, nr
+            if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, s, &
+                lo(t), hi(t), work%x, work%z, work%fl, work%jb, work%dxb, &
+                work%dzb, work%rr2b, nbat)
         end do
+        if (nbat == 0) return
+        ! plain array arguments: through derived-type components the
+        ! compiler reloads array descriptors in the loop and cannot
+        ! vectorise it
+        call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
+                        work%p, work%m, work%cs, work%ax, work%az, work%ar, &
+                        work%ux, work%wx, work%ate, work%jb, work%dxb, &
+                        work%dzb, work%rr2b, work%wb, work%fb, work%tb, acc, &
+                        visc_dt)
         work%ax(s) = work%ax(s) + acc(1)
         work%az(s) = work%az(s) + acc(2)
         work%ar(s) = work%ar(s) + acc(3)
@@ -165,55 +171,60 @@ contains
         work%ate(s) = work%ate(s) + acc(6)
     end subroutine sweep_particle
 
-    !> Pair terms of sorted particle s with its neighbours among the n
-    !> contiguous candidates from lo.
-    !>
-    !> The candidates within 2h (a third of them; coincident particles and
-    !> boundary-boundary pairs excluded) are first compacted into a batch,
-    !> then the kernel and the pair terms are evaluated on the batch only.
-    subroutine sweep_range(fp, s, lo, n, x, z, u, w, rho, pr, p, m, cs, fl, &
-                           ax, az, ar, ux, wx, ate, dxb, dzb, rr2b, wb, fb, &
-                           tb, jb, acc, visc_dt)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, lo, n
-        real(wp), intent(in) :: x(*), z(*), u(*), w(*), rho(*), pr(*), p(*), &
-                                m(*), cs(*), fl(*)
-        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
-        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*), &
-                                   tb(*)
+    !> Append the neighbours of sorted particle s among candidates lo..hi
+    !> to the batch: within 2h, not coincident, not boundary-boundary.
+    pure subroutine gather_neighbours(four_h2, s, lo, hi, x, z, fl, jb, dxb, &
+                                      dzb, rr2b, nbat)
+        real(wp), intent(in) :: four_h2
+        integer(ip), intent(in) :: s, lo, hi
+        real(wp), intent(in) :: x(*), z(*), fl(*)
         integer(ip), intent(inout) :: jb(*)
-        real(wp), intent(inout) :: acc(6), visc_dt
-        integer(ip) :: k, j, nb
-        real(wp) :: xi, zi, ui, wi, rhoi, pri, mi, csi, fi, ra, rb, fab
-        real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
-        real(wp) :: dux, duz, frx, frz, dot, rhobar_inv, visc, coef, dfu, &
-                    mjw, miw, inv_r2, four_h2, eta2, ah, inv_wdp, drx, drz, rr2
-        logical :: keep
+        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*)
+        integer(ip), intent(inout) :: nbat
+        integer(ip) :: j
+        real(wp) :: xi, zi, fi, drx, drz, rr2
         xi = x(s); zi = z(s); fi = fl(s)
-        four_h2 = fp%kernel%four_h2
-        nb = 0
-        do j = lo, lo + n - 1
+        do j = lo, hi
             drx = xi - x(j)
             drz = zi - z(j)
             rr2 = drx * drx + drz * drz
             ! store always, advance only on a neighbour: no branch
-            jb(nb + 1) = j
-            dxb(nb + 1) = drx
-            dzb(nb + 1) = drz
-            rr2b(nb + 1) = rr2
-            keep = rr2 < four_h2 .and. rr2 > 1.0e-18_wp .and. &
-                   max(fi, fl(j)) > 0
-            nb = nb + merge(1_ip, 0_ip, keep)
+            jb(nbat + 1) = j
+            dxb(nbat + 1) = drx
+            dzb(nbat + 1) = drz
+            rr2b(nbat + 1) = rr2
+            ! a product of merges, not .and.: no unpredictable branches
+            nbat = nbat + merge(1_ip, 0_ip, rr2 < four_h2) &
+                   * merge(1_ip, 0_ip, rr2 > 1.0e-18_wp) &
+                   * merge(1_ip, 0_ip, fi + fl(j) > 0)
         end do
-        if (nb == 0) return
-        call kernel_eval(fp%kernel, nb, rr2b, wb, fb)
+    end subroutine gather_neighbours
+
+    !> Pair terms of sorted particle s with the nbat neighbours of the batch.
+    subroutine pair_terms(fp, s, nbat, u, w, rho, pr, p, m, cs, ax, az, ar, &
+                          ux, wx, ate, jb, dxb, dzb, rr2b, wb, fb, tb, acc, &
+                          visc_dt)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), p(*), m(*), cs(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*)
+        real(wp), intent(inout) :: wb(*), fb(*), tb(*)
+        real(wp), intent(inout) :: acc(6), visc_dt
+        integer(ip) :: k, j
+        real(wp) :: ui, wi, rhoi, pri, mi, csi, ra, rb, fab
+        real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
+        real(wp) :: dux, duz, frx, frz, dot, rhobar_inv, visc, coef, dfu, &
+                    mjw, miw, inv_r2, eta2, ah, inv_wdp
+        call kernel_eval(fp%kernel, nbat, rr2b, wb, fb)
         if (fp%kernel%tensile) then
             ! Monaghan (2000) tensile correction with SPHysics' factors:
             ! (R_i + R_j) (W / W(dp))^4 added to the pressure term
             ra = merge(0.01_wp * pr(s), 0.2_wp * abs(pr(s)), p(s) > 0)
             inv_wdp = fp%kernel%one_over_wdp
             !$omp simd private(j, fab, rb)
-            do k = 1, nb
+            do k = 1, nbat
                 j = jb(k)
                 fab = wb(k) * inv_wdp
                 fab = fab * fab
@@ -222,7 +233,7 @@ contains
                 tb(k) = (ra + rb) * fab
             end do
         else
-            tb(1:nb) = 0
+            tb(1:nbat) = 0
         end if
         ui = u(s); wi = w(s); rhoi = rho(s)
         pri = pr(s); mi = m(s); csi = cs(s)
@@ -234,7 +245,7 @@ contains
         !$omp& visc, coef, dfu, mjw, miw, inv_r2) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
         !$omp& reduction(max:vdt)
-        do k = 1, nb
+        do k = 1, nbat
             j = jb(k)
             dux = ui - u(j)
             duz = wi - w(j)
@@ -265,7 +276,7 @@ contains
             ux(j) = ux(j) + dux * miw
             wx(j) = wx(j) + duz * miw
         end do
-        acc = acc + [axi, azi, ari, uxi, wxi, atei]
+        acc = [axi, azi, ari, uxi, wxi, atei]
         visc_dt = vdt
-    end subroutine sweep_range
+    end subroutine pair_terms
 end module forces

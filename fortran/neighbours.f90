@@ -1,23 +1,31 @@
-!> Cell grid of side 2h with particles sorted by cell.
+!> Cell grid with particles sorted by cell.
 !>
 !> Cells are numbered row by row (x fastest).  A counting sort, stable in
 !> the particle index, gives each cell a contiguous range of sorted
-!> positions.  The half stencil of SPHysics (same cell, east, north-west,
-!> north, north-east) then becomes two contiguous ranges per particle:
-!> the rest of its own cell together with the east cell, and the three
-!> cells of the row above.  Each pair is visited once.
+!> positions.  SPHysics sweeps cells of side 2h with a half stencil (same
+!> cell, east, north-west, north, north-east); here the cells have side
+!> 2h/nsub (nsub = 2 by default) and the half stencil becomes nsub + 1
+!> contiguous ranges per particle: the rest of its own row segment, and
+!> one segment in each of the nsub rows above.  Each pair is visited once,
+!> and with nsub = 2 a third fewer candidates lie beyond 2h than with 2h
+!> cells (half of them instead of two thirds).
 module neighbours
     use kinds, only: wp, ip
     use status, only: SPH_OK, SPH_LIMIT, set_error
     implicit none
     private
-    public :: cell_grid_t, grid_build, grid_ranges, MAX_CELLS
+    public :: cell_grid_t, grid_build, grid_ranges, MAX_CELLS, MAX_RANGES
 
     !> Refuse grids larger than this: it means particles have flown apart.
     integer(ip), parameter :: MAX_CELLS = 50000000
+    !> Most ranges grid_ranges returns (nsub + 1, nsub <= 3).
+    integer(ip), parameter :: MAX_RANGES = 4
 
     type :: cell_grid_t
         integer(ip) :: ncx = 0, ncz = 0, ncell = 0
+        !> cells per support radius 2h: candidates cover (2 nsub + 1)^2 / 2
+        !> cells of side 2h/nsub, fewer non-neighbours for larger nsub
+        integer(ip) :: nsub = 2
         integer(ip) :: n = 0              !< particles in the grid
         integer(ip) :: max_occupancy = 0  !< most particles in one cell
         real(wp) :: xmin = 0, zmin = 0, inv_side = 0
@@ -29,16 +37,17 @@ module neighbours
 
 contains
 
-    !> Sort the active particles (iflag /= 0) into cells of side `side`.
-    subroutine grid_build(g, x, z, iflag, side, stat, errmsg)
+    !> Sort the active particles (iflag /= 0) into cells of side
+    !> `support / g%nsub`.
+    subroutine grid_build(g, x, z, iflag, support, stat, errmsg)
         type(cell_grid_t), intent(inout) :: g
         real(wp), intent(in) :: x(:), z(:)
         integer(ip), intent(in) :: iflag(:)
-        real(wp), intent(in) :: side
+        real(wp), intent(in) :: support
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         integer(ip) :: i, c, np, ix, iz, s
-        real(wp) :: xmin, xmax, zmin, zmax, span_x, span_z
+        real(wp) :: xmin, xmax, zmin, zmax, span_x, span_z, side
         character(len=160) :: buf
         stat = SPH_OK
         np = size(x)
@@ -53,6 +62,7 @@ contains
                 zmin = min(zmin, z(i)); zmax = max(zmax, z(i))
             end if
         end do
+        side = support / g%nsub
         g%inv_side = 1 / side
         ! a margin keeps particles off the upper edges of the grid
         g%xmin = xmin - 0.05_wp * side
@@ -113,33 +123,33 @@ contains
         g%cell_end(g%ncell) = g%n
     end subroutine grid_build
 
-    !> The two ranges of sorted positions that sorted particle s meets.
+    !> The ranges of sorted positions that sorted particle s meets.
     !>
-    !> Range 1: the particles after s in its cell and those of the east
-    !> cell; range 2: the north-west, north and north-east cells.  An empty
-    !> range has hi < lo.
-    pure subroutine grid_ranges(g, s, lo1, hi1, lo2, hi2)
+    !> With cells of side 2h/nsub: range 1 holds the particles after s in
+    !> its cell and those of the nsub cells east of it; ranges 2..nsub+1
+    !> the 2 nsub + 1 cells centred above it in each of the next nsub rows.
+    !> An empty range has hi < lo.
+    pure subroutine grid_ranges(g, s, lo, hi)
         type(cell_grid_t), intent(in) :: g
         integer(ip), intent(in) :: s
-        integer(ip), intent(out) :: lo1, hi1, lo2, hi2
-        integer(ip) :: c, ix, iz, cw, ce
+        integer(ip), intent(out) :: lo(:), hi(:)
+        integer(ip) :: c, ix, iz, r, cw, ce, rowc
         c = g%cell_of(s)
         ix = mod(c - 1, g%ncx)
         iz = (c - 1) / g%ncx
-        lo1 = s + 1
-        if (ix + 1 < g%ncx) then
-            hi1 = g%cell_end(c + 1)
-        else
-            hi1 = g%cell_end(c)
-        end if
-        if (iz + 1 < g%ncz) then
-            cw = c + g%ncx - merge(1, 0, ix > 0)
-            ce = c + g%ncx + merge(1, 0, ix + 1 < g%ncx)
-            lo2 = g%cell_end(cw - 1) + 1
-            hi2 = g%cell_end(ce)
-        else
-            lo2 = 1
-            hi2 = 0
-        end if
+        lo(1) = s + 1
+        hi(1) = g%cell_end(c + min(g%nsub, g%ncx - 1 - ix))
+        do r = 1, g%nsub
+            if (iz + r < g%ncz) then
+                rowc = c + r * g%ncx
+                cw = rowc - min(g%nsub, ix)
+                ce = rowc + min(g%nsub, g%ncx - 1 - ix)
+                lo(r + 1) = g%cell_end(cw - 1) + 1
+                hi(r + 1) = g%cell_end(ce)
+            else
+                lo(r + 1) = 1
+                hi(r + 1) = 0
+            end if
+        end do
     end subroutine grid_ranges
 end module neighbours
