@@ -93,16 +93,21 @@ def test_early_steps_match_to_round_off(name):
         assert clock["dt_2"] == pytest.approx(dt2, rel=2e-6)
 
 
+def energy_rms_error(rec, folder, col):
+    """RMS difference of ENERGY column col, relative to the reference's RMS."""
+    ours = np.array(rec.energy_lines)
+    ref = read_energy(folder / "ENERGY")
+    ours_i = np.interp(ref[:, 0], ours[:, 0], ours[:, col])
+    return (np.sqrt(np.mean((ours_i - ref[:, col]) ** 2))
+            / np.sqrt(np.mean(ref[:, col] ** 2)))
+
+
 def test_case1_full_run_energy_and_front():
     """Case1 to 3 s: ENERGY within 1 % RMS, surge front within 0.5 dx before impact."""
     folder = reference("Case1")
     sim, rec = run_case(folder)
-    ours = np.array(rec.energy_lines)
-    ref = read_energy(folder / "ENERGY")
     for col in (1, 2):   # fluid kinetic and potential energy
-        ours_i = np.interp(ref[:, 0], ours[:, 0], ours[:, col])
-        rms = np.sqrt(np.mean((ours_i - ref[:, col]) ** 2))
-        assert rms <= 0.01 * np.sqrt(np.mean(ref[:, col] ** 2)), col
+        assert energy_rms_error(rec, folder, col) <= 0.01, col
     dx = 0.03
     kinds = np.asarray(sim.kind)
     checked = 0
@@ -118,3 +123,13 @@ def test_case1_full_run_energy_and_front():
         assert abs(front - front_ref) <= 0.5 * dx, (fname, front, front_ref)
         checked += 1
     assert checked >= 3
+    # the original lost one particle through the right wall at t = 0.7527 s
+    assert sim.clock["lost"] <= 2
+
+
+def test_case2_full_run_energy():
+    """Case2 (gate, wet bed) to 1.2 s: fluid energies within 1 % RMS."""
+    folder = reference("Case2")
+    sim, rec = run_case(folder)
+    for col in (1, 2):
+        assert energy_rms_error(rec, folder, col) <= 0.01, col
