@@ -1,11 +1,14 @@
 """The sphysics2d command: run, compare, plot, errors."""
 
 import shutil
+from pathlib import Path
 
 import pytest
 
-from refpaths import CASES, reference
+from refpaths import reference
 from sphysics2d import cli
+
+BUNDLED = Path(__file__).resolve().parents[1] / "cases"
 
 
 def test_help_everywhere(capsys):
@@ -56,15 +59,13 @@ def test_compare_detects_a_changed_frame(tmp_path, capsys):
 
 def test_bad_case_file_and_bad_option(tmp_path, capsys):
     bad = tmp_path / "Bad.txt"
-    text = (CASES / "Case1.txt").read_text().splitlines(True)
-    if not text:
-        pytest.skip("original case files absent")
+    text = (BUNDLED / "dambreak_box.txt").read_text().splitlines(True)
     text[1] = "4  kernel\n"
     bad.write_text("".join(text))
     assert cli.main(["run", str(bad), "-o", str(tmp_path / "o")]) == cli.EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert "Bad.txt" in err and ":2" in err and "4" in err
-    assert cli.main(["run", str(CASES / "Case1.txt"), "--set", "cfll=0.1"]) \
+    assert cli.main(["run", str(BUNDLED / "dambreak_box.txt"), "--set", "cfll=0.1"]) \
         == cli.EXIT_BAD_INPUT
     assert "cfll" in capsys.readouterr().err
     assert cli.main(["run", str(tmp_path / "missing.txt")]) == cli.EXIT_BAD_INPUT
