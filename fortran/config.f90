@@ -29,6 +29,9 @@ module config
         integer(ip) :: bc = BC_DALRYMPLE       !< iBC
         integer(ip) :: ndt_dbc = 1             !< ndt_DBCPerform
         integer(ip) :: variable_dt = 1         !< ivar_dt
+        !> 1: positions held in single precision, as the original's default
+        !> build (its "Precision of XYZ variables" = 1); 2: double
+        integer(ip) :: position_precision = 2
         real(wp) :: h = 0                      !< smoothing length
         real(wp) :: rho0 = 1000, gamma = 7, b = 0   !< Tait constants
         real(wp) :: alpha = 0                  !< viscos_val (artificial)
@@ -68,6 +71,7 @@ contains
         case ('bc'); c%bc = value
         case ('ndt_dbc'); c%ndt_dbc = value
         case ('variable_dt'); c%variable_dt = value
+        case ('position_precision'); c%position_precision = value
         case default
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'unknown integer option "'//name//'"')
@@ -139,6 +143,11 @@ contains
         if (c%bc /= BC_DALRYMPLE) then
             write (buf, '(a,i0)') 'boundary condition must be 2 '// &
                 '(dynamic, Dalrymple); got ', c%bc
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%position_precision /= 1 .and. c%position_precision /= 2) then
+            write (buf, '(a,i0)') 'position precision must be 1 (single) '// &
+                'or 2 (double); got ', c%position_precision
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
         if (c%ndt_dbc < 1 .or. (c%density_filter > 0 .and. c%ndt_filter < 1)) &

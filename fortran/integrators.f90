@@ -9,11 +9,16 @@
 !> Dynamic boundaries update their density only every ndt_DBCPerform
 !> steps and never below rho0 (Hughes & Graham 2009), as the original.
 !>
+!> With position_precision = 1 every stored position is rounded to single
+!> precision, which is what the original's default build holds; the
+!> arithmetic stays in double.
+!>
 !> The clock advances by the time step computed during the step (the one
 !> the next step uses), not by the one just taken, exactly as SPHysics2D
 !> does; the difference is at most one dt over a run, and keeping it makes
 !> the DT and PART times match the original's.
 module integrators
+    use, intrinsic :: iso_fortran_env, only: real32
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK
     use particles, only: particles_t, particles_alloc
@@ -134,6 +139,16 @@ contains
         sim%dt_new = sim%cfg%cfl * min(sim%dt_1, sim%dt_2)
     end subroutine time_step_test
 
+    !> Round the positions of particles lo..hi to single precision when the
+    !> run holds them so (see module doc).
+    pure subroutine store_positions(sim, lo, hi)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(in) :: lo, hi
+        if (sim%cfg%position_precision /= 1) return
+        sim%pt%x(lo:hi) = real(real(sim%pt%x(lo:hi), real32), wp)
+        sim%pt%z(lo:hi) = real(real(sim%pt%z(lo:hi), real32), wp)
+    end subroutine store_positions
+
     !> Half-step density (and thermal energy) of boundary particles.
     pure subroutine dbc_half_step(sim, dt2)
         type(simulation_t), intent(inout) :: sim
@@ -187,6 +202,7 @@ contains
         sim%pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * sim%zdot(nb1:np)
         sim%pt%u(nb1:np) = sim%u0(nb1:np) + dt2 * sim%udot(nb1:np)
         sim%pt%w(nb1:np) = sim%w0(nb1:np) + dt2 * sim%wdot(nb1:np)
+        call store_positions(sim, nb1, np)
         ! ---- second evaluation, at the half step ----
         call evaluate(sim, stat, errmsg)
         if (stat /= SPH_OK) return
@@ -195,6 +211,7 @@ contains
             if (size(sim%gates) > 0) call move_gates(sim%pt, sim%gates, &
                                                      sim%time, sim%dt, &
                                                      sim%domain%zmax_ini)
+            call store_positions(sim, sim%pt%nbf + 1, np)
             if (sim%cfg%variable_dt == 1) then
                 call time_step_test(sim)
                 sim%dt = min(ddt_p, sim%dt_new)
@@ -208,6 +225,7 @@ contains
             if (size(sim%gates) > 0) call move_gates(sim%pt, sim%gates, &
                                                      sim%time, sim%dt, &
                                                      sim%domain%zmax_ini)
+            call store_positions(sim, sim%pt%nbf + 1, np)
         end if
         sim%itime = sim%itime + 1
         sim%time = sim%time + sim%dt
@@ -228,6 +246,7 @@ contains
             pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * sim%zdot(nb1:np)
             pt%u(nb1:np) = sim%u0(nb1:np) + dt2 * sim%udot(nb1:np)
             pt%w(nb1:np) = sim%w0(nb1:np) + dt2 * sim%wdot(nb1:np)
+            call store_positions(sim, nb1, np)
             ! extrapolate from the half step to the full step
             pt%rho(nb1:np) = 2 * pt%rho(nb1:np) - sim%rho_old(nb1:np)
             pt%te(nb1:np) = 2 * pt%te(nb1:np) - sim%te0(nb1:np)

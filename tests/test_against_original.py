@@ -6,8 +6,9 @@ steps the two therefore agree to the original's own round-off, which is
 what these tolerances state (each relative to the field's largest
 magnitude in the reference):
 
-* x, z: 3e-6 (float32 spacing at x ~ 4 m is 2.4e-7 m, i.e. 6e-8
-  relative; twenty steps of single-precision updates accumulate ~1e-6);
+* x, z: 5e-7 (both runs hold positions in single precision, the case's
+  "Precision of XYZ variables"; one float32 spacing at x = 4 m is 6e-8 of
+  the field's scale, and the seen differences are 3e-8 to 2e-7);
 * u, w: 1e-4 (the accelerations are sums of large pressure terms that
   nearly cancel against gravity: single-precision cancellation);
 * rho: 2e-6; p: 2e-4 (p amplifies rho's relative error by gamma rho0/...);
@@ -28,7 +29,7 @@ from sphysics2d.analysis import surge_front
 from sphysics2d.simulation import Simulation
 from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
 
-TOL = {"x": 3e-6, "z": 3e-6, "u": 1e-4, "w": 1e-4, "rho": 2e-6, "p": 2e-4,
+TOL = {"x": 5e-7, "z": 5e-7, "u": 1e-4, "w": 1e-4, "rho": 2e-6, "p": 2e-4,
        "mass": 1e-7}
 COLS = ("x", "z", "u", "w", "rho", "p", "mass")
 

@@ -53,6 +53,8 @@ def solver_inputs(gen):
         options[dst] = real4(indat[src])
     # SPHysics2D holds g = 9.81 in single precision
     options["gravity"] = real4(9.81)
+    # the original's "Precision of XYZ variables": 1 single, 2 double
+    options["position_precision"] = int(getattr(gen.case, "xz_precision", 2) or 2)
     gates = []
     for g in getattr(gen, "gates", []) or []:
         gates.append(GateSpec(first=int(g["ngate_ini"]), last=int(g["ngate_end"]),
