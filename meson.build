@@ -28,10 +28,14 @@ fortranobject_dep = declare_dependency(link_with: fortranobject_lib,
   include_directories: inc_np)
 
 # Optimisation of the core.  -ffast-math is not used: the runtime guards
-# test for NaN and Inf, and the comparison with the original wants
-# IEEE arithmetic.  -march is left to the builder (see README, SPH_NATIVE).
+# test for NaN and Inf, and the comparison with the original wants IEEE
+# arithmetic.  -fno-trapping-math only tells the compiler that no floating
+# point exception traps (none does here), which lets it vectorise the
+# masked pair loops (about 10 % on Case2); NaN and Inf keep their meaning.
+# -march=native is the default, -Dnative=false gives a portable build.
 fc = meson.get_compiler('fortran')
-core_args = fc.get_supported_arguments(['-fopenmp-simd', '-fno-range-check'])
+core_args = fc.get_supported_arguments(['-fopenmp-simd', '-fno-range-check',
+                                        '-fno-trapping-math'])
 if get_option('native')
   core_args += fc.get_supported_arguments(['-march=native'])
 endif
