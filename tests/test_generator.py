@@ -1,4 +1,4 @@
-"""The BOX generator against the outputs of the original SPHYSICSgen_2D."""
+"""The generator against the outputs of the original SPHYSICSgen_2D."""
 
 from __future__ import annotations
 
@@ -8,23 +8,41 @@ import hashlib
 import numpy as np
 import pytest
 
-from conftest import reference_case_file, reference_folder, shipped_case
+from conftest import (CASES_DIR, reference_case_file, reference_folder,
+                      shipped_case)
 from sphysics2d.casefile import (CaseFileError, UnsupportedFeature,
                                  parse_case_text, read_case_file)
 from sphysics2d.generator import generate, unsupported_features
 from sphysics2d.sphysics_io import (format_e16_8, generator_file_texts,
                                     read_indat, write_generator_files)
 
-REFERENCE_RUNS = ("Case1", "Case2", "Case1_early", "Case2_early")
-COUNTS = {"Case1": (5123, 801, 801), "Case2": (8022, 996, 931)}
+REFERENCE_RUNS = tuple(f"Case{n}{suffix}" for n in (1, 2, 3, 4, 6, 7, 8)
+                       for suffix in ("", "_early"))
+COUNTS = {"Case1": (5123, 801, 801), "Case2": (8022, 996, 931),
+          "Case3": (4063, 418, 387), "Case4": (6608, 317, 281),
+          "Case6": (5856, 602, 487), "Case7": (8604, 753, 717),
+          "Case8": (5583, 1128, 1054)}
+BASE_FILES = {"INDAT", "IPART", "matlabin", "gate", "obstacle", "wavemaker",
+              "Floating_Bodies.txt", "Tsunami_Landslide.txt"}
+# written by the original but not kept in the reference folders: sha256
+# (first 16 hex digits) of the original's file
+UNREFERENCED = {"Benchmark_4_initialPositions.dat": "see test_case4_wedge"}
+
+
+def _generate_reference(name):
+    """The reference case, its paddle file taken from the shipped cases."""
+    case = read_case_file(reference_case_file(name))
+    for paddle in case.wavemakers:
+        if paddle.paddle_file and not (CASES_DIR / paddle.paddle_file).is_file():
+            pytest.skip(f"paddle file {paddle.paddle_file} not found in {CASES_DIR}")
+    return generate(case, search_dirs=[reference_folder(name), CASES_DIR])
 
 
 @pytest.fixture(scope="module", params=REFERENCE_RUNS)
 def generated(request):
     name = request.param
     folder = reference_folder(name)
-    gen = generate(read_case_file(reference_case_file(name)))
-    return name, folder, gen
+    return name, folder, _generate_reference(name)
 
 
 def test_counts(generated):
@@ -53,10 +71,15 @@ def test_ipart_columns_equal_reference(generated):
 def test_generator_files_equal_reference(generated, tmp_path):
     name, folder, gen = generated
     written = write_generator_files(gen, tmp_path)
-    assert {p.name for p in written} == {
-        "INDAT", "IPART", "matlabin", "gate", "obstacle", "wavemaker",
-        "Floating_Bodies.txt", "Tsunami_Landslide.txt"}
+    expected_names = set(BASE_FILES)
+    if gen.indat["iBC"] == 1:
+        expected_names.add("NORMALS.init")
+    if gen.sliding_wedge is not None:
+        expected_names.add("Benchmark_4_initialPositions.dat")
+    assert {p.name for p in written} == expected_names
     for path in written:
+        if path.name in UNREFERENCED:
+            continue
         reference = folder / path.name
         if path.name == "IPART":
             with gzip.open(folder / "IPART.gz", "rb") as handle:
@@ -191,19 +214,26 @@ def test_fill_region_at_the_floor_is_rejected(case_lines):
 
 # -- what is not built yet -------------------------------------------------------------
 
-UNSUPPORTED_FIRST = {
-    3: ("repulsive boundary particles (iBC = 1, Monaghan & Kos)", 13),
-    4: ("repulsive boundary particles (iBC = 1, Monaghan & Kos)", 13),
-    6: ("repulsive boundary particles (iBC = 1, Monaghan & Kos)", 12),
-    7: ("repulsive boundary particles (iBC = 1, Monaghan & Kos)", 12),
-    8: ("obstacle", 22),
+
+def test_shipped_cases_are_all_supported():
+    for number in (1, 2, 3, 4, 6, 7, 8):
+        assert unsupported_features(read_case_file(shipped_case(number))) == []
+
+
+UNSUPPORTED_VARIANTS = {
+    # name: (case, {line: answer}, {line: inserted lines}, feature, line)
+    "ideal_gas": (1, {10: "2", 12: "0.0"}, {},
+                  "ideal-gas equation of state (i_EoS = 2)", 10),
+    "antifer": (8, {33: "2", 34: "0.2,0.1,0.1"}, {},
+                "Antifer floating body", 33),
 }
 
 
-@pytest.mark.parametrize("number", sorted(UNSUPPORTED_FIRST))
-def test_unsupported_cases_name_feature_and_line(number):
-    case = read_case_file(shipped_case(number))
-    feature, line = UNSUPPORTED_FIRST[number]
+@pytest.mark.parametrize("name", sorted(UNSUPPORTED_VARIANTS))
+def test_unsupported_features_name_feature_and_line(name, case_lines):
+    number, changes, inserts, feature, line = UNSUPPORTED_VARIANTS[name]
+    text = _variant_text(case_lines, number, changes, inserts)
+    case = parse_case_text(text, f"Case{number}.txt")
     with pytest.raises(UnsupportedFeature) as info:
         generate(case)
     err = info.value
@@ -211,19 +241,10 @@ def test_unsupported_cases_name_feature_and_line(number):
     assert str(err).startswith(f"Case{number}.txt:{line}: {feature} is not supported yet")
 
 
-def test_unsupported_lists_every_feature_in_file_order():
-    case = read_case_file(shipped_case(6))
+def test_external_geometry_is_unsupported(case_lines):
+    lines = case_lines(1)
+    # geometry 3 skips the lattice and every BOX question
+    text = "\n".join(lines[:14] + ["3   external geometry"] + lines[30:]) + "\n"
+    case = parse_case_text(text, "ext.txt")
     found = [(f.feature, f.line) for f in unsupported_features(case)]
-    assert found == [
-        ("repulsive boundary particles (iBC = 1, Monaghan & Kos)", 12),
-        ("BEACH geometry", 14),
-        ("wavemaker", 21),
-        ("floating body", 37),
-        ("Riemann solver", 78),
-    ]
-    with pytest.raises(UnsupportedFeature) as info:
-        generate(case)
-    assert "also not supported: BEACH geometry (line 14)" in str(info.value)
-    case8 = read_case_file(shipped_case(8))
-    assert [f.feature for f in unsupported_features(case8)] == ["obstacle",
-                                                               "floating body"]
+    assert found == [("external geometry (i_geometry = 3, INI_POS_VEL)", 15)]

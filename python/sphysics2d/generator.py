@@ -43,8 +43,10 @@ from typing import Any
 
 import numpy as np
 
-from .casefile import (CaseFileError, FillRegion, Gate, SphysicsCase,
-                       UnsupportedFeature)
+from .casefile import (CaseFileError, Drop, FillRegion, FloatingBody, Gate,
+                       RectangularObstacle, SetParticle, SlidingWedge, SolitaryWave,
+                       SphysicsCase, TrapezoidObstacle, UnsupportedFeature, Wall,
+                       Wavemaker)
 
 __all__ = ["GeneratedCase", "generate", "unsupported_features"]
 
@@ -88,29 +90,36 @@ def _load_libm() -> Any:
             lib = ctypes.CDLL(candidate)
         except OSError:
             continue
-        lib.powf.restype = ctypes.c_float
-        lib.powf.argtypes = (ctypes.c_float, ctypes.c_float)
-        lib.tanf.restype = ctypes.c_float
-        lib.tanf.argtypes = (ctypes.c_float,)
+        for fname, nargs in _LIBM_FUNCTIONS.items():
+            function = getattr(lib, fname)
+            function.restype = ctypes.c_float
+            function.argtypes = (ctypes.c_float,) * nargs
         return lib
     return None
 
 
+# single-precision C functions that gfortran calls for REAL arguments
+_LIBM_FUNCTIONS = {"powf": 2, "tanf": 1, "cosf": 1, "sinf": 1, "coshf": 1}
+_NUMPY_FALLBACK = {"powf": np.power, "tanf": np.tan, "cosf": np.cos, "sinf": np.sin,
+                   "coshf": np.cosh}
 _LIBM = _load_libm()
+
+
+def _libm(fname: str, *args: float) -> float:
+    """A float32 function of the C library, as gfortran calls it."""
+    if _LIBM is not None:
+        return float(getattr(_LIBM, fname)(*args))
+    return float(_NUMPY_FALLBACK[fname](*(np.float32(a) for a in args)))
 
 
 def _powf(base: float, exponent: float) -> float:
     """``REAL ** REAL`` of the original (C ``powf``)."""
-    if _LIBM is not None:
-        return float(_LIBM.powf(base, exponent))
-    return float(np.power(np.float32(base), np.float32(exponent)))
+    return _libm("powf", base, exponent)
 
 
 def _tanf(angle: float) -> float:
     """``tan`` of a ``REAL`` (C ``tanf``)."""
-    if _LIBM is not None:
-        return float(_LIBM.tanf(angle))
-    return float(np.tan(np.float32(angle)))
+    return _libm("tanf", angle)
 
 
 def _nint(value: float) -> int:
@@ -132,6 +141,20 @@ _ONE_1 = _r4(1.1)
 _EPS_XSPH = 0.5  # eps of the XSPH correction, fixed in the original
 
 
+_ONE_01 = _r4(1.01)
+_CLEARANCE_BODY = _r4(0.99)     # clearance_factor around floating bodies
+_CLEARANCE_TRAPEZOID = _r4(0.75)  # z_clearanceFactor above trapezoids
+
+
+def _int(value: float) -> int:
+    """Fortran ``INT``: truncation towards zero."""
+    return int(value)
+
+
+def _text_real4(texts: dict[str, str], name: str) -> float:
+    return _real4_from_text(texts[name])
+
+
 # --------------------------------------------------------------------------
 # Result
 # --------------------------------------------------------------------------
@@ -143,8 +166,9 @@ class GeneratedCase:
 
     Particle arrays are float64 holding exactly the values the original
     stores (float32 ones converted exactly), in the original order: fixed
-    boundary particles 1..nbf, moving boundary particles (gates) nbf+1..nb,
-    fluid nb+1..np.
+    boundary particles 1..nbf (walls, floor, obstacles), moving boundary
+    particles nbf+1..nb (wavemakers, gates, sliding wedge, then floating
+    bodies from nbfm+1), fluid nb+1..np.
 
     Attributes
     ----------
@@ -179,7 +203,49 @@ class GeneratedCase:
     dtmax_courant, dtmax_viscous : float
         The original's stability estimates of the time step.
     warnings : list of str
-        What the original warns about (time step too large).
+        What the original warns about (time step too large, ...).
+    normal_x, normal_z : ndarray or None
+        Repulsive boundaries (iBC = 1) only: the unit normal of each of the
+        nb boundary particles (float32 values), as in NORMALS.init.
+    neighbour_prev, neighbour_next : ndarray of int or None
+        iBC = 1 only: 1-based indices of the i-1 and i+1 neighbours of each
+        boundary particle along its wall (a particle is its own neighbour at
+        the end of a wall; the original's indices are kept as they are, even
+        where one points past nb, as the last wedge particle does).
+    obstacles : list of dict
+        Per rectangular obstacle the values of the obstacle file
+        (``XXmin, XXmax, YYmin, YYmax, ZZinf, ZZmax, slope`` in radians) and
+        its particle range ``first``, ``last``; per trapezoid ``corners``
+        (float32) and its particle range.
+    wavemakers : list of dict
+        Per paddle the wavemaker-file values: ``i_paddleType``,
+        ``nwavemaker_ini``, ``nwavemaker_end``, ``X_PaddleCentre``,
+        ``X_PaddleStart`` (0.5*stroke), ``paddle_SWL``, ``flap_length``,
+        ``stroke``, ``twavemaker``, ``paddle_fileName``, ``Nfreq`` and the
+        per-frequency lists ``A_wavemaker``, ``Period``, ``Phase``,
+        ``twinitial``; ``X_PaddleStart_3`` is the start position read from
+        the paddle file (type 3). The original's wavemaker file holds the
+        first paddle only.
+    paddle_motion : ndarray or None
+        Paddle type 3: the prescribed motion read from the paddle file,
+        shape (n, 3): time, x_paddle, u_paddle (float32 values), as the
+        solver reads it.
+    sliding_wedge : dict or None
+        The Raichlen wedge: ``bslope`` (tan of the beach angle, written to
+        Tsunami_Landslide.txt), ``x_beach_start``, ``shoreline_position``,
+        ``block_top``, ``block_xstart_point``, ``block_xfinish_point``,
+        ``block_zstart_point``, block dimensions, ``dxW``, ``dzW``, and its
+        particle range ``first``, ``last``.
+    wedge_motion : ndarray or None
+        Wedge only: ``Benchmark_4_run30.txt`` as the solver reads it, shape
+        (n, 2): time (s), x position (m, converted from cm in single
+        precision); None when the file is not found (see ``warnings``).
+    floating_bodies : list of dict
+        Per body the Floating_Bodies.txt values: ``number``, ``mass``,
+        ``inertia``, ``x_size``, ``z_size``, ``density``,
+        ``specific_weight``, ``friction``, ``x_centre``, ``z_centre``, ``u``,
+        ``w``, ``omega``, ``last`` (nb_FB), plus ``first`` and ``angle``
+        (radians).
     """
 
     case: SphysicsCase
@@ -212,6 +278,16 @@ class GeneratedCase:
     dtmax_courant: float
     dtmax_viscous: float
     warnings: list[str] = field(default_factory=list)
+    normal_x: np.ndarray | None = None
+    normal_z: np.ndarray | None = None
+    neighbour_prev: np.ndarray | None = None
+    neighbour_next: np.ndarray | None = None
+    obstacles: list[dict[str, Any]] = field(default_factory=list)
+    wavemakers: list[dict[str, Any]] = field(default_factory=list)
+    paddle_motion: np.ndarray | None = None
+    sliding_wedge: dict[str, Any] | None = None
+    wedge_motion: np.ndarray | None = None
+    floating_bodies: list[dict[str, Any]] = field(default_factory=list)
 
     def particle_array(self) -> np.ndarray:
         """The IPART table, shape (np, 7): x z u w rho p mass."""
@@ -233,38 +309,14 @@ def unsupported_features(case: SphysicsCase) -> list[UnsupportedFeature]:
 
     if case.eos == 2:
         add("ideal-gas equation of state (i_EoS = 2)", case.lines.get("eos"),
-            "the original leaves B unset and divides by it")
-    if case.boundary == 1:
-        add("repulsive boundary particles (iBC = 1, Monaghan & Kos)",
-            case.lines.get("boundary"), "needs NORMALS.init")
-    if case.geometry == 2:
-        add("BEACH geometry", case.lines.get("geometry"))
-    elif case.geometry == 3:
+            "the original leaves B = 0 and divides by it: infinite densities")
+    if case.geometry == 3:
         add("external geometry (i_geometry = 3, INI_POS_VEL)",
-            case.lines.get("geometry"))
-    if case.walls:
-        add("wall inside the box", case.lines.get("add_wall"))
-    if case.obstacles:
-        add("obstacle", case.lines.get("add_obstacle"))
-    if case.wavemakers:
-        add("wavemaker", case.lines.get("add_wavemaker",
-                                        case.lines.get("wavemaker_replaces_left_wall")))
-    if case.sliding_wedge is not None:
-        add("sliding wedge", case.lines.get("add_sliding_wedge"))
-    if case.floating_bodies:
-        add("floating body", case.lines.get("add_floating_body"))
-    if case.initial_condition == 1:
-        add("initial condition 1 (set of particles)",
-            case.lines.get("initial_condition"))
-    elif case.initial_condition == 3:
-        add("initial condition 3 (round drop)", case.lines.get("initial_condition"))
-    if case.correct_boundary_pressure == 1:
-        add("corrected boundary pressure (i_correct_pb = 1)",
-            case.lines.get("correct_boundary_pressure"))
-    if case.solitary_wave is not None:
-        add("solitary wave", case.lines.get("add_solitary_wave"))
-    if case.riemann_solver > 0:
-        add("Riemann solver", case.lines.get("riemann_solver"))
+            case.lines.get("geometry"),
+            "the original computes its pressures with g and expont unset")
+    for body in case.floating_bodies:
+        if body.body_type == 2:
+            add("Antifer floating body", body.lines.get("body_type"))
     found.sort(key=lambda f: f.line or 0)
     return found
 
@@ -300,112 +352,485 @@ class _Constants:
 
 
 class _Particles:
-    """Particles in the order the original numbers them (``nn``)."""
+    """Particles in the order the original numbers them (``nn``), with the
+    neighbour pointers of repulsive boundary particles (0 = not set)."""
 
     def __init__(self) -> None:
         self.x: list[float] = []
         self.z: list[float] = []
+        self.u: list[float] = []
+        self.w: list[float] = []
         self.rho: list[float] = []
         self.p: list[float] = []
         self.mass: list[float] = []
+        self.prev: list[int] = []
+        self.next: list[int] = []
 
     @property
     def count(self) -> int:
         return len(self.x)
 
-    def add_boundary(self, x: float, z: float) -> None:
-        """``pos_veloc`` of a boundary particle; rho, p, mass set later."""
+    def add(self, x: float, z: float, u: float = 0.0, w: float = 0.0) -> int:
+        """``pos_veloc``: a new particle; returns its 1-based index."""
         self.x.append(x)
         self.z.append(z)
+        self.u.append(u)
+        self.w.append(w)
         self.rho.append(0.0)
         self.p.append(0.0)
         self.mass.append(0.0)
+        self.prev.append(0)
+        self.next.append(0)
+        return len(self.x)
 
-    def add_fluid(self, x: float, z: float, rho: float, p: float,
-                  mass: float) -> None:
-        self.x.append(x)
-        self.z.append(z)
-        self.rho.append(rho)
-        self.p.append(p)
-        self.mass.append(mass)
+    def add_fluid(self, x: float, z: float, state: tuple[float, float, float],
+                  u: float = 0.0, w: float = 0.0) -> None:
+        n = self.add(x, z, u, w)
+        self.rho[n - 1], self.p[n - 1], self.mass[n - 1] = state
+
+    def link(self, n: int, prev: int, nxt: int) -> None:
+        """Neighbour pointers of boundary particle n (``iBP_Pointer_Info``)."""
+        self.prev[n - 1] = prev
+        self.next[n - 1] = nxt
 
 
-class _BoxBuilder:
-    """``subroutine box`` and the subroutines it calls, for iBC = 2."""
+def _link_line(parts: _Particles, n: int, position: int, first: int, last: int,
+               ascending: bool) -> None:
+    """Pointers of the particle at loop index ``position`` of a line of
+    boundary particles running from loop index ``first`` to ``last``.
 
-    def __init__(self, case: SphysicsCase, constants: _Constants) -> None:
+    ``ascending``: the i-1 neighbour is the particle made before (nn-1);
+    otherwise the one made after (nn+1), as for walls whose normal would
+    else point out of the fluid. A line end is its own neighbour.
+    """
+    before, after = (n - 1, n + 1) if ascending else (n + 1, n - 1)
+    if position == first:
+        prev, nxt = (n, n + 1) if ascending else (n + 1, n)
+    elif position == last:
+        prev, nxt = (n - 1, n) if ascending else (n, n - 1)
+    else:
+        prev, nxt = before, after
+    parts.link(n, prev, nxt)
+
+
+def _mark_line_ends(parts: _Particles, first: int, last: int) -> None:
+    """The end pointers the original rewrites after an object side."""
+    parts.link(first, first, first + 1)
+    parts.link(last, last - 1, last)
+
+
+class _Builder:
+    """``subroutine box`` / ``subroutine beach`` and what they call.
+
+    Every attribute mirrors a variable of the original; its precision is
+    noted where it matters (``REAL`` = float32, else float64).
+    """
+
+    def __init__(self, case: SphysicsCase, constants: _Constants,
+                 search_dirs: list[Path]) -> None:
         self.case = case
         self.k = constants
-        self.text = case.texts
-        self.dx = float(self.text["dx"])      # DOUBLE PRECISION
-        self.dz = float(self.text["dz"])
-        self.vlx = _real4_from_text(self.text["box_lx"])   # REAL
-        self.vlz = _real4_from_text(self.text["box_lz"])
-        beta_deg = _real4_from_text(self.text["slope_deg"])
+        self.search_dirs = search_dirs
+        t = case.texts
+        self.bc = case.boundary
+        self.is_beach = case.geometry == 2
+        self.dx = float(t["dx"])      # DOUBLE PRECISION
+        self.dz = float(t["dz"])
+        self.vlx = _real4_from_text(t["box_lx"])   # REAL
+        self.vlz = _real4_from_text(t["box_lz"])
+        # vlx1 (REAL, common): the flat length of a BEACH, never set (0) in a BOX
+        self.vlx1 = _real4_from_text(t["flat_length"]) if self.is_beach else 0.0
+        beta_deg = _real4_from_text(t["slope_deg"])
         self.beta = _r4(_r4(beta_deg * _PI) / 180.0)     # beta_deg*pi/180
         self.tan_beta = _tanf(self.beta)
         self.n_x = _nint(self.vlx / self.dx)              # N
         self.n_z = _nint(self.vlz / self.dz)              # L
+        self.n_flat = _nint(self.vlx1 / self.dx)          # N1 (BEACH)
         self.periodic = case.periodic or (0, 0, 0)
         self.lattice = case.lattice or 1
         self.vnorm_mass = 1.0 if self.lattice == 1 else 0.5
         self.particles = _Particles()
         self.gates: list[dict[str, Any]] = []
+        self.obstacles: list[dict[str, Any]] = []
+        self.wavemakers: list[dict[str, Any]] = []
+        self.wedge: dict[str, Any] | None = None
+        self.bodies: list[dict[str, Any]] = []
+        self.paddle_motion: np.ndarray | None = None
+        self.warnings: list[str] = []
+        # common variables read back by fill_part
+        self.obstacle_shape = 0          # i_obstacleShape of the last obstacle
+        self.trapezoids: list[list[tuple[float, float]]] = []
+        self.fill_avoids_paddle = False  # iopt_wavemaker = 1 when filling
+        self.region: tuple[float, float, float, float] | None = None
+        self.correct_pb = False
         self.nbf = self.nbfm = self.nb = 0
 
+    # -- the two geometries -------------------------------------------------
+
     def build(self) -> None:
+        if self.is_beach:
+            self.build_beach()
+        else:
+            self.build_box()
+
+    def build_box(self) -> None:
+        case, tan_b = self.case, self.tan_beta
         if self.periodic[0] != 1:
             self.boundaries_left()
-            self.boundaries_right()
+            self.boundaries_right(0, self.n_x, tan_b)
         if self.periodic[2] != 1:
-            self.boundaries_bottom()
+            self.boundaries_bottom(0, self.n_x, tan_b, inclined=self.beta > 0.0)
+        for wall in case.walls:
+            self.wall(wall)
+        self.add_obstacles()
         self.nbf = self.particles.count
-        for gate in self.case.gates:
+        for paddle in case.wavemakers:
+            self.wavemaker(paddle)
+        # the BOX wavemaker loop ends with iopt_wavemaker = 0, so fill_part
+        # never keeps its fluid off a BOX paddle
+        self.fill_avoids_paddle = False
+        for gate in case.gates:
             self.gate(gate)
         self.nbfm = self.particles.count
+        for body in case.floating_bodies:
+            self.floating_square(body)
         self.nb = self.particles.count
-        for region in self.case.fill_regions:
-            self.fill_region(region)
-        self.p_boundaries()
+        if case.initial_condition == 1:
+            for particle in case.set_particles:
+                self.set_particle(particle)
+        elif case.initial_condition == 3:
+            assert case.drop is not None
+            self.drop(case.drop)
+        else:
+            self.correct_pb = case.correct_boundary_pressure == 1
+            for region in case.fill_regions:
+                self.fill_region(region, self.beta)
+        self.boundary_state()
 
-    # -- fixed boundaries (dynamic BC: two staggered layers) -------------------
+    def build_beach(self) -> None:
+        case, tan_b = self.case, self.tan_beta
+        with_paddle = case.wavemaker_replaces_left_wall == 1
+        if not with_paddle:
+            self.boundaries_left()
+        self.boundaries_right(self.n_flat, self.n_x, tan_b)
+        self.boundaries_bottom(0, self.n_flat, 0.0, inclined=False)
+        if self.beta > 0.0:
+            self.boundaries_bottom(self.n_flat, self.n_x, tan_b, inclined=True)
+        self.add_obstacles()
+        self.nbf = self.particles.count
+        for paddle in case.wavemakers:
+            self.wavemaker(paddle)
+        self.fill_avoids_paddle = with_paddle
+        for gate in case.gates:
+            self.gate(gate)
+        if case.sliding_wedge is not None:
+            self.sliding_wedge(case.sliding_wedge)
+        self.nbfm = self.particles.count
+        for body in case.floating_bodies:
+            self.floating_square(body)
+        self.nb = self.particles.count
+        for region in case.fill_regions:
+            self.fill_region(region, self.beta if region.region == "inclined" else 0.0)
+        if case.solitary_wave is not None:
+            self.solitary_wave(case.solitary_wave)
+        if self.region is None:
+            raise CaseFileError(
+                "a BEACH without water: the original then corrects the boundary "
+                "pressure with an unset fluid region", case.source,
+                case.lines.get("inclined_water"))
+        self.correct_pb = True   # always for a BEACH
+        self.boundary_state()
 
-    def _wall_start(self, i: int) -> int:
-        """First k of a lateral wall: ``nint(hk/dz)``, hk REAL."""
-        hk = _r4(i * self.dx * self.tan_beta + 0.0)
-        return _nint(hk / self.dz)
+    # -- fixed boundaries ----------------------------------------------------
 
     def boundaries_left(self) -> None:
-        """Left wall x = 0: inner layer at k*dz, outer at (-dx/2, (k-1/2)*dz)."""
-        add, dx, dz = self.particles.add_boundary, self.dx, self.dz
-        k_start = self._wall_start(0)
-        for k in range(k_start, self.n_z + 1):
-            add(0 * dx, k * dz)
-        for k in range(k_start, self.n_z + 1):
-            add(-0.5 * dx, (k - 0.5) * dz)
+        """Left wall x = 0 from z = 0 to L*dz: two staggered layers for
+        dynamic boundaries, one for repulsive ones (normals into +x)."""
+        add, dx, dz = self.particles.add, self.dx, self.dz
+        if self.bc == 2:
+            for k in range(0, self.n_z + 1):
+                add(0.0, k * dz)
+            for k in range(0, self.n_z + 1):
+                add(-0.5 * dx, (k - 0.5) * dz)
+            return
+        for k in range(0, self.n_z + 1):
+            n = add(0.0, k * dz)
+            _link_line(self.particles, n, k, 0, self.n_z, ascending=False)
 
-    def boundaries_right(self) -> None:
-        """Right wall x = N*dx: inner layer, then outer at (N+1/2)*dx."""
-        add, dx, dz, n = self.particles.add_boundary, self.dx, self.dz, self.n_x
-        k_start = self._wall_start(n)
+    def boundaries_right(self, n0: int, n: int, tan_b: float) -> None:
+        """Right wall x = N*dx, from the floor height there (hk REAL)."""
+        add, dx, dz = self.particles.add, self.dx, self.dz
+        hk = _r4((n - n0) * dx * tan_b + 0.0)
+        k_start = _nint(hk / dz)
+        if self.bc == 2:
+            for k in range(k_start, self.n_z + 1):
+                add(n * dx, k * dz)
+            for k in range(k_start, self.n_z + 1):
+                add((n + 0.5) * dx, (k - 0.5) * dz)
+            return
         for k in range(k_start, self.n_z + 1):
-            add(n * dx, k * dz)
-        for k in range(k_start, self.n_z + 1):
-            add((n + 0.5) * dx, (k - 0.5) * dz)
+            m = add(n * dx, k * dz)
+            _link_line(self.particles, m, k, k_start, self.n_z, ascending=True)
 
-    def boundaries_bottom(self) -> None:
-        """Floor z = x*tan(beta): inner layer i = 1..N-1 (1..N if periodic in
-        X), outer layer i = 0..N-1 at ((i+1/2)*dx, hk(i) - dz/2)."""
-        add, dx, dz = self.particles.add_boundary, self.dx, self.dz
-        last_inner = self.n_x if self.periodic[0] == 1 else self.n_x - 1
-        for i in range(1, last_inner + 1):
-            hk = i * dx * self.tan_beta + 0.0   # DOUBLE in this subroutine
-            add(i * dx, hk)
-        for i in range(0, self.n_x):
-            hk = i * dx * self.tan_beta + 0.0
-            add((i + 0.5) * dx, hk - 0.5 * dz)
+    def boundaries_bottom(self, n0: int, n: int, tan_b: float,
+                          inclined: bool) -> None:
+        """Floor from i = n0 to n, z = (i - start)*dx*tan(beta) (hk DOUBLE).
+
+        Dynamic BC: inner layer i = n0+1..n-1 (..n if periodic in X), outer
+        layer i = n0..n-1 half a cell lower and right. Repulsive BC: one
+        layer i = 0..N in a BOX; on a BEACH the flat part is i = 0 ..
+        int(vlx1/dx) and the slope starts one dx later (its own hk = 0)."""
+        add, dx, dz = self.particles.add, self.dx, self.dz
+        if self.bc == 2:
+            last_inner = n if self.periodic[0] == 1 else n - 1
+            for i in range(n0 + 1, last_inner + 1):
+                add(i * dx, (i - n0) * dx * tan_b + 0.0)
+            for i in range(n0, n):
+                hk = (i - n0) * dx * tan_b + 0.0
+                add((i + 0.5) * dx, hk - 0.5 * dz)
+            return
+        if self.is_beach:
+            flat_end = _int(self.vlx1 / dx)
+            start, finish = (flat_end + 1, n) if inclined else (0, flat_end)
+        else:
+            start, finish = 0, n
+        for i in range(start, finish + 1):
+            m = add(i * dx, (i - start) * dx * tan_b + 0.0)
+            _link_line(self.particles, m, i, start, finish, ascending=True)
+
+    def wall(self, wall: Wall) -> None:
+        """``subroutine wall``: a column at Xwall from the floor to Zwall and
+        a staggered one dx/2 to its right (no neighbour pointers)."""
+        t, dx, dz = wall.texts, self.dx, self.dz
+        x_wall, z_wall = float(t["x_wall"]), float(t["z_wall"])   # DOUBLE
+        hk = _r4(x_wall * self.tan_beta + 0.0)                       # REAL
+        for k in range(_nint(hk / dz), _nint(z_wall / dz) + 1):
+            self.particles.add(x_wall, k * dz)
+            if (k + 0.5) * dz <= z_wall:
+                self.particles.add(x_wall + 0.5 * dx, (k + 0.5) * dz)
+
+    # -- obstacles -----------------------------------------------------------------
+
+    def add_obstacles(self) -> None:
+        for obstacle in self.case.obstacles:
+            if isinstance(obstacle, RectangularObstacle):
+                self.obstacle_shape = 1
+                self.rectangular_obstacle(obstacle)
+            else:
+                self.obstacle_shape = 2
+                self.trapezoid(obstacle)
+
+    def rectangular_obstacle(self, o: RectangularObstacle) -> None:
+        """``subroutine obstacle``: a block on the lattice dx/ndens (dx1,
+        dz1 REAL), sides inclined by ``slope``. Dynamic BC: solid (kind 1)
+        or its outline (kind 2), two staggered layers; repulsive BC: its
+        four faces, one layer each."""
+        t = o.texts
+        parts = self.particles
+        dx1 = _r4(self.dx / o.ndens)
+        dz1 = _r4(self.dz / o.ndens)
+        xx_min, xx_max = float(t["x_min"]), float(t["x_max"])   # DOUBLE
+        zz_min, zz_max = float(t["z_min"]), float(t["z_max"])
+        slope = _r4(_r4(_real4_from_text(t["slope_deg"]) * _PI) / 180.0)
+        if slope == _r4(_PI / 2.0):
+            cot = 0.0
+            x_top = _r4(_ONE_01 * xx_max)
+        else:
+            cot = _r4(1.0 / _tanf(slope))
+            k_max = _nint(zz_max / dz1)
+            x_top = _r4(_ONE_01 * (xx_max + _r4(_r4(k_max * dx1) * cot)))
+        n_ini, n_end = _nint(xx_min / dx1), _nint(xx_max / dx1)
+        i0 = _nint(_r4(self.vlx1 / dx1))
+        tan_b = self.tan_beta
+        first = parts.count + 1
+
+        def column_base(i: int) -> tuple[float, int, int]:
+            hk = _r4(_r4((i - i0) * dx1) * tan_b + 0.0)
+            zz_inf = _r4(max(zz_min, hk))                 # ZZinf is REAL
+            return zz_inf, _nint(_r4(zz_inf / dz1)), _nint(zz_max / dz1)
+
+        def x_at(i: int, k: int, l_ini: int, shift: float = 0.0) -> float:
+            # XXmin + (i-N_ini[-0.5])*dx1 + (k-L_ini)*valtan_inv*dx1
+            return (xx_min + _r4(_r4(i - n_ini - shift) * dx1)
+                    + _r4(_r4((k - l_ini) * cot) * dx1))
+
+        zz_inf = 0.0
+        if self.bc == 2:
+            for i in range(n_ini, n_end + 1):
+                zz_inf, l_ini, l_end = column_base(i)
+                for k in range(l_ini, l_end + 1):
+                    on_outline = i in (n_ini, n_end) or k in (l_ini, l_end)
+                    if o.kind == 2 and not on_outline:
+                        continue
+                    parts.add(x_at(i, k, l_ini), _r4(zz_inf + _r4((k - l_ini) * dz1)))
+                    x1 = x_at(i, k, l_ini, 0.5)
+                    z1 = _r4(zz_inf + _r4(_r4(k - l_ini - 0.5) * dz1))
+                    if o.kind == 2 or (x1 <= x_top and z1 <= _ONE_01 * zz_max):
+                        parts.add(x1, z1)
+        else:
+            # faces 1 (x = XXmin) and 2 (x = XXmax), bottom-up
+            for i, ascending in ((n_ini, True), (n_end, False)):
+                zz_inf, l_ini, l_end = column_base(i)
+                for k in range(l_ini, l_end + 1):
+                    n = parts.add(x_at(i, k, l_ini), _r4(k * dz1))
+                    _link_line(parts, n, k, l_ini, l_end, ascending)
+            # faces 3 (z = ZZmin) and 4 (z = ZZmax), left to right; their x
+            # still uses the L_ini of face 2, as in the original
+            for k, ascending in ((_nint(zz_min / dz1), False),
+                                 (_nint(zz_max / dz1), True)):
+                for i in range(n_ini, n_end + 1):
+                    n = parts.add(x_at(i, k, l_ini), _r4(k * dz1))
+                    _link_line(parts, n, i, n_ini, n_end, ascending)
+        self.obstacles.append({
+            "shape": "rectangle", "XXmin": xx_min, "XXmax": xx_max, "YYmin": 0.0,
+            "YYmax": 0.0, "ZZinf": zz_inf, "ZZmax": zz_max, "slope": slope,
+            "first": first, "last": parts.count})
+
+    def trapezoid(self, o: TrapezoidObstacle) -> None:
+        """``subroutine trapezoid``: up-slope, flat top and down-slope faces
+        at x = i*dx (x_trapezoid, z_trapezoid, slopes and the face-end
+        values z_lastPoint, x_TopFinish are REAL; x1, z1 DOUBLE)."""
+        t, dx, dz, parts = o.texts, self.dx, self.dz, self.particles
+        xs = [_real4_from_text(t[f"x{i}"]) for i in range(1, 5)]
+        zs = [_real4_from_text(t[f"z{i}"]) for i in range(1, 5)]
+        self.trapezoids.append(list(zip(xs, zs)))
+        first = parts.count + 1
+
+        def face(i_start: int, i_finish: int, height) -> float:
+            if i_finish < i_start:
+                raise CaseFileError("a trapezoid face with no particle (the original "
+                                    "then uses an unset height)", self.case.source,
+                                    o.lines.get("shape"))
+            start = parts.count + 1
+            x1 = z1 = 0.0
+            for i in range(i_start, i_finish + 1):
+                x1 = i * dx
+                z1 = height(x1)
+                n = parts.add(x1, z1)
+                if self.bc == 1:
+                    _link_line(parts, n, i, i_start, i_finish, ascending=True)
+                else:
+                    parts.add(x1 + 0.5 * dx, z1 + 0.5 * dz)
+            if self.bc == 1:
+                _mark_line_ends(parts, start, parts.count)
+            return x1, z1
+
+        slope_up = _r4(_r4(zs[1] - zs[0]) / _r4(xs[1] - xs[0]))
+        _, z_end = face(_nint(xs[0] / dx), _nint(xs[1] / dx),
+                        lambda x1: zs[0] + (x1 - xs[0]) * slope_up)
+        z_last = _r4(z_end)
+        x_end, _ = face(_nint(xs[1] / dx), _nint(xs[2] / dx), lambda x1: z_last)
+        x_top_finish = _r4(x_end)
+        slope_down = _r4(_r4(zs[3] - zs[2]) / _r4(xs[3] - xs[2]))
+        face(_nint(xs[2] / dx), _nint(xs[3] / dx),
+             lambda x1: z_last + (x1 - x_top_finish) * slope_down)
+        self.obstacles.append({"shape": "trapezoid", "corners": list(zip(xs, zs)),
+                               "first": first, "last": parts.count})
 
     # -- moving boundaries ----------------------------------------------------
+
+    def _find_file(self, name: str, line: int | None) -> Path:
+        for folder in self.search_dirs:
+            candidate = folder / name
+            if candidate.is_file():
+                return candidate
+        where = ", ".join(str(d) for d in self.search_dirs)
+        raise CaseFileError(f"paddle motion file {name!r} not found (looked in {where})",
+                            self.case.source, line)
+
+    def _read_paddle_file(self, m: Wavemaker) -> float:
+        """X_PaddleStart_3 (REAL) from the first line of the paddle file, and
+        the whole table as the solver reads it (time, x, u)."""
+        assert m.paddle_file is not None
+        path = self._find_file(m.paddle_file, m.lines.get("paddle_file"))
+        rows = []
+        for line in path.read_text().splitlines():
+            fields = line.replace(",", " ").split()
+            if len(fields) >= 3:
+                rows.append([_real4_from_text(f.replace("d", "e").replace("D", "e"))
+                             for f in fields[:3]])
+        if not rows:
+            raise CaseFileError(f"paddle motion file {path} holds no 'time x u' line",
+                                self.case.source, m.lines.get("paddle_file"))
+        self.paddle_motion = np.array(rows, dtype=np.float64)
+        return rows[0][1]
+
+    def wavemaker(self, m: Wavemaker) -> None:
+        """``subroutine wavemaker``: a paddle column from ZZmin to ZZmax at its
+        most extended position (XX_extra DOUBLE): piston x = X_PaddleCentre,
+        piston-flap X_PaddleCentre + stroke/2*(1 + (z-SWL)/(flap+SWL)), file
+        driven x = the file's first position. Dynamic BC adds a staggered
+        column."""
+        t, dx, dz, parts = m.texts, self.dx, self.dz, self.particles
+        centre = _real4_from_text(t["x_paddle_centre"])
+        swl = flap = 0.0
+        start_3 = 0.0
+        file_name = "noPaddleFileName"
+        if m.paddle_type == 2:
+            swl = _real4_from_text(t["paddle_swl"])
+            flap = _real4_from_text(t["flap_length"])
+        elif m.paddle_type == 3:
+            assert m.paddle_file is not None
+            file_name = m.paddle_file[:40]
+            start_3 = self._read_paddle_file(m)
+            swl = _real4_from_text(t["paddle_swl"])
+        zz_min, zz_max = float(t["z_min"]), float(t["z_max"])
+        # A_wavemaker is only read for pistons; common (zero) otherwise
+        amplitudes, periods, phases, starts = [], [], [], []
+        stroke = self.wavemakers[-1]["stroke"] if self.wavemakers else 0.0
+        previous_a = self.wavemakers[-1]["A_wavemaker"] if self.wavemakers else []
+        for n, f in enumerate(m.frequencies):
+            ft = f.texts
+            if m.paddle_type == 1:
+                amplitude = _real4_from_text(ft["amplitude"])
+                stroke = _r4(2.0 * amplitude)
+            else:
+                amplitude = previous_a[n] if n < len(previous_a) else 0.0
+                stroke = _real4_from_text(ft["stroke"])
+            amplitudes.append(amplitude)
+            periods.append(_real4_from_text(ft["period"]))
+            phases.append(_real4_from_text(ft["phase"]))
+            starts.append(_real4_from_text(ft["t_initial"]))
+
+        def x_paddle(z: float) -> float:
+            if m.paddle_type == 2:
+                return centre + 0.5 * (1.0 + (z - swl) / _r4(flap + swl)) * stroke
+            if m.paddle_type == 3:
+                return start_3
+            return centre
+
+        first = parts.count + 1
+        l_ini, l_end = _nint(zz_min / dz), _nint(zz_max / dz)
+        if self.bc == 2:
+            xx_extra: float | None = None
+            for k in range(l_ini, l_end + 1):
+                if k * dz > zz_min:
+                    xx_extra = x_paddle(k * dz)
+                    parts.add(xx_extra, k * dz)
+                if (k + 0.5) * dz <= zz_max:
+                    if xx_extra is None:
+                        raise CaseFileError(
+                            "wavemaker ZZmin on the dz grid with dynamic boundaries: "
+                            "the original places its first staggered particle at an "
+                            "unset x (XX_extra)", self.case.source, m.lines.get("z_min"))
+                    parts.add(xx_extra + 0.5 * dx, (k + 0.5) * dz)
+        else:
+            for k in range(l_ini, l_end + 1):
+                n = parts.add(x_paddle(k * dz), k * dz)
+                _link_line(parts, n, k, l_ini, l_end, ascending=False)
+        self.wavemakers.append({
+            "i_paddleType": m.paddle_type, "nwavemaker_ini": first,
+            "nwavemaker_end": parts.count, "X_PaddleCentre": centre,
+            "X_PaddleStart": _r4(0.5 * stroke), "paddle_SWL": swl,
+            "flap_length": flap, "stroke": stroke,
+            "twavemaker": _real4_from_text(t["t_wavemaker"]),
+            "paddle_fileName": file_name, "Nfreq": len(m.frequencies),
+            "A_wavemaker": amplitudes, "Period": periods, "Phase": phases,
+            "twinitial": starts, "X_PaddleStart_3": start_3})
+        if len(self.wavemakers) == 2:
+            self.warnings.append(
+                "the original writes only the first wavemaker to the wavemaker file "
+                "(it closes the file after one paddle)")
 
     def gate(self, gate: Gate) -> None:
         """``subroutine gate``: a column at Xwall and a staggered one at
@@ -414,7 +839,7 @@ class _BoxBuilder:
         x_wall = float(t["x_gate"])
         z_min, z_max = float(t["z_min"]), float(t["z_max"])
         first = self.particles.count + 1
-        add, dx, dz = self.particles.add_boundary, self.dx, self.dz
+        add, dx, dz = self.particles.add, self.dx, self.dz
         for k in range(_nint(z_min / dz), _nint(z_max / dz) + 1):
             add(x_wall, k * dz)
             if (k + 0.5) * dz <= z_max:
@@ -430,11 +855,150 @@ class _BoxBuilder:
             "z_max": z_max,
         })
 
+    def sliding_wedge(self, wedge: SlidingWedge) -> None:
+        """``RaichlenWedge_Particles``: the wedge's vertical face at its
+        start and its top, on the dxW, dzW grid (DOUBLE). Its placement
+        (bslope, shoreline, block_* values) is REAL."""
+        t, parts, k = wedge.texts, self.particles, self.k
+        big_delta = _real4_from_text(t["top_above_swl"])
+        length = _real4_from_text(t["length"])
+        height = _real4_from_text(t["height"])
+        bslope = self.tan_beta
+        x_beach_start = _r4((_int(self.vlx1 / self.dx) + 1) * self.dx)
+        shoreline = _r4(x_beach_start + _r4(k.h_swl / bslope))
+        block_top = _r4(k.h_swl + big_delta)
+        x_start = _r4(shoreline - _r4(_r4(height - big_delta) / bslope))
+        x_finish = _r4(x_start + length)
+        z_start = _r4(_r4(x_start - x_beach_start) * bslope)
+        if self.bc == 1:
+            dxw, dzw = float(t["dx_wedge"]), float(t["dz_wedge"])
+        else:
+            dxw, dzw = self.dx, self.dz
+        first = parts.count + 1
+        # face 3: x = const, bottom-up
+        x1 = _r4(_int(x_start / dxw) + 1) * dxw
+        l_start, l_finish = _int(z_start / dzw) + 1, _int(block_top / dzw) + 1
+        for kk in range(l_start, l_finish + 1):
+            z1 = kk * dzw
+            n = parts.add(x1, z1)
+            if self.bc == 1:
+                _link_line(parts, n, kk, l_start, l_finish, ascending=True)
+            else:
+                parts.add(x1 + 0.5 * dxw, z1 + 0.5 * dzw)
+        k_after = l_finish + 1   # the face-3 loop counter after its loop
+        # face 4: the top, left to right. The original tests the face-3
+        # counter k (not i) for the ends, so every top particle normally
+        # gets nn-1, nn+1 -- the last one points past the wedge.
+        z1 = (_int(block_top / dzw) + 1) * dzw
+        n_start, n_finish = _int(x_start / dxw) + 1, _int(x_finish / dxw) + 1
+        for i in range(n_start, n_finish + 1):
+            x1 = i * dxw
+            n = parts.add(x1, z1)
+            if self.bc == 1:
+                _link_line(parts, n, k_after, n_start, n_finish, ascending=True)
+            else:
+                parts.add(x1 + 0.5 * dxw, z1 + 0.5 * dzw)
+        self.wedge = {
+            "bslope": bslope, "x_beach_start": x_beach_start,
+            "shoreline_position": shoreline, "block_top": block_top,
+            "block_xstart_point": x_start, "block_xfinish_point": x_finish,
+            "block_zstart_point": z_start, "block_length": length,
+            "block_height": height, "block_width": _real4_from_text(t["width"]),
+            "specific_weight": _real4_from_text(t["specific_weight"]),
+            "bigDelta": big_delta, "dxW": dxw, "dzW": dzw,
+            "first": first, "last": parts.count}
+
+    def floating_square(self, body: FloatingBody) -> None:
+        """``FloatingSquare_Particles``: the outline of a rectangle (one
+        layer, corners made twice), rotated by body_Angle about its centre
+        of gravity and moving with U, W, Omega. Everything but x1, z1 is
+        REAL."""
+        t, dx, dz, parts = body.texts, self.dx, self.dz, self.particles
+        r4t = lambda name: _real4_from_text(t[name])  # noqa: E731
+        x_size, z_size = r4t("x_size"), r4t("z_size")
+        weight = r4t("specific_weight")
+        x_bl, z_bl = r4t("x_bottom_left"), r4t("z_bottom_left")
+        x_shift, z_shift = r4t("x_cog_shift"), r4t("z_cog_shift")
+        big_u, big_w, omega = r4t("u"), r4t("w"), r4t("omega")
+        angle = r4t("angle_deg")
+        if angle > 180.0:
+            angle = _r4(angle - 360.0)
+        angle = _r4(_r4(angle * _PI) / 180.0)
+        density = _r4(self.k.rho0 * weight)
+        mass = _r4(density * _r4(x_size * z_size))
+        inertia = _r4(_r4(mass * _r4(_r4(x_size * x_size) + _r4(z_size * z_size)))
+                      / 12.0)
+        xc = _r4(_r4(x_bl + _r4(0.5 * x_size)) + x_shift)
+        zc = _r4(_r4(z_bl + _r4(0.5 * z_size)) + z_shift)
+        inertia = _r4(inertia + _r4(mass * _r4(_r4(x_shift * x_shift)
+                                               + _r4(z_shift * z_shift))))
+        cos_a, sin_a = _libm("cosf", angle), _libm("sinf", angle)
+        n_start = _nint(x_bl / dx) + 1
+        n_finish = _nint(_r4(x_bl + x_size) / dx) + 1
+        l_start = _nint(z_bl / dz) + 1
+        l_finish = _nint(_r4(z_bl + z_size) / dz) + 1
+        x = _r4((n_start - 1) * dx)
+        z = _r4((l_start - 1) * dz)
+        if z < z_bl:
+            z = z_bl
+        first = parts.count + 1
+
+        def place(x: float, z: float, index: int, index_first: int,
+                  index_last: int) -> None:
+            dxb, dzb = _r4(x - xc), _r4(z - zc)
+            x1 = _r4(xc + _r4(_r4(dxb * cos_a) - _r4(dzb * sin_a)))
+            z1 = _r4(zc + _r4(_r4(dxb * sin_a) + _r4(dzb * cos_a)))
+            u1 = _r4(big_u - omega * (z1 - zc))
+            w1 = _r4(big_w + omega * (x1 - xc))
+            n = parts.add(x1, z1, u1, w1)
+            if self.bc == 1:
+                _link_line(parts, n, index, index_first, index_last, ascending=True)
+
+        def side(steps: range, step) -> None:
+            start = parts.count + 1
+            for index in steps:
+                step(index)
+            if self.bc == 1:
+                _mark_line_ends(parts, start, parts.count)
+
+        coords = {"x": x, "z": _r4(z - dz)}
+
+        def up(index: int) -> None:
+            coords["z"] = _r4(coords["z"] + dz)
+            place(coords["x"], coords["z"], index, l_start, l_finish)
+
+        def right(index: int) -> None:
+            coords["x"] = _r4(coords["x"] + dx)
+            place(coords["x"], coords["z"], index, n_start, n_finish)
+
+        def down(index: int) -> None:
+            coords["z"] = _r4(coords["z"] - dz)
+            place(coords["x"], coords["z"], index, l_start, l_finish)
+
+        def left(index: int) -> None:
+            coords["x"] = _r4(coords["x"] - dx)
+            place(coords["x"], coords["z"], index, n_start, n_finish)
+
+        side(range(l_start, l_finish + 1), up)          # side 1: x = x1
+        coords["x"] = _r4(coords["x"] - dx)
+        side(range(n_start, n_finish + 1), right)       # side 2: top
+        coords["z"] = _r4(coords["z"] + dz)
+        side(range(l_start, l_finish + 1), down)        # side 3: x = x2
+        coords["x"] = _r4(coords["x"] + dx)
+        side(range(n_start, n_finish + 1), left)        # side 4: bottom
+        self.bodies.append({
+            "number": len(self.bodies) + 1, "mass": mass, "inertia": inertia,
+            "x_size": x_size, "z_size": z_size, "density": density,
+            "specific_weight": weight, "friction": r4t("friction"),
+            "x_centre": xc, "z_centre": zc, "u": big_u, "w": big_w, "omega": omega,
+            "angle": angle, "first": first, "last": parts.count,
+            "x_min": x_bl, "z_min": z_bl})
+
     # -- fluid ------------------------------------------------------------------
 
     def hydrostatic(self, z: float, z_top: float) -> tuple[float, float, float]:
         """``subroutine pressure``: rho, p, mass of a fluid particle at z
-        under a free surface at z_top (ZZmax)."""
+        under a free surface at z_top (ZZmax, DOUBLE)."""
         k = self.k
         rho0_g = _r4(k.rho0 * _G)
         base = 1.0 + rho0_g * (z_top - z) / k.B           # double
@@ -443,10 +1007,77 @@ class _BoxBuilder:
         mass = _r4(_r4(self.vnorm_mass * rho) * self.dx * self.dz)
         return rho, p, mass
 
-    def fill_region(self, region: FillRegion) -> None:
-        """``subroutine fill_part`` for a BOX: a lattice of fluid particles in
-        the rectangle, snapped to the dx, dz grid, the free surface capped at
-        h_SWL, BCC points between the SC ones when lattice = 2."""
+    def _outside_objects(self, x1: float, z1: float) -> bool:
+        """The object tests of fill_part: no fluid behind a BEACH paddle,
+        under the wedge, inside a trapezoid (when the last obstacle is one)
+        or inside a floating body (with a 0.99 dx clearance)."""
+        dx, dz = self.dx, self.dz
+        if self.fill_avoids_paddle:
+            paddle = self.wavemakers[-1]
+            if paddle["i_paddleType"] == 2:
+                xx_extra = _r4(paddle["X_PaddleCentre"] + 0.5 * (
+                    1.0 + (z1 - paddle["paddle_SWL"])
+                    / _r4(paddle["flap_length"] + paddle["paddle_SWL"]))
+                    * paddle["stroke"])
+            elif paddle["i_paddleType"] == 3:
+                xx_extra = paddle["X_PaddleStart_3"]
+            else:
+                xx_extra = paddle["X_PaddleCentre"]
+            if not x1 > xx_extra + 0.5 * dx:
+                return False
+        elif self.wedge is not None:
+            w = self.wedge
+            if (w["block_xstart_point"] - 0.25 * dx <= x1
+                    <= w["block_xfinish_point"] + 0.25 * dx
+                    and z1 <= w["block_top"] + 0.5 * dz):
+                return False
+        if self.obstacle_shape > 1:
+            for corners in self.trapezoids:
+                if self._inside_trapezoid(corners, x1, z1):
+                    return False
+        for body in self.bodies:
+            if self._inside_body(body, x1, z1):
+                return False
+        return True
+
+    def _inside_trapezoid(self, c: list[tuple[float, float]], x1: float,
+                          z1: float) -> bool:
+        dz = self.dz
+        (x_a, z_a), (x_b, z_b), (x_c, z_c), (x_d, z_d) = c
+        if x1 >= x_d:
+            return False
+        if x1 >= x_c:
+            slope = _r4(_r4(z_d - z_c) / _r4(x_d - x_c))
+            z_surface = _r4(z_c + (x1 - x_c) * slope)
+            return z1 < z_surface + _r4(_CLEARANCE_TRAPEZOID + 0.5) * dz
+        if x1 >= x_b:
+            z_surface = _r4((_int(z_b / dz) + 1) * dz)
+            return z1 < z_surface + _CLEARANCE_TRAPEZOID * dz
+        if x1 >= x_a:
+            slope = _r4(_r4(z_b - z_a) / _r4(x_b - x_a))
+            z_surface = _r4(z_a + (x1 - x_a) * slope)
+            return z1 < z_surface + _CLEARANCE_TRAPEZOID * dz
+        return False
+
+    def _inside_body(self, body: dict[str, Any], x1: float, z1: float) -> bool:
+        dxp = _r4(x1 - body["x_centre"])
+        dzp = _r4(z1 - body["z_centre"])
+        cos_a, sin_a = _libm("cosf", body["angle"]), _libm("sinf", body["angle"])
+        x_tr = _r4(_r4(dxp * cos_a) + _r4(dzp * sin_a))
+        z_tr = _r4(_r4(-dxp * sin_a) + _r4(dzp * cos_a))
+        half_x, half_z = _r4(0.5 * body["x_size"]), _r4(0.5 * body["z_size"])
+        x_min = _r4(-half_x - _CLEARANCE_BODY * self.dx)
+        x_max = _r4(half_x + _CLEARANCE_BODY * self.dx)
+        z_min = _r4(-half_z - _CLEARANCE_BODY * self.dz)
+        z_max = _r4(half_z + _CLEARANCE_BODY * self.dz)
+        return x_min < x_tr < x_max and z_min < z_tr < z_max
+
+    def fill_region(self, region: FillRegion, beta: float) -> None:
+        """``subroutine fill_part``: a lattice of fluid particles in the
+        rectangle, snapped to the dx, dz grid, the free surface capped at
+        h_SWL, above a floor of slope beta (0 for a BOX fill and the flat
+        part of a BEACH) and clear of the objects, BCC points between the
+        SC ones when lattice = 2."""
         t, dx, dz = region.texts, self.dx, self.dz
         xx_min, xx_max = float(t["x_min"]), float(t["x_max"])
         zz_min, zz_max = float(t["z_min"]), float(t["z_max"])
@@ -468,9 +1099,11 @@ class _BoxBuilder:
         zz_min = l_bottom * dz
         if zz_max > self.k.h_swl:
             zz_max = self.k.h_swl
-        if self.case.boundary == 1:
+        if self.bc == 1:
             l_bottom -= 1
             zz_min = _r4(l_bottom + 0.5) * dz
+        # fill_part changes its arguments: the boundary pressure uses these
+        self.region = (xx_min, xx_max, zz_min, zz_max)
 
         # The lowest fluid level ZZmin_BC1 is only set when the snapped ZMin
         # is above the floor start; otherwise the original reads it unset.
@@ -482,11 +1115,18 @@ class _BoxBuilder:
                 "half a dz above 0", self.case.source, region.lines.get("z_min"))
         zz_min_bc1 = 0.0
 
-        tan_beta, lattice, bc = self.tan_beta, self.lattice, self.case.boundary
+        tan_beta = _tanf(beta)
+        lattice, bc = self.lattice, self.bc
         x_lower = _ZERO_999 * xx_min_initial
         x_upper = _r4(_ZERO_999 * xx_max_initial) + 0.5 * dx
         z_upper = _ONE_001 * zz_max
         bcc_x_limit = _ONE_001 * xx_max
+
+        def inside(x1: float, z1: float) -> bool:
+            hk2 = _r4((x1 - n_ini * dx) * tan_beta + 0.0)
+            return (z1 > _r4(_ONE_001 * hk2) + 0.25 * dz and z1 < z_upper
+                    and x_lower < x1 < x_upper)
+
         for i in range(n_ini, n_end + 1):
             hk = _r4((i - n_ini) * dx * tan_beta + 0.0)
             if i == n_ini and hk < zz_min:
@@ -499,37 +1139,157 @@ class _BoxBuilder:
             for k in range(k_first, k_last + 1):
                 x1 = xx_min + (i - n_ini) * dx
                 z1 = zz_inf + (k - k_first) * dz
-                hk2 = _r4((x1 - n_ini * dx) * tan_beta + 0.0)
-                if (z1 > _r4(_ONE_001 * hk2) + 0.25 * dz and z1 < z_upper
-                        and x_lower < x1 < x_upper):
-                    self.particles.add_fluid(x1, z1, *self.hydrostatic(z1, zz_max))
+                if not self._outside_objects(x1, z1):
+                    continue
+                if inside(x1, z1):
+                    self.particles.add_fluid(x1, z1, self.hydrostatic(z1, zz_max))
                 if lattice == 2:
                     x1 = xx_min + (i - n_ini + 0.5) * dx
                     z1 = zz_inf + (k - k_first + 0.5) * dz
-                    hk2 = _r4((x1 - n_ini * dx) * tan_beta + 0.0)
                     if x1 <= bcc_x_limit and z1 <= z_upper:
-                        if bc == 2 or (z1 > _r4(_ONE_001 * hk2) + 0.25 * dz
-                                       and z1 < z_upper
-                                       and x_lower < x1 < x_upper):
+                        if bc == 2 or inside(x1, z1):
                             self.particles.add_fluid(
-                                x1, z1, *self.hydrostatic(z1, zz_max))
+                                x1, z1, self.hydrostatic(z1, zz_max))
+
+    def set_particle(self, s: SetParticle) -> None:
+        """``subroutine set``: one particle as given, at rest pressure
+        (its own z is the free surface)."""
+        t = s.texts
+        x, z = float(t["x"]), float(t["z"])        # xp, zp DOUBLE
+        u, w = _real4_from_text(t["u"]), _real4_from_text(t["w"])
+        self.particles.add_fluid(x, z, self.hydrostatic(z, z), u, w)
+
+    def drop(self, d: Drop) -> None:
+        """``subroutine drop``: cell centres within Radius of the centre
+        (distance in REAL), hydrostatic under the snapped top of the drop."""
+        t, dx, dz = d.texts, self.dx, self.dz
+        xc, zc, radius = float(t["x_centre"]), float(t["z_centre"]), float(t["radius"])
+        u, w = _real4_from_text(t["u"]), _real4_from_text(t["w"])
+        n_ini, n_end = _nint((xc - radius) / dx), _nint((xc + radius) / dx)
+        l_end = _nint((zc + radius) / dz)
+        zz_max = l_end * dz
+        l_ini = _nint((zc - radius) / dz)
+        for i in range(n_ini, n_end + 1):
+            for k in range(l_ini, l_end + 1):
+                xdif = _r4(_r4(i + 0.5) * dx - xc)
+                zdif = _r4(_r4(k + 0.5) * dz - zc)
+                dist = _r4(math.sqrt(_r4(_r4(xdif * xdif) + _r4(zdif * zdif))))
+                if abs(dist) <= radius:
+                    z1 = _r4(k + 0.5) * dz
+                    self.particles.add_fluid(_r4(i + 0.5) * dx, z1,
+                                             self.hydrostatic(z1, zz_max), u, w)
+                    if self.lattice == 2:
+                        z2 = (k + 1) * dz
+                        self.particles.add_fluid((i + 1) * dx, z2,
+                                                 self.hydrostatic(z2, zz_max), u, w)
+
+    def solitary_wave(self, s: SolitaryWave) -> None:
+        """``subroutine wave``: columns moving with the solitary-wave velocity
+        (REAL). The original takes the column top from h before h is set
+        (0), so the columns reach z = 0 only."""
+        t, dx, dz = s.texts, self.dx, self.dz
+        xx_min, xx_max = float(t["x_min"]), float(t["x_max"])
+        zz_min = float(t["z_min"])
+        depth, amplitude = _real4_from_text(t["depth"]), _real4_from_text(t["amplitude"])
+        x0 = _real4_from_text(t["x0"])
+        if self.region is None:
+            raise CaseFileError("a solitary wave without water before it: the "
+                                "original uses an unset ZZmax", self.case.source,
+                                s.lines.get("x_min"))
+        zz_max = self.region[3]
+        d3 = _r4(_r4(depth * depth) * depth)
+        vlong = _r4(math.sqrt(_r4(_r4(_r4(0.75) * d3) / amplitude)))
+        n_ini, n_end = _nint(xx_min / dx), _nint(xx_max / dx)
+        l_ini, l_end = _nint(zz_min / dz), 0
+        for i in range(n_ini, n_end + 1):
+            x = _r4(i * dx)
+            arg = _r4(_r4(x - x0) / vlong)
+            c = _libm("coshf", arg)
+            alt = _r4(amplitude / _r4(c * c))
+            vx = _r4(alt * _r4(math.sqrt(_r4(_G / depth))))
+            hh = _r4(depth + alt)
+            for k in range(l_ini, l_end + 1):
+                x1 = xx_min + (i - n_ini) * dx
+                z1 = zz_min + (k - l_ini) * dz
+                self.particles.add_fluid(x1, z1, self.hydrostatic(z1, hh), vx)
+                x1 = xx_min + (i - n_ini + 0.5) * dx
+                z1 = zz_min + (k - l_ini + 0.5) * dz
+                if x1 <= _ONE_01 * xx_max and z1 <= _ONE_01 * zz_max:
+                    self.particles.add_fluid(x1, z1, self.hydrostatic(z1, hh), vx)
+        # wave reads into fill_part's XXmin, XXmax, ZZmin: the boundary
+        # pressure then uses them with the last fill's ZZmax
+        self.region = (xx_min, xx_max, zz_min, zz_max)
 
     # -- boundary particle state --------------------------------------------------
 
-    def p_boundaries(self) -> None:
-        """``subroutine p_boundaries``: boundary particles at rest at rho0,
-        zero pressure, mass rho0*dx*dz (half of it per layer for dynamic BC)."""
-        rho0 = self.k.rho0
+    def boundary_state(self) -> None:
+        """``p_boundaries`` (at rest, rho0) or ``correct_p_boundaries``
+        (hydrostatic inside the last fill region, always for a BEACH); mass
+        rho*dx*dz, half of it per layer for fixed dynamic boundaries."""
+        k, parts = self.k, self.particles
         cell = _r4(self.dx * self.dz)          # dr, REAL
-        half = _r4(_r4(0.5 * rho0) * cell)
-        full = _r4(rho0 * cell)
         for n in range(self.nb):
-            self.particles.rho[n] = rho0
-            self.particles.p[n] = 0.0
-            if self.case.boundary == 1 or n >= self.nbfm:
-                self.particles.mass[n] = full
+            rho = k.rho0
+            if self.correct_pb and self.region is not None:
+                x_lo, x_hi, z_lo, z_hi = self.region
+                x, z = parts.x[n], parts.z[n]
+                if x_lo <= x <= x_hi and z_lo <= z <= z_hi:
+                    rho = self.hydrostatic(z, z_hi)[0]
+                parts.p[n] = _r4(k.B * _r4(_powf(_r4(rho / k.rho0), k.gamma) - 1.0))
             else:
-                self.particles.mass[n] = half
+                parts.p[n] = 0.0
+            parts.rho[n] = rho
+            if self.bc == 1 or n >= self.nbfm:
+                parts.mass[n] = _r4(rho * cell)
+            else:
+                parts.mass[n] = _r4(_r4(0.5 * rho) * cell)
+
+    # -- normals (repulsive BC) ---------------------------------------------------
+
+    def normals(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``normals_Calc_2D``: the normal of boundary particle i is the
+        chord from its i-1 to its i+1 neighbour turned by 90 degrees
+        (REAL); a line end mirrors its one neighbour. Particles without
+        pointers (gates, walls) take their index neighbours."""
+        parts, nb, nbf = self.particles, self.nb, self.nbf
+        xs, zs = parts.x, parts.z
+
+        def pos(j: int) -> tuple[float, float]:
+            # the original reads past np as zero (common storage)
+            return (xs[j - 1], zs[j - 1]) if 1 <= j <= len(xs) else (0.0, 0.0)
+
+        nx, nz = np.zeros(nb), np.zeros(nb)
+        prev_arr, next_arr = np.zeros(nb, dtype=np.int64), np.zeros(nb, dtype=np.int64)
+        for i in range(1, nb + 1):
+            prev, nxt = parts.prev[i - 1], parts.next[i - 1]
+            if prev == 0 and nxt == 0:
+                if i == 1 or i == nbf + 1:
+                    prev, nxt = i, i + 1
+                elif i == nbf or i == nb:
+                    prev, nxt = i - 1, i
+                else:
+                    prev, nxt = i - 1, i + 1
+            x_d, z_d = pos(i)
+            x_i, z_i = _r4(x_d), _r4(z_d)
+            if i == prev:
+                x_n, z_n = pos(nxt)
+                x_prev, z_prev = _r4(x_d - (x_n - x_d)), _r4(z_d - (z_n - z_d))
+                x_next, z_next = _r4(x_n), _r4(z_n)
+            elif i == nxt:
+                x_p, z_p = pos(prev)
+                x_prev, z_prev = _r4(x_p), _r4(z_p)
+                x_next, z_next = _r4(x_d + (x_d - x_p)), _r4(z_d + (z_d - z_p))
+            else:
+                (x_p, z_p), (x_n, z_n) = pos(prev), pos(nxt)
+                x_prev, z_prev, x_next, z_next = _r4(x_p), _r4(z_p), _r4(x_n), _r4(z_n)
+            dxn = _r4(_r4(x_next - x_i) + _r4(x_i - x_prev))
+            dzn = _r4(_r4(z_next - z_i) + _r4(z_i - z_prev))
+            root = _r4(math.sqrt(_r4(_r4(dxn * dxn) + _r4(dzn * dzn))))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                nx[i - 1] = float(np.float32(-dzn) / np.float32(root))
+                nz[i - 1] = float(np.float32(dxn) / np.float32(root))
+            prev_arr[i - 1], next_arr[i - 1] = prev, nxt
+        return nx, nz, prev_arr, next_arr
 
 
 def _constants(case: SphysicsCase) -> _Constants:
@@ -566,13 +1326,37 @@ def _stability_checks(case: SphysicsCase, k: _Constants, dt: float
     return dtmax_courant, dtmax_viscous, warnings
 
 
-def generate(case: SphysicsCase) -> GeneratedCase:
+def _read_wedge_motion(search_dirs: list[Path]) -> np.ndarray | None:
+    """``Benchmark_4_run30.txt`` as the solver reads it: a count, then
+    "time x" with x in cm, converted to m in REAL."""
+    for folder in search_dirs:
+        path = folder / "Benchmark_4_run30.txt"
+        if path.is_file():
+            break
+    else:
+        return None
+    tokens = path.read_text().replace(",", " ").split()
+    count = int(tokens[0])
+    values = [_real4_from_text(v) for v in tokens[1:1 + 2 * count]]
+    table = np.array(values, dtype=np.float64).reshape(-1, 2)
+    hundredth = _r4(0.01)
+    table[:, 1] = [_r4(x * hundredth) for x in table[:, 1]]
+    return table
+
+
+def generate(case: SphysicsCase,
+             search_dirs: list[str | Path] | None = None) -> GeneratedCase:
     """Generate the initial particles of a case, as SPHYSICSgen_2D does.
 
     Parameters
     ----------
     case : SphysicsCase
         From :func:`sphysics2d.casefile.read_case_file`.
+    search_dirs : list of path, optional
+        Folders searched, in order, for the files a case names (the paddle
+        motion file of paddle type 3, ``Benchmark_4_run30.txt`` of the
+        sliding wedge). Default: the case file's folder, then the current
+        folder.
 
     Returns
     -------
@@ -584,33 +1368,44 @@ def generate(case: SphysicsCase) -> GeneratedCase:
         For the first option (in file order) not built yet; its message
         lists the others.
     CaseFileError
-        For answers whose result in the original is undefined.
+        For answers whose result in the original is undefined, and for a
+        missing paddle motion file.
     """
     found = unsupported_features(case)
     if found:
         _raise_unsupported(found)
+    if search_dirs is None:
+        dirs = [Path(case.source).parent, Path.cwd()]
+    else:
+        dirs = [Path(d) for d in search_dirs]
     k = _constants(case)
-    box = _BoxBuilder(case, k)
-    box.build()
-    parts = box.particles
+    builder = _Builder(case, k, dirs)
+    builder.build()
+    parts = builder.particles
     n_total = parts.count
+    warnings = list(builder.warnings)
 
     def real4(name: str) -> float:
         return _real4_from_text(case.texts[name])
 
     dt = real4("dt")
-    dtmax_courant, dtmax_viscous, warnings = _stability_checks(case, k, dt)
+    dtmax_courant, dtmax_viscous, stability = _stability_checks(case, k, dt)
+    warnings[:0] = stability
     # the original turns ndt_DBCPerform = 0 into 1 (no correction) and
     # writes 0 for repulsive boundaries
     ndt_dbc = max(case.ndt_dbc_perform or 0, 1) if case.boundary == 2 else 0
+    riemann = case.riemann_solver > 0
+    # with a Riemann solver the original switches the density filter off
+    # (ndt_FilterPerform keeps its value)
+    density_filter = 0 if riemann else case.density_filter
     indat: dict[str, Any] = {
         "i_kernel": case.kernel,
         "i_algorithm": case.algorithm,
-        "i_densityFilter": case.density_filter,
+        "i_densityFilter": density_filter,
         "i_viscos": case.viscosity,
         "iBC": case.boundary,
-        "i_periodicOBs": tuple(box.periodic),
-        "lattice": box.lattice,
+        "i_periodicOBs": tuple(builder.periodic),
+        "lattice": builder.lattice,
         "i_EoS": case.eos,
         "h_SWL": k.h_swl,
         "B": k.B,
@@ -620,16 +1415,16 @@ def generate(case: SphysicsCase) -> GeneratedCase:
         "rho0": k.rho0,
         "viscos_val": real4("viscosity_value"),
         "visc_wall": real4("wall_viscosity") if case.boundary == 1 else 0.0,
-        "vlx": box.vlx,
+        "vlx": builder.vlx,
         "vly": 0.0,
-        "vlz": box.vlz,
-        "dx": box.dx,
+        "vlz": builder.vlz,
+        "dx": builder.dx,
         "dy": 0.0,
-        "dz": box.dz,
+        "dz": builder.dz,
         "h": k.h,
         "np": n_total,
-        "nb": box.nb,
-        "nbf": box.nbf,
+        "nb": builder.nb,
+        "nbf": builder.nbf,
         "ivar_dt": case.variable_dt,
         "dt": dt,
         "tmax": real4("tmax"),
@@ -643,30 +1438,50 @@ def generate(case: SphysicsCase) -> GeneratedCase:
         "TE0": 0.0,
         "i_kernelcorrection": case.kernel_correction,
         "iRiemannSolver": case.riemann_solver,
-        "iTVD": 0,
-        "beta_lim": 0.0,
+        "iTVD": case.tvd if riemann else 0,
+        "beta_lim": real4("beta_lim") if riemann else 0.0,
         "i_vort": case.vorticity,
         "ndt_VerletPerform": case.ndt_verlet_perform,
         "ndt_FilterPerform": case.ndt_filter_perform,
         "ndt_DBCPerform": ndt_dbc,
     }
-    matlabin = {"np": n_total, "vlx": box.vlx, "vly": 0.0, "vlz": box.vlz,
-                "out": indat["out"], "nb": box.nb, "nbf": box.nbf}
+    matlabin = {"np": n_total, "vlx": builder.vlx, "vly": 0.0, "vlz": builder.vlz,
+                "out": indat["out"], "nb": builder.nb, "nbf": builder.nbf}
     restart = ({"itime": 0, "time": 0.0, "ngrab": 0, "dt": dt}
                if case.restart_run == 2 else None)
-    zeros = np.zeros(n_total)
+    normals = builder.normals() if case.boundary == 1 else (None,) * 4
+    wedge_motion = None
+    if builder.wedge is not None:
+        wedge_motion = _read_wedge_motion(dirs)
+        if wedge_motion is None:
+            warnings.append("Benchmark_4_run30.txt (the wedge motion the solver reads) "
+                            "was not found in " + ", ".join(map(str, dirs)))
+    if case.geometry == 2:
+        iopt_wavemaker = case.wavemaker_replaces_left_wall or 0
+    else:
+        iopt_wavemaker = 1 if case.wavemakers else 0
     return GeneratedCase(
         case=case, source=case.source,
         x=np.array(parts.x, dtype=np.float64),
         z=np.array(parts.z, dtype=np.float64),
-        u=zeros.copy(), w=zeros.copy(),
+        u=np.array(parts.u, dtype=np.float64),
+        w=np.array(parts.w, dtype=np.float64),
         rho=np.array(parts.rho, dtype=np.float64),
         p=np.array(parts.p, dtype=np.float64),
         mass=np.array(parts.mass, dtype=np.float64),
-        np_total=n_total, nb=box.nb, nbf=box.nbf, nbfm=box.nbfm,
-        indat=indat, gates=box.gates, matlabin=matlabin,
-        iopt_obstacle=0, iopt_wavemaker=0, iopt_gate=1 if box.gates else 0,
-        iopt_floating_bodies=0, iopt_sliding_wedge=0, restart=restart,
+        np_total=n_total, nb=builder.nb, nbf=builder.nbf, nbfm=builder.nbfm,
+        indat=indat, gates=builder.gates, matlabin=matlabin,
+        iopt_obstacle=1 if case.obstacles else 0,
+        iopt_wavemaker=iopt_wavemaker,
+        iopt_gate=1 if builder.gates else 0,
+        iopt_floating_bodies=1 if builder.bodies else 0,
+        iopt_sliding_wedge=1 if builder.wedge is not None else 0,
+        restart=restart,
         h=k.h, B=k.B, c0=k.c0, rho0=k.rho0, gamma=k.gamma,
         dtmax_courant=dtmax_courant, dtmax_viscous=dtmax_viscous,
-        warnings=warnings)
+        warnings=warnings,
+        normal_x=normals[0], normal_z=normals[1],
+        neighbour_prev=normals[2], neighbour_next=normals[3],
+        obstacles=builder.obstacles, wavemakers=builder.wavemakers,
+        paddle_motion=builder.paddle_motion, sliding_wedge=builder.wedge,
+        wedge_motion=wedge_motion, floating_bodies=builder.bodies)

@@ -45,6 +45,8 @@ __all__ = [
     "wavemaker_text",
     "floating_bodies_text",
     "tsunami_landslide_text",
+    "normals_text",
+    "wedge_positions_text",
     "restart_text",
     "generator_file_texts",
     "write_generator_files",
@@ -355,24 +357,96 @@ def gate_text(gen: "GeneratedCase") -> str:
 
 
 def obstacle_text(gen: "GeneratedCase") -> str:
-    """Text of the obstacle file (iopt_obst; no obstacle is built yet)."""
-    return format_list_directed_int(gen.iopt_obstacle) + "\n"
+    """Text of the obstacle file: iopt_obst, then per rectangular obstacle
+    1, XXmin, XXmax (REAL(8)), YYmin, YYmax, ZZinf (REAL(4)), ZZmax
+    (REAL(8)) and its slope in radians (REAL(4)); trapezoids write nothing."""
+    i4, r4, r8 = (format_list_directed_int, format_list_directed_real4,
+                  format_list_directed_real8)
+    parts = [i4(gen.iopt_obstacle) + "\n"]
+    for o in gen.obstacles:
+        if o["shape"] != "rectangle":
+            continue
+        parts += [i4(1), r8(o["XXmin"]), r8(o["XXmax"]), r4(o["YYmin"]),
+                  r4(o["YYmax"]), r4(o["ZZinf"]), r8(o["ZZmax"]), r4(o["slope"])]
+        parts[-8:] = [line + "\n" for line in parts[-8:]]
+    return "".join(parts)
 
 
 def wavemaker_text(gen: "GeneratedCase") -> str:
-    """Text of the wavemaker file (iopt_wavemaker; no paddle is built yet)."""
-    return format_list_directed_int(gen.iopt_wavemaker) + "\n"
+    """Text of the wavemaker file: iopt_wavemaker, then the first paddle
+    (the original closes the file after writing one): type, particle
+    range, X_PaddleCentre, X_PaddleStart, paddle_SWL, flap_length, stroke,
+    twavemaker, the file name (CHARACTER(40)), Nfreq and per frequency
+    A_wavemaker, Period, Phase, twinitial."""
+    i4, r4 = format_list_directed_int, format_list_directed_real4
+    lines = [i4(gen.iopt_wavemaker)]
+    if gen.iopt_wavemaker == 1 and gen.wavemakers:
+        m = gen.wavemakers[0]
+        lines += [i4(m["i_paddleType"]), i4(m["nwavemaker_ini"]),
+                  i4(m["nwavemaker_end"]), r4(m["X_PaddleCentre"]),
+                  r4(m["X_PaddleStart"]), r4(m["paddle_SWL"]), r4(m["flap_length"]),
+                  r4(m["stroke"]), r4(m["twavemaker"]),
+                  " " + str(m["paddle_fileName"])[:40].ljust(40), i4(m["Nfreq"])]
+        for n in range(m["Nfreq"]):
+            lines += [r4(m["A_wavemaker"][n]), r4(m["Period"][n]), r4(m["Phase"][n]),
+                      r4(m["twinitial"][n])]
+    return "\n".join(lines) + "\n"
 
 
 def floating_bodies_text(gen: "GeneratedCase") -> str:
-    """Text of Floating_Bodies.txt: iopt_FloatingBodies and nbfm."""
-    return (format_list_directed_int(gen.iopt_floating_bodies) + "\n"
-            + format_list_directed_int(gen.nbfm) + "\n")
+    """Text of Floating_Bodies.txt: iopt_FloatingBodies and nbfm, then per
+    body its number, mass, inertia, X Z dimensions, density, specific
+    weight, friction, centre, U W Omega and last particle index."""
+    i4, r4 = format_list_directed_int, format_list_directed_real4
+    lines = [i4(gen.iopt_floating_bodies), i4(gen.nbfm)]
+    for b in gen.floating_bodies:
+        lines += [i4(b["number"]), r4(b["mass"]), r4(b["inertia"]),
+                  r4(b["x_size"]) + r4(b["z_size"]), r4(b["density"]),
+                  r4(b["specific_weight"]), r4(b["friction"]),
+                  r4(b["x_centre"]) + r4(b["z_centre"]),
+                  r4(b["u"]) + r4(b["w"]) + r4(b["omega"]), i4(b["last"])]
+    return "\n".join(lines) + "\n"
 
 
 def tsunami_landslide_text(gen: "GeneratedCase") -> str:
-    """Text of Tsunami_Landslide.txt: iopt_RaichlenWedge."""
-    return format_list_directed_int(gen.iopt_sliding_wedge) + "\n"
+    """Text of Tsunami_Landslide.txt: iopt_RaichlenWedge, then the wedge's
+    slope bslope = tan(beta)."""
+    text = format_list_directed_int(gen.iopt_sliding_wedge) + "\n"
+    if gen.sliding_wedge is not None:
+        text += format_list_directed_real4(gen.sliding_wedge["bslope"]) + "\n"
+    return text
+
+
+def normals_text(gen: "GeneratedCase") -> str:
+    """Text of NORMALS.init (repulsive boundaries): per boundary particle
+    ``(2(e16.8,' '),4(i6,' '),4(e16.8,' '))`` of the normal, its index,
+    rank 0, its i-1 and i+1 neighbours, x and z (REAL(4)); the format stops
+    after the sixth item's trailing blank."""
+    assert gen.normal_x is not None and gen.normal_z is not None
+    assert gen.neighbour_prev is not None and gen.neighbour_next is not None
+    rows = []
+    for i in range(gen.nb):
+        x, z = float(np.float32(gen.x[i])), float(np.float32(gen.z[i]))
+        ints = (i + 1, 0, int(gen.neighbour_prev[i]), int(gen.neighbour_next[i]))
+        rows.append(_e_field(float(gen.normal_x[i]), 8, 16) + " "
+                    + _e_field(float(gen.normal_z[i]), 8, 16) + " "
+                    + "".join(_i6(v) + " " for v in ints)
+                    + _e_field(x, 8, 16) + " " + _e_field(z, 8, 16) + " \n")
+    return "".join(rows)
+
+
+def _i6(value: int) -> str:
+    text = f"{value:6d}"
+    return "*" * 6 if len(text) > 6 else text
+
+
+def wedge_positions_text(gen: "GeneratedCase") -> str:
+    """Text of Benchmark_4_initialPositions.dat: ``(3e18.10)`` records of
+    the wedge particles' x, z (two items per record)."""
+    assert gen.sliding_wedge is not None
+    w = gen.sliding_wedge
+    return "".join(_e_field(float(gen.x[i]), 10, 18) + _e_field(float(gen.z[i]), 10, 18)
+                   + "\n" for i in range(w["first"] - 1, w["last"]))
 
 
 def restart_text(gen: "GeneratedCase") -> str:
@@ -397,6 +471,10 @@ def generator_file_texts(gen: "GeneratedCase") -> dict[str, str]:
         "Tsunami_Landslide.txt": tsunami_landslide_text(gen),
         "Floating_Bodies.txt": floating_bodies_text(gen),
     }
+    if gen.normal_x is not None:
+        files["NORMALS.init"] = normals_text(gen)
+    if gen.sliding_wedge is not None:
+        files["Benchmark_4_initialPositions.dat"] = wedge_positions_text(gen)
     if gen.restart is not None:
         files["RESTART"] = restart_text(gen)
     return files
@@ -404,8 +482,10 @@ def generator_file_texts(gen: "GeneratedCase") -> dict[str, str]:
 
 def write_generator_files(gen: "GeneratedCase", outdir: str | Path) -> list[Path]:
     """Write INDAT, IPART, matlabin, gate, obstacle, wavemaker,
-    Floating_Bodies.txt, Tsunami_Landslide.txt (and RESTART for a new
-    checkpointed run) into ``outdir``, each atomically.
+    Floating_Bodies.txt, Tsunami_Landslide.txt (and NORMALS.init for
+    repulsive boundaries, Benchmark_4_initialPositions.dat for a sliding
+    wedge, RESTART for a new checkpointed run) into ``outdir``, each
+    atomically.
 
     Returns
     -------
