@@ -295,3 +295,24 @@ def test_mangled_files_raise_only_case_file_errors(number, case_lines):
                 parse_case_text("\n".join(variant), f"Case{number}.txt")
             except CaseFileError as err:
                 assert str(err).startswith(f"Case{number}.txt:")
+
+
+def test_set_of_particles_and_drop(case_lines):
+    """Initial conditions 1 (a particle count, then X,Z and U,W per
+    particle) and 3 (centre, radius, velocity)."""
+    lines = _case1_text(case_lines)
+    text = "\n".join(lines[:25] + ["1  set", "2", "0.5,0.5", "0.0,0.1",
+                                   "0.7,0.4", "0.2,0.0"] + lines[30:])
+    c = parse_case_text(text, "set.txt")
+    assert c.initial_condition == 1
+    assert [(s.x, s.z, s.u, s.w) for s in c.set_particles] == [
+        (0.5, 0.5, 0.0, 0.1), (0.7, 0.4, 0.2, 0.0)]
+    assert c.lines["set_particle_count"] == 27 and c.tmax == 3.0
+    bad = "\n".join(lines[:25] + ["1", "-1"] + lines[30:])
+    with pytest.raises(CaseFileError, match="set.txt:27: number of particles"):
+        parse_case_text(bad, "set.txt")
+    text = "\n".join(lines[:25] + ["3  drop", "1.0,1.5", "0.4", "0.5,-1.0"]
+                     + lines[30:])
+    c = parse_case_text(text, "drop.txt")
+    d = c.drop
+    assert (d.x_centre, d.z_centre, d.radius, d.u, d.w) == (1.0, 1.5, 0.4, 0.5, -1.0)

@@ -930,7 +930,9 @@ class _CaseParser:
         if c.initial_condition == 1:
             count = self._one(c, "set_particle_count", "number", "int",
                               "number of particles")
-            self._non_negative(c, "set_particle_count", "number of particles")
+            # a count, not a field of the case: checked here
+            self._check(count >= 0, c, "set_particle_count", "number of particles",
+                        "zero or positive")
             for _ in range(count):
                 c.set_particles.append(self._parse_set_particle())
         elif c.initial_condition == 2:

@@ -1326,6 +1326,41 @@ def _stability_checks(case: SphysicsCase, k: _Constants, dt: float
     return dtmax_courant, dtmax_viscous, warnings
 
 
+_NPLINK_MAX = 50    # particles per 2h cell the original's check can hold
+_NCT_MAX = 400000   # cells of its checking grid
+
+
+def _position_check(case: SphysicsCase, parts: _Particles, h: float, vlx: float,
+                    vlz: float) -> None:
+    """``position_check``: the original bins every particle into cells of
+    side 2h (REAL arithmetic, grid from -4h) and stops, after writing INDAT
+    but before IPART, when a cell would hold more than 50 particles or a
+    particle lies left of or below the grid."""
+    one_over_2h = _r4(1.0 / _r4(2.0 * h))
+    grid_min = _r4(0.0 - _r4(4.0 * h))
+    ncx = _int(_r4(_r4(vlx - grid_min) * one_over_2h)) + 1
+    ncz = _int(_r4(_r4(vlz - grid_min) * one_over_2h)) + 1
+    if ncx * ncz >= _NCT_MAX:
+        raise CaseFileError(f"the domain needs {ncx * ncz} cells of side 2h; the "
+                            f"original's position check stops above {_NCT_MAX}",
+                            case.source)
+    counts: dict[int, int] = {}
+    for n, (x, z) in enumerate(zip(parts.x, parts.z), start=1):
+        icell = _int(_r4(_r4(x - grid_min) * one_over_2h)) + 1
+        kcell = _int(_r4(_r4(z - grid_min) * one_over_2h)) + 1
+        cell = icell + (kcell - 1) * ncx
+        if cell < 1:
+            raise CaseFileError(f"particle {n} at ({x:g}, {z:g}) is outside the "
+                                "original's checking grid (it stops)", case.source)
+        counts[cell] = counts.get(cell, 0) + 1
+        if counts[cell] > _NPLINK_MAX:
+            raise CaseFileError(
+                f"more than {_NPLINK_MAX} particles in one cell of side 2h around "
+                f"particle {n} at ({x:g}, {z:g}): the original stops in its "
+                "position check (nplink_max); use a coarser obstacle (ndens)",
+                case.source)
+
+
 def _read_wedge_motion(search_dirs: list[Path]) -> np.ndarray | None:
     """``Benchmark_4_run30.txt`` as the solver reads it: a count, then
     "time x" with x in cm, converted to m in REAL."""
@@ -1384,6 +1419,7 @@ def generate(case: SphysicsCase,
     parts = builder.particles
     n_total = parts.count
     warnings = list(builder.warnings)
+    _position_check(case, parts, k.h, builder.vlx, builder.vlz)
 
     def real4(name: str) -> float:
         return _real4_from_text(case.texts[name])
