@@ -18,7 +18,7 @@ module api
     private
     public :: create, destroy, set_int, set_real, add_gate, set_state, &
               get_state, initialise, advance, get_clock, get_lost, &
-              energy_now, nfield_expected, kernel_values
+              energy_now, nfield_expected, kernel_values, set_wall_links
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -139,6 +139,34 @@ contains
             sim%gates = [sim%gates, g]
         end associate
     end subroutine add_gate
+
+    !> Wall neighbours of the nb boundary particles (repulsive boundaries):
+    !> the previous and next particle along the wall, 1-based; a particle
+    !> that is its own neighbour ends a wall.
+    subroutine set_wall_links(handle, nb, prev, next, stat, errmsg)
+        integer(c_int), intent(in) :: handle, nb
+        integer(c_int), intent(in) :: prev(nb), next(nb)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (nb /= sim%pt%nb) then
+                write (errmsg, '(a,i0,a,i0)') 'wall links for ', nb, &
+                    ' boundary particles; the run has ', sim%pt%nb
+                stat = SPH_VALUE_ERROR
+                return
+            end if
+            if (any(prev < 1) .or. any(prev > nb) .or. any(next < 1) .or. &
+                any(next > nb)) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'wall links '// &
+                               'must be boundary particle indices 1..nb')
+                return
+            end if
+            sim%links%prev = prev
+            sim%links%next = next
+        end associate
+    end subroutine set_wall_links
 
     !> Copy the state in: columns x z u w rho p mass te; iflag 1 = active.
     subroutine set_state(handle, np, nf, state, iflag, stat, errmsg)

@@ -8,12 +8,14 @@ module config
     use status, only: SPH_OK, SPH_VALUE_ERROR, set_error
     use kernels, only: kernel_t, kernel_init, kernel_valid
     use eos, only: eos_t
-    use forces, only: force_params_t, VISC_ARTIFICIAL
+    use forces, only: force_params_t, VISC_ARTIFICIAL, VISC_LAMINAR, &
+                      VISC_SPS, BC_REPULSIVE
     use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
     implicit none
     private
     public :: config_t, config_set_int, config_set_real, config_finalise, &
-              ALG_PREDICTOR_CORRECTOR, ALG_SYMPLECTIC, BC_DALRYMPLE
+              ALG_PREDICTOR_CORRECTOR, ALG_SYMPLECTIC, BC_DALRYMPLE, &
+              BC_REPULSIVE
 
     integer(ip), parameter :: ALG_PREDICTOR_CORRECTOR = 1
     integer(ip), parameter :: ALG_SYMPLECTIC = 3
@@ -32,15 +34,23 @@ module config
         !> 1: positions held in single precision, as the original's default
         !> build (its "Precision of XYZ variables" = 1); 2: double
         integer(ip) :: position_precision = 2
+        integer(ip) :: periodic_x = 0          !< i_periodicOBs(1)
         real(wp) :: h = 0                      !< smoothing length
         real(wp) :: rho0 = 1000, gamma = 7, b = 0   !< Tait constants
         real(wp) :: alpha = 0                  !< viscos_val (artificial)
+        real(wp) :: nu = 1.0e-6_wp             !< viscos_val (laminar, SPS)
+        real(wp) :: wall_visc = 0              !< visc_wall (repulsive BC)
+        real(wp) :: h_swl = 1                  !< h_SWL (repulsive BC)
+        real(wp) :: coef = 10                  !< sound speed coefficient
+        real(wp) :: sps_dp = 0                 !< SPS length sqrt(dx^2+dz^2)/2
+        real(wp) :: period_gap = 0             !< periodic: vnorm_mass dx
         real(wp) :: eps_xsph = 0.5_wp          !< eps
         real(wp) :: cfl = 0.2_wp               !< CFL_number
         real(wp) :: dt = 1.0e-4_wp             !< initial / fixed dt
         real(wp) :: tmax = 1, out = 0.01_wp, trec_ini = 0
         real(wp) :: dtrec_det = 0, t_sta_det = 0, t_end_det = -1
-        real(wp) :: gravity = 9.81_wp
+        real(wp) :: gravity = 9.81_wp          !< g, acting in -z
+        real(wp) :: body_force_x = 0           !< a body force along x (m/s^2)
         ! -- runtime guards --
         real(wp) :: rho_min_ratio = 0.5_wp     !< stop if fluid rho/rho0 below
         real(wp) :: rho_max_ratio = 2.0_wp     !< stop if fluid rho/rho0 above
@@ -72,6 +82,7 @@ contains
         case ('ndt_dbc'); c%ndt_dbc = value
         case ('variable_dt'); c%variable_dt = value
         case ('position_precision'); c%position_precision = value
+        case ('periodic_x'); c%periodic_x = value
         case default
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'unknown integer option "'//name//'"')
@@ -92,6 +103,12 @@ contains
         case ('gamma'); c%gamma = value
         case ('b'); c%b = value
         case ('alpha'); c%alpha = value
+        case ('nu'); c%nu = value
+        case ('wall_visc'); c%wall_visc = value
+        case ('h_swl'); c%h_swl = value
+        case ('coef'); c%coef = value
+        case ('sps_dp'); c%sps_dp = value
+        case ('period_gap'); c%period_gap = value
         case ('eps_xsph'); c%eps_xsph = value
         case ('cfl'); c%cfl = value
         case ('dt'); c%dt = value
@@ -102,6 +119,7 @@ contains
         case ('t_sta_det'); c%t_sta_det = value
         case ('t_end_det'); c%t_end_det = value
         case ('gravity'); c%gravity = value
+        case ('body_force_x'); c%body_force_x = value
         case ('rho_min_ratio'); c%rho_min_ratio = value
         case ('rho_max_ratio'); c%rho_max_ratio = value
         case ('max_lost_fraction'); c%max_lost_fraction = value
@@ -135,15 +153,26 @@ contains
                 c%density_filter
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
-        if (c%viscosity /= VISC_ARTIFICIAL) then
-            write (buf, '(a,i0)') 'viscosity must be 1 (artificial); got ', &
-                c%viscosity
+        if (all(c%viscosity /= [VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS])) then
+            write (buf, '(a,i0)') 'viscosity must be 1 (artificial), 2 '// &
+                '(laminar) or 3 (laminar + SPS); got ', c%viscosity
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
-        if (c%bc /= BC_DALRYMPLE) then
-            write (buf, '(a,i0)') 'boundary condition must be 2 '// &
-                '(dynamic, Dalrymple); got ', c%bc
+        if (c%bc /= BC_DALRYMPLE .and. c%bc /= BC_REPULSIVE) then
+            write (buf, '(a,i0)') 'boundary condition must be 1 '// &
+                '(repulsive) or 2 (dynamic); got ', c%bc
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%viscosity == VISC_SPS .and. .not. c%sps_dp > 0) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'SPS needs the particle spacing length sps_dp > 0')
+            return
+        end if
+        if (c%bc == BC_REPULSIVE .and. .not. (c%h_swl > 0 .and. c%coef > 0)) &
+            then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'repulsive '// &
+                           'boundaries need h_swl > 0 and coef > 0')
+            return
         end if
         if (c%position_precision /= 1 .and. c%position_precision /= 2) then
             write (buf, '(a,i0)') 'position precision must be 1 (single) '// &
@@ -172,6 +201,14 @@ contains
         c%fp%kernel = c%ker
         c%fp%viscosity = c%viscosity
         c%fp%alpha = c%alpha
+        c%fp%nu = c%nu
+        c%fp%bc = c%bc
         c%fp%eta2 = (0.1_wp * c%h)**2
+        c%fp%gradients = c%viscosity == VISC_SPS
+        c%fp%wall_visc = c%wall_visc
+        c%fp%h_swl = c%h_swl
+        c%fp%c0 = c%eos%c0
+        c%fp%gravity = c%gravity
+        c%fp%inv_beta = 10 / c%coef
     end subroutine config_finalise
 end module config

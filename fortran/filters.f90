@@ -38,6 +38,7 @@ contains
         real(wp), allocatable :: xs(:), zs(:), ms(:), vs(:), a(:, :), &
                                  beta(:, :), rsum(:)
         integer(ip) :: n, s, i, t, lo(MAX_RANGES), hi(MAX_RANGES), j, nr
+        real(wp) :: shift(MAX_RANGES)
         real(wp) :: drx, drz, rr2, wk(1), fk(1), wi, wj
         allocate (mask(pt%np))
         mask = 0
@@ -45,7 +46,6 @@ contains
         call grid_build(grid, pt%x, pt%z, mask, 2 * k%h, stat, errmsg)
         if (stat /= SPH_OK) return
         n = grid%n
-        nr = grid%nsub + 1
         allocate (xs(n), zs(n), ms(n), vs(n), rsum(n))
         do s = 1, n
             i = grid%order(s)
@@ -59,10 +59,10 @@ contains
         do s = 1, n
             a(1, s) = a(1, s) + k%w0 * vs(s)
             rsum(s) = rsum(s) + k%w0 * ms(s)
-            call grid_ranges(grid, s, lo(1:nr), hi(1:nr))
+            call grid_ranges(grid, s, lo, hi, shift, nr)
             do t = 1, nr
                 do j = lo(t), hi(t)
-                    drx = xs(s) - xs(j); drz = zs(s) - zs(j)
+                    drx = xs(s) - shift(t) - xs(j); drz = zs(s) - zs(j)
                     rr2 = drx * drx + drz * drz
                     if (rr2 < k%four_h2 .and. rr2 > 1.0e-18_wp) then
                         call kernel_eval(k, 1_ip, [rr2], wk, fk)
@@ -90,10 +90,10 @@ contains
         rsum = 0
         do s = 1, n
             rsum(s) = rsum(s) + beta(1, s) * k%w0 * ms(s)
-            call grid_ranges(grid, s, lo(1:nr), hi(1:nr))
+            call grid_ranges(grid, s, lo, hi, shift, nr)
             do t = 1, nr
                 do j = lo(t), hi(t)
-                    drx = xs(s) - xs(j); drz = zs(s) - zs(j)
+                    drx = xs(s) - shift(t) - xs(j); drz = zs(s) - zs(j)
                     rr2 = drx * drx + drz * drz
                     if (rr2 < k%four_h2 .and. rr2 > 1.0e-18_wp) then
                         call kernel_eval(k, 1_ip, [rr2], wk, fk)

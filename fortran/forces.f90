@@ -2,17 +2,30 @@
 !>
 !> For each pair within 2h (visited once, both sides accumulated) this adds
 !> the continuity term, the pressure gradient (with Monaghan's tensile
-!> correction where the kernel asks for it), the viscous term, the thermal
-!> energy rate and the XSPH velocity correction, as SPHysics2D `ac` does
-!> for the options built here.  Boundary-boundary pairs are skipped, as in
-!> the original (its cell lists never pair two boundary particles).
+!> correction where the kernel asks for it), the viscous terms, the thermal
+!> energy rate and the XSPH velocity correction, as SPHysics2D `ac` does.
+!> Boundary-boundary pairs are skipped, as in the original.
+!>
+!> Boundary conditions decide what a fluid-boundary pair does:
+!> - dynamic (Dalrymple) boundaries are particles like the fluid: every term;
+!> - repulsive (Monaghan-Kos, Rogers-Dalrymple) boundaries only push the
+!>   fluid particle along the wall normal and add the wall viscosity
+!>   (`repulsive_terms`); the boundary particles themselves do not evolve.
+!>
+!> Viscosity: Monaghan's artificial viscosity shares the pressure loop
+!> (with a zero coefficient when it is not chosen, a few flops); the
+!> laminar term (Lo & Shao, model.md eq. 4), the SPS stress (eq. 5) and the
+!> velocity gradients SPS needs are separate loops that only the scenes
+!> using them run.
 !>
 !> Shape of the sweep: the particles are gathered into cell order; for each
-!> particle the candidates of its half stencil (two contiguous ranges, see
+!> particle the candidates of its half stencil (contiguous ranges, see
 !> `neighbours`) are compacted into a batch of true neighbours, the kernel
-!> is evaluated on the batch in one call, and the physics loop runs over
-!> the batch with SIMD reductions.  Only about a third of the candidates
-!> are neighbours, so the physics is never computed for the rest.
+!> is evaluated on the batch in one call, and each physics loop runs over
+!> the batch with SIMD reductions.  Only about half of the candidates are
+!> neighbours, so the physics is never computed for the rest.  The loops
+!> take plain array arguments: through derived-type components gfortran
+!> reloads the array descriptors inside the loop and cannot vectorise it.
 module forces
     use kinds, only: wp, ip
     use status, only: SPH_OK
@@ -21,18 +34,40 @@ module forces
     use neighbours, only: cell_grid_t, grid_build, grid_ranges, MAX_RANGES
     implicit none
     private
-    public :: force_params_t, rates_t, sweep_work_t, rates_alloc, &
-              compute_rates, VISC_ARTIFICIAL
+    public :: force_params_t, rates_t, sweep_work_t, wall_t, rates_alloc, &
+              compute_rates, VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
+              BC_REPULSIVE, BC_DYNAMIC
 
     integer(ip), parameter :: VISC_ARTIFICIAL = 1  !< Monaghan (1992)
+    integer(ip), parameter :: VISC_LAMINAR = 2     !< Lo & Shao (2002)
+    integer(ip), parameter :: VISC_SPS = 3         !< laminar + SPS
+    integer(ip), parameter :: BC_REPULSIVE = 1     !< Monaghan & Kos
+    integer(ip), parameter :: BC_DYNAMIC = 2       !< Dalrymple
 
     !> What the sweep computes, fixed at initialisation.
     type :: force_params_t
         type(kernel_t) :: kernel
         integer(ip) :: viscosity = VISC_ARTIFICIAL
+        integer(ip) :: bc = BC_DYNAMIC
         real(wp) :: alpha = 0        !< artificial viscosity coefficient
+        real(wp) :: nu = 0           !< kinematic viscosity (laminar, SPS)
         real(wp) :: eta2 = 0         !< (0.1 h)^2, keeps 1/r^2 finite
+        logical :: gradients = .false.   !< velocity gradients wanted
+        ! -- repulsive boundaries (SPHysics guide 2.4.2) --
+        real(wp) :: wall_visc = 0    !< visc_wall
+        real(wp) :: h_swl = 1        !< still water depth
+        real(wp) :: c0 = 0           !< reference sound speed
+        real(wp) :: gravity = 9.81_wp
+        real(wp) :: inv_beta = 0     !< 10 / coef
     end type force_params_t
+
+    !> Normals of repulsive boundary particles (original order, 1..nb).
+    type :: wall_t
+        real(wp), allocatable :: xn(:), zn(:)   !< unit normal, into the fluid
+        real(wp), allocatable :: xt(:), zt(:)   !< unit tangent
+        !> distance to the previous and to the next boundary particle
+        real(wp), allocatable :: delta_back(:), delta_fwd(:)
+    end type wall_t
 
     !> Rates in the original particle order.
     type :: rates_t
@@ -40,6 +75,8 @@ module forces
         real(wp), allocatable :: ar(:)          !< d rho / dt
         real(wp), allocatable :: ux(:), wx(:)   !< XSPH sums (times -1)
         real(wp), allocatable :: ate(:)         !< thermal energy rate
+        !> velocity gradients du/dx, du/dz, dw/dx, dw/dz (only if wanted)
+        real(wp), allocatable :: dudx(:), dudz(:), dwdx(:), dwdz(:)
         real(wp) :: visc_dt = 0   !< max of v_ij.r_ij / (r^2 + eta^2)
     end type rates_t
 
@@ -50,35 +87,51 @@ module forces
                                  p(:), m(:), cs(:)
         real(wp), allocatable :: fl(:)   !< 1 for fluid, 0 for boundary
         real(wp), allocatable :: ax(:), az(:), ar(:), ux(:), wx(:), ate(:)
+        ! -- SPS and gradients, allocated only when used --
+        real(wp), allocatable :: txx(:), txz(:), tzz(:)
+        real(wp), allocatable :: gxx(:), gxz(:), gzx(:), gzz(:)
         integer(ip) :: batch_size = 0
         real(wp), allocatable :: dxb(:), dzb(:), rr2b(:), wb(:), fb(:), tb(:)
         integer(ip), allocatable :: jb(:)
+        !> fluid-boundary pairs of a repulsive-boundary scene
+        integer(ip), allocatable :: jw(:)
+        real(wp), allocatable :: dxw(:), dzw(:)   !< r_s - r_j of those pairs
     end type sweep_work_t
 
 contains
 
-    pure subroutine rates_alloc(r, np)
+    pure subroutine rates_alloc(r, np, gradients)
         type(rates_t), intent(inout) :: r
         integer(ip), intent(in) :: np
+        logical, intent(in) :: gradients
         allocate (r%ax(np), r%az(np), r%ar(np), r%ux(np), r%wx(np), &
                   r%ate(np), source=0.0_wp)
+        if (gradients) allocate (r%dudx(np), r%dudz(np), r%dwdx(np), &
+                                 r%dwdz(np), source=0.0_wp)
         r%visc_dt = 0
     end subroutine rates_alloc
 
     !> Zeroed rates of all particles, then the sum over all pairs.
-    subroutine compute_rates(pt, fp, work, r, stat, errmsg)
+    !>
+    !> `tau` (3, np): SPS stress over density (xx, xz, zz) of each particle,
+    !> for SPS scenes; `wall`: the normals, for repulsive boundaries.
+    subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
         type(rates_t), intent(inout) :: r
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
-        integer(ip) :: s, i, n
+        real(wp), intent(in), optional :: tau(:, :)
+        type(wall_t), intent(in), optional :: wall
+        integer(ip) :: s, i, n, cap
+        logical :: sps
+        sps = fp%viscosity == VISC_SPS
         call grid_build(work%grid, pt%x, pt%z, pt%iflag, 2 * fp%kernel%h, &
                         stat, errmsg)
         if (stat /= SPH_OK) return
         n = work%grid%n
-        call ensure_work(work, pt%np)
+        call ensure_work(work, pt%np, sps, fp%gradients)
         do s = 1, n
             i = work%grid%order(s)
             work%x(s) = pt%x(i)
@@ -92,24 +145,37 @@ contains
             work%cs(s) = pt%cs(i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
+        if (sps) then
+            do s = 1, n
+                i = work%grid%order(s)
+                work%txx(s) = tau(1, i)
+                work%txz(s) = tau(2, i)
+                work%tzz(s) = tau(3, i)
+            end do
+        end if
         work%ax(1:n) = 0; work%az(1:n) = 0; work%ar(1:n) = 0
         work%ux(1:n) = 0; work%wx(1:n) = 0; work%ate(1:n) = 0
+        if (fp%gradients) then
+            work%gxx(1:n) = 0; work%gxz(1:n) = 0
+            work%gzx(1:n) = 0; work%gzz(1:n) = 0
+        end if
         ! the largest batch: all candidates, nsub + 1 + nsub (2 nsub + 1)
         ! cells
-        if (work%batch_size < (2 * work%grid%nsub**2 + 2 * work%grid%nsub &
-                               + 1) * work%grid%max_occupancy + 1) then
-            work%batch_size = (2 * work%grid%nsub**2 + 2 * work%grid%nsub &
-                               + 1) * work%grid%max_occupancy + 8
+        cap = (2 * work%grid%nsub**2 + 2 * work%grid%nsub + 1) &
+              * work%grid%max_occupancy + 8
+        if (work%batch_size < cap) then
+            work%batch_size = cap
             if (allocated(work%dxb)) deallocate (work%dxb, work%dzb, &
                                                   work%rr2b, work%wb, work%fb, &
-                                                  work%tb, work%jb)
-            allocate (work%jb(work%batch_size), work%dxb(work%batch_size), &
-                      work%dzb(work%batch_size), work%rr2b(work%batch_size), &
-                      work%wb(work%batch_size), work%fb(work%batch_size), &
-                      work%tb(work%batch_size))
+                                                  work%tb, work%jb, work%jw, &
+                                                  work%dxw, work%dzw)
+            allocate (work%jb(cap), work%jw(cap), work%dxw(cap), &
+                      work%dzw(cap), work%dxb(cap), &
+                      work%dzb(cap), work%rr2b(cap), work%wb(cap), &
+                      work%fb(cap), work%tb(cap))
         end if
         do s = 1, n
-            call sweep_particle(work, fp, s, r%visc_dt)
+            call sweep_particle(work, fp, s, r%visc_dt, wall)
         end do
         r%ax = 0; r%az = 0; r%ar = 0; r%ux = 0; r%wx = 0; r%ate = 0
         do s = 1, n
@@ -121,48 +187,86 @@ contains
             r%wx(i) = work%wx(s)
             r%ate(i) = work%ate(s)
         end do
+        if (fp%gradients) then
+            r%dudx = 0; r%dudz = 0; r%dwdx = 0; r%dwdz = 0
+            do s = 1, n
+                i = work%grid%order(s)
+                r%dudx(i) = work%gxx(s)
+                r%dudz(i) = work%gxz(s)
+                r%dwdx(i) = work%gzx(s)
+                r%dwdz(i) = work%gzz(s)
+            end do
+        end if
     end subroutine compute_rates
 
-    subroutine ensure_work(work, np)
+    subroutine ensure_work(work, np, sps, gradients)
         type(sweep_work_t), intent(inout) :: work
         integer(ip), intent(in) :: np
-        if (allocated(work%x)) then
-            if (size(work%x) >= np) return
-            deallocate (work%x, work%z, work%u, work%w, work%rho, work%pr, &
-                        work%p, work%m, work%cs, work%fl, work%ax, &
-                        work%az, work%ar, work%ux, work%wx, work%ate)
+        logical, intent(in) :: sps, gradients
+        if (.not. allocated(work%x)) then
+            allocate (work%x(np), work%z(np), work%u(np), work%w(np), &
+                      work%rho(np), work%pr(np), work%p(np), work%m(np), &
+                      work%cs(np), work%fl(np), work%ax(np), work%az(np), &
+                      work%ar(np), work%ux(np), work%wx(np), work%ate(np))
         end if
-        allocate (work%x(np), work%z(np), work%u(np), work%w(np), &
-                  work%rho(np), work%pr(np), work%p(np), work%m(np), &
-                  work%cs(np), work%fl(np), work%ax(np), work%az(np), &
-                  work%ar(np), work%ux(np), work%wx(np), work%ate(np))
+        if (sps .and. .not. allocated(work%txx)) then
+            allocate (work%txx(np), work%txz(np), work%tzz(np))
+        end if
+        if (gradients .and. .not. allocated(work%gxx)) then
+            allocate (work%gxx(np), work%gxz(np), work%gzx(np), work%gzz(np))
+        end if
     end subroutine ensure_work
 
     !> All pair terms between sorted particle s and its forward candidates.
-    subroutine sweep_particle(work, fp, s, visc_dt)
+    subroutine sweep_particle(work, fp, s, visc_dt, wall)
         type(sweep_work_t), intent(inout) :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s
         real(wp), intent(inout) :: visc_dt
-        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat
-        real(wp) :: acc(6)
-        nr = work%grid%nsub + 1
-        call grid_ranges(work%grid, s, lo(1:nr), hi(1:nr))
+        type(wall_t), intent(in), optional :: wall
+        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall
+        real(wp) :: acc(6), shift(MAX_RANGES)
+        call grid_ranges(work%grid, s, lo, hi, shift, nr)
         nbat = 0
-        do t = 1, nr
-            if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, s, &
-                lo(t), hi(t), work%x, work%z, work%fl, work%jb, work%dxb, &
-                work%dzb, work%rr2b, nbat)
-        end do
+        nwall = 0
+        if (fp%bc == BC_REPULSIVE) then
+            do t = 1, nr
+                if (hi(t) >= lo(t)) call gather_split(fp%kernel%four_h2, &
+                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
+                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat, &
+                    work%jw, work%dxw, work%dzw, nwall)
+            end do
+            if (nwall > 0) call repulsive_terms(work, fp, s, nwall, wall, &
+                                                visc_dt)
+        else
+            do t = 1, nr
+                if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
+                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
+                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+            end do
+        end if
         if (nbat == 0) return
-        ! plain array arguments: through derived-type components the
-        ! compiler reloads array descriptors in the loop and cannot
-        ! vectorise it
+        call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
         call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                         work%p, work%m, work%cs, work%ax, work%az, work%ar, &
                         work%ux, work%wx, work%ate, work%jb, work%dxb, &
                         work%dzb, work%rr2b, work%wb, work%fb, work%tb, acc, &
                         visc_dt)
+        if (fp%viscosity /= VISC_ARTIFICIAL) then
+            call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
+                               work%rho, work%m, work%ax, work%az, work%ate, &
+                               work%jb, work%rr2b, work%fb, acc)
+        end if
+        if (fp%viscosity == VISC_SPS) then
+            call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
+                           work%txz, work%tzz, work%ax, work%az, work%ate, &
+                           work%jb, work%dxb, work%dzb, work%fb, acc)
+        end if
+        if (fp%gradients) then
+            call gradient_terms(s, nbat, work%u, work%w, work%rho, work%m, &
+                                work%gxx, work%gxz, work%gzx, work%gzz, &
+                                work%jb, work%dxb, work%dzb, work%fb)
+        end if
         work%ax(s) = work%ax(s) + acc(1)
         work%az(s) = work%az(s) + acc(2)
         work%ar(s) = work%ar(s) + acc(3)
@@ -173,17 +277,18 @@ contains
 
     !> Append the neighbours of sorted particle s among candidates lo..hi
     !> to the batch: within 2h, not coincident, not boundary-boundary.
-    pure subroutine gather_neighbours(four_h2, s, lo, hi, x, z, fl, jb, dxb, &
-                                      dzb, rr2b, nbat)
-        real(wp), intent(in) :: four_h2
+    !> (xi: the x of particle s, less the shift of the range.)
+    pure subroutine gather_neighbours(four_h2, xi, s, lo, hi, x, z, fl, jb, &
+                                      dxb, dzb, rr2b, nbat)
+        real(wp), intent(in) :: four_h2, xi
         integer(ip), intent(in) :: s, lo, hi
         real(wp), intent(in) :: x(*), z(*), fl(*)
         integer(ip), intent(inout) :: jb(*)
         real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*)
         integer(ip), intent(inout) :: nbat
         integer(ip) :: j
-        real(wp) :: xi, zi, fi, drx, drz, rr2
-        xi = x(s); zi = z(s); fi = fl(s)
+        real(wp) :: zi, fi, drx, drz, rr2
+        zi = z(s); fi = fl(s)
         do j = lo, hi
             drx = xi - x(j)
             drz = zi - z(j)
@@ -200,7 +305,41 @@ contains
         end do
     end subroutine gather_neighbours
 
-    !> Pair terms of sorted particle s with the nbat neighbours of the batch.
+    !> As `gather_neighbours`, with fluid-fluid pairs in the batch and
+    !> fluid-boundary pairs in the wall list jw (for repulsive boundaries).
+    pure subroutine gather_split(four_h2, xi, s, lo, hi, x, z, fl, jb, dxb, &
+                                 dzb, rr2b, nbat, jw, dxw, dzw, nwall)
+        real(wp), intent(in) :: four_h2, xi
+        integer(ip), intent(in) :: s, lo, hi
+        real(wp), intent(in) :: x(*), z(*), fl(*)
+        integer(ip), intent(inout) :: jb(*), jw(*)
+        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*), dxw(*), dzw(*)
+        integer(ip), intent(inout) :: nbat, nwall
+        integer(ip) :: j, near, both
+        real(wp) :: zi, fi, drx, drz, rr2
+        zi = z(s); fi = fl(s)
+        do j = lo, hi
+            drx = xi - x(j)
+            drz = zi - z(j)
+            rr2 = drx * drx + drz * drz
+            jb(nbat + 1) = j
+            dxb(nbat + 1) = drx
+            dzb(nbat + 1) = drz
+            rr2b(nbat + 1) = rr2
+            jw(nwall + 1) = j
+            dxw(nwall + 1) = drx
+            dzw(nwall + 1) = drz
+            near = merge(1_ip, 0_ip, rr2 < four_h2) &
+                   * merge(1_ip, 0_ip, rr2 > 1.0e-18_wp)
+            both = merge(1_ip, 0_ip, fi + fl(j) > 1.5_wp)
+            nbat = nbat + near * both
+            nwall = nwall + near * (1 - both) &
+                    * merge(1_ip, 0_ip, fi + fl(j) > 0.5_wp)
+        end do
+    end subroutine gather_split
+
+    !> Pressure, continuity, XSPH, thermal energy and Monaghan's artificial
+    !> viscosity for sorted particle s and the nbat neighbours of its batch.
     subroutine pair_terms(fp, s, nbat, u, w, rho, pr, p, m, cs, ax, az, ar, &
                           ux, wx, ate, jb, dxb, dzb, rr2b, wb, fb, tb, acc, &
                           visc_dt)
@@ -217,7 +356,6 @@ contains
         real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
         real(wp) :: dux, duz, frx, frz, dot, rhobar_inv, visc, coef, dfu, &
                     mjw, miw, inv_r2, eta2, ah, inv_wdp
-        call kernel_eval(fp%kernel, nbat, rr2b, wb, fb)
         if (fp%kernel%tensile) then
             ! Monaghan (2000) tensile correction with SPHysics' factors:
             ! (R_i + R_j) (W / W(dp))^4 added to the pressure term
@@ -238,7 +376,9 @@ contains
         ui = u(s); wi = w(s); rhoi = rho(s)
         pri = pr(s); mi = m(s); csi = cs(s)
         eta2 = fp%eta2
-        ah = -fp%alpha * 0.5_wp * fp%kernel%h
+        ! zero unless the artificial viscosity is chosen
+        ah = merge(-fp%alpha * 0.5_wp * fp%kernel%h, 0.0_wp, &
+                   fp%viscosity == VISC_ARTIFICIAL)
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         vdt = visc_dt
         !$omp simd private(j, dux, duz, frx, frz, dot, rhobar_inv, &
@@ -279,4 +419,186 @@ contains
         acc = [axi, azi, ari, uxi, wxi, atei]
         visc_dt = vdt
     end subroutine pair_terms
+
+    !> Laminar viscosity (Lo & Shao 2002, model.md eq. 4):
+    !> sum_j m_j 4 nu r.gradW / ((rho_i + rho_j)(r^2 + eta^2)) v_ij, with
+    !> r.gradW = F r^2; and its thermal energy term.
+    subroutine laminar_terms(s, nbat, nu, eta2, u, w, rho, m, ax, az, ate, &
+                             jb, rr2b, fb, acc)
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: nu, eta2
+        real(wp), intent(in) :: u(*), w(*), rho(*), m(*)
+        real(wp), intent(inout) :: ax(*), az(*), ate(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: rr2b(*), fb(*)
+        real(wp), intent(inout) :: acc(6)
+        integer(ip) :: k, j
+        real(wp) :: axi, azi, atei, lam, dux, duz, e
+        axi = 0; azi = 0; atei = 0
+        !$omp simd private(j, lam, dux, duz, e) reduction(+:axi, azi, atei)
+        do k = 1, nbat
+            j = jb(k)
+            dux = u(s) - u(j)
+            duz = w(s) - w(j)
+            lam = 4 * nu / (rho(s) + rho(j)) * fb(k) * rr2b(k) &
+                  / (rr2b(k) + eta2)
+            e = -0.5_wp * lam * (dux * dux + duz * duz)
+            axi = axi + m(j) * lam * dux
+            azi = azi + m(j) * lam * duz
+            ax(j) = ax(j) - m(s) * lam * dux
+            az(j) = az(j) - m(s) * lam * duz
+            atei = atei + m(j) * e
+            ate(j) = ate(j) + m(s) * e
+        end do
+        acc(1) = acc(1) + axi
+        acc(2) = acc(2) + azi
+        acc(6) = acc(6) + atei
+    end subroutine laminar_terms
+
+    !> The SPS stress term: sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2).gradW,
+    !> with tau/rho^2 as SPHysics holds it (tau over density of the previous
+    !> evaluation, see `integrators`).
+    subroutine sps_terms(s, nbat, u, w, m, txx, txz, tzz, ax, az, ate, jb, &
+                         dxb, dzb, fb, acc)
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), m(*), txx(*), txz(*), tzz(*)
+        real(wp), intent(inout) :: ax(*), az(*), ate(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), fb(*)
+        real(wp), intent(inout) :: acc(6)
+        integer(ip) :: k, j
+        real(wp) :: axi, azi, atei, cxx, cxz, czz, frx, frz, fx, fz, dux, duz
+        axi = 0; azi = 0; atei = 0
+        !$omp simd private(j, cxx, cxz, czz, frx, frz, fx, fz, dux, duz) &
+        !$omp& reduction(+:axi, azi, atei)
+        do k = 1, nbat
+            j = jb(k)
+            cxx = txx(s) + txx(j)
+            cxz = txz(s) + txz(j)
+            czz = tzz(s) + tzz(j)
+            frx = fb(k) * dxb(k)
+            frz = fb(k) * dzb(k)
+            fx = cxx * frx + cxz * frz
+            fz = cxz * frx + czz * frz
+            dux = u(s) - u(j)
+            duz = w(s) - w(j)
+            axi = axi + m(j) * fx
+            azi = azi + m(j) * fz
+            ax(j) = ax(j) - m(s) * fx
+            az(j) = az(j) - m(s) * fz
+            atei = atei - m(j) * 0.5_wp * (dux * fx + duz * fz)
+            ate(j) = ate(j) - m(s) * 0.5_wp * (dux * fx + duz * fz)
+        end do
+        acc(1) = acc(1) + axi
+        acc(2) = acc(2) + azi
+        acc(6) = acc(6) + atei
+    end subroutine sps_terms
+
+    !> Velocity gradients by the SPH sum du_a/dx_b = sum_j V_j (u_a,j -
+    !> u_a,i) dW/dx_b (model.md eq. 6-7), V_j = m_j / rho_j.
+    subroutine gradient_terms(s, nbat, u, w, rho, m, gxx, gxz, gzx, gzz, jb, &
+                              dxb, dzb, fb)
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), m(*)
+        real(wp), intent(inout) :: gxx(*), gxz(*), gzx(*), gzz(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), fb(*)
+        integer(ip) :: k, j
+        real(wp) :: sxx, sxz, szx, szz, frx, frz, dux, duz, vi, vj
+        sxx = 0; sxz = 0; szx = 0; szz = 0
+        vi = m(s) / rho(s)
+        !$omp simd private(j, frx, frz, dux, duz, vj) &
+        !$omp& reduction(+:sxx, sxz, szx, szz)
+        do k = 1, nbat
+            j = jb(k)
+            vj = m(j) / rho(j)
+            frx = fb(k) * dxb(k)
+            frz = fb(k) * dzb(k)
+            dux = u(s) - u(j)
+            duz = w(s) - w(j)
+            sxx = sxx - dux * vj * frx
+            sxz = sxz - dux * vj * frz
+            szx = szx - duz * vj * frx
+            szz = szz - duz * vj * frz
+            gxx(j) = gxx(j) - dux * vi * frx
+            gxz(j) = gxz(j) - dux * vi * frz
+            gzx(j) = gzx(j) - duz * vi * frx
+            gzz(j) = gzz(j) - duz * vi * frz
+        end do
+        gxx(s) = gxx(s) + sxx
+        gxz(s) = gxz(s) + sxz
+        gzx(s) = gzx(s) + szx
+        gzz(s) = gzz(s) + szz
+    end subroutine gradient_terms
+
+    !> Repulsive boundary force on the fluid particle of each fluid-boundary
+    !> pair, and the wall viscosity (SPHysics guide eq. 2.12-2.16).
+    !>
+    !> f = n R(psi) P(xi) eps(z, u_n): R = A (1 - q)/sqrt(q) with
+    !> q = psi / 2h, psi the distance along the boundary normal; P a cosine
+    !> weight along the wall over the spacing to the neighbouring boundary
+    !> particle; A = 0.01 c^2 / beta^2 / h (less c u_n / beta / h when the
+    !> particle moves away); eps a depth and approach-speed factor.  The
+    !> force is an acceleration, as in the original.
+    subroutine repulsive_terms(work, fp, s, nwall, wall, visc_dt)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nwall
+        type(wall_t), intent(in) :: wall
+        real(wp), intent(inout) :: visc_dt
+        integer(ip) :: k, j, a, b, ib
+        real(wp) :: drx, drz, dux, duz, rr2, psi, xpp, delta, q, un, app, &
+                    eps_z, eps_dyn, dyn_head, fac, temp, wk(1), fk(1), &
+                    pi_ = 3.141592653589793238_wp
+        do k = 1, nwall
+            j = work%jw(k)
+            ! a: the fluid particle, b: the boundary particle
+            ! (the stored separation is r_s - r_j, periodic shift included)
+            if (work%fl(s) > 0) then
+                a = s; b = j
+                drx = work%dxw(k); drz = work%dzw(k)
+            else
+                a = j; b = s
+                drx = -work%dxw(k); drz = -work%dzw(k)
+            end if
+            ib = work%grid%order(b)
+            dux = work%u(a) - work%u(b)
+            duz = work%w(a) - work%w(b)
+            rr2 = drx * drx + drz * drz
+            visc_dt = max(visc_dt, (drx * dux + drz * duz) / (rr2 + fp%eta2))
+            psi = drx * wall%xn(ib) + drz * wall%zn(ib)
+            xpp = (drx - psi * wall%xn(ib)) * wall%xt(ib) &
+                  + (drz - psi * wall%zn(ib)) * wall%zt(ib)
+            delta = merge(wall%delta_fwd(ib), wall%delta_back(ib), xpp > 0)
+            q = psi / (2 * fp%kernel%h)
+            if (q < 1 .and. psi > 0 .and. abs(xpp) < delta) then
+                un = dux * wall%xn(ib) + duz * wall%zn(ib)
+                app = 0.01_wp * work%cs(a)**2 * fp%inv_beta**2 / fp%kernel%h
+                if (un > 0) app = app - work%cs(a) * un * fp%inv_beta &
+                                  / fp%kernel%h
+                eps_z = abs(1 - work%z(b) / fp%h_swl)
+                dyn_head = (work%u(b)**2 + work%w(b)**2) &
+                           / (2 * fp%gravity * fp%h_swl)
+                if (eps_z > 1 - 0.02_wp) then
+                    eps_z = 1
+                else if (work%z(a) > fp%h_swl) then
+                    eps_z = 0.02_wp + dyn_head
+                else
+                    eps_z = 0.02_wp + eps_z + dyn_head
+                end if
+                eps_dyn = 0
+                if (un <= 0) eps_dyn = min(40 * abs(un) / fp%c0, 1.0_wp)
+                fac = 0.5_wp * (1 + cos(pi_ * abs(xpp) / delta)) &
+                      * app * (eps_z + eps_dyn) * (1 - q) / sqrt(q)
+                work%ax(a) = work%ax(a) + wall%xn(ib) * fac
+                work%az(a) = work%az(a) + wall%zn(ib) * fac
+            end if
+            ! wall viscosity V_a visc_wall r.gradW / (r^2 + eta^2) u_ab
+            call kernel_eval(fp%kernel, 1_ip, [rr2], wk, fk)
+            temp = work%m(a) / work%rho(a) * fp%wall_visc * fk(1) * rr2 &
+                   / (rr2 + fp%eta2)
+            work%ax(a) = work%ax(a) + temp * dux
+            work%az(a) = work%az(a) + temp * duz
+        end do
+    end subroutine repulsive_terms
 end module forces

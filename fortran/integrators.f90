@@ -22,17 +22,19 @@ module integrators
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK
     use particles, only: particles_t, particles_alloc
-    use config, only: config_t, ALG_SYMPLECTIC, BC_DALRYMPLE
+    use config, only: config_t, ALG_SYMPLECTIC, BC_DALRYMPLE, BC_REPULSIVE
     use eos, only: tait_pressure, tait_sound_speed
-    use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates
+    use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
+                      wall_t, VISC_SPS
     use filters, only: density_filter
     use neighbours, only: cell_grid_t
     use bodies, only: gate_t, move_gates
-    use boundaries, only: domain_t, lost_log_t, check_limits
+    use boundaries, only: domain_t, lost_log_t, check_limits, wall_links_t, &
+                          update_normals
     implicit none
     private
     public :: simulation_t, sim_allocate, take_step, apply_density_filter, &
-              update_eos
+              update_eos, sim_prepare
 
     !> Everything one run owns.
     type :: simulation_t
@@ -43,6 +45,11 @@ module integrators
         real(wp), allocatable :: xdot(:), zdot(:), udot(:), wdot(:)
         type(rates_t) :: rates
         type(sweep_work_t) :: work
+        !> SPS stress over density (xx, xz, zz), SPS scenes only
+        real(wp), allocatable :: tau(:, :)
+        !> repulsive boundaries only: wall links and normals
+        type(wall_links_t) :: links
+        type(wall_t) :: wall
         type(cell_grid_t) :: filter_grid
         type(domain_t) :: domain
         type(gate_t), allocatable :: gates(:)
@@ -70,9 +77,51 @@ contains
                   sim%rho_old(np), sim%te0(np), source=0.0_wp)
         allocate (sim%xdot(np), sim%zdot(np), sim%udot(np), sim%wdot(np), &
                   source=0.0_wp)
-        call rates_alloc(sim%rates, np)
         allocate (sim%gates(0))
     end subroutine sim_allocate
+
+    !> Allocate what the chosen physics needs (after the options are final):
+    !> the rates, the SPS stress, the wall normals.  Nothing else is.
+    subroutine sim_prepare(sim)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip) :: np, nb
+        np = sim%pt%np; nb = sim%pt%nb
+        call rates_alloc(sim%rates, np, sim%cfg%fp%gradients)
+        if (sim%cfg%viscosity == VISC_SPS) allocate (sim%tau(3, np), &
+                                                     source=0.0_wp)
+        if (sim%cfg%bc == BC_REPULSIVE) then
+            allocate (sim%wall%xn(nb), sim%wall%zn(nb), sim%wall%xt(nb), &
+                      sim%wall%zt(nb), sim%wall%delta_back(nb), &
+                      sim%wall%delta_fwd(nb), source=0.0_wp)
+            call update_normals(sim%pt, sim%links, sim%cfg%h, sim%wall, &
+                                1_ip, nb)
+        end if
+    end subroutine sim_prepare
+
+    !> SPS stress of the fluid from this evaluation's velocity gradients,
+    !> used by the next evaluation (as SPHysics2D's `correct` does):
+    !> tau = 2 nu_t S - 2/3 nu_t div u - 2/3 C_I dp^2 |S|^2 (Smagorinsky
+    !> nu_t = (0.12 dp)^2 |S|, C_I = 0.0066), held as tau / rho.
+    pure subroutine update_sps_stress(sim)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip) :: i
+        real(wp) :: prr, nut, k_sps, blin, dp
+        dp = sim%cfg%sps_dp
+        associate (r => sim%rates)
+            do i = sim%pt%nb + 1, sim%pt%np
+                prr = 2 * (r%dudx(i)**2 + r%dwdz(i)**2) &
+                      + (r%dudz(i) + r%dwdx(i))**2
+                nut = (0.12_wp * dp)**2 * sqrt(prr)
+                k_sps = 2.0_wp / 3 * nut * (r%dudx(i) + r%dwdz(i))
+                blin = 2.0_wp / 3 * 0.0066_wp * dp * dp * prr
+                sim%tau(1, i) = (2 * nut * r%dudx(i) - k_sps - blin) &
+                                / sim%pt%rho(i)
+                sim%tau(2, i) = nut * (r%dudz(i) + r%dwdx(i)) / sim%pt%rho(i)
+                sim%tau(3, i) = (2 * nut * r%dwdz(i) - k_sps - blin) &
+                                / sim%pt%rho(i)
+            end do
+        end associate
+    end subroutine update_sps_stress
 
     !> Pressure and sound speed of particles lo..hi from their density.
     pure subroutine update_eos(sim, lo, hi)
@@ -91,12 +140,18 @@ contains
         real(wp) :: g
         call check_limits(sim%pt, sim%domain, sim%time, sim%x0, sim%z0, &
                           sim%u0, sim%w0, sim%lost)
-        call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
-                           errmsg)
+        if (allocated(sim%tau)) then
+            call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
+                               errmsg, tau=sim%tau, wall=sim%wall)
+        else
+            call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
+                               errmsg, wall=sim%wall)
+        end if
         if (stat /= SPH_OK) return
+        if (allocated(sim%tau)) call update_sps_stress(sim)
         g = sim%cfg%gravity
         do i = sim%pt%nb + 1, sim%pt%np
-            sim%udot(i) = sim%rates%ax(i)
+            sim%udot(i) = sim%rates%ax(i) + sim%cfg%body_force_x * sim%pt%iflag(i)
             sim%wdot(i) = sim%rates%az(i) - g * sim%pt%iflag(i)
             sim%xdot(i) = sim%pt%u(i) + sim%cfg%eps_xsph * sim%rates%ux(i)
             sim%zdot(i) = sim%pt%w(i) + sim%cfg%eps_xsph * sim%rates%wx(i)
@@ -126,10 +181,10 @@ contains
             cs_max = max(cs_max, sim%pt%cs(i))
         end do
         if (i_fa > 0) then
-            sim%dt_1 = sqrt(h) / (sim%rates%ax(i_fa)**2 &
+            sim%dt_1 = sqrt(h) / ((sim%rates%ax(i_fa) + sim%cfg%body_force_x)**2 &
                                   + (sim%rates%az(i_fa) - g)**2)**0.25_wp
         else
-            sim%dt_1 = sqrt(h) / sqrt(g)
+            sim%dt_1 = sqrt(h) / (sim%cfg%body_force_x**2 + g**2)**0.25_wp
         end if
         if (cs_max > 0) then
             sim%dt_2 = h / (cs_max + h * sim%rates%visc_dt)

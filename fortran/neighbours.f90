@@ -18,14 +18,18 @@ module neighbours
 
     !> Refuse grids larger than this: it means particles have flown apart.
     integer(ip), parameter :: MAX_CELLS = 50000000
-    !> Most ranges grid_ranges returns (nsub + 1, nsub <= 3).
-    integer(ip), parameter :: MAX_RANGES = 4
+    !> Most ranges grid_ranges returns (periodic: 2 + 2 nsub, nsub <= 3).
+    integer(ip), parameter :: MAX_RANGES = 8
 
     type :: cell_grid_t
         integer(ip) :: ncx = 0, ncz = 0, ncell = 0
         !> cells per support radius 2h: candidates cover (2 nsub + 1)^2 / 2
         !> cells of side 2h/nsub, fewer non-neighbours for larger nsub
         integer(ip) :: nsub = 2
+        !> periodic in x over [x0, x0 + length_x): set by the caller
+        logical :: periodic_x = .false.
+        real(wp) :: x0 = 0, length_x = 0
+        real(wp) :: inv_side_x = 0   !< 1 / cell width in x
         integer(ip) :: n = 0              !< particles in the grid
         integer(ip) :: max_occupancy = 0  !< most particles in one cell
         real(wp) :: xmin = 0, zmin = 0, inv_side = 0
@@ -69,6 +73,20 @@ contains
         g%zmin = zmin - 0.05_wp * side
         span_x = (xmax - g%xmin) * g%inv_side
         span_z = (zmax - g%zmin) * g%inv_side
+        g%inv_side_x = g%inv_side
+        if (g%periodic_x) then
+            ! whole cells across the period, each at least 2h/nsub wide
+            g%xmin = g%x0
+            span_x = real(int(g%length_x * g%inv_side, ip), wp) - 1
+            if (span_x + 1 < 2 * g%nsub + 1) then
+                write (buf, '(a,es11.4,a,es11.4,a)') 'the periodic length ', &
+                    g%length_x, ' is shorter than 5 times h (', &
+                    support / 2, '): no room for a periodic neighbour search'
+                call set_error(stat, errmsg, SPH_LIMIT, trim(buf))
+                return
+            end if
+            g%inv_side_x = (span_x + 1) / g%length_x
+        end if
         if (.not. (span_x * span_z < real(MAX_CELLS, wp)) .or. &
             span_x /= span_x .or. span_z /= span_z) then
             write (buf, '(a,es10.3,a,es10.3,a,es10.3,a,es10.3,a)') &
@@ -92,7 +110,10 @@ contains
         g%n = 0
         do i = 1, np
             if (iflag(i) /= 0) then
-                ix = int((x(i) - g%xmin) * g%inv_side, ip)
+                ix = int((x(i) - g%xmin) * g%inv_side_x, ip)
+                ! (periodic: x is in [x0, x0 + length) but round-off may
+                ! put a particle at the very end into one cell too far)
+                ix = min(max(ix, 0_ip), g%ncx - 1)
                 iz = int((z(i) - g%zmin) * g%inv_side, ip)
                 c = ix + iz * g%ncx + 1
                 g%pcell(i) = c
@@ -123,32 +144,63 @@ contains
         g%cell_end(g%ncell) = g%n
     end subroutine grid_build
 
-    !> The ranges of sorted positions that sorted particle s meets.
+    !> The ranges of sorted positions that sorted particle s meets, and
+    !> the shift to add to the x of their particles.
     !>
-    !> With cells of side 2h/nsub: range 1 holds the particles after s in
-    !> its cell and those of the nsub cells east of it; ranges 2..nsub+1
-    !> the 2 nsub + 1 cells centred above it in each of the next nsub rows.
-    !> An empty range has hi < lo.
-    pure subroutine grid_ranges(g, s, lo, hi)
+    !> With cells of side 2h/nsub: the particles after s in its cell and
+    !> those of the nsub cells east of it, then in each of the next nsub rows
+    !> the 2 nsub + 1 cells centred above it.  In a periodic grid a segment
+    !> that crosses the end of the period is split in two, the wrapped part
+    !> shifted by the period.  Returns the number of ranges n.
+    pure subroutine grid_ranges(g, s, lo, hi, shift, n)
         type(cell_grid_t), intent(in) :: g
         integer(ip), intent(in) :: s
-        integer(ip), intent(out) :: lo(:), hi(:)
-        integer(ip) :: c, ix, iz, r, cw, ce, rowc
+        integer(ip), intent(out) :: lo(:), hi(:), n
+        real(wp), intent(out) :: shift(:)
+        integer(ip) :: c, ix, iz, r, rowc
         c = g%cell_of(s)
         ix = mod(c - 1, g%ncx)
         iz = (c - 1) / g%ncx
+        n = 1
         lo(1) = s + 1
-        hi(1) = g%cell_end(c + min(g%nsub, g%ncx - 1 - ix))
-        do r = 1, g%nsub
-            if (iz + r < g%ncz) then
+        shift(1) = 0
+        if (.not. g%periodic_x) then
+            hi(1) = g%cell_end(c + min(g%nsub, g%ncx - 1 - ix))
+            do r = 1, g%nsub
+                if (iz + r >= g%ncz) exit
                 rowc = c + r * g%ncx
-                cw = rowc - min(g%nsub, ix)
-                ce = rowc + min(g%nsub, g%ncx - 1 - ix)
-                lo(r + 1) = g%cell_end(cw - 1) + 1
-                hi(r + 1) = g%cell_end(ce)
-            else
-                lo(r + 1) = 1
-                hi(r + 1) = 0
+                n = n + 1
+                lo(n) = g%cell_end(rowc - min(g%nsub, ix) - 1) + 1
+                hi(n) = g%cell_end(rowc + min(g%nsub, g%ncx - 1 - ix))
+            end do
+            return
+        end if
+        ! periodic in x: cells ix - nsub .. ix + nsub of a row may wrap
+        hi(1) = g%cell_end(c + min(g%nsub, g%ncx - 1 - ix))
+        if (ix + g%nsub >= g%ncx) then
+            n = n + 1
+            lo(n) = g%cell_end(c - ix - 1) + 1
+            hi(n) = g%cell_end(c - ix + ix + g%nsub - g%ncx)
+            shift(n) = g%length_x
+        end if
+        do r = 1, g%nsub
+            if (iz + r >= g%ncz) exit
+            rowc = c + r * g%ncx      ! the cell above, same ix
+            n = n + 1
+            lo(n) = g%cell_end(rowc - min(g%nsub, ix) - 1) + 1
+            hi(n) = g%cell_end(rowc + min(g%nsub, g%ncx - 1 - ix))
+            shift(n) = 0
+            if (ix - g%nsub < 0) then       ! west part wraps to the end
+                n = n + 1
+                lo(n) = g%cell_end(rowc - ix + g%ncx + ix - g%nsub - 1) + 1
+                hi(n) = g%cell_end(rowc - ix + g%ncx - 1)
+                shift(n) = -g%length_x
+            end if
+            if (ix + g%nsub >= g%ncx) then  ! east part wraps to the start
+                n = n + 1
+                lo(n) = g%cell_end(rowc - ix - 1) + 1
+                hi(n) = g%cell_end(rowc - ix + ix + g%nsub - g%ncx)
+                shift(n) = g%length_x
             end if
         end do
     end subroutine grid_ranges

@@ -11,9 +11,9 @@ module solver
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_BLOWUP, set_error
     use integrators, only: simulation_t, take_step, apply_density_filter, &
-                           update_eos
+                           update_eos, sim_prepare
     use boundaries, only: domain_init
-    use config, only: config_finalise
+    use config, only: config_finalise, BC_REPULSIVE
     implicit none
     private
     public :: sim_initialise, advance, energy_record, ENERGY_CAP, &
@@ -41,8 +41,25 @@ contains
                            'every particle needs a positive density and mass')
             return
         end if
+        if (sim%cfg%bc == BC_REPULSIVE) then
+            if (.not. allocated(sim%links%prev)) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'repulsive '// &
+                               'boundaries need the wall links (set_wall_links)')
+                return
+            end if
+        end if
         call update_eos(sim, 1_ip, sim%pt%np)
-        call domain_init(sim%pt, sim%cfg%h, sim%domain)
+        call sim_prepare(sim)
+        call domain_init(sim%pt, sim%cfg%h, sim%cfg%periodic_x == 1, &
+                         sim%cfg%period_gap, sim%domain)
+        if (sim%domain%periodic_x) then
+            sim%work%grid%periodic_x = .true.
+            sim%work%grid%x0 = sim%domain%xmin
+            sim%work%grid%length_x = sim%domain%length_x
+            sim%filter_grid%periodic_x = .true.
+            sim%filter_grid%x0 = sim%domain%xmin
+            sim%filter_grid%length_x = sim%domain%length_x
+        end if
         sim%dt = sim%cfg%dt
         sim%initialised = .true.
     end subroutine sim_initialise
@@ -62,6 +79,9 @@ contains
                                                     + pt%w(nb + 1:)**2))
             e(3) = sum(g * pt%mass(nb + 1:) * pt%z(nb + 1:))
             e(4) = sum(pt%te(nb + 1:) * pt%mass(nb + 1:))
+            ! repulsive boundaries do not take part (the original sums its
+            ! evolving particles only)
+            nb = merge(0_ip, sim%pt%nb, sim%cfg%bc == BC_REPULSIVE)
             e(5) = sum(0.5_wp * pt%mass(1:nb) * (pt%u(1:nb)**2 + pt%w(1:nb)**2))
             e(6) = sum(g * pt%mass(1:nb) * pt%z(1:nb))
             e(7) = sum(pt%te(1:nb) * pt%mass(1:nb))

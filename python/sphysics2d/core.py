@@ -85,6 +85,9 @@ class CoreHandle:
                  t0: float) -> None:
         check(*_api.add_gate(self.handle, first, last, vx, vz, t0))
 
+    def set_wall_links(self, prev: np.ndarray, nxt: np.ndarray) -> None:
+        check(*_api.set_wall_links(self.handle, prev, nxt))
+
     def set_state(self, state: np.ndarray, iflag: np.ndarray) -> None:
         check(*_api.set_state(self.handle, state, iflag))
 

@@ -2,9 +2,10 @@
 python_sources = files(
   '__init__.py',
   '__main__.py',
+  'analysis.py',
+  'builder.py',
   'casefile.py',
   'cli.py',
-  'analysis.py',
   'compare.py',
   'core.py',
   'generator.py',

@@ -23,11 +23,12 @@ FIXED_BOUNDARY, MOVING_BOUNDARY, FLUID = 0, 1, 2
 #: Options of the core and their types; unknown keys are refused.
 INT_OPTIONS = ("kernel", "algorithm", "density_filter", "ndt_filter",
                "viscosity", "bc", "ndt_dbc", "variable_dt",
-               "position_precision")
+               "position_precision", "periodic_x")
 REAL_OPTIONS = ("h", "rho0", "gamma", "b", "alpha", "eps_xsph", "cfl", "dt",
                 "tmax", "out", "trec_ini", "dtrec_det", "t_sta_det",
-                "t_end_det", "gravity", "rho_min_ratio", "rho_max_ratio",
-                "max_lost_fraction", "dt_min")
+                "t_end_det", "gravity", "body_force_x", "rho_min_ratio",
+                "rho_max_ratio", "max_lost_fraction", "dt_min", "nu",
+                "wall_visc", "h_swl", "coef", "sps_dp", "period_gap")
 
 
 @dataclass(frozen=True)
@@ -76,12 +77,16 @@ class Simulation:
     generated : object, optional
         The generator's output when the run comes from a SPHysics case file;
         kept so that writers can reproduce the generator's files.
+    wall_links : (prev, next), optional
+        For repulsive boundaries: for each boundary particle the 1-based
+        index of the previous and the next particle along its wall (a
+        particle that is its own neighbour ends a wall).
     """
 
     def __init__(self, particles: Mapping[str, np.ndarray], *, nb: int,
                  nbf: int, options: Mapping[str, float | int],
                  gates: Iterable[GateSpec] = (), name: str = "case",
-                 generated=None):
+                 generated=None, wall_links=None):
         n = len(particles["x"])
         if not 0 <= nbf <= nb <= n:
             raise ValueError(f"need 0 <= nbf <= nb <= np; got nbf={nbf}, "
@@ -112,6 +117,10 @@ class Simulation:
                                   else float(value))
         for g in self.gates:
             self._core.add_gate(g.first, g.last, g.vx, g.vz, g.t0)
+        if wall_links is not None:
+            prev, nxt = (np.ascontiguousarray(a, dtype=np.int32)
+                         for a in wall_links)
+            self._core.set_wall_links(prev, nxt)
         self._core.set_state(self._state, self._iflag)
         self._core.initialise()
         self._core.get_state(self._state, self._iflag)
