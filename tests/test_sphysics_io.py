@@ -250,3 +250,36 @@ def test_read_dt_and_energy():
     energy = read_energy(folder / "ENERGY")
     assert energy.shape == (149, 7)
     assert energy[0, 0] == 0.0 and energy[0, 2] == pytest.approx(19237.682)
+
+
+def test_object_file_writers():
+    """NORMALS.init rows, the wavemaker file name field and the obstacle
+    block, on a hand-made generator result."""
+    from types import SimpleNamespace
+
+    gen = SimpleNamespace(
+        nb=1, x=np.array([3.75]), z=np.array([0.2]),
+        normal_x=np.array([-1.0]), normal_z=np.array([-0.0]),
+        neighbour_prev=np.array([1]), neighbour_next=np.array([1234567]),
+        iopt_obstacle=1,
+        obstacles=[{"shape": "rectangle", "XXmin": 1.0, "XXmax": 2.0, "YYmin": 0.0,
+                    "YYmax": 0.0, "ZZinf": float(np.float32(0.03)), "ZZmax": 2.0,
+                    "slope": float(np.float32(1.57079637))},
+                   {"shape": "trapezoid", "corners": []}],
+        iopt_wavemaker=1,
+        wavemakers=[{"i_paddleType": 3, "nwavemaker_ini": 7, "nwavemaker_end": 9,
+                     "X_PaddleCentre": 0.0, "X_PaddleStart": 0.0, "paddle_SWL": 0.5,
+                     "flap_length": 0.0, "stroke": 0.0, "twavemaker": 0.0,
+                     "paddle_fileName": "FocusWavePaddle.dat", "Nfreq": 1,
+                     "A_wavemaker": [0.0], "Period": [0.0], "Phase": [0.0],
+                     "twinitial": [0.0]}])
+    assert sphysics_io.normals_text(gen) == (
+        " -0.10000000E+01  -0.00000000E+00      1      0      1 ****** "
+        "  0.37500000E+01   0.20000000E+00 \n")
+    wavemaker = sphysics_io.wavemaker_text(gen).splitlines()
+    assert wavemaker[10] == " FocusWavePaddle.dat" + " " * 21
+    assert len(wavemaker) == 16
+    assert sphysics_io.obstacle_text(gen) == (
+        "           1\n           1\n   1.0000000000000000     \n"
+        "   2.0000000000000000     \n   0.00000000    \n   0.00000000    \n"
+        "   2.99999993E-02\n   2.0000000000000000     \n   1.57079637    \n")

@@ -1,19 +1,24 @@
-"""Particle generator: the SPHYSICSgen_2D step of SPHysics2D, for BOX domains.
+"""Particle generator: the SPHYSICSgen_2D step of SPHysics2D.
 
 :func:`generate` turns a parsed case file (:class:`~sphysics2d.casefile.SphysicsCase`)
 into the initial particles and the values of every file the original
-generator writes (INDAT, IPART, matlabin, gate, ...), equal to the
-original's output to the last printed digit.
+generator writes (INDAT, IPART, NORMALS.init, matlabin, obstacle,
+wavemaker, gate, Floating_Bodies.txt, Tsunami_Landslide.txt, ...), equal to
+the original's output to the last printed digit.
 
-What is built: BOX geometry (floor inclination included) with dynamic
-boundary particles (iBC = 2, two staggered layers), periodic flags, SC and
-BCC lattices, the fluid fill regions of initial condition 2 and moving gates.
-Every other element (BEACH, external geometry, repulsive boundaries, walls,
-obstacles, wavemakers, floating bodies, particle sets, drops, corrected
-boundary pressure, Riemann solvers, ideal-gas EoS) raises
-:class:`~sphysics2d.casefile.UnsupportedFeature` naming the feature and the
-case-file line; each element of the original is one function here, so they
-can be added one at a time.
+What is built: BOX and BEACH geometries with dynamic (iBC = 2, two
+staggered layers) or repulsive boundary particles (iBC = 1, one layer with
+neighbour pointers and normals), periodic flags, SC and BCC lattices, walls,
+rectangular obstacles (solid or outline, ndens) and trapezoids, piston,
+piston-flap and file-driven wavemakers, gates, the Raichlen sliding wedge,
+square floating bodies, fluid fill regions (flat and inclined on a BEACH),
+particle sets, drops, the solitary wave, corrected boundary pressure, the
+Riemann-solver INDAT lines and the original's position-check stop. The
+ideal-gas EoS, the external geometry (INI_POS_VEL) and Antifer bodies raise
+:class:`~sphysics2d.casefile.UnsupportedFeature` naming the case-file line;
+answers whose result in the original is undefined (unset variables) raise
+:class:`~sphysics2d.casefile.CaseFileError`. Each element of the original
+is one method of :class:`_Builder`.
 
 Arithmetic precision
 --------------------
@@ -22,12 +27,16 @@ default ``REAL`` (float32). Only positions and spacings are ``DOUBLE
 PRECISION``: ``xp, zp, dx, dz`` and the fill-region bounds ``XXmin, XXmax,
 ZZmin, ZZmax`` (``precision_xz.gen2D``), plus a few locals (``x1, z1`` and
 ``XXmin_initial`` in fill_part, ``hk`` in boundaries_bottom, ``Xwall`` in
-gate). Mixed expressions are evaluated left to right, a single-precision
-partial result being promoted to double when it meets a double operand.
-This module mirrors each expression: :func:`_r4` rounds to float32, single
-operations on two float32 values are done in float64 and rounded (exact for
-+, -, *, /, sqrt), and ``powf``/``tanf``/``pow`` come from the C math
-library, as in the original. Values read into ``REAL`` variables are rounded
+gate and wall, ``XX_extra`` in wavemaker, ``dxW, dzW`` of the wedge). The
+rest is REAL: vlx, vlx1, slopes, obstacle spacings dx/ndens, trapezoid
+corners, wedge placement, every floating-body value (their particle
+positions are computed in REAL and stored in DOUBLE), normals. Mixed
+expressions are evaluated left to right, a single-precision partial result
+being promoted to double when it meets a double operand. This module
+mirrors each expression: :func:`_r4` rounds to float32, single operations
+on two float32 values are done in float64 and rounded (exact for +, -, *,
+/, sqrt), and ``powf``/``tanf``/``cosf``/``sinf``/``coshf``/``pow`` come
+from the C math library, as in the original. Values read into ``REAL`` variables are rounded
 from the case-file text directly to float32, like gfortran's ``strtof``.
 """
 
