@@ -257,10 +257,11 @@ contains
     end subroutine advance
 
     !> Clock and counters: time, dt, dt_1, dt_2, dt_new, itime, ngrab,
-    !> ngrab_det, lost count, h, c0, B, zmax_ini, container xmin xmax zmin.
+    !> ngrab_det, lost count, h, c0, B, zmax_ini, container xmin xmax zmin,
+    !> dt_visc, eta_peak, capped (granular scenes).
     subroutine get_clock(handle, info, stat, errmsg)
         integer(c_int), intent(in) :: handle
-        real(c_double), intent(out) :: info(16)
+        real(c_double), intent(out) :: info(19)
         integer(c_int), intent(out) :: stat
         character(len=512), intent(out) :: errmsg
         errmsg = ''
@@ -275,6 +276,8 @@ contains
             info(12) = sim%cfg%b; info(13) = sim%domain%zmax_ini
             info(14) = sim%domain%xmin; info(15) = sim%domain%xmax
             info(16) = sim%domain%zmin
+            info(17) = sim%dt_visc; info(18) = sim%eta_peak
+            info(19) = real(sim%capped, wp)
         end associate
     end subroutine get_clock
 

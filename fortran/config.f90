@@ -9,7 +9,8 @@ module config
     use kernels, only: kernel_t, kernel_init, kernel_valid
     use eos, only: eos_t
     use forces, only: force_params_t, VISC_ARTIFICIAL, VISC_LAMINAR, &
-                      VISC_SPS, BC_REPULSIVE
+                      VISC_SPS, VISC_GRANULAR, BC_REPULSIVE
+    use rheology, only: granular_t
     use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
     implicit none
     private
@@ -44,6 +45,9 @@ module config
         real(wp) :: coef = 10                  !< sound speed coefficient
         real(wp) :: sps_dp = 0                 !< SPS length sqrt(dx^2+dz^2)/2
         real(wp) :: period_gap = 0             !< periodic: vnorm_mass dx
+        ! -- mu(I) granular material (viscosity = 4) --
+        type(granular_t) :: granular
+        real(wp) :: c_nu = 0.125_wp            !< dt <= c_nu h^2 / nu_max
         real(wp) :: eps_xsph = 0.5_wp          !< eps
         real(wp) :: cfl = 0.2_wp               !< CFL_number
         real(wp) :: dt = 1.0e-4_wp             !< initial / fixed dt
@@ -109,6 +113,14 @@ contains
         case ('coef'); c%coef = value
         case ('sps_dp'); c%sps_dp = value
         case ('period_gap'); c%period_gap = value
+        case ('mu_s'); c%granular%mu_s = value
+        case ('mu_2'); c%granular%mu_2 = value
+        case ('i0'); c%granular%i0 = value
+        case ('grain_d'); c%granular%d = value
+        case ('grain_rho'); c%granular%rho_s = value
+        case ('alpha_r'); c%granular%alpha_r = value
+        case ('eta_max'); c%granular%eta_max = value
+        case ('c_nu'); c%c_nu = value
         case ('eps_xsph'); c%eps_xsph = value
         case ('cfl'); c%cfl = value
         case ('dt'); c%dt = value
@@ -153,15 +165,32 @@ contains
                 c%density_filter
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
-        if (all(c%viscosity /= [VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS])) then
+        if (all(c%viscosity /= [VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
+                                VISC_GRANULAR])) then
             write (buf, '(a,i0)') 'viscosity must be 1 (artificial), 2 '// &
-                '(laminar) or 3 (laminar + SPS); got ', c%viscosity
+                '(laminar), 3 (laminar + SPS) or 4 (mu(I) granular); got ', &
+                c%viscosity
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
         if (c%bc /= BC_DALRYMPLE .and. c%bc /= BC_REPULSIVE) then
             write (buf, '(a,i0)') 'boundary condition must be 1 '// &
                 '(repulsive) or 2 (dynamic); got ', c%bc
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%viscosity == VISC_GRANULAR) then
+            associate (m => c%granular)
+                if (.not. (m%mu_s >= 0 .and. m%mu_2 >= m%mu_s .and. &
+                           m%i0 > 0 .and. m%d > 0 .and. m%rho_s > 0 .and. &
+                           m%alpha_r > 0 .and. m%eta_max > 0 .and. &
+                           c%c_nu > 0)) then
+                    write (buf, '(a,8es10.2)') 'mu(I) needs 0 <= mu_s <= '// &
+                        'mu_2 and positive I0, d, rho_s, alpha_r, eta_max, '// &
+                        'c_nu; got', m%mu_s, m%mu_2, m%i0, m%d, m%rho_s, &
+                        m%alpha_r, m%eta_max, c%c_nu
+                    call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
+                    return
+                end if
+            end associate
         end if
         if (c%viscosity == VISC_SPS .and. .not. c%sps_dp > 0) then
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
@@ -204,7 +233,8 @@ contains
         c%fp%nu = c%nu
         c%fp%bc = c%bc
         c%fp%eta2 = (0.1_wp * c%h)**2
-        c%fp%gradients = c%viscosity == VISC_SPS
+        c%fp%gradients = c%viscosity == VISC_SPS .or. &
+                         c%viscosity == VISC_GRANULAR
         c%fp%wall_visc = c%wall_visc
         c%fp%h_swl = c%h_swl
         c%fp%c0 = c%eos%c0

@@ -36,11 +36,13 @@ module forces
     private
     public :: force_params_t, rates_t, sweep_work_t, wall_t, rates_alloc, &
               compute_rates, VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
-              BC_REPULSIVE, BC_DYNAMIC
+              VISC_GRANULAR, BC_REPULSIVE, BC_DYNAMIC
 
     integer(ip), parameter :: VISC_ARTIFICIAL = 1  !< Monaghan (1992)
     integer(ip), parameter :: VISC_LAMINAR = 2     !< Lo & Shao (2002)
     integer(ip), parameter :: VISC_SPS = 3         !< laminar + SPS
+    !> mu(I) granular fluid: per-particle apparent viscosity (`rheology`)
+    integer(ip), parameter :: VISC_GRANULAR = 4
     integer(ip), parameter :: BC_REPULSIVE = 1     !< Monaghan & Kos
     integer(ip), parameter :: BC_DYNAMIC = 2       !< Dalrymple
 
@@ -90,6 +92,7 @@ module forces
         ! -- SPS and gradients, allocated only when used --
         real(wp), allocatable :: txx(:), txz(:), tzz(:)
         real(wp), allocatable :: gxx(:), gxz(:), gzx(:), gzz(:)
+        real(wp), allocatable :: eta(:)   !< granular apparent viscosity
         integer(ip) :: batch_size = 0
         real(wp), allocatable :: dxb(:), dzb(:), rr2b(:), wb(:), fb(:), tb(:)
         integer(ip), allocatable :: jb(:)
@@ -114,8 +117,9 @@ contains
     !> Zeroed rates of all particles, then the sum over all pairs.
     !>
     !> `tau` (3, np): SPS stress over density (xx, xz, zz) of each particle,
-    !> for SPS scenes; `wall`: the normals, for repulsive boundaries.
-    subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall)
+    !> for SPS scenes; `wall`: the normals, for repulsive boundaries; `eta`:
+    !> the apparent dynamic viscosity of each particle, granular scenes.
+    subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
@@ -124,6 +128,7 @@ contains
         character(len=*), intent(inout) :: errmsg
         real(wp), intent(in), optional :: tau(:, :)
         type(wall_t), intent(in), optional :: wall
+        real(wp), intent(in), optional :: eta(:)
         integer(ip) :: s, i, n, cap
         logical :: sps
         sps = fp%viscosity == VISC_SPS
@@ -131,7 +136,8 @@ contains
                         stat, errmsg)
         if (stat /= SPH_OK) return
         n = work%grid%n
-        call ensure_work(work, pt%np, sps, fp%gradients)
+        call ensure_work(work, pt%np, sps, fp%gradients, &
+                         fp%viscosity == VISC_GRANULAR)
         do s = 1, n
             i = work%grid%order(s)
             work%x(s) = pt%x(i)
@@ -145,6 +151,11 @@ contains
             work%cs(s) = pt%cs(i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
+        if (fp%viscosity == VISC_GRANULAR) then
+            do s = 1, n
+                work%eta(s) = eta(work%grid%order(s))
+            end do
+        end if
         if (sps) then
             do s = 1, n
                 i = work%grid%order(s)
@@ -199,10 +210,10 @@ contains
         end if
     end subroutine compute_rates
 
-    subroutine ensure_work(work, np, sps, gradients)
+    subroutine ensure_work(work, np, sps, gradients, granular)
         type(sweep_work_t), intent(inout) :: work
         integer(ip), intent(in) :: np
-        logical, intent(in) :: sps, gradients
+        logical, intent(in) :: sps, gradients, granular
         if (.not. allocated(work%x)) then
             allocate (work%x(np), work%z(np), work%u(np), work%w(np), &
                       work%rho(np), work%pr(np), work%p(np), work%m(np), &
@@ -212,6 +223,7 @@ contains
         if (sps .and. .not. allocated(work%txx)) then
             allocate (work%txx(np), work%txz(np), work%tzz(np))
         end if
+        if (granular .and. .not. allocated(work%eta)) allocate (work%eta(np))
         if (gradients .and. .not. allocated(work%gxx)) then
             allocate (work%gxx(np), work%gxz(np), work%gzx(np), work%gzz(np))
         end if
@@ -252,7 +264,11 @@ contains
                         work%ux, work%wx, work%ate, work%jb, work%dxb, &
                         work%dzb, work%rr2b, work%wb, work%fb, work%tb, acc, &
                         visc_dt)
-        if (fp%viscosity /= VISC_ARTIFICIAL) then
+        if (fp%viscosity == VISC_GRANULAR) then
+            call granular_terms(s, nbat, fp%eta2, work%u, work%w, work%rho, &
+                                work%m, work%fl, work%eta, work%ax, work%az, &
+                                work%ate, work%jb, work%rr2b, work%fb, acc)
+        else if (fp%viscosity /= VISC_ARTIFICIAL) then
             call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
                                work%rho, work%m, work%ax, work%az, work%ate, &
                                work%jb, work%rr2b, work%fb, acc)
@@ -454,6 +470,49 @@ contains
         acc(2) = acc(2) + azi
         acc(6) = acc(6) + atei
     end subroutine laminar_terms
+
+    !> Viscous term of a mu(I) granular fluid: the laminar term with the
+    !> pair viscosity eta_ij = 2 eta_i eta_j / (eta_i + eta_j) (model.md
+    !> eq. 17) in place of rho nu:
+    !> sum_j m_j 2 eta_ij / (rho_i rho_j) r.gradW / (r^2 + eta^2) v_ij.
+    !> Against a boundary particle the granular particle's own viscosity
+    !> acts (a wall as rough as the material).
+    subroutine granular_terms(s, nbat, eta2, u, w, rho, m, fl, eta, ax, az, &
+                              ate, jb, rr2b, fb, acc)
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: eta2
+        real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*), eta(*)
+        real(wp), intent(inout) :: ax(*), az(*), ate(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: rr2b(*), fb(*)
+        real(wp), intent(inout) :: acc(6)
+        integer(ip) :: k, j
+        real(wp) :: axi, azi, atei, lam, dux, duz, e, ei, ej, eij
+        axi = 0; azi = 0; atei = 0
+        !$omp simd private(j, lam, dux, duz, e, ei, ej, eij) &
+        !$omp& reduction(+:axi, azi, atei)
+        do k = 1, nbat
+            j = jb(k)
+            ! a boundary side takes the viscosity of the granular side
+            ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
+            ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
+            eij = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
+            dux = u(s) - u(j)
+            duz = w(s) - w(j)
+            lam = 2 * eij / (rho(s) * rho(j)) * fb(k) * rr2b(k) &
+                  / (rr2b(k) + eta2)
+            e = -0.5_wp * lam * (dux * dux + duz * duz)
+            axi = axi + m(j) * lam * dux
+            azi = azi + m(j) * lam * duz
+            ax(j) = ax(j) - m(s) * lam * dux
+            az(j) = az(j) - m(s) * lam * duz
+            atei = atei + m(j) * e
+            ate(j) = ate(j) + m(s) * e
+        end do
+        acc(1) = acc(1) + axi
+        acc(2) = acc(2) + azi
+        acc(6) = acc(6) + atei
+    end subroutine granular_terms
 
     !> The SPS stress term: sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2).gradW,
     !> with tau/rho^2 as SPHysics holds it (tau over density of the previous

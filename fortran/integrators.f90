@@ -25,7 +25,8 @@ module integrators
     use config, only: config_t, ALG_SYMPLECTIC, BC_DALRYMPLE, BC_REPULSIVE
     use eos, only: tait_pressure, tait_sound_speed
     use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
-                      wall_t, VISC_SPS
+                      wall_t, VISC_SPS, VISC_GRANULAR
+    use rheology, only: granular_viscosity, strain_rate_magnitude
     use filters, only: density_filter
     use neighbours, only: cell_grid_t
     use bodies, only: gate_t, move_gates
@@ -47,6 +48,8 @@ module integrators
         type(sweep_work_t) :: work
         !> SPS stress over density (xx, xz, zz), SPS scenes only
         real(wp), allocatable :: tau(:, :)
+        !> granular scenes only: apparent dynamic viscosity of each particle
+        real(wp), allocatable :: eta(:)
         !> repulsive boundaries only: wall links and normals
         type(wall_links_t) :: links
         type(wall_t) :: wall
@@ -57,6 +60,10 @@ module integrators
         ! -- clock and counters, as SPHysics keeps them --
         real(wp) :: time = 0, dt = 0
         real(wp) :: dt_1 = 0, dt_2 = 0, dt_new = 0   !< last time-step test
+        !> granular scenes: the explicit viscous limit c_nu h^2 / nu_max
+        real(wp) :: dt_visc = huge(1.0_wp)
+        real(wp) :: eta_peak = 0     !< largest viscosity seen (Pa s)
+        integer(i8) :: capped = 0    !< particle-evaluations at eta_max
         integer(i8) :: itime = 0       !< steps taken
         integer(ip) :: ngrab = 0       !< PART files due so far
         integer(ip) :: ngrab_det = 0   !< DETPART files due so far
@@ -89,6 +96,11 @@ contains
         call rates_alloc(sim%rates, np, sim%cfg%fp%gradients)
         if (sim%cfg%viscosity == VISC_SPS) allocate (sim%tau(3, np), &
                                                      source=0.0_wp)
+        if (sim%cfg%viscosity == VISC_GRANULAR) then
+            ! no strain rate yet: the material starts at rest, at eta_max
+            allocate (sim%eta(np), source=0.0_wp)
+            call update_granular_viscosity(sim, .false.)
+        end if
         if (sim%cfg%bc == BC_REPULSIVE) then
             allocate (sim%wall%xn(nb), sim%wall%zn(nb), sim%wall%xt(nb), &
                       sim%wall%zt(nb), sim%wall%delta_back(nb), &
@@ -97,6 +109,25 @@ contains
                                 1_ip, nb)
         end if
     end subroutine sim_prepare
+
+    !> Apparent viscosity of the granular particles from the strain rate of
+    !> the last evaluation (or zero strain) and the current pressure, for
+    !> the next evaluation (lagged as SPHysics lags the SPS stress).
+    pure subroutine update_granular_viscosity(sim, have_gradients)
+        type(simulation_t), intent(inout) :: sim
+        logical, intent(in) :: have_gradients
+        integer(ip) :: i
+        real(wp) :: g
+        do i = sim%pt%nb + 1, sim%pt%np
+            g = 0
+            if (have_gradients) g = strain_rate_magnitude(sim%rates%dudx(i), &
+                sim%rates%dudz(i), sim%rates%dwdx(i), sim%rates%dwdz(i))
+            sim%eta(i) = granular_viscosity(sim%cfg%granular, g, sim%pt%p(i))
+        end do
+        sim%eta_peak = max(sim%eta_peak, maxval(sim%eta))
+        sim%capped = sim%capped + count(sim%eta(sim%pt%nb + 1:) &
+                                        >= sim%cfg%granular%eta_max)
+    end subroutine update_granular_viscosity
 
     !> SPS stress of the fluid from this evaluation's velocity gradients,
     !> used by the next evaluation (as SPHysics2D's `correct` does):
@@ -143,12 +174,16 @@ contains
         if (allocated(sim%tau)) then
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, tau=sim%tau, wall=sim%wall)
+        else if (allocated(sim%eta)) then
+            call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
+                               errmsg, wall=sim%wall, eta=sim%eta)
         else
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, wall=sim%wall)
         end if
         if (stat /= SPH_OK) return
         if (allocated(sim%tau)) call update_sps_stress(sim)
+        if (allocated(sim%eta)) call update_granular_viscosity(sim, .true.)
         g = sim%cfg%gravity
         do i = sim%pt%nb + 1, sim%pt%np
             sim%udot(i) = sim%rates%ax(i) + sim%cfg%body_force_x * sim%pt%iflag(i)
@@ -192,6 +227,14 @@ contains
             sim%dt_2 = sim%dt_1
         end if
         sim%dt_new = sim%cfg%cfl * min(sim%dt_1, sim%dt_2)
+        if (allocated(sim%eta)) then
+            ! explicit viscous limit (model.md 1): the paper does not state it,
+            ! a large apparent viscosity makes it the binding one
+            sim%dt_visc = sim%cfg%c_nu * h * h &
+                          / maxval(sim%eta(sim%pt%nb + 1:) &
+                                   / sim%pt%rho(sim%pt%nb + 1:))
+            sim%dt_new = min(sim%dt_new, sim%dt_visc)
+        end if
     end subroutine time_step_test
 
     !> Round the positions of particles lo..hi to single precision when the

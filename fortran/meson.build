@@ -4,6 +4,8 @@ core_sources = files(
   'status.f90',
   'kernels.f90',
   'eos.f90',
+  'rheology.f90',
+  'rheology.f90',
   'particles.f90',
   'neighbours.f90',
   'forces.f90',

@@ -26,7 +26,8 @@ EV_PART, EV_DETAIL, EV_DONE, EV_PAUSE, EV_FLUSH = range(1, 6)
 #: Fields of ``get_clock`` (fortran/api.f90).
 CLOCK_FIELDS = ("time", "dt", "dt_1", "dt_2", "dt_new", "itime", "ngrab",
                 "ngrab_det", "lost", "h", "c0", "B", "zmax_ini",
-                "xmin_container", "xmax_container", "zmin_container")
+                "xmin_container", "xmax_container", "zmin_container",
+                "dt_visc", "eta_peak", "eta_capped")
 
 
 class SPHError(RuntimeError):
