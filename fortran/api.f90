@@ -10,15 +10,20 @@ module api
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, set_error
     use particles, only: NFIELD, F_X, F_Z, F_U, F_W, F_RHO, F_P, F_MASS, F_TE
     use integrators, only: simulation_t, sim_allocate
-    use config, only: config_set_int, config_set_real
+    use config, only: config_set_int, config_set_real, phase_set_real, &
+                      phase_set_int
     use bodies, only: gate_t
     use solver, only: sim_initialise, advance_sim => advance, energy_record
     use kernels, only: kernel_t, kernel_init, kernel_w, kernel_f, kernel_valid
+    use rheology, only: granular_t, inertial_number, friction_coefficient, &
+                        granular_viscosity
     implicit none
     private
     public :: create, destroy, set_int, set_real, add_gate, set_state, &
               get_state, initialise, advance, get_clock, get_lost, &
-              energy_now, nfield_expected, kernel_values, set_wall_links
+              energy_now, nfield_expected, kernel_values, set_wall_links, &
+              set_phases, set_phase_real, set_phase_int, set_backpressure, &
+              granular_values
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -167,6 +172,91 @@ contains
             sim%links%next = next
         end associate
     end subroutine set_wall_links
+
+    !> Phase of each particle for a multi-phase scene: 0 for boundary
+    !> particles, 1..4 for fluid particles (see set_phase_real).
+    subroutine set_phases(handle, np, phase, stat, errmsg)
+        integer(c_int), intent(in) :: handle, np
+        integer(c_int), intent(in) :: phase(np)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (np /= sim%pt%np) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                               'one phase per particle is needed')
+                return
+            end if
+            if (any(phase(1:sim%pt%nb) /= 0) .or. &
+                any(phase(sim%pt%nb + 1:) < 1) .or. any(phase > 4)) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'phases: 0 '// &
+                               'for boundary particles, 1 to 4 for fluid')
+                return
+            end if
+            sim%phase = phase
+        end associate
+    end subroutine set_phases
+
+    !> Real option of phase k: rho0, b, gamma, nu, mu_s, mu_2, i0, grain_d,
+    !> grain_rho, alpha_r, eta_max.
+    subroutine set_phase_real(handle, k, name, value, stat, errmsg)
+        integer(c_int), intent(in) :: handle, k
+        character(len=*), intent(in) :: name
+        real(c_double), intent(in) :: value
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        call phase_set_real(slots(handle)%sim%cfg, int(k, ip), name, &
+                            real(value, wp), stat, errmsg)
+    end subroutine set_phase_real
+
+    !> Integer option of phase k: granular (1: mu(I) material).
+    subroutine set_phase_int(handle, k, name, value, stat, errmsg)
+        integer(c_int), intent(in) :: handle, k, value
+        character(len=*), intent(in) :: name
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        call phase_set_int(slots(handle)%sim%cfg, int(k, ip), name, &
+                           int(value, ip), stat, errmsg)
+    end subroutine set_phase_int
+
+    !> Backpressure of each particle (Pa), added to its EOS pressure.
+    subroutine set_backpressure(handle, np, p_back, stat, errmsg)
+        integer(c_int), intent(in) :: handle, np
+        real(c_double), intent(in) :: p_back(np)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (np /= sim%pt%np) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                               'one backpressure per particle is needed')
+                return
+            end if
+            sim%p_back = p_back
+        end associate
+    end subroutine set_backpressure
+
+    !> mu(I) values for tests: inertial number, friction coefficient and
+    !> apparent viscosity at strain rates g and pressures p.
+    subroutine granular_values(n, g, p, mu_s, mu_2, i0, d, rho_s, alpha_r, &
+                               eta_max, inertial, mu, eta)
+        integer(c_int), intent(in) :: n
+        real(c_double), intent(in) :: g(n), p(n)
+        real(c_double), intent(in) :: mu_s, mu_2, i0, d, rho_s, alpha_r, eta_max
+        real(c_double), intent(out) :: inertial(n), mu(n), eta(n)
+        type(granular_t) :: m
+        m = granular_t(mu_s, mu_2, i0, d, rho_s, alpha_r, eta_max)
+        inertial = inertial_number(m, real(g, wp), real(p, wp))
+        mu = friction_coefficient(m, inertial_number(m, real(g, wp), &
+                                                     real(p, wp)))
+        eta = granular_viscosity(m, real(g, wp), real(p, wp))
+    end subroutine granular_values
 
     !> Copy the state in: columns x z u w rho p mass te; iflag 1 = active.
     subroutine set_state(handle, np, nf, state, iflag, stat, errmsg)

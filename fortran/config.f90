@@ -14,13 +14,25 @@ module config
     use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
     implicit none
     private
-    public :: config_t, config_set_int, config_set_real, config_finalise, &
+    public :: config_t, phase_t, config_set_int, config_set_real, &
+              config_finalise, phase_set_real, phase_set_int, MAX_PHASES, &
               ALG_PREDICTOR_CORRECTOR, ALG_SYMPLECTIC, BC_DALRYMPLE, &
               BC_REPULSIVE
 
     integer(ip), parameter :: ALG_PREDICTOR_CORRECTOR = 1
     integer(ip), parameter :: ALG_SYMPLECTIC = 3
     integer(ip), parameter :: BC_DALRYMPLE = 2   !< dynamic boundaries
+
+    integer(ip), parameter :: MAX_PHASES = 4
+
+    !> One fluid phase of a multi-phase scene (model.md 2-3): its own
+    !> equation of state and constitutive model.
+    type :: phase_t
+        type(eos_t) :: eos
+        logical :: granular = .false.   !< mu(I) material, else Newtonian
+        real(wp) :: nu = 1.0e-6_wp      !< kinematic viscosity (Newtonian)
+        type(granular_t) :: material    !< mu(I) parameters (granular)
+    end type phase_t
 
     type :: config_t
         ! -- options (SPHysics names in comments) --
@@ -48,6 +60,12 @@ module config
         ! -- mu(I) granular material (viscosity = 4) --
         type(granular_t) :: granular
         real(wp) :: c_nu = 0.125_wp            !< dt <= c_nu h^2 / nu_max
+        ! -- multi-phase scenes (phases set, nphase >= 1) --
+        integer(ip) :: nphase = 0
+        type(phase_t) :: phases(MAX_PHASES)
+        real(wp) :: interface_k = 0.05_wp      !< Grenier K (model.md eq. 10)
+        integer(ip) :: owen = 1                !< Owen mixture viscosity
+        integer(ip) :: backpressure = 0        !< P_back in the sediment EOS
         real(wp) :: eps_xsph = 0.5_wp          !< eps
         real(wp) :: cfl = 0.2_wp               !< CFL_number
         real(wp) :: dt = 1.0e-4_wp             !< initial / fixed dt
@@ -87,6 +105,8 @@ contains
         case ('variable_dt'); c%variable_dt = value
         case ('position_precision'); c%position_precision = value
         case ('periodic_x'); c%periodic_x = value
+        case ('owen'); c%owen = value
+        case ('backpressure'); c%backpressure = value
         case default
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'unknown integer option "'//name//'"')
@@ -121,6 +141,7 @@ contains
         case ('alpha_r'); c%granular%alpha_r = value
         case ('eta_max'); c%granular%eta_max = value
         case ('c_nu'); c%c_nu = value
+        case ('interface_k'); c%interface_k = value
         case ('eps_xsph'); c%eps_xsph = value
         case ('cfl'); c%cfl = value
         case ('dt'); c%dt = value
@@ -141,6 +162,64 @@ contains
                            'unknown real option "'//name//'"')
         end select
     end subroutine config_set_real
+
+    !> Set real option `name` of phase k (1..MAX_PHASES).
+    subroutine phase_set_real(c, k, name, value, stat, errmsg)
+        type(config_t), intent(inout) :: c
+        integer(ip), intent(in) :: k
+        character(len=*), intent(in) :: name
+        real(wp), intent(in) :: value
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        stat = SPH_OK
+        if (k < 1 .or. k > MAX_PHASES) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'phase index '// &
+                           'must be 1 to 4')
+            return
+        end if
+        associate (ph => c%phases(k))
+            select case (name)
+            case ('rho0'); ph%eos%rho0 = value
+            case ('b'); ph%eos%b = value
+            case ('gamma'); ph%eos%gamma = value
+            case ('nu'); ph%nu = value
+            case ('mu_s'); ph%material%mu_s = value
+            case ('mu_2'); ph%material%mu_2 = value
+            case ('i0'); ph%material%i0 = value
+            case ('grain_d'); ph%material%d = value
+            case ('grain_rho'); ph%material%rho_s = value
+            case ('alpha_r'); ph%material%alpha_r = value
+            case ('eta_max'); ph%material%eta_max = value
+            case default
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                               'unknown real phase option "'//name//'"')
+            end select
+        end associate
+        c%nphase = max(c%nphase, k)
+    end subroutine phase_set_real
+
+    !> Set integer option `name` of phase k: 'granular' (0/1).
+    subroutine phase_set_int(c, k, name, value, stat, errmsg)
+        type(config_t), intent(inout) :: c
+        integer(ip), intent(in) :: k
+        character(len=*), intent(in) :: name
+        integer(ip), intent(in) :: value
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        stat = SPH_OK
+        if (k < 1 .or. k > MAX_PHASES) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'phase index '// &
+                           'must be 1 to 4')
+            return
+        end if
+        select case (name)
+        case ('granular'); c%phases(k)%granular = value /= 0
+        case default
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'unknown integer phase option "'//name//'"')
+        end select
+        c%nphase = max(c%nphase, k)
+    end subroutine phase_set_int
 
     !> Check the options and derive the constants of each part.
     subroutine config_finalise(c, stat, errmsg)
@@ -221,6 +300,8 @@ contains
                 c%cfl, c%gamma
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
+        call finalise_phases(c, stat, errmsg)
+        if (stat /= SPH_OK) return
         c%ker = kernel_init(c%kernel, c%h)
         c%eos%rho0 = c%rho0
         c%eos%b = c%b
@@ -234,11 +315,49 @@ contains
         c%fp%bc = c%bc
         c%fp%eta2 = (0.1_wp * c%h)**2
         c%fp%gradients = c%viscosity == VISC_SPS .or. &
-                         c%viscosity == VISC_GRANULAR
+                         c%viscosity == VISC_GRANULAR .or. c%nphase > 0
+        c%fp%multiphase = c%nphase > 0
+        c%fp%interface_k = c%interface_k
+        c%fp%owen = c%owen == 1
         c%fp%wall_visc = c%wall_visc
         c%fp%h_swl = c%h_swl
         c%fp%c0 = c%eos%c0
         c%fp%gravity = c%gravity
         c%fp%inv_beta = 10 / c%coef
     end subroutine config_finalise
+
+    !> Multi-phase scenes: each phase's sound speed, and the checks.
+    subroutine finalise_phases(c, stat, errmsg)
+        type(config_t), intent(inout) :: c
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(ip) :: k
+        character(len=200) :: buf
+        stat = SPH_OK
+        if (c%nphase == 0) return
+        if (c%viscosity /= VISC_GRANULAR) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'a multi-phase '// &
+                           'scene needs viscosity 4 (per-phase models)')
+            return
+        end if
+        do k = 1, c%nphase
+            associate (ph => c%phases(k))
+                if (.not. (ph%eos%rho0 > 0 .and. ph%eos%b > 0 .and. &
+                           ph%eos%gamma > 0 .and. ph%nu >= 0)) then
+                    write (buf, '(a,i0,a,4es11.3)') 'phase ', k, ' needs '// &
+                        'positive rho0, B, gamma and nu >= 0; got', &
+                        ph%eos%rho0, ph%eos%b, ph%eos%gamma, ph%nu
+                    call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
+                    return
+                end if
+                ph%eos%i_gamma = nint(ph%eos%gamma)
+                ph%eos%c0 = sqrt(ph%eos%gamma * ph%eos%b / ph%eos%rho0)
+            end associate
+        end do
+        if (.not. (c%interface_k >= 0)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'interface_k must be >= 0')
+            return
+        end if
+    end subroutine finalise_phases
 end module config

@@ -55,6 +55,10 @@ module forces
         real(wp) :: nu = 0           !< kinematic viscosity (laminar, SPS)
         real(wp) :: eta2 = 0         !< (0.1 h)^2, keeps 1/r^2 finite
         logical :: gradients = .false.   !< velocity gradients wanted
+        ! -- multi-phase scenes (model.md 3) --
+        logical :: multiphase = .false.
+        real(wp) :: interface_k = 0      !< Grenier K
+        logical :: owen = .true.         !< Owen viscosity, water-sediment
         ! -- repulsive boundaries (SPHysics guide 2.4.2) --
         real(wp) :: wall_visc = 0    !< visc_wall
         real(wp) :: h_swl = 1        !< still water depth
@@ -79,6 +83,8 @@ module forces
         real(wp), allocatable :: ate(:)         !< thermal energy rate
         !> velocity gradients du/dx, du/dz, dw/dx, dw/dz (only if wanted)
         real(wp), allocatable :: dudx(:), dudz(:), dwdx(:), dwdz(:)
+        !> multi-phase: solid concentration around each particle (eq. 19)
+        real(wp), allocatable :: conc(:)
         real(wp) :: visc_dt = 0   !< max of v_ij.r_ij / (r^2 + eta^2)
     end type rates_t
 
@@ -93,6 +99,10 @@ module forces
         real(wp), allocatable :: txx(:), txz(:), tzz(:)
         real(wp), allocatable :: gxx(:), gxz(:), gzx(:), gzz(:)
         real(wp), allocatable :: eta(:)   !< granular apparent viscosity
+        ! -- multi-phase: phase code, its rho0, sediment flag (1/0), the
+        !    water viscosity nu (0 for sediment), concentration and its sums
+        real(wp), allocatable :: ph(:), rref(:), sed(:), nuw(:), conc(:), &
+                                 cw(:), cd(:)
         integer(ip) :: batch_size = 0
         real(wp), allocatable :: dxb(:), dzb(:), rr2b(:), wb(:), fb(:), tb(:)
         integer(ip), allocatable :: jb(:)
@@ -111,6 +121,7 @@ contains
                   r%ate(np), source=0.0_wp)
         if (gradients) allocate (r%dudx(np), r%dudz(np), r%dwdx(np), &
                                  r%dwdz(np), source=0.0_wp)
+        allocate (r%conc(0))
         r%visc_dt = 0
     end subroutine rates_alloc
 
@@ -118,8 +129,11 @@ contains
     !>
     !> `tau` (3, np): SPS stress over density (xx, xz, zz) of each particle,
     !> for SPS scenes; `wall`: the normals, for repulsive boundaries; `eta`:
-    !> the apparent dynamic viscosity of each particle, granular scenes.
-    subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta)
+    !> the apparent dynamic viscosity of each particle, granular scenes;
+    !> multi-phase scenes: `phase` (0 boundary, 1.. fluid phases) and per
+    !> phase `rho_ref`, `sediment` (1/0) and `nu_water` (0 for sediment).
+    subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta, &
+                             phase, rho_ref, sediment, nu_water)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
@@ -129,7 +143,9 @@ contains
         real(wp), intent(in), optional :: tau(:, :)
         type(wall_t), intent(in), optional :: wall
         real(wp), intent(in), optional :: eta(:)
-        integer(ip) :: s, i, n, cap
+        integer(ip), intent(in), optional :: phase(:)
+        real(wp), intent(in), optional :: rho_ref(:), sediment(:), nu_water(:)
+        integer(ip) :: s, i, n, cap, k
         logical :: sps
         sps = fp%viscosity == VISC_SPS
         call grid_build(work%grid, pt%x, pt%z, pt%iflag, 2 * fp%kernel%h, &
@@ -155,6 +171,25 @@ contains
             do s = 1, n
                 work%eta(s) = eta(work%grid%order(s))
             end do
+        end if
+        if (fp%multiphase) then
+            if (.not. allocated(work%ph)) allocate (work%ph(pt%np), &
+                work%rref(pt%np), work%sed(pt%np), work%nuw(pt%np), &
+                work%conc(pt%np), work%cw(pt%np), work%cd(pt%np))
+            if (size(r%conc) /= pt%np) then
+                deallocate (r%conc)
+                allocate (r%conc(pt%np), source=0.0_wp)
+            end if
+            do s = 1, n
+                i = work%grid%order(s)
+                k = phase(i)
+                work%ph(s) = k
+                work%rref(s) = rho_ref(max(k, 1))
+                work%sed(s) = sediment(max(k, 1)) * merge(1, 0, k > 0)
+                work%nuw(s) = nu_water(max(k, 1)) * merge(1, 0, k > 0)
+                work%conc(s) = r%conc(i)
+            end do
+            work%cw(1:n) = 0; work%cd(1:n) = 0
         end if
         if (sps) then
             do s = 1, n
@@ -198,6 +233,13 @@ contains
             r%wx(i) = work%wx(s)
             r%ate(i) = work%ate(s)
         end do
+        if (fp%multiphase) then
+            r%conc = 0
+            do s = 1, n
+                i = work%grid%order(s)
+                if (work%cw(s) > 0) r%conc(i) = work%cd(s) / work%cw(s)
+            end do
+        end if
         if (fp%gradients) then
             r%dudx = 0; r%dudz = 0; r%dwdx = 0; r%dwdz = 0
             do s = 1, n
@@ -264,7 +306,15 @@ contains
                         work%ux, work%wx, work%ate, work%jb, work%dxb, &
                         work%dzb, work%rr2b, work%wb, work%fb, work%tb, acc, &
                         visc_dt)
-        if (fp%viscosity == VISC_GRANULAR) then
+        if (fp%multiphase) then
+            call multiphase_terms(fp, s, nbat, work%u, work%w, work%rho, &
+                                  work%p, work%m, work%fl, work%ph, &
+                                  work%rref, work%sed, work%nuw, work%eta, &
+                                  work%conc, work%ax, work%az, work%ar, &
+                                  work%ate, work%cw, work%cd, work%jb, &
+                                  work%dxb, work%dzb, work%rr2b, work%wb, &
+                                  work%fb, acc)
+        else if (fp%viscosity == VISC_GRANULAR) then
             call granular_terms(s, nbat, fp%eta2, work%u, work%w, work%rho, &
                                 work%m, work%fl, work%eta, work%ax, work%az, &
                                 work%ate, work%jb, work%rr2b, work%fb, acc)
@@ -371,7 +421,7 @@ contains
         real(wp) :: ui, wi, rhoi, pri, mi, csi, ra, rb, fab
         real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
         real(wp) :: dux, duz, frx, frz, dot, rhobar_inv, visc, coef, dfu, &
-                    mjw, miw, inv_r2, eta2, ah, inv_wdp
+                    mjw, miw, inv_r2, eta2, ah, inv_wdp, fcont
         if (fp%kernel%tensile) then
             ! Monaghan (2000) tensile correction with SPHysics' factors:
             ! (R_i + R_j) (W / W(dp))^4 added to the pressure term
@@ -395,6 +445,8 @@ contains
         ! zero unless the artificial viscosity is chosen
         ah = merge(-fp%alpha * 0.5_wp * fp%kernel%h, 0.0_wp, &
                    fp%viscosity == VISC_ARTIFICIAL)
+        ! multi-phase scenes take the Grenier continuity (multiphase_terms)
+        fcont = merge(0.0_wp, 1.0_wp, fp%multiphase)
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         vdt = visc_dt
         !$omp simd private(j, dux, duz, frx, frz, dot, rhobar_inv, &
@@ -421,8 +473,8 @@ contains
             ax(j) = ax(j) + mi * coef * frx
             az(j) = az(j) + mi * coef * frz
             dfu = frx * dux + frz * duz
-            ari = ari + m(j) * dfu
-            ar(j) = ar(j) + mi * dfu
+            ari = ari + fcont * m(j) * dfu
+            ar(j) = ar(j) + fcont * mi * dfu
             atei = atei + m(j) * 0.5_wp * coef * dfu
             ate(j) = ate(j) + mi * 0.5_wp * coef * dfu
             mjw = m(j) * wb(k) * rhobar_inv
@@ -470,6 +522,96 @@ contains
         acc(2) = acc(2) + azi
         acc(6) = acc(6) + atei
     end subroutine laminar_terms
+
+    !> The terms of a multi-phase scene (model.md 3), for sorted particle s
+    !> and its batch:
+    !> - continuity in Grenier's form rho_i sum_j V_j v_ij.gradW (eq. 8),
+    !>   which stays right across a density jump;
+    !> - the interface term R_ij = K |(rho_H - rho_L)/(rho_H + rho_L)|
+    !>   |P_i + P_j| / (rho_i rho_j) for pairs of different phases (eq. 10;
+    !>   the paper's sign would make it negative, the term is a repulsion
+    !>   that keeps the phases apart);
+    !> - viscosity with the dynamic viscosity eta of each particle (rho nu
+    !>   for water, mu(I) for sediment): the harmonic mean within a phase
+    !>   (eq. 17; for water it is exactly the laminar term), and for
+    !>   water-sediment pairs Owen's mixture viscosity nu_w / (1 + C rho_s /
+    !>   rho_w) with the pair's mean solid concentration C (eq. 18, as
+    !>   printed), or the harmonic mean when Owen is off;
+    !> - the sums of the solid concentration C_i = sum_j delta_j W_ij /
+    !>   sum_j W_ij over fluid neighbours (eq. 19), for the next evaluation.
+    subroutine multiphase_terms(fp, s, nbat, u, w, rho, p, m, fl, ph, rref, &
+                                sed, nuw, eta, conc, ax, az, ar, ate, cw, cd, &
+                                jb, dxb, dzb, rr2b, wb, fb, acc)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), p(*), m(*), fl(*), &
+                                ph(*), rref(*), sed(*), nuw(*), eta(*), conc(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), ate(*), cw(*), cd(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*)
+        real(wp), intent(inout) :: acc(6)
+        integer(ip) :: k, j
+        real(wp) :: axi, azi, ari, atei, cwi, cdi, dux, duz, frx, frz, dfu, &
+                    diff, rfac, ei, ej, harm, visc_geom, lam_h, ows, nuw_ij, &
+                    rs, rw, cbar, lam_o, lam, e, kk, eta2
+        kk = fp%interface_k
+        eta2 = fp%eta2
+        ows = merge(1.0_wp, 0.0_wp, fp%owen)
+        axi = 0; azi = 0; ari = 0; atei = 0; cwi = 0; cdi = 0
+        !$omp simd private(j, dux, duz, frx, frz, dfu, diff, rfac, ei, ej, &
+        !$omp& harm, visc_geom, lam_h, nuw_ij, rs, rw, cbar, lam_o, lam, e) &
+        !$omp& reduction(+:axi, azi, ari, atei, cwi, cdi)
+        do k = 1, nbat
+            j = jb(k)
+            dux = u(s) - u(j)
+            duz = w(s) - w(j)
+            frx = fb(k) * dxb(k)
+            frz = fb(k) * dzb(k)
+            dfu = frx * dux + frz * duz
+            ari = ari + rho(s) * m(j) / rho(j) * dfu
+            ar(j) = ar(j) + rho(j) * m(s) / rho(s) * dfu
+            ! 1 for two fluid particles of different phases
+            diff = fl(s) * fl(j) * merge(1.0_wp, 0.0_wp, ph(s) /= ph(j))
+            rfac = diff * kk * abs(rref(s) - rref(j)) / (rref(s) + rref(j)) &
+                   * abs(p(s) + p(j)) / (rho(s) * rho(j))
+            axi = axi - m(j) * rfac * frx
+            azi = azi - m(j) * rfac * frz
+            ax(j) = ax(j) + m(s) * rfac * frx
+            az(j) = az(j) + m(s) * rfac * frz
+            ! a boundary side takes the viscosity of the fluid side
+            ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
+            ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
+            harm = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
+            visc_geom = fb(k) * rr2b(k) / (rr2b(k) + eta2)
+            lam_h = 2 * harm / (rho(s) * rho(j)) * visc_geom
+            ! Owen between water and sediment
+            nuw_ij = nuw(s) + nuw(j)
+            rs = sed(s) * rref(s) + sed(j) * rref(j)
+            rw = (1 - sed(s)) * rref(s) + (1 - sed(j)) * rref(j)
+            cbar = 0.5_wp * (conc(s) + conc(j))
+            lam_o = 4 * nuw_ij / (1 + cbar * rs / max(rw, 1.0e-30_wp)) &
+                    / (rho(s) + rho(j)) * visc_geom
+            lam = diff * ows * lam_o + (1 - diff * ows) * lam_h
+            e = -0.5_wp * lam * (dux * dux + duz * duz) &
+                + 0.5_wp * rfac * dfu
+            axi = axi + m(j) * lam * dux
+            azi = azi + m(j) * lam * duz
+            ax(j) = ax(j) - m(s) * lam * dux
+            az(j) = az(j) - m(s) * lam * duz
+            atei = atei + m(j) * e
+            ate(j) = ate(j) + m(s) * e
+            cwi = cwi + fl(j) * wb(k)
+            cdi = cdi + fl(j) * sed(j) * wb(k)
+            cw(j) = cw(j) + fl(s) * wb(k)
+            cd(j) = cd(j) + fl(s) * sed(s) * wb(k)
+        end do
+        acc(1) = acc(1) + axi
+        acc(2) = acc(2) + azi
+        acc(3) = acc(3) + ari
+        acc(6) = acc(6) + atei
+        cw(s) = cw(s) + cwi
+        cd(s) = cd(s) + cdi
+    end subroutine multiphase_terms
 
     !> Viscous term of a mu(I) granular fluid: the laminar term with the
     !> pair viscosity eta_ij = 2 eta_i eta_j / (eta_i + eta_j) (model.md

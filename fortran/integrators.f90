@@ -50,6 +50,12 @@ module integrators
         real(wp), allocatable :: tau(:, :)
         !> granular scenes only: apparent dynamic viscosity of each particle
         real(wp), allocatable :: eta(:)
+        !> multi-phase scenes only: phase of each particle (0 boundary),
+        !> per phase its rho0, sediment flag and water viscosity, and the
+        !> backpressure of each particle (if on)
+        integer(ip), allocatable :: phase(:)
+        real(wp), allocatable :: phase_rho0(:), phase_sediment(:), &
+                                 phase_nu(:), p_back(:)
         !> repulsive boundaries only: wall links and normals
         type(wall_links_t) :: links
         type(wall_t) :: wall
@@ -69,7 +75,7 @@ module integrators
         integer(ip) :: ngrab_det = 0   !< DETPART files due so far
         real(wp) :: grab_e = 0, tdetail = 0
         integer(ip) :: nstep_dbc = 0
-        integer(ip) :: phase = 0       !< where `advance` resumes
+        integer(ip) :: resume_at = 0   !< where `advance` resumes
         logical :: initialised = .false.
     end type simulation_t
 
@@ -96,6 +102,16 @@ contains
         call rates_alloc(sim%rates, np, sim%cfg%fp%gradients)
         if (sim%cfg%viscosity == VISC_SPS) allocate (sim%tau(3, np), &
                                                      source=0.0_wp)
+        if (sim%cfg%nphase > 0) then
+            allocate (sim%phase_rho0(sim%cfg%nphase), &
+                      sim%phase_sediment(sim%cfg%nphase), &
+                      sim%phase_nu(sim%cfg%nphase))
+            sim%phase_rho0 = sim%cfg%phases(1:sim%cfg%nphase)%eos%rho0
+            sim%phase_sediment = merge(1.0_wp, 0.0_wp, &
+                                       sim%cfg%phases(1:sim%cfg%nphase)%granular)
+            sim%phase_nu = merge(0.0_wp, sim%cfg%phases(1:sim%cfg%nphase)%nu, &
+                                 sim%cfg%phases(1:sim%cfg%nphase)%granular)
+        end if
         if (sim%cfg%viscosity == VISC_GRANULAR) then
             ! no strain rate yet: the material starts at rest, at eta_max
             allocate (sim%eta(np), source=0.0_wp)
@@ -118,15 +134,33 @@ contains
         logical, intent(in) :: have_gradients
         integer(ip) :: i
         real(wp) :: g
+        integer(ip) :: k
+        real(wp) :: p_eff
         do i = sim%pt%nb + 1, sim%pt%np
             g = 0
             if (have_gradients) g = strain_rate_magnitude(sim%rates%dudx(i), &
                 sim%rates%dudz(i), sim%rates%dwdx(i), sim%rates%dwdz(i))
-            sim%eta(i) = granular_viscosity(sim%cfg%granular, g, sim%pt%p(i))
+            if (.not. allocated(sim%phase)) then
+                sim%eta(i) = granular_viscosity(sim%cfg%granular, g, &
+                                                sim%pt%p(i))
+                if (sim%eta(i) >= sim%cfg%granular%eta_max) &
+                    sim%capped = sim%capped + 1
+                cycle
+            end if
+            k = sim%phase(i)
+            if (sim%cfg%phases(k)%granular) then
+                ! the effective (intergranular) pressure: less the pore water
+                p_eff = sim%pt%p(i)
+                if (allocated(sim%p_back)) p_eff = p_eff - sim%p_back(i)
+                sim%eta(i) = granular_viscosity(sim%cfg%phases(k)%material, g, &
+                                                p_eff)
+                if (sim%eta(i) >= sim%cfg%phases(k)%material%eta_max) &
+                    sim%capped = sim%capped + 1
+            else
+                sim%eta(i) = sim%pt%rho(i) * sim%cfg%phases(k)%nu
+            end if
         end do
         sim%eta_peak = max(sim%eta_peak, maxval(sim%eta))
-        sim%capped = sim%capped + count(sim%eta(sim%pt%nb + 1:) &
-                                        >= sim%cfg%granular%eta_max)
     end subroutine update_granular_viscosity
 
     !> SPS stress of the fluid from this evaluation's velocity gradients,
@@ -155,11 +189,31 @@ contains
     end subroutine update_sps_stress
 
     !> Pressure and sound speed of particles lo..hi from their density.
+    !> In a multi-phase scene each fluid particle takes its phase's EOS,
+    !> plus its backpressure when that is on (model.md eq. 20); boundary
+    !> particles take the scene's EOS.
     pure subroutine update_eos(sim, lo, hi)
         type(simulation_t), intent(inout) :: sim
         integer(ip), intent(in) :: lo, hi
-        sim%pt%p(lo:hi) = tait_pressure(sim%cfg%eos, sim%pt%rho(lo:hi))
-        sim%pt%cs(lo:hi) = tait_sound_speed(sim%cfg%eos, sim%pt%rho(lo:hi))
+        integer(ip) :: i, k
+        if (.not. allocated(sim%phase)) then
+            sim%pt%p(lo:hi) = tait_pressure(sim%cfg%eos, sim%pt%rho(lo:hi))
+            sim%pt%cs(lo:hi) = tait_sound_speed(sim%cfg%eos, sim%pt%rho(lo:hi))
+            return
+        end if
+        do i = lo, hi
+            k = sim%phase(i)
+            if (k > 0) then
+                sim%pt%p(i) = tait_pressure(sim%cfg%phases(k)%eos, sim%pt%rho(i))
+                sim%pt%cs(i) = tait_sound_speed(sim%cfg%phases(k)%eos, &
+                                                sim%pt%rho(i))
+            else
+                sim%pt%p(i) = tait_pressure(sim%cfg%eos, sim%pt%rho(i))
+                sim%pt%cs(i) = tait_sound_speed(sim%cfg%eos, sim%pt%rho(i))
+            end if
+        end do
+        if (allocated(sim%p_back)) sim%pt%p(lo:hi) = sim%pt%p(lo:hi) &
+                                                     + sim%p_back(lo:hi)
     end subroutine update_eos
 
     !> Rates at the current state: the pair sweep, then gravity and XSPH.
@@ -174,6 +228,12 @@ contains
         if (allocated(sim%tau)) then
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, tau=sim%tau, wall=sim%wall)
+        else if (allocated(sim%phase)) then
+            call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
+                               errmsg, wall=sim%wall, eta=sim%eta, &
+                               phase=sim%phase, rho_ref=sim%phase_rho0, &
+                               sediment=sim%phase_sediment, &
+                               nu_water=sim%phase_nu)
         else if (allocated(sim%eta)) then
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, wall=sim%wall, eta=sim%eta)

@@ -48,6 +48,20 @@ contains
                 return
             end if
         end if
+        if (sim%cfg%nphase > 0 .and. .not. allocated(sim%phase)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'phase options '// &
+                           'were set but not the phase of each particle')
+            return
+        end if
+        if (allocated(sim%phase)) then
+            if (maxval(sim%phase) > sim%cfg%nphase) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'a particle '// &
+                               'belongs to a phase that has no options')
+                return
+            end if
+        end if
+        if (sim%cfg%backpressure == 0 .and. allocated(sim%p_back)) &
+            deallocate (sim%p_back)
         call update_eos(sim, 1_ip, sim%pt%np)
         call sim_prepare(sim)
         call domain_init(sim%pt, sim%cfg%h, sim%cfg%periodic_x == 1, &
@@ -106,7 +120,7 @@ contains
         event = 0
         steps = 0
         do
-            select case (sim%phase)
+            select case (sim%resume_at)
             case (0)
                 if (.not. (sim%time < sim%cfg%tmax)) then
                     event = EV_DONE; return
@@ -124,7 +138,7 @@ contains
                 steps = steps + 1
                 call check_guards(sim, stat, errmsg)
                 if (stat /= SPH_OK) return
-                sim%phase = 1
+                sim%resume_at = 1
                 if (part_due) then
                     sim%ngrab = sim%ngrab + 1
                     event = EV_PART; return
@@ -132,7 +146,7 @@ contains
             case (1)
                 call after_output(sim, energy, n_energy, stat, errmsg)
                 if (stat /= SPH_OK) return
-                sim%phase = 0
+                sim%resume_at = 0
                 sim%tdetail = sim%tdetail + sim%dt
                 if (sim%time >= sim%cfg%t_sta_det .and. &
                     sim%time <= sim%cfg%t_end_det .and. &
@@ -174,7 +188,7 @@ contains
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         integer(ip) :: i, worst, nfluid, nbad
-        real(wp) :: lo, hi, dev, worst_dev
+        real(wp) :: lo, hi, dev, worst_dev, rref
         character(len=400) :: buf
         stat = SPH_OK
         associate (pt => sim%pt)
@@ -204,9 +218,17 @@ contains
             worst = 0; worst_dev = 0; nbad = 0
             do i = pt%nb + 1, pt%np
                 if (pt%iflag(i) == 0) cycle
+                ! each phase against its own reference density
+                if (allocated(sim%phase)) then
+                    rref = sim%phase_rho0(sim%phase(i))
+                    lo = sim%cfg%rho_min_ratio * rref
+                    hi = sim%cfg%rho_max_ratio * rref
+                else
+                    rref = sim%cfg%rho0
+                end if
                 if (pt%rho(i) < lo .or. pt%rho(i) > hi) then
                     nbad = nbad + 1
-                    dev = abs(pt%rho(i) / sim%cfg%rho0 - 1)
+                    dev = abs(pt%rho(i) / rref - 1)
                     if (dev > worst_dev) then
                         worst = i; worst_dev = dev
                     end if

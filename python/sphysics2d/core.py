@@ -89,6 +89,18 @@ class CoreHandle:
     def set_wall_links(self, prev: np.ndarray, nxt: np.ndarray) -> None:
         check(*_api.set_wall_links(self.handle, prev, nxt))
 
+    def set_phases(self, phase: np.ndarray) -> None:
+        check(*_api.set_phases(self.handle, phase))
+
+    def set_phase_option(self, k: int, name: str, value) -> None:
+        if isinstance(value, (bool, np.bool_, int, np.integer)):
+            check(*_api.set_phase_int(self.handle, k, name, int(value)))
+        else:
+            check(*_api.set_phase_real(self.handle, k, name, float(value)))
+
+    def set_backpressure(self, p_back: np.ndarray) -> None:
+        check(*_api.set_backpressure(self.handle, p_back))
+
     def set_state(self, state: np.ndarray, iflag: np.ndarray) -> None:
         check(*_api.set_state(self.handle, state, iflag))
 

@@ -23,14 +23,18 @@ FIXED_BOUNDARY, MOVING_BOUNDARY, FLUID = 0, 1, 2
 #: Options of the core and their types; unknown keys are refused.
 INT_OPTIONS = ("kernel", "algorithm", "density_filter", "ndt_filter",
                "viscosity", "bc", "ndt_dbc", "variable_dt",
-               "position_precision", "periodic_x")
+               "position_precision", "periodic_x", "owen", "backpressure")
 REAL_OPTIONS = ("h", "rho0", "gamma", "b", "alpha", "eps_xsph", "cfl", "dt",
                 "tmax", "out", "trec_ini", "dtrec_det", "t_sta_det",
                 "t_end_det", "gravity", "body_force_x", "rho_min_ratio",
                 "rho_max_ratio", "max_lost_fraction", "dt_min", "nu",
                 "wall_visc", "h_swl", "coef", "sps_dp", "period_gap",
                 "mu_s", "mu_2", "i0", "grain_d", "grain_rho", "alpha_r",
-                "eta_max", "c_nu")
+                "eta_max", "c_nu", "interface_k")
+
+#: Options of one phase of a multi-phase scene ("granular" is 0 or 1).
+PHASE_OPTIONS = ("granular", "rho0", "b", "gamma", "nu", "mu_s", "mu_2", "i0",
+                 "grain_d", "grain_rho", "alpha_r", "eta_max")
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,15 @@ class Simulation:
     generated : object, optional
         The generator's output when the run comes from a SPHysics case file;
         kept so that writers can reproduce the generator's files.
+    phase : int array, optional
+        Multi-phase scenes (model.md 2-3): the phase of each particle, 0 for
+        boundary particles and 1..4 for fluid; ``phase_options[k]`` holds
+        phase k's options (``PHASE_OPTIONS``: its EOS, ``granular=1`` with
+        the mu(I) parameters for sediment, ``nu`` for water).  Needs
+        ``viscosity=4``.  A scene without ``phase`` allocates nothing of it.
+    backpressure : float array, optional
+        With the option ``backpressure=1``: the pressure added to each
+        particle's EOS (the pore water pressure of a saturated bed).
     wall_links : (prev, next), optional
         For repulsive boundaries: for each boundary particle the 1-based
         index of the previous and the next particle along its wall (a
@@ -88,7 +101,8 @@ class Simulation:
     def __init__(self, particles: Mapping[str, np.ndarray], *, nb: int,
                  nbf: int, options: Mapping[str, float | int],
                  gates: Iterable[GateSpec] = (), name: str = "case",
-                 generated=None, wall_links=None):
+                 generated=None, wall_links=None, phase=None,
+                 phase_options=None, backpressure=None):
         n = len(particles["x"])
         if not 0 <= nbf <= nb <= n:
             raise ValueError(f"need 0 <= nbf <= nb <= np; got nbf={nbf}, "
@@ -119,6 +133,27 @@ class Simulation:
                                   else float(value))
         for g in self.gates:
             self._core.add_gate(g.first, g.last, g.vx, g.vz, g.t0)
+        if phase is not None:
+            phase = np.ascontiguousarray(phase, dtype=np.int32)
+            if phase.shape != (n,):
+                raise ValueError(f"phase has shape {phase.shape}, expected ({n},)")
+            for k, opts in sorted((phase_options or {}).items()):
+                bad = set(opts) - set(PHASE_OPTIONS)
+                if bad:
+                    raise ValueError(f"unknown options of phase {k}: "
+                                     + ", ".join(sorted(bad)) + "; known: "
+                                     + ", ".join(PHASE_OPTIONS))
+                for name, value in opts.items():
+                    self._core.set_phase_option(int(k), name,
+                                                int(value) if name == "granular"
+                                                else float(value))
+            self._core.set_phases(phase)
+        elif phase_options:
+            raise ValueError("phase_options given without the phase of each particle")
+        if backpressure is not None:
+            self._core.set_backpressure(
+                np.ascontiguousarray(backpressure, dtype=np.float64))
+        self.phase = None if phase is None else phase.copy()
         if wall_links is not None:
             prev, nxt = (np.ascontiguousarray(a, dtype=np.int32)
                          for a in wall_links)
