@@ -23,7 +23,7 @@ module api
               get_state, initialise, advance, get_clock, get_lost, &
               energy_now, nfield_expected, kernel_values, set_wall_links, &
               set_phases, set_phase_real, set_phase_int, set_backpressure, &
-              granular_values
+              granular_values, get_field
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -257,6 +257,63 @@ contains
                                                      real(p, wp)))
         eta = granular_viscosity(m, real(g, wp), real(p, wp))
     end subroutine granular_values
+
+    !> A derived field of the last evaluation, by name: cs, eta (apparent
+    !> viscosity), dudx, dudz, dwdx, dwdz (velocity gradients), conc (solid
+    !> concentration), ax, az (interaction acceleration), ar (drho/dt).
+    !> Fields the scene does not compute are an error.
+    subroutine get_field(handle, name, np, out, stat, errmsg)
+        integer(c_int), intent(in) :: handle, np
+        character(len=*), intent(in) :: name
+        real(c_double), intent(out) :: out(np)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        out = 0
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (np /= sim%pt%np) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                               'the output array needs one value per particle')
+                return
+            end if
+            select case (name)
+            case ('cs'); out = sim%pt%cs
+            case ('ax'); out = sim%rates%ax
+            case ('az'); out = sim%rates%az
+            case ('ar'); out = sim%rates%ar
+            case ('eta')
+                if (allocated(sim%eta)) then
+                    out = sim%eta
+                else
+                    stat = SPH_VALUE_ERROR
+                end if
+            case ('dudx', 'dudz', 'dwdx', 'dwdz')
+                if (allocated(sim%rates%dudx)) then
+                    select case (name)
+                    case ('dudx'); out = sim%rates%dudx
+                    case ('dudz'); out = sim%rates%dudz
+                    case ('dwdx'); out = sim%rates%dwdx
+                    case default; out = sim%rates%dwdz
+                    end select
+                else
+                    stat = SPH_VALUE_ERROR
+                end if
+            case ('conc')
+                if (size(sim%rates%conc) == np) then
+                    out = sim%rates%conc
+                else
+                    stat = SPH_VALUE_ERROR
+                end if
+            case default
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                               'unknown field "'//name//'"')
+                return
+            end select
+            if (stat /= SPH_OK) errmsg = 'this scene does not compute "'// &
+                                         name//'"'
+        end associate
+    end subroutine get_field
 
     !> Copy the state in: columns x z u w rho p mass te; iflag 1 = active.
     subroutine set_state(handle, np, nf, state, iflag, stat, errmsg)

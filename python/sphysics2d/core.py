@@ -101,6 +101,11 @@ class CoreHandle:
     def set_backpressure(self, p_back: np.ndarray) -> None:
         check(*_api.set_backpressure(self.handle, p_back))
 
+    def field(self, name: str) -> np.ndarray:
+        out, stat, errmsg = _api.get_field(self.handle, name, self.np_total)
+        check(stat, errmsg)
+        return np.array(out)
+
     def set_state(self, state: np.ndarray, iflag: np.ndarray) -> None:
         check(*_api.set_state(self.handle, state, iflag))
 

@@ -247,6 +247,12 @@ class Simulation:
         """A copy of x z u w rho p mass as the columns of an (np, 7) array."""
         return np.array(self._state[:, :7])
 
+    def field(self, name: str) -> np.ndarray:
+        """A derived field of the last force evaluation, as a new array:
+        ``cs``, ``ax``, ``az``, ``ar``, and where the scene computes them
+        ``eta`` (apparent viscosity), ``dudx dudz dwdx dwdz``, ``conc``."""
+        return self._core.field(name)
+
     def energy(self) -> np.ndarray:
         """The current ENERGY line: time, fluid KE PE TE, boundary KE PE TE."""
         return self._core.energy_now()
