@@ -66,6 +66,9 @@ module config
         real(wp) :: interface_k = 0.05_wp      !< Grenier K (model.md eq. 10)
         integer(ip) :: owen = 1                !< Owen mixture viscosity
         integer(ip) :: backpressure = 0        !< P_back in the sediment EOS
+        !> no-slip walls for viscous terms (mirrored velocity); default on
+        !> for granular and multi-phase scenes, off (as SPHysics) otherwise
+        integer(ip) :: noslip_walls = -1
         real(wp) :: eps_xsph = 0.5_wp          !< eps
         real(wp) :: cfl = 0.2_wp               !< CFL_number
         real(wp) :: dt = 1.0e-4_wp             !< initial / fixed dt
@@ -107,6 +110,7 @@ contains
         case ('periodic_x'); c%periodic_x = value
         case ('owen'); c%owen = value
         case ('backpressure'); c%backpressure = value
+        case ('noslip_walls'); c%noslip_walls = value
         case default
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'unknown integer option "'//name//'"')
@@ -319,6 +323,10 @@ contains
         c%fp%multiphase = c%nphase > 0
         c%fp%interface_k = c%interface_k
         c%fp%owen = c%owen == 1
+        if (c%noslip_walls == -1) then
+            c%noslip_walls = merge(1, 0, c%viscosity == VISC_GRANULAR)
+        end if
+        c%fp%wall_factor = merge(2.0_wp, 1.0_wp, c%noslip_walls == 1)
         c%fp%wall_visc = c%wall_visc
         c%fp%h_swl = c%h_swl
         c%fp%c0 = c%eos%c0

@@ -59,6 +59,10 @@ module forces
         logical :: multiphase = .false.
         real(wp) :: interface_k = 0      !< Grenier K
         logical :: owen = .true.         !< Owen viscosity, water-sediment
+        !> 2: viscous terms and strain rates of wall pairs see the wall
+        !> mirror the fluid velocity (no-slip, Morris et al. 1997); 1: the
+        !> wall particles' own velocity (SPHysics)
+        real(wp) :: wall_factor = 1
         ! -- repulsive boundaries (SPHysics guide 2.4.2) --
         real(wp) :: wall_visc = 0    !< visc_wall
         real(wp) :: h_swl = 1        !< still water depth
@@ -315,7 +319,8 @@ contains
                                   work%dxb, work%dzb, work%rr2b, work%wb, &
                                   work%fb, acc)
         else if (fp%viscosity == VISC_GRANULAR) then
-            call granular_terms(s, nbat, fp%eta2, work%u, work%w, work%rho, &
+            call granular_terms(s, nbat, fp%eta2, fp%wall_factor, work%u, &
+                                work%w, work%rho, &
                                 work%m, work%fl, work%eta, work%ax, work%az, &
                                 work%ate, work%jb, work%rr2b, work%fb, acc)
         else if (fp%viscosity /= VISC_ARTIFICIAL) then
@@ -329,9 +334,10 @@ contains
                            work%jb, work%dxb, work%dzb, work%fb, acc)
         end if
         if (fp%gradients) then
-            call gradient_terms(s, nbat, work%u, work%w, work%rho, work%m, &
-                                work%gxx, work%gxz, work%gzx, work%gzz, &
-                                work%jb, work%dxb, work%dzb, work%fb)
+            call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
+                                work%rho, work%m, work%fl, work%gxx, &
+                                work%gxz, work%gzx, work%gzz, work%jb, &
+                                work%dxb, work%dzb, work%fb)
         end if
         work%ax(s) = work%ax(s) + acc(1)
         work%az(s) = work%az(s) + acc(2)
@@ -578,11 +584,13 @@ contains
             azi = azi - m(j) * rfac * frz
             ax(j) = ax(j) + m(s) * rfac * frx
             az(j) = az(j) + m(s) * rfac * frz
-            ! a boundary side takes the viscosity of the fluid side
+            ! a boundary side takes the viscosity of the fluid side, and
+            ! (no-slip walls) mirrors the fluid velocity
             ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
             ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
             harm = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
-            visc_geom = fb(k) * rr2b(k) / (rr2b(k) + eta2)
+            visc_geom = fb(k) * rr2b(k) / (rr2b(k) + eta2) &
+                        * (1 + (fp%wall_factor - 1) * (1 - fl(s) * fl(j)))
             lam_h = 2 * harm / (rho(s) * rho(j)) * visc_geom
             ! Owen between water and sediment
             nuw_ij = nuw(s) + nuw(j)
@@ -619,19 +627,19 @@ contains
     !> sum_j m_j 2 eta_ij / (rho_i rho_j) r.gradW / (r^2 + eta^2) v_ij.
     !> Against a boundary particle the granular particle's own viscosity
     !> acts (a wall as rough as the material).
-    subroutine granular_terms(s, nbat, eta2, u, w, rho, m, fl, eta, ax, az, &
-                              ate, jb, rr2b, fb, acc)
+    subroutine granular_terms(s, nbat, eta2, wall_factor, u, w, rho, m, fl, &
+                              eta, ax, az, ate, jb, rr2b, fb, acc)
         integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: eta2
+        real(wp), intent(in) :: eta2, wall_factor
         real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*), eta(*)
         real(wp), intent(inout) :: ax(*), az(*), ate(*)
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: rr2b(*), fb(*)
         real(wp), intent(inout) :: acc(6)
         integer(ip) :: k, j
-        real(wp) :: axi, azi, atei, lam, dux, duz, e, ei, ej, eij
+        real(wp) :: axi, azi, atei, lam, dux, duz, e, ei, ej, eij, f
         axi = 0; azi = 0; atei = 0
-        !$omp simd private(j, lam, dux, duz, e, ei, ej, eij) &
+        !$omp simd private(j, lam, dux, duz, e, ei, ej, eij, f) &
         !$omp& reduction(+:axi, azi, atei)
         do k = 1, nbat
             j = jb(k)
@@ -639,8 +647,10 @@ contains
             ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
             ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
             eij = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
-            dux = u(s) - u(j)
-            duz = w(s) - w(j)
+            ! no-slip walls: the wall side mirrors the fluid velocity
+            f = 1 + (wall_factor - 1) * (1 - fl(s) * fl(j))
+            dux = f * (u(s) - u(j))
+            duz = f * (w(s) - w(j))
             lam = 2 * eij / (rho(s) * rho(j)) * fb(k) * rr2b(k) &
                   / (rr2b(k) + eta2)
             e = -0.5_wp * lam * (dux * dux + duz * duz)
@@ -697,26 +707,29 @@ contains
 
     !> Velocity gradients by the SPH sum du_a/dx_b = sum_j V_j (u_a,j -
     !> u_a,i) dW/dx_b (model.md eq. 6-7), V_j = m_j / rho_j.
-    subroutine gradient_terms(s, nbat, u, w, rho, m, gxx, gxz, gzx, gzz, jb, &
-                              dxb, dzb, fb)
+    subroutine gradient_terms(s, nbat, wall_factor, u, w, rho, m, fl, gxx, &
+                              gxz, gzx, gzz, jb, dxb, dzb, fb)
         integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), rho(*), m(*)
+        real(wp), intent(in) :: wall_factor
+        real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*)
         real(wp), intent(inout) :: gxx(*), gxz(*), gzx(*), gzz(*)
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: dxb(*), dzb(*), fb(*)
         integer(ip) :: k, j
-        real(wp) :: sxx, sxz, szx, szz, frx, frz, dux, duz, vi, vj
+        real(wp) :: sxx, sxz, szx, szz, frx, frz, dux, duz, vi, vj, f
         sxx = 0; sxz = 0; szx = 0; szz = 0
         vi = m(s) / rho(s)
-        !$omp simd private(j, frx, frz, dux, duz, vj) &
+        !$omp simd private(j, frx, frz, dux, duz, vj, f) &
         !$omp& reduction(+:sxx, sxz, szx, szz)
         do k = 1, nbat
             j = jb(k)
             vj = m(j) / rho(j)
             frx = fb(k) * dxb(k)
             frz = fb(k) * dzb(k)
-            dux = u(s) - u(j)
-            duz = w(s) - w(j)
+            ! no-slip walls: the wall side mirrors the fluid velocity
+            f = 1 + (wall_factor - 1) * (1 - fl(s) * fl(j))
+            dux = f * (u(s) - u(j))
+            duz = f * (w(s) - w(j))
             sxx = sxx - dux * vj * frx
             sxz = sxz - dux * vj * frz
             szx = szx - duz * vj * frx
