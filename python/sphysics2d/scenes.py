@@ -1,0 +1,238 @@
+"""Scenes of the validation problems, built from Python as :class:`Case` objects.
+
+* :func:`granular_column`: a dry granular column between removable walls on a
+  floor (Lajeunesse et al. 2004 collapse), released on both sides or on one.
+* :func:`sediment_bed_dam_break`: a saturated sediment bed along a flume under
+  a water reservoir held by a gate (Spinewine & Zech 2007).
+
+Each returns a validated :class:`~sphysics2d.case.Case`; ``case.to_toml()``
+writes it as a case file and ``case.to_simulation()`` runs it.  The initial
+density of each phase is the Tait inverse of its hydrostatic pressure (see
+:meth:`Case.particles`).  The materials of the two experiments are given as
+:class:`~sphysics2d.case.Phase` objects below.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Mapping
+
+from .case import (Analysis, Block, Boundary, Case, Gate, Interface, Numerics,
+                   Phase, RunSettings)
+
+#: Glass beads of Lajeunesse et al. (2004): d = 1.15 mm, rho_s = 2500 kg/m^3,
+#: mu_s = tan 20.9 deg, mu_2 = tan 32.76 deg, I0 = 0.279.  The bulk density
+#: takes a solid fraction of 0.62 (random close packing; the paper's phi).
+GLASS_BEADS_LAJEUNESSE = Phase(
+    name="glass_beads", kind="granular", rho0=0.62 * 2500.0,
+    sound_speed_coefficient=10.0, mu_s=math.tan(math.radians(20.9)),
+    mu_2=math.tan(math.radians(32.76)), i0=0.279, grain_d=1.15e-3,
+    grain_rho=2500.0, solid_fraction=0.62)
+
+#: Saturated sand of Spinewine & Zech (2007): d = 1.82 mm, rho_s = 2683
+#: kg/m^3, porosity 0.47 so a bulk density of 1892 kg/m^3, mu_s = tan 30.5
+#: deg, mu_2 = tan 51.3 deg, I0 = 0.279 (the seed paper's values).
+SAND_SPINEWINE = Phase(
+    name="sand", kind="granular", rho0=1892.0, c0=40.0,
+    mu_s=math.tan(math.radians(30.5)), mu_2=math.tan(math.radians(51.3)),
+    i0=0.279, grain_d=1.82e-3, grain_rho=2683.0, solid_fraction=0.53)
+
+#: Water with its laminar viscosity; c0 of 40 m/s is > 10 times the
+#: fixed-bed Ritter front speed 2 sqrt(g 0.35 m) = 3.7 m/s.
+WATER = Phase(name="water", kind="water", rho0=1000.0, c0=40.0,
+              viscosity="laminar", nu=1.0e-6)
+
+
+def _material(value: Phase | Mapping[str, Any] | None, default: Phase,
+              kind: str) -> Phase:
+    """A copy of ``default`` changed by a mapping, or the given Phase."""
+    if value is None:
+        return dataclasses.replace(default)
+    if isinstance(value, Phase):
+        phase = dataclasses.replace(value)
+    else:
+        phase = dataclasses.replace(default, **dict(value))
+    if phase.kind != kind:
+        raise ValueError(f"material {phase.name!r} has kind {phase.kind!r}; "
+                         f"expected {kind!r}")
+    return phase
+
+
+def _settings(cls, defaults: Mapping[str, Any],
+              given: Mapping[str, Any] | None):
+    return cls(**{**defaults, **dict(given or {})})
+
+
+def _gate(x0: float, x1: float, z0: float, z1: float, walls: str | float,
+          name: str) -> Gate:
+    if walls == "removed" or walls == "instant":
+        return Gate(x0=x0, x1=x1, z0=z0, z1=z1, removal="instant", name=name)
+    if isinstance(walls, (int, float)) and not isinstance(walls, bool):
+        return Gate(x0=x0, x1=x1, z0=z0, z1=z1, removal="lift",
+                    lift_speed=float(walls), name=name)
+    raise ValueError(f"gate/walls must be 'removed' (instant removal at t = 0) "
+                     f"or a lift speed in m/s; got {walls!r}")
+
+
+def granular_column(L0: float, H0: float, dx: float, *,
+                    released: str = "both", walls: str | float = "removed",
+                    material: Phase | Mapping[str, Any] | None = None,
+                    floor_length: float | None = None,
+                    wall_height: float | None = None, layers: int = 3,
+                    tmax: float = 1.0, out: float = 0.01,
+                    name: str = "granular_column", description: str = "",
+                    run: Mapping[str, Any] | None = None,
+                    numerics: Mapping[str, Any] | None = None) -> Case:
+    """A dry granular column on a floor, held by walls that are removed.
+
+    Parameters
+    ----------
+    L0, H0 : float
+        Column length and height (m).  Released on both sides, L0 is the
+        half-width and the column spans ``[-L0, L0]``; released to the right,
+        it spans ``[0, L0]`` against a fixed back wall at x = 0.
+    dx : float
+        Particle spacing (m).
+    released : {"both", "right"}
+        Which side(s) are held by a removable wall.
+    walls : "removed" or float
+        "removed": the walls are gone at t = 0 (the run starts without them);
+        a number: they are lifted at that speed (m/s) from t = 0.
+    material : Phase or mapping, optional
+        The granular phase (default :data:`GLASS_BEADS_LAJEUNESSE`); a
+        mapping changes keys of the default.
+    floor_length : float, optional
+        Floor length (default 1.5 times the mu(I)-continuum runout
+        ``L0 (1 + 2.2 a)`` on each released side).
+    wall_height : float, optional
+        Height of the removable (and back) walls (default 1.5 H0).
+    layers : int
+        Layers of boundary particles in the floor and walls.
+    tmax, out : float
+        End time and output interval (s).
+    name, description : str
+        Case name and a line of text.
+    run, numerics : mapping, optional
+        Further keys of the ``[run]`` and ``[numerics]`` tables.
+
+    Returns
+    -------
+    Case
+    """
+    if released not in ("both", "right"):
+        raise ValueError(f"released must be 'both' or 'right'; got {released!r}")
+    if not (L0 > 0 and H0 > 0 and dx > 0):
+        raise ValueError(f"need L0, H0, dx > 0; got {L0}, {H0}, {dx}")
+    mat = _material(material, GLASS_BEADS_LAJEUNESSE, "granular")
+    a = H0 / L0
+    reach = 1.5 * L0 * (1.0 + 2.2 * a)
+    wall_height = 1.5 * H0 if wall_height is None else float(wall_height)
+    thick = layers * dx
+    if released == "both":
+        half = 0.5 * floor_length if floor_length is not None else reach
+        boundary = Boundary(x0=-half, x1=half, z0=0.0, side_walls="none",
+                            layers=layers)
+        block = Block(phase=mat.name, x0=-L0, x1=L0, z0=0.0, z1=H0)
+        gates = [_gate(-L0 - thick, -L0, 0.0, wall_height, walls, "left"),
+                 _gate(L0, L0 + thick, 0.0, wall_height, walls, "right")]
+    else:
+        length = floor_length if floor_length is not None else reach
+        boundary = Boundary(x0=0.0, x1=length, z0=0.0, height=wall_height,
+                            side_walls="left", layers=layers)
+        block = Block(phase=mat.name, x0=0.0, x1=L0, z0=0.0, z1=H0)
+        gates = [_gate(L0, L0 + thick, 0.0, wall_height, walls, "right")]
+    run_t = _settings(RunSettings, dict(name=name, description=description,
+                                        tmax=tmax, out=out, dt=1.0e-5,
+                                        cfl=0.2, kernel="wendland",
+                                        stepping="symplectic"), run)
+    num = _settings(Numerics, dict(dx=dx, h_factor=1.3, eps_xsph=0.0), numerics)
+    analysis = Analysis(scene="granular_collapse", x_origin=0.0, z_floor=0.0,
+                        length=L0, height=H0, released=released,
+                        times=[0.02, 0.04, 0.06, 0.08, 0.12])
+    return Case(run=run_t, numerics=num, phases=[mat], blocks=[block],
+                boundary=boundary, gates=gates, analysis=analysis)
+
+
+def sediment_bed_dam_break(bed_length: float = 6.0, bed_height: float = 0.12,
+                           reservoir_length: float = 3.0,
+                           reservoir_depth: float = 0.35, dx: float = 0.005, *,
+                           sediment: Phase | Mapping[str, Any] | None = None,
+                           water: Phase | Mapping[str, Any] | None = None,
+                           gate: str | float = "removed",
+                           interface: Interface | None = None,
+                           flume_height: float | None = None,
+                           downstream_wall: bool = True, layers: int = 3,
+                           tmax: float = 1.0, out: float = 0.05,
+                           name: str = "dambreak_movable_bed",
+                           description: str = "",
+                           run: Mapping[str, Any] | None = None,
+                           numerics: Mapping[str, Any] | None = None) -> Case:
+    """A dam break over a saturated movable bed in a flume.
+
+    The gate stands at x = 0 on the bed.  The bed (the saturated sediment
+    phase, at its bulk density) spans the whole flume,
+    ``[-reservoir_length, bed_length - reservoir_length] x [0, bed_height]``;
+    the water fills ``[-reservoir_length, 0]`` from the bed up to
+    ``bed_height + reservoir_depth``.  Downstream the bed is dry on top.
+
+    Parameters
+    ----------
+    bed_length, bed_height : float
+        Sediment bed (m); the flume is as long as the bed.
+    reservoir_length, reservoir_depth : float
+        Water behind the gate, depth above the bed (m).
+    dx : float
+        Particle spacing (m).
+    sediment, water : Phase or mapping, optional
+        The phases (defaults :data:`SAND_SPINEWINE`, :data:`WATER`).
+    gate : "removed" or float
+        Instant removal at t = 0, or a lift speed (m/s).
+    interface : Interface, optional
+        Water-sediment coupling (default K = 0.05, Owen and backpressure on).
+    flume_height : float, optional
+        Height of the flume walls and the gate above the floor (default
+        bed height + 1.5 reservoir depth).
+    downstream_wall : bool
+        Close the flume downstream (else it ends with an open floor).
+    layers : int
+        Layers of boundary particles.
+    tmax, out, name, description, run, numerics
+        As for :func:`granular_column`.
+
+    Returns
+    -------
+    Case
+    """
+    if not (bed_length > reservoir_length > 0):
+        raise ValueError(f"need bed_length > reservoir_length > 0; got "
+                         f"{bed_length}, {reservoir_length}")
+    if not (bed_height > 0 and reservoir_depth > 0 and dx > 0):
+        raise ValueError(f"need bed_height, reservoir_depth, dx > 0; got "
+                         f"{bed_height}, {reservoir_depth}, {dx}")
+    sed = _material(sediment, SAND_SPINEWINE, "granular")
+    wat = _material(water, WATER, "water")
+    x0, x1 = -reservoir_length, bed_length - reservoir_length
+    top = bed_height + reservoir_depth
+    flume_height = (bed_height + 1.5 * reservoir_depth if flume_height is None
+                    else float(flume_height))
+    if flume_height <= top:
+        raise ValueError(f"flume_height {flume_height} must exceed the water "
+                         f"surface {top}")
+    boundary = Boundary(x0=x0, x1=x1, z0=0.0, height=flume_height,
+                        side_walls="both" if downstream_wall else "left",
+                        layers=layers)
+    blocks = [Block(phase=sed.name, x0=x0, x1=x1, z0=0.0, z1=bed_height),
+              Block(phase=wat.name, x0=x0, x1=0.0, z0=bed_height, z1=top)]
+    gates = [_gate(0.0, layers * dx, bed_height, flume_height, gate, "gate")]
+    run_t = _settings(RunSettings, dict(name=name, description=description,
+                                        tmax=tmax, out=out, cfl=0.2,
+                                        kernel="wendland",
+                                        stepping="symplectic"), run)
+    num = _settings(Numerics, dict(dx=dx, h_factor=1.3, eps_xsph=0.5), numerics)
+    analysis = Analysis(scene="dam_break", x_origin=0.0, z_floor=0.0,
+                        length=reservoir_length, height=reservoir_depth,
+                        bed_height=bed_height, times=[0.25, 0.5, 0.75, 1.0])
+    return Case(run=run_t, numerics=num, phases=[wat, sed], blocks=blocks,
+                boundary=boundary, gates=gates,
+                interface=interface or Interface(), analysis=analysis)
