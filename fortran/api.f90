@@ -12,7 +12,7 @@ module api
     use integrators, only: simulation_t, sim_allocate
     use config, only: config_set_int, config_set_real, phase_set_real, &
                       phase_set_int
-    use bodies, only: gate_t
+    use bodies, only: gate_t, paddle_t, wedge_t
     use solver, only: sim_initialise, advance_sim => advance, energy_record
     use kernels, only: kernel_t, kernel_init, kernel_w, kernel_f, kernel_valid
     use rheology, only: granular_t, inertial_number, friction_coefficient, &
@@ -23,7 +23,7 @@ module api
               get_state, initialise, advance, get_clock, get_lost, &
               energy_now, nfield_expected, kernel_values, set_wall_links, &
               set_phases, set_phase_real, set_phase_int, set_backpressure, &
-              granular_values, get_field
+              granular_values, get_field, add_paddle, add_wedge
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -162,10 +162,12 @@ contains
                 stat = SPH_VALUE_ERROR
                 return
             end if
-            if (any(prev < 1) .or. any(prev > nb) .or. any(next < 1) .or. &
-                any(next > nb)) then
+            ! (1..np, not 1..nb: the original's wedge ends on a fluid
+            ! particle, and a faithful port keeps the normal that gives)
+            if (any(prev < 1) .or. any(prev > sim%pt%np) .or. &
+                any(next < 1) .or. any(next > sim%pt%np)) then
                 call set_error(stat, errmsg, SPH_VALUE_ERROR, 'wall links '// &
-                               'must be boundary particle indices 1..nb')
+                               'must be particle indices 1..np')
                 return
             end if
             sim%links%prev = prev
@@ -314,6 +316,71 @@ contains
                                          name//'"'
         end associate
     end subroutine get_field
+
+    !> A wavemaker paddle over moving boundary particles first..last:
+    !> kind 1 piston (amp, period, t_start per frequency), 2 piston-flap
+    !> (xc, swl, flap_length, stroke, period(1)), 3 table (tab_t, tab_x,
+    !> tab_u).  Call after set_state (the piston keeps the initial x).
+    subroutine add_paddle(handle, kind, first, last, xc, swl, flap_length, &
+                          stroke, nf, amp, period, t_start, nt, tab_t, tab_x, &
+                          tab_u, stat, errmsg)
+        integer(c_int), intent(in) :: handle, kind, first, last, nf, nt
+        real(c_double), intent(in) :: xc, swl, flap_length, stroke
+        real(c_double), intent(in) :: amp(nf), period(nf), t_start(nf)
+        real(c_double), intent(in) :: tab_t(nt), tab_x(nt), tab_u(nt)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        type(paddle_t) :: pd
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (first < sim%pt%nbf + 1 .or. last > sim%pt%nb .or. &
+                first > last .or. kind < 1 .or. kind > 3) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'paddle: kind '// &
+                               '1..3 over moving boundary particles')
+                return
+            end if
+            if ((kind /= 3 .and. (nf < 1 .or. any(.not. period > 0))) .or. &
+                (kind == 3 .and. nt < 2)) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'paddle: '// &
+                               'positive periods, or a table of 2+ rows')
+                return
+            end if
+            pd%kind = kind; pd%first = first; pd%last = last
+            pd%xc = xc; pd%swl = swl; pd%flap_length = flap_length
+            pd%stroke = stroke
+            pd%amp = amp; pd%period = period; pd%t_start = t_start
+            pd%tab_t = tab_t; pd%tab_x = tab_x; pd%tab_u = tab_u
+            pd%x_ini = sim%pt%x(first:last)
+            sim%paddles = [sim%paddles, pd]
+        end associate
+    end subroutine add_paddle
+
+    !> The sliding wedge over moving boundary particles first..last, its
+    !> path slope and its table of (time, distance slid); after set_state.
+    subroutine add_wedge(handle, first, last, slope, nt, tab_t, tab_x, stat, &
+                         errmsg)
+        integer(c_int), intent(in) :: handle, first, last, nt
+        real(c_double), intent(in) :: slope
+        real(c_double), intent(in) :: tab_t(nt), tab_x(nt)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        type(wedge_t) :: wg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (first < sim%pt%nbf + 1 .or. last > sim%pt%nb .or. &
+                first > last .or. nt < 2) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'wedge: moving '// &
+                               'boundary particles and a table of 2+ rows')
+                return
+            end if
+            wg%first = first; wg%last = last; wg%slope = slope
+            wg%tab_t = tab_t; wg%tab_x = tab_x
+            wg%x_ini = sim%pt%x(first:last); wg%z_ini = sim%pt%z(first:last)
+            sim%wedges = [sim%wedges, wg]
+        end associate
+    end subroutine add_wedge
 
     !> Copy the state in: columns x z u w rho p mass te; iflag 1 = active.
     subroutine set_state(handle, np, nf, state, iflag, stat, errmsg)

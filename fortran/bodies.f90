@@ -1,4 +1,5 @@
-!> Moving objects with prescribed motion: gates.
+!> Moving objects with prescribed motion: gates, wavemaker paddles and the
+!> sliding (Raichlen) wedge.
 !>
 !> A gate is a range of moving boundary particles that, from time t0,
 !> moves at a constant velocity (SPHysics2D `movingGate`).  Its particles
@@ -6,12 +7,43 @@
 !> particle also gets zero velocity: the original kept reporting the gate
 !> speed for particles that no longer moved, which then acted on the fluid
 !> through viscosity and continuity.
+!>
+!> Paddles (SPHysics2D `movingPaddle`): 1 piston x = x0 + A sin(w t) (with
+!> several frequencies blended by tanh ramps around their start times), 2
+!> piston-flap hinged flap_length below the bed, x = xc + (1 + (z - d)/
+!> (d + l)) S/2 cos(w t), 3 piston following a table of (t, x, u).  The
+!> wedge (`movingWedge`) slides down its slope along a table of (t, x).
 module bodies
     use kinds, only: wp, ip
     use particles, only: particles_t
     implicit none
     private
-    public :: gate_t, move_gates
+    public :: gate_t, move_gates, paddle_t, move_paddle, wedge_t, move_wedge
+
+    real(wp), parameter :: pi = 3.141592653589793238_wp
+
+    !> A wavemaker paddle: particles first..last.
+    type :: paddle_t
+        integer(ip) :: kind = 0             !< 1 piston, 2 flap, 3 table
+        integer(ip) :: first = 1, last = 0
+        real(wp) :: xc = 0                  !< X_PaddleCentre (flap)
+        real(wp) :: swl = 0                 !< paddle_SWL
+        real(wp) :: flap_length = 0         !< hinge depth below the bed
+        real(wp) :: stroke = 0
+        !> per frequency: amplitude, period, start time (piston)
+        real(wp), allocatable :: amp(:), period(:), t_start(:)
+        real(wp), allocatable :: x_ini(:)   !< initial x of each particle
+        real(wp), allocatable :: tab_t(:), tab_x(:), tab_u(:)   !< kind 3
+        integer(ip) :: ind = 1              !< current frequency (piston)
+    end type paddle_t
+
+    !> The sliding wedge: particles first..last.
+    type :: wedge_t
+        integer(ip) :: first = 1, last = 0
+        real(wp) :: slope = 0               !< dz/dx of its path
+        real(wp), allocatable :: x_ini(:), z_ini(:)
+        real(wp), allocatable :: tab_t(:), tab_x(:)   !< distance slid
+    end type wedge_t
 
     type :: gate_t
         integer(ip) :: first = 1, last = 0   !< particle index range
@@ -47,4 +79,89 @@ contains
             end do
         end do
     end subroutine move_gates
+
+    !> Put the paddle where it is at time t (and its particles' velocity).
+    pure subroutine move_paddle(pt, pd, t)
+        type(particles_t), intent(inout) :: pt
+        type(paddle_t), intent(inout) :: pd
+        real(wp), intent(in) :: t
+        integer(ip) :: i, k, n, a, b
+        real(wp) :: w, zf, f, tm
+        select case (pd%kind)
+        case (1)
+            n = size(pd%amp)
+            if (n == 1) then
+                w = 2 * pi / pd%period(1)
+                do i = pd%first, pd%last
+                    pt%x(i) = pd%x_ini(i - pd%first + 1) + pd%amp(1) * sin(w * t)
+                    pt%u(i) = w * pd%amp(1) * cos(w * t)
+                end do
+            else
+                ! blend frequency a into b around the midpoint of their
+                ! start times (the original starts at a frequency 0 whose
+                ! period is zero; here the first frequency is the start)
+                if (pd%ind < n) then
+                    if (t > 0.5_wp * (pd%t_start(pd%ind) &
+                                      + pd%t_start(pd%ind + 1))) pd%ind = pd%ind + 1
+                end if
+                a = pd%ind; b = min(pd%ind + 1, n)
+                tm = t - pd%t_start(a)
+                do i = pd%first, pd%last
+                    pt%x(i) = pd%x_ini(i - pd%first + 1) + 0.5_wp * ( &
+                              pd%amp(a) * (1 - tanh(tm)) &
+                              * sin(2 * pi * tm / pd%period(a)) &
+                              + pd%amp(b) * (1 + tanh(tm)) &
+                              * sin(2 * pi * (t - pd%t_start(b)) / pd%period(b)))
+                    pt%u(i) = 0.5_wp * 2 * pi * ( &
+                              pd%amp(a) / pd%period(a) * (1 - tanh(tm)) &
+                              * cos(2 * pi * tm / pd%period(a)) &
+                              + pd%amp(b) / pd%period(b) * (1 + tanh(tm)) &
+                              * cos(2 * pi * (t - pd%t_start(b)) / pd%period(b)))
+                end do
+            end if
+        case (2)
+            w = 2 * pi / pd%period(1)
+            do i = pd%first, pd%last
+                zf = 1 + (pt%z(i) - pd%swl) / (pd%swl + pd%flap_length)
+                pt%x(i) = pd%xc + zf * 0.5_wp * pd%stroke * cos(w * t)
+                pt%u(i) = -w * zf * 0.5_wp * pd%stroke * sin(w * t)
+            end do
+        case (3)
+            do k = 2, size(pd%tab_t)
+                if (t > pd%tab_t(k - 1) .and. t <= pd%tab_t(k)) then
+                    f = (t - pd%tab_t(k - 1)) / (pd%tab_t(k) - pd%tab_t(k - 1))
+                    pt%x(pd%first:pd%last) = pd%tab_x(k - 1) &
+                        + f * (pd%tab_x(k) - pd%tab_x(k - 1))
+                    pt%u(pd%first:pd%last) = pd%tab_u(k - 1) &
+                        + f * (pd%tab_u(k) - pd%tab_u(k - 1))
+                    exit
+                end if
+            end do
+        end select
+    end subroutine move_paddle
+
+    !> Put the wedge where its table says at time t; velocities are the
+    !> displacement over dt, as the original.
+    pure subroutine move_wedge(pt, wg, t, dt)
+        type(particles_t), intent(inout) :: pt
+        type(wedge_t), intent(in) :: wg
+        real(wp), intent(in) :: t, dt
+        integer(ip) :: k, i, m
+        real(wp) :: f, xo, zo
+        do k = 2, size(wg%tab_t)
+            if (t > wg%tab_t(k - 1) .and. t <= wg%tab_t(k)) then
+                f = (t - wg%tab_t(k - 1)) / (wg%tab_t(k) - wg%tab_t(k - 1))
+                do i = wg%first, wg%last
+                    m = i - wg%first + 1
+                    xo = pt%x(i); zo = pt%z(i)
+                    pt%x(i) = wg%x_ini(m) - wg%tab_x(k - 1) &
+                              - f * (wg%tab_x(k) - wg%tab_x(k - 1))
+                    pt%z(i) = wg%z_ini(m) - (wg%x_ini(m) - pt%x(i)) * wg%slope
+                    pt%u(i) = (pt%x(i) - xo) / dt
+                    pt%w(i) = (pt%z(i) - zo) / dt
+                end do
+                exit
+            end if
+        end do
+    end subroutine move_wedge
 end module bodies

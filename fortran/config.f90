@@ -291,8 +291,8 @@ contains
                 'or 2 (double); got ', c%position_precision
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
-        if (c%ndt_dbc < 1 .or. (c%density_filter > 0 .and. c%ndt_filter < 1)) &
-            then
+        if ((c%bc == BC_DALRYMPLE .and. c%ndt_dbc < 1) .or. &
+            (c%density_filter > 0 .and. c%ndt_filter < 1)) then
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'ndt_DBCPerform and ndt_FilterPerform must be >= 1')
             return

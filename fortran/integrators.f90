@@ -29,7 +29,8 @@ module integrators
     use rheology, only: granular_viscosity, strain_rate_magnitude
     use filters, only: density_filter
     use neighbours, only: cell_grid_t
-    use bodies, only: gate_t, move_gates
+    use bodies, only: gate_t, move_gates, paddle_t, move_paddle, wedge_t, &
+                      move_wedge
     use boundaries, only: domain_t, lost_log_t, check_limits, wall_links_t, &
                           update_normals
     implicit none
@@ -62,6 +63,8 @@ module integrators
         type(cell_grid_t) :: filter_grid
         type(domain_t) :: domain
         type(gate_t), allocatable :: gates(:)
+        type(paddle_t), allocatable :: paddles(:)
+        type(wedge_t), allocatable :: wedges(:)
         type(lost_log_t) :: lost
         ! -- clock and counters, as SPHysics keeps them --
         real(wp) :: time = 0, dt = 0
@@ -90,8 +93,29 @@ contains
                   sim%rho_old(np), sim%te0(np), source=0.0_wp)
         allocate (sim%xdot(np), sim%zdot(np), sim%udot(np), sim%wdot(np), &
                   source=0.0_wp)
-        allocate (sim%gates(0))
+        allocate (sim%gates(0), sim%paddles(0), sim%wedges(0))
     end subroutine sim_allocate
+
+    !> Move every object with prescribed motion to time t (the full-step
+    !> move of SPHysics' movingObjects), then refresh the wall normals of
+    !> the moving boundary particles.
+    subroutine move_objects(sim)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip) :: k
+        if (size(sim%gates) > 0) call move_gates(sim%pt, sim%gates, sim%time, &
+                                                 sim%dt, sim%domain%zmax_ini)
+        do k = 1, size(sim%paddles)
+            call move_paddle(sim%pt, sim%paddles(k), sim%time)
+        end do
+        do k = 1, size(sim%wedges)
+            call move_wedge(sim%pt, sim%wedges(k), sim%time, sim%dt)
+        end do
+        ! (as the original, after a paddle only: a wedge or gate translates)
+        if (allocated(sim%wall%xn) .and. size(sim%paddles) > 0) then
+            call update_normals(sim%pt, sim%links, sim%cfg%h, sim%wall, &
+                                sim%pt%nbf + 1, sim%pt%nb)
+        end if
+    end subroutine move_objects
 
     !> Allocate what the chosen physics needs (after the options are final):
     !> the rates, the SPS stress, the wall normals.  Nothing else is.
@@ -366,9 +390,7 @@ contains
         if (stat /= SPH_OK) return
         if (sim%cfg%algorithm == ALG_SYMPLECTIC) then
             call symplectic_finish(sim, dt, dt2, dbc_now)
-            if (size(sim%gates) > 0) call move_gates(sim%pt, sim%gates, &
-                                                     sim%time, sim%dt, &
-                                                     sim%domain%zmax_ini)
+            call move_objects(sim)
             call store_positions(sim, sim%pt%nbf + 1, np)
             if (sim%cfg%variable_dt == 1) then
                 call time_step_test(sim)
@@ -380,9 +402,7 @@ contains
                 sim%dt = min(ddt_p, sim%dt_new)
             end if
             call corrector_finish(sim, dt2, dbc_now)
-            if (size(sim%gates) > 0) call move_gates(sim%pt, sim%gates, &
-                                                     sim%time, sim%dt, &
-                                                     sim%domain%zmax_ini)
+            call move_objects(sim)
             call store_positions(sim, sim%pt%nbf + 1, np)
         end if
         sim%itime = sim%itime + 1

@@ -172,6 +172,7 @@ contains
                 n = n + 1
                 lo(n) = g%cell_end(rowc - min(g%nsub, ix) - 1) + 1
                 hi(n) = g%cell_end(rowc + min(g%nsub, g%ncx - 1 - ix))
+                shift(n) = 0
             end do
             return
         end if

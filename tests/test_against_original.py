@@ -16,15 +16,20 @@ magnitude in the reference):
 * DT lines: time to 1e-6 (the original sums single-precision steps),
   dt_new and dt2 to 2e-6 relative.
 
-One difference is by design: the original keeps reporting the gate speed
-for gate particles parked at the top of the domain; here they are at rest
-(see fortran/bodies.f90).  Those particles are left out of the w check.
+Two differences are known and left out of the velocity checks:
+- by design, gate particles parked at the top of the domain are at rest
+  here; the original keeps reporting the gate speed (Case2);
+- the original's wedge velocity is (x - x_old) / dt with x_old a REAL*4
+  copy of a REAL*8 position (an implicitly typed variable), which puts an
+  error of about 1e-3 m/s on every wedge particle (Case4); here both are
+  double.  The fluid next to the wedge then differs by up to 2.3e-4 of the
+  largest velocity, so Case4's fluid velocities are checked to 5e-4.
 """
 
 import numpy as np
 import pytest
 
-from refpaths import reference
+from refpaths import CASES, reference
 from sphysics2d.analysis import surge_front
 from sphysics2d.simulation import Simulation
 from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
@@ -59,7 +64,7 @@ class Recorder:
 
 def run_case(folder, **overrides):
     case_file = next(folder.glob("Case*.txt"))
-    sim = Simulation.from_sphysics_case(case_file, **overrides)
+    sim = Simulation.from_sphysics_case(case_file, search_dirs=[CASES], **overrides)
     rec = Recorder()
     sim.writers.append(rec)
     rec.energy(sim, [sim.energy()])
@@ -67,10 +72,15 @@ def run_case(folder, **overrides):
     return sim, rec
 
 
-@pytest.mark.parametrize("name", ["Case1_early", "Case2_early"])
+@pytest.mark.parametrize("name", ["Case1_early", "Case2_early", "Case3_early",
+                                  "Case4_early"])
 def test_early_steps_match_to_round_off(name):
     folder = reference(name)
     sim, rec = run_case(folder)
+    wedge = np.zeros(sim.np, dtype=bool)
+    for wg in getattr(sim, "_wedges", ()):
+        wedge[wg["first"] - 1:wg["last"]] = True
+    vel_tol = 5e-4 if wedge.any() else TOL["u"]
     ref_dt = read_dt(folder / "DT")
     n_part = len(list(folder.glob("PART_*.gz")))
     assert len(rec.frames) == n_part + 1          # PART files and EPART
@@ -84,10 +94,14 @@ def test_early_steps_match_to_round_off(name):
         scale = np.abs(ref).max(axis=0)
         for c, key in enumerate(COLS):
             diff = np.abs(ours[:, c] - ref[:, c])
+            tol = TOL[key]
             if key == "w":
                 top = parked & (ref[:, 1] >= clock["zmax_ini"] - 1e-6)
                 diff = np.where(top, 0.0, diff)
-            assert diff.max() <= TOL[key] * scale[c], (fname, key, diff.max() / scale[c])
+            if key in ("u", "w"):
+                diff = np.where(wedge, 0.0, diff)
+                tol = vel_tol
+            assert diff.max() <= tol * scale[c], (fname, key, diff.max() / scale[c])
         t, dt1, dt2, dt_new = ref_dt[k]
         assert clock["time"] == pytest.approx(t, rel=1e-6)
         assert clock["dt_new"] == pytest.approx(dt_new, rel=2e-6)

@@ -72,7 +72,8 @@ def cmd_run(args) -> int:
     try:
         overrides = _parse_overrides(args.set)
         path = _resolve_case(args.case)
-        sim = Simulation.from_sphysics_case(path, **overrides)
+        sim = Simulation.from_sphysics_case(path, search_dirs=args.data_dir,
+                                            **overrides)
     except (CaseFileError, FileNotFoundError, ValueError, SPHError) as err:
         print(f"sphysics2d: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -191,6 +192,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override a solver option, e.g. --set cfl=0.1 "
                    "--set tmax=0.5 (repeatable)")
+    r.add_argument("--data-dir", action="append", metavar="DIR",
+                   help="folder holding the paddle or wedge motion files "
+                   "(FocusWavePaddle.dat, Benchmark_4_run30.txt) when they are "
+                   "not beside the case file (repeatable)")
     r.add_argument("--picture", action="store_true",
                    help="also save particles.png of the last state")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")

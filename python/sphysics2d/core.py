@@ -89,6 +89,25 @@ class CoreHandle:
     def set_wall_links(self, prev: np.ndarray, nxt: np.ndarray) -> None:
         check(*_api.set_wall_links(self.handle, prev, nxt))
 
+    def add_paddle(self, pd: dict) -> None:
+        f = lambda key: np.ascontiguousarray(pd.get(key, [0.0]), dtype=np.float64)
+        table = np.ascontiguousarray(pd.get("table", np.zeros((2, 3))), dtype=np.float64)
+        check(*_api.add_paddle(self.handle, int(pd["kind"]), int(pd["first"]),
+                               int(pd["last"]), float(pd.get("xc", 0.0)),
+                               float(pd.get("swl", 0.0)),
+                               float(pd.get("flap_length", 0.0)),
+                               float(pd.get("stroke", 0.0)), f("amp"),
+                               f("period"), f("t_start"),
+                               np.ascontiguousarray(table[:, 0]),
+                               np.ascontiguousarray(table[:, 1]),
+                               np.ascontiguousarray(table[:, 2])))
+
+    def add_wedge(self, wg: dict) -> None:
+        table = np.ascontiguousarray(wg["table"], dtype=np.float64)
+        check(*_api.add_wedge(self.handle, int(wg["first"]), int(wg["last"]),
+                              float(wg["slope"]), np.ascontiguousarray(table[:, 0]),
+                              np.ascontiguousarray(table[:, 1])))
+
     def set_phases(self, phase: np.ndarray) -> None:
         check(*_api.set_phases(self.handle, phase))
 

@@ -90,6 +90,12 @@ class Simulation:
         phase k's options (``PHASE_OPTIONS``: its EOS, ``granular=1`` with
         the mu(I) parameters for sediment, ``nu`` for water).  Needs
         ``viscosity=4``.  A scene without ``phase`` allocates nothing of it.
+    paddles, wedges : sequences of dicts, optional
+        Wavemaker paddles (``kind`` 1 piston, 2 piston-flap, 3 table;
+        ``first``, ``last``, ``xc``, ``swl``, ``flap_length``, ``stroke``,
+        ``amp``, ``period``, ``t_start``, ``table`` rows t x u) and sliding
+        wedges (``first``, ``last``, ``slope``, ``table`` rows t x), over
+        moving boundary particles.
     backpressure : float array, optional
         With the option ``backpressure=1``: the pressure added to each
         particle's EOS (the pore water pressure of a saturated bed).
@@ -103,7 +109,8 @@ class Simulation:
                  nbf: int, options: Mapping[str, float | int],
                  gates: Iterable[GateSpec] = (), name: str = "case",
                  generated=None, wall_links=None, phase=None,
-                 phase_options=None, backpressure=None):
+                 phase_options=None, backpressure=None, paddles=(),
+                 wedges=()):
         n = len(particles["x"])
         if not 0 <= nbf <= nb <= n:
             raise ValueError(f"need 0 <= nbf <= nb <= np; got nbf={nbf}, "
@@ -160,6 +167,12 @@ class Simulation:
                          for a in wall_links)
             self._core.set_wall_links(prev, nxt)
         self._core.set_state(self._state, self._iflag)
+        # (paddles and wedges keep the initial positions: after set_state)
+        for pd in paddles:
+            self._core.add_paddle(pd)
+        for wg in wedges:
+            self._core.add_wedge(wg)
+        self._paddles, self._wedges = tuple(paddles), tuple(wedges)
         self._core.initialise()
         self._core.get_state(self._state, self._iflag)
         self.nb, self.nbf, self.np = nb, nbf, n
@@ -175,13 +188,15 @@ class Simulation:
 
     # ------------------------------------------------------------ construction
     @classmethod
-    def from_sphysics_case(cls, case, **overrides) -> "Simulation":
+    def from_sphysics_case(cls, case, search_dirs=None,
+                           **overrides) -> "Simulation":
         """A run from an original SPHysics2D ``CaseN.txt`` (path or parsed case).
 
         The generator runs in Python (see :mod:`sphysics2d.generator`); the
         solver starts from the values the original solver would read back from
         ``INDAT`` and ``IPART``.  ``overrides`` replace core options, e.g.
-        ``tmax=0.5``.
+        ``tmax=0.5``.  ``search_dirs``: folders where the paddle and wedge
+        motion files are looked for after the case file's own folder.
         """
         from .casefile import read_case_file
         from .generator import generate
@@ -190,12 +205,15 @@ class Simulation:
         if isinstance(case, (str, Path)):
             case = read_case_file(case)
         check_solver_support(case)
-        gen = generate(case)
-        particles, options, gates = solver_inputs(gen)
+        gen = generate(case, search_dirs=search_dirs)
+        particles, options, gates, extras = solver_inputs(gen)
         options.update(overrides)
         name = Path(str(getattr(gen, "source", "case"))).stem or "case"
         return cls(particles, nb=gen.nb, nbf=gen.nbf, options=options,
-                   gates=gates, name=name, generated=gen)
+                   gates=gates, name=name, generated=gen,
+                   wall_links=extras.get("wall_links"),
+                   paddles=extras.get("paddles", ()),
+                   wedges=extras.get("wedges", ()))
 
     # ------------------------------------------------------------ state views
     def _column(self, key: str) -> np.ndarray:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .casefile import UnsupportedFeature
+from .casefile import CaseFileError, UnsupportedFeature
 from .simulation import GateSpec
 
 
@@ -35,7 +35,8 @@ _INT_MAP = {"i_kernel": "kernel", "i_algorithm": "algorithm",
             "ndt_FilterPerform": "ndt_filter", "i_viscos": "viscosity",
             "iBC": "bc", "ndt_DBCPerform": "ndt_dbc", "ivar_dt": "variable_dt"}
 _REAL_MAP = {"h": "h", "rho0": "rho0", "gamma": "gamma", "B": "b",
-             "viscos_val": "alpha", "eps": "eps_xsph",
+             "eps": "eps_xsph", "visc_wall": "wall_visc", "h_SWL": "h_swl",
+             "coef": "coef",
              "CFL_number": "cfl", "dt": "dt", "tmax": "tmax", "out": "out",
              "trec_ini": "trec_ini", "dtrec_det": "dtrec_det",
              "t_sta_det": "t_sta_det", "t_end_det": "t_end_det"}
@@ -51,6 +52,17 @@ def solver_inputs(gen):
         options[dst] = int(indat[src])
     for src, dst in _REAL_MAP.items():
         options[dst] = real4(indat[src])
+    # viscos_val is alpha for the artificial viscosity, nu otherwise
+    key = "alpha" if int(indat["i_viscos"]) == 1 else "nu"
+    options[key] = real4(indat["viscos_val"])
+    dx, dz = np.float32(indat["dx"]), np.float32(indat["dz"])
+    # the SPS length as the original computes it, in single precision
+    options["sps_dp"] = float(np.sqrt(dx * dx + dz * dz) / np.float32(2))
+    periodic = indat["i_periodicOBs"]
+    options["periodic_x"] = int(periodic[0])
+    # the period ends one lattice step (vnorm_mass dx) past the last wall
+    options["period_gap"] = float(np.float32(1.0 if int(indat["lattice"]) == 1
+                                             else 0.5) * dx)
     # SPHysics2D holds g = 9.81 in single precision
     options["gravity"] = real4(9.81)
     # the original's "Precision of XYZ variables": 1 single, 2 double
@@ -60,7 +72,35 @@ def solver_inputs(gen):
         gates.append(GateSpec(first=int(g["ngate_ini"]), last=int(g["ngate_end"]),
                               vx=real4(g["VXgate"]), vz=real4(g["VZgate"]),
                               t0=real4(g["tgate"])))
-    return particles, options, gates
+    extras = {}
+    if int(indat["iBC"]) == 1:
+        extras["wall_links"] = (np.asarray(gen.neighbour_prev),
+                                np.asarray(gen.neighbour_next))
+    paddles = []
+    for wm in getattr(gen, "wavemakers", None) or []:
+        kind = int(wm["i_paddleType"])
+        table = np.zeros((2, 3))
+        if kind == 3:
+            table = np.asarray(gen.paddle_motion, dtype=float)
+        paddles.append(dict(
+            kind=kind, first=int(wm["nwavemaker_ini"]),
+            last=int(wm["nwavemaker_end"]), xc=real4(wm["X_PaddleCentre"]),
+            swl=real4(wm["paddle_SWL"]), flap_length=real4(wm["flap_length"]),
+            stroke=real4(wm["stroke"]),
+            amp=np.asarray(wm["A_wavemaker"], float),
+            period=np.asarray(wm["Period"], float),
+            t_start=np.asarray(wm["twinitial"], float), table=table))
+    extras["paddles"] = paddles
+    wedge = getattr(gen, "sliding_wedge", None)
+    if wedge and getattr(gen, "wedge_motion", None) is None:
+        raise CaseFileError("the sliding wedge needs its motion file "
+                            "Benchmark_4_run30.txt beside the case file (or in a "
+                            "folder given with --data-dir)", gen.source)
+    if wedge:
+        extras["wedges"] = [dict(first=int(wedge["first"]), last=int(wedge["last"]),
+                                 slope=float(wedge["bslope"]),
+                                 table=np.asarray(gen.wedge_motion, float))]
+    return particles, options, gates, extras
 
 
 def solver_unsupported(case) -> list[UnsupportedFeature]:
@@ -81,21 +121,23 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
         add("Verlet time stepping (i_algorithm = 2)", "algorithm")
     elif case.algorithm == 4:
         add("Beeman time stepping (i_algorithm = 4)", "algorithm")
+    if case.floating_bodies:
+        add("floating bodies (rigid-body motion)", "add_floating_body")
+    if case.riemann_solver == 1:
+        add("conservative Riemann solver (Vila)", "riemann_solver")
+    elif case.riemann_solver == 2:
+        add("non-conservative Riemann solver (Parshikov)", "riemann_solver")
     if case.kernel_correction == 1:
         add("kernel correction (i_kernelcorrection = 1)", "kernel_correction")
     elif case.kernel_correction == 2:
         add("kernel gradient correction (i_kernelcorrection = 2)",
             "kernel_correction")
-    if case.viscosity == 2:
-        add("laminar viscosity (i_viscos = 2)", "viscosity")
-    elif case.viscosity == 3:
-        add("laminar + SPS viscosity (i_viscos = 3)", "viscosity")
     if case.vorticity == 1:
         add("vorticity output (i_vort = 1)", "vorticity")
     if case.eos == 3:
         add("Morris equation of state (i_EoS = 3)", "eos")
-    if case.periodic is not None and any(case.periodic):
-        add("periodic boundaries", "periodic")
+    if case.periodic is not None and any(case.periodic[1:]):
+        add("periodic boundaries in z", "periodic")
     found.sort(key=lambda f: f.line or 0)
     return found
 
