@@ -533,6 +533,12 @@ contains
     !> and its batch:
     !> - continuity in Grenier's form rho_i sum_j V_j v_ij.gradW (eq. 8),
     !>   which stays right across a density jump;
+    !> - the pressure term in the multi-fluid form (P_i + P_j)/(rho_i rho_j)
+    !>   of Grenier et al. (2009), whom the paper cites for eq. 8-9, in
+    !>   place of the P_i/rho_i^2 + P_j/rho_j^2 the paper prints in eq. 9:
+    !>   with the printed form the sand-water interface (density ratio 1.9)
+    !>   of the coarse movable-bed case blows up at t = 0.12 s, with this
+    !>   one it runs (docs: README "Two-phase model");
     !> - the interface term R_ij = K |(rho_H - rho_L)/(rho_H + rho_L)|
     !>   |P_i + P_j| / (rho_i rho_j) for pairs of different phases (eq. 10;
     !>   the paper's sign would make it negative, the term is a repulsion
@@ -580,6 +586,11 @@ contains
             diff = fl(s) * fl(j) * merge(1.0_wp, 0.0_wp, ph(s) /= ph(j))
             rfac = diff * kk * abs(rref(s) - rref(j)) / (rref(s) + rref(j)) &
                    * abs(p(s) + p(j)) / (rho(s) * rho(j))
+            ! the multi-fluid pressure term (P_i + P_j)/(rho_i rho_j) of
+            ! Colagrossi & Landrini and Grenier et al. in place of the
+            ! single-phase P_i/rho_i^2 + P_j/rho_j^2 that pair_terms added
+            rfac = rfac + (p(s) + p(j)) / (rho(s) * rho(j)) &
+                   - (p(s) / rho(s)**2 + p(j) / rho(j)**2)
             axi = axi - m(j) * rfac * frx
             azi = azi - m(j) * rfac * frz
             ax(j) = ax(j) + m(s) * rfac * frx

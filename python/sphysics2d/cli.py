@@ -18,21 +18,31 @@ def _resolve_case(name: str) -> Path:
     path = Path(name)
     if path.exists():
         return path
-    for candidate in (BUNDLED_CASES / name, BUNDLED_CASES / f"{name}.txt"):
+    for candidate in (BUNDLED_CASES / name, BUNDLED_CASES / f"{name}.txt",
+                      BUNDLED_CASES / f"{name}.toml"):
         if candidate.exists():
             return candidate
     raise FileNotFoundError(f"{name}: no such case file (nor a bundled case "
                             f"in {BUNDLED_CASES})")
 
 
-def _parse_overrides(items) -> dict:
-    """``--set name=value`` pairs as core options (ints stay ints)."""
+def _parse_overrides(items, allow_case_keys: bool = False):
+    """``--set name=value`` pairs: core options (ints stay ints) and, for
+    our TOML cases, dotted case keys (``run.tmax=0.1``)."""
+    import tomllib
+
     from .simulation import INT_OPTIONS, REAL_OPTIONS
 
-    out = {}
+    out, case_keys = {}, {}
     for item in items or []:
         name, sep, text = item.partition("=")
         name = name.strip()
+        if sep and allow_case_keys and "." in name:
+            try:
+                case_keys[name] = tomllib.loads(f"v = {text}")["v"]
+            except tomllib.TOMLDecodeError:
+                case_keys[name] = text
+            continue
         if not sep or name not in INT_OPTIONS + REAL_OPTIONS:
             raise ValueError(f"--set {item!r}: expected NAME=VALUE with NAME one "
                              f"of {', '.join(INT_OPTIONS + REAL_OPTIONS)}")
@@ -40,7 +50,7 @@ def _parse_overrides(items) -> dict:
             out[name] = int(text) if name in INT_OPTIONS else float(text)
         except ValueError:
             raise ValueError(f"--set {item!r}: {text!r} is not a number") from None
-    return out
+    return (out, case_keys) if allow_case_keys else out
 
 
 class _Progress:
@@ -69,11 +79,23 @@ def cmd_run(args) -> int:
     from .outputs import Hdf5Writer, SphysicsWriter
     from .simulation import Simulation
 
+    case_summary = {}
     try:
-        overrides = _parse_overrides(args.set)
         path = _resolve_case(args.case)
-        sim = Simulation.from_sphysics_case(path, search_dirs=args.data_dir,
-                                            **overrides)
+        if path.suffix == ".toml":
+            # our own case format (multi-phase scenes)
+            from .case import load_case
+
+            overrides, case_keys = _parse_overrides(args.set, allow_case_keys=True)
+            case = load_case(path)
+            if case_keys:
+                case = case.with_overrides(case_keys)
+            sim = case.to_simulation(**overrides)
+            case_summary = case.summary()
+        else:
+            overrides = _parse_overrides(args.set)
+            sim = Simulation.from_sphysics_case(path, search_dirs=args.data_dir,
+                                                **overrides)
     except (CaseFileError, FileNotFoundError, ValueError, SPHError) as err:
         print(f"sphysics2d: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -88,7 +110,7 @@ def cmd_run(args) -> int:
         sim.writers.append(SphysicsWriter(outdir))
     if "hdf5" in formats:
         sim.writers.append(Hdf5Writer(outdir / f"{path.stem}.h5",
-                                      {"case_file": str(path)}))
+                                      case_summary | {"case_file": str(path)}))
     t_end = min(args.until, sim.options["tmax"]) if args.until else sim.options["tmax"]
     progress = _Progress(t_end, sys.stderr.isatty() and not args.quiet)
     start = time.perf_counter()
@@ -155,7 +177,27 @@ def cmd_plot(args) -> int:
     from .plot import picture_of_part_file
     from .sphysics_io import read_indat
 
-    folder = Path(args.run)
+    run = Path(args.run)
+    h5 = [run] if run.suffix == ".h5" else (sorted(run.glob("*.h5"))
+                                            if run.is_dir() else [])
+    if h5 and (run.suffix == ".h5" or not args.files):
+        # an HDF5 run: the figures of figures.plot_run (phases, speed,
+        # pressure at the chosen times, profiles against the references)
+        from .figures import plot_run
+
+        times = ([float(t) for t in args.times.split(",")] if args.times
+                 else None)
+        out = Path(args.output) if args.output else (
+            (run.parent if run.suffix == ".h5" else run) / "figures")
+        case = None
+        if args.case:
+            from .case import load_case
+
+            case = load_case(args.case)
+        for p in plot_run(h5[0], out, times=times, case=case):
+            print(p)
+        return EXIT_OK
+    folder = run
     if not folder.is_dir():
         print(f"sphysics2d: {folder}: no such run folder", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -181,7 +223,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("run", help="run a case file",
                        description="Run an original SPHysics2D case file "
-                       "(CaseN.txt) and write its outputs.")
+                       "(CaseN.txt) or one of our TOML cases and write its "
+                       "outputs.")
     r.add_argument("case", help="case file, or the name of a bundled case")
     r.add_argument("-o", "--output", help="output folder (default runs/CASE)")
     r.add_argument("--until", type=float, default=None,
@@ -216,11 +259,18 @@ def build_parser() -> argparse.ArgumentParser:
                    "and potential energies, relative (default 0.01)")
     c.set_defaults(func=cmd_compare)
 
-    pl = sub.add_parser("plot", help="pictures of particle files",
-                        description="Save PNG pictures of particle files of a "
-                        "run folder, coloured by speed.")
-    pl.add_argument("run", help="run folder")
-    pl.add_argument("files", nargs="*", help="PART_nnnn or EPART (default EPART)")
+    pl = sub.add_parser("plot", help="figures of a run",
+                        description="Figures of a run: from its HDF5 file, "
+                        "particles coloured by phase, speed and pressure at "
+                        "the given times and profiles against the references; "
+                        "or PNG pictures of its PART files, coloured by speed.")
+    pl.add_argument("run", help="run folder or its .h5 file")
+    pl.add_argument("files", nargs="*",
+                    help="PART_nnnn or EPART pictures instead (default EPART "
+                    "when the folder has no .h5 file)")
+    pl.add_argument("-o", "--output", help="folder for the figures")
+    pl.add_argument("--times", help="comma-separated times (s) of the snapshots")
+    pl.add_argument("--case", help="the TOML case of the run (for references)")
     pl.set_defaults(func=cmd_plot)
     return p
 

@@ -133,6 +133,8 @@ class Hdf5Writer(Writer):
         f.attrs["parameters"] = json.dumps(self.parameters, sort_keys=True,
                                            default=str)
         f.create_dataset("kind", data=np.asarray(sim.kind))
+        if getattr(sim, "phase", None) is not None:
+            f.create_dataset("phase", data=np.asarray(sim.phase, dtype=np.int8))
         f.create_group("frames")
         f.create_dataset("energy", shape=(0, 7), maxshape=(None, 7),
                          dtype="f8", chunks=True)
