@@ -16,11 +16,14 @@ module config
     private
     public :: config_t, phase_t, config_set_int, config_set_real, &
               config_finalise, phase_set_real, phase_set_int, MAX_PHASES, &
-              ALG_PREDICTOR_CORRECTOR, ALG_SYMPLECTIC, BC_DALRYMPLE, &
+              ALG_PREDICTOR_CORRECTOR, ALG_SYMPLECTIC, ALG_VERLET, ALG_BEEMAN, &
+              BC_DALRYMPLE, &
               BC_REPULSIVE
 
     integer(ip), parameter :: ALG_PREDICTOR_CORRECTOR = 1
+    integer(ip), parameter :: ALG_VERLET = 2
     integer(ip), parameter :: ALG_SYMPLECTIC = 3
+    integer(ip), parameter :: ALG_BEEMAN = 4
     integer(ip), parameter :: BC_DALRYMPLE = 2   !< dynamic boundaries
 
     integer(ip), parameter :: MAX_PHASES = 4
@@ -43,6 +46,9 @@ module config
         integer(ip) :: viscosity = 1           !< i_viscos
         integer(ip) :: bc = BC_DALRYMPLE       !< iBC
         integer(ip) :: ndt_dbc = 1             !< ndt_DBCPerform
+        integer(ip) :: ndt_verlet = 40         !< ndt_VerletPerform
+        integer(ip) :: eos_kind = 1            !< i_EoS: 1 Tait, 2 ideal gas,
+                                               !! 3 Morris
         integer(ip) :: variable_dt = 1         !< ivar_dt
         !> 1: positions held in single precision, as the original's default
         !> build (its "Precision of XYZ variables" = 1); 2: double
@@ -105,6 +111,8 @@ contains
         case ('viscosity'); c%viscosity = value
         case ('bc'); c%bc = value
         case ('ndt_dbc'); c%ndt_dbc = value
+        case ('ndt_verlet'); c%ndt_verlet = value
+        case ('eos'); c%eos_kind = value
         case ('variable_dt'); c%variable_dt = value
         case ('position_precision'); c%position_precision = value
         case ('periodic_x'); c%periodic_x = value
@@ -236,11 +244,16 @@ contains
             write (buf, '(a,i0)') 'kernel must be 1, 2, 3 or 5; got ', c%kernel
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
-        if (c%algorithm /= ALG_PREDICTOR_CORRECTOR .and. &
-            c%algorithm /= ALG_SYMPLECTIC) then
+        if (c%algorithm < 1 .or. c%algorithm > 4) then
             write (buf, '(a,i0)') 'time stepping must be 1 (predictor-'// &
-                'corrector) or 3 (symplectic); got ', c%algorithm
+                'corrector), 2 (Verlet), 3 (symplectic) or 4 (Beeman); got ', &
+                c%algorithm
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%algorithm == ALG_VERLET .and. c%ndt_verlet < 1) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'ndt_VerletPerform must be >= 1')
+            return
         end if
         if (all(c%density_filter /= [FILTER_NONE, FILTER_SHEPARD, &
                                      FILTER_MLS])) then
@@ -307,6 +320,14 @@ contains
         call finalise_phases(c, stat, errmsg)
         if (stat /= SPH_OK) return
         c%ker = kernel_init(c%kernel, c%h)
+        if (c%eos_kind < 1 .or. c%eos_kind > 3 .or. &
+            (c%eos_kind /= 1 .and. c%nphase > 0)) then
+            write (buf, '(a,i0)') 'equation of state must be 1 (Tait), 2 '// &
+                '(ideal gas) or 3 (Morris), and Tait in multi-phase '// &
+                'scenes; got ', c%eos_kind
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        c%eos%kind = c%eos_kind
         c%eos%rho0 = c%rho0
         c%eos%b = c%b
         c%eos%gamma = c%gamma

@@ -1,11 +1,19 @@
 !> The simulation object and the time-stepping schemes of SPHysics2D.
 !>
-!> Both schemes evaluate the forces twice per step, as the original:
+!> The schemes of SPHysics2D:
 !> - predictor-corrector (i_algorithm = 1): half steps from the old state
 !>   with the predicted and then the corrected rates, extrapolated to the
-!>   full step (phi = 2 phi_half - phi_old);
-!> - symplectic (i_algorithm = 3): position Verlet with the density update
-!>   rho = rho_old (2 - eps dt)/(2 + eps dt), eps = -(drho/dt)/rho.
+!>   full step (phi = 2 phi_half - phi_old); two force evaluations;
+!> - Verlet (2): phi(n+1) = phi(n-1) + 2 dt dphi/dt(n), positions
+!>   x + dt xdot + dt^2/2 udot, with a forward Euler step every
+!>   ndt_VerletPerform steps against the odd-even decoupling; one evaluation;
+!> - symplectic (3): position Verlet with the density update
+!>   rho = rho_old (2 - eps dt)/(2 + eps dt), eps = -(drho/dt)/rho; two;
+!> - Beeman (4): the Beeman predictor (weights 3/2, -1/2 on the rates of
+!>   this and the last step) and the Adams-Moulton corrector (5, 8, -1)/12;
+!>   two evaluations.  The original's Beeman never advances time (its dt is
+!>   the minimum of two never-set variables, zero); here it starts from the
+!>   case's dt and then takes the variable step like the others.
 !> Dynamic boundaries update their density only every ndt_DBCPerform
 !> steps and never below rho0 (Hughes & Graham 2009), as the original.
 !>
@@ -22,8 +30,10 @@ module integrators
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK
     use particles, only: particles_t, particles_alloc
-    use config, only: config_t, ALG_SYMPLECTIC, BC_DALRYMPLE, BC_REPULSIVE
-    use eos, only: tait_pressure, tait_sound_speed
+    use config, only: config_t, ALG_SYMPLECTIC, ALG_VERLET, ALG_BEEMAN, &
+                      BC_DALRYMPLE, BC_REPULSIVE
+    use eos, only: tait_pressure, tait_sound_speed, eos_pressure, &
+                   eos_sound_speed, EOS_TAIT
     use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
                       wall_t, VISC_SPS, VISC_GRANULAR
     use rheology, only: granular_viscosity, strain_rate_magnitude
@@ -45,6 +55,12 @@ module integrators
         real(wp), allocatable :: x0(:), z0(:), u0(:), w0(:), rho_old(:), &
                                  te0(:)
         real(wp), allocatable :: xdot(:), zdot(:), udot(:), wdot(:)
+        !> Verlet: the state one step back; Beeman: the rates of the last two
+        !> steps (allocated only for these schemes)
+        real(wp), allocatable :: um1(:), wm1(:), rhom1(:), tem1(:)
+        real(wp), allocatable :: udotm1(:), wdotm1(:), rdotm1(:), udoto(:), &
+                                 wdoto(:), rdoto(:)
+        integer(ip) :: nstep_verlet = 0
         type(rates_t) :: rates
         type(sweep_work_t) :: work
         !> SPS stress over density (xx, xz, zz), SPS scenes only
@@ -126,6 +142,17 @@ contains
         call rates_alloc(sim%rates, np, sim%cfg%fp%gradients)
         if (sim%cfg%viscosity == VISC_SPS) allocate (sim%tau(3, np), &
                                                      source=0.0_wp)
+        if (sim%cfg%algorithm == ALG_VERLET) then
+            allocate (sim%um1(np), sim%wm1(np), sim%rhom1(np), sim%tem1(np))
+            ! as the original's reader: the state "one step back" is the
+            ! initial state
+            sim%u0 = sim%pt%u; sim%w0 = sim%pt%w
+            sim%rho_old = sim%pt%rho; sim%te0 = sim%pt%te
+        else if (sim%cfg%algorithm == ALG_BEEMAN) then
+            allocate (sim%udotm1(np), sim%wdotm1(np), sim%rdotm1(np), &
+                      sim%udoto(np), sim%wdoto(np), sim%rdoto(np), &
+                      source=0.0_wp)
+        end if
         if (sim%cfg%nphase > 0) then
             allocate (sim%phase_rho0(sim%cfg%nphase), &
                       sim%phase_sediment(sim%cfg%nphase), &
@@ -221,8 +248,17 @@ contains
         integer(ip), intent(in) :: lo, hi
         integer(ip) :: i, k
         if (.not. allocated(sim%phase)) then
-            sim%pt%p(lo:hi) = tait_pressure(sim%cfg%eos, sim%pt%rho(lo:hi))
-            sim%pt%cs(lo:hi) = tait_sound_speed(sim%cfg%eos, sim%pt%rho(lo:hi))
+            if (sim%cfg%eos%kind == EOS_TAIT) then
+                sim%pt%p(lo:hi) = tait_pressure(sim%cfg%eos, sim%pt%rho(lo:hi))
+                sim%pt%cs(lo:hi) = tait_sound_speed(sim%cfg%eos, &
+                                                    sim%pt%rho(lo:hi))
+            else
+                sim%pt%p(lo:hi) = eos_pressure(sim%cfg%eos, sim%pt%rho(lo:hi), &
+                                               sim%pt%te(lo:hi))
+                sim%pt%cs(lo:hi) = eos_sound_speed(sim%cfg%eos, &
+                                                   sim%pt%rho(lo:hi), &
+                                                   sim%pt%p(lo:hi))
+            end if
             return
         end if
         do i = lo, hi
@@ -350,6 +386,13 @@ contains
         integer(ip) :: nb1, np, nb
         real(wp) :: dt, dt2, ddt_p
         logical :: dbc_now
+        if (sim%cfg%algorithm == ALG_VERLET) then
+            call verlet_step(sim, stat, errmsg)
+            return
+        else if (sim%cfg%algorithm == ALG_BEEMAN) then
+            call beeman_step(sim, stat, errmsg)
+            return
+        end if
         np = sim%pt%np
         nb = sim%pt%nb
         nb1 = nb + 1
@@ -408,6 +451,154 @@ contains
         sim%itime = sim%itime + 1
         sim%time = sim%time + sim%dt
     end subroutine take_step
+
+    !> First particle whose density the scheme integrates: all with dynamic
+    !> boundaries, the fluid with repulsive ones (the original's nstart).
+    pure integer(ip) function first_evolving(sim) result(i0)
+        type(simulation_t), intent(in) :: sim
+        i0 = merge(1_ip, sim%pt%nb + 1, sim%cfg%bc == BC_DALRYMPLE)
+    end function first_evolving
+
+    !> A Verlet step (one force evaluation).  With dynamic boundaries the
+    !> boundary density is integrated every step, without the
+    !> ndt_DBCPerform correction or the rho0 floor, as in the original.
+    subroutine verlet_step(sim, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(ip) :: nb1, np, i0
+        real(wp) :: dt
+        logical :: euler
+        np = sim%pt%np; nb1 = sim%pt%nb + 1
+        i0 = first_evolving(sim)
+        sim%rates%visc_dt = 0
+        call evaluate(sim, stat, errmsg)
+        if (stat /= SPH_OK) return
+        if (sim%cfg%variable_dt == 1) then
+            call time_step_test(sim)
+            sim%dt = sim%dt_new
+        end if
+        dt = sim%dt
+        ! shift the history: m1 <- old <- now
+        sim%um1(i0:np) = sim%u0(i0:np); sim%wm1(i0:np) = sim%w0(i0:np)
+        sim%rhom1(i0:np) = sim%rho_old(i0:np); sim%tem1(i0:np) = sim%te0(i0:np)
+        sim%x0(i0:np) = sim%pt%x(i0:np); sim%z0(i0:np) = sim%pt%z(i0:np)
+        sim%u0(i0:np) = sim%pt%u(i0:np); sim%w0(i0:np) = sim%pt%w(i0:np)
+        sim%rho_old(i0:np) = sim%pt%rho(i0:np); sim%te0(i0:np) = sim%pt%te(i0:np)
+        sim%nstep_verlet = sim%nstep_verlet + 1
+        euler = mod(sim%nstep_verlet, sim%cfg%ndt_verlet) == 0
+        if (euler) sim%nstep_verlet = 0
+        associate (pt => sim%pt)
+            pt%x(nb1:np) = sim%x0(nb1:np) + sim%xdot(nb1:np) * dt &
+                           + sim%udot(nb1:np) * 0.5_wp * dt * dt
+            pt%z(nb1:np) = sim%z0(nb1:np) + sim%zdot(nb1:np) * dt &
+                           + sim%wdot(nb1:np) * 0.5_wp * dt * dt
+            if (euler) then
+                pt%u(nb1:np) = sim%u0(nb1:np) + dt * sim%udot(nb1:np)
+                pt%w(nb1:np) = sim%w0(nb1:np) + dt * sim%wdot(nb1:np)
+                pt%rho(i0:np) = sim%rho_old(i0:np) + dt * sim%rates%ar(i0:np)
+                pt%te(i0:np) = sim%te0(i0:np) + dt * sim%rates%ate(i0:np)
+            else
+                pt%u(nb1:np) = sim%um1(nb1:np) + 2 * dt * sim%udot(nb1:np)
+                pt%w(nb1:np) = sim%wm1(nb1:np) + 2 * dt * sim%wdot(nb1:np)
+                pt%rho(i0:np) = sim%rhom1(i0:np) + 2 * dt * sim%rates%ar(i0:np)
+                pt%te(i0:np) = sim%tem1(i0:np) + 2 * dt * sim%rates%ate(i0:np)
+            end if
+        end associate
+        call update_eos(sim, i0, np)
+        call store_positions(sim, nb1, np)
+        call move_objects(sim)
+        call store_positions(sim, sim%pt%nbf + 1, np)
+        sim%itime = sim%itime + 1
+        sim%time = sim%time + sim%dt
+    end subroutine verlet_step
+
+    !> A Beeman predictor-corrector step (two force evaluations).
+    subroutine beeman_step(sim, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(ip) :: nb1, np, nb
+        real(wp) :: dt, dt2, dsq, ddt_p
+        logical :: dbc_now
+        np = sim%pt%np; nb = sim%pt%nb; nb1 = nb + 1
+        dt = sim%dt; dt2 = 0.5_wp * dt; dsq = dt * dt
+        sim%rates%visc_dt = 0
+        ddt_p = dt
+        sim%udotm1 = sim%udoto; sim%wdotm1 = sim%wdoto; sim%rdotm1 = sim%rdoto
+        sim%x0 = sim%pt%x; sim%z0 = sim%pt%z
+        sim%u0 = sim%pt%u; sim%w0 = sim%pt%w
+        sim%rho_old = sim%pt%rho; sim%te0 = sim%pt%te
+        call evaluate(sim, stat, errmsg)
+        if (stat /= SPH_OK) return
+        if (sim%cfg%variable_dt == 1) then
+            call time_step_test(sim)
+            ddt_p = sim%dt_new
+        end if
+        associate (pt => sim%pt)
+            pt%x(nb1:np) = sim%x0(nb1:np) + sim%xdot(nb1:np) * dt &
+                + 2 * sim%udot(nb1:np) * dsq / 3 - sim%udotm1(nb1:np) * dsq / 6
+            pt%z(nb1:np) = sim%z0(nb1:np) + sim%zdot(nb1:np) * dt &
+                + 2 * sim%wdot(nb1:np) * dsq / 3 - sim%wdotm1(nb1:np) * dsq / 6
+            pt%u(nb1:np) = sim%u0(nb1:np) + 1.5_wp * sim%udot(nb1:np) * dt &
+                - 0.5_wp * sim%udotm1(nb1:np) * dt
+            pt%w(nb1:np) = sim%w0(nb1:np) + 1.5_wp * sim%wdot(nb1:np) * dt &
+                - 0.5_wp * sim%wdotm1(nb1:np) * dt
+            sim%udoto(nb1:np) = sim%udot(nb1:np)
+            sim%wdoto(nb1:np) = sim%wdot(nb1:np)
+            pt%rho(nb1:np) = sim%rho_old(nb1:np) + 1.5_wp * sim%rates%ar(nb1:np) &
+                * dt - 0.5_wp * sim%rdotm1(nb1:np) * dt
+            pt%te(nb1:np) = sim%te0(nb1:np) + dt2 * sim%rates%ate(nb1:np)
+            sim%rdoto(nb1:np) = sim%rates%ar(nb1:np)
+            call update_eos(sim, nb1, np)
+            dbc_now = .false.
+            if (sim%cfg%bc == BC_DALRYMPLE) then
+                sim%nstep_dbc = sim%nstep_dbc + 1
+                if (mod(sim%nstep_dbc, sim%cfg%ndt_dbc) == 0) then
+                    pt%rho(1:nb) = max(sim%rho_old(1:nb) + 1.5_wp &
+                        * sim%rates%ar(1:nb) * dt - 0.5_wp * sim%rdotm1(1:nb) &
+                        * dt, sim%cfg%rho0)
+                    pt%te(1:nb) = sim%te0(1:nb) + dt2 * sim%rates%ate(1:nb)
+                    sim%rdoto(1:nb) = sim%rates%ar(1:nb)
+                    call update_eos(sim, 1_ip, nb)
+                    dbc_now = .true.
+                    sim%nstep_dbc = 0
+                end if
+            end if
+            call store_positions(sim, nb1, np)
+            call evaluate(sim, stat, errmsg)
+            if (stat /= SPH_OK) return
+            if (sim%cfg%variable_dt == 1) then
+                call time_step_test(sim)
+            end if
+            pt%x(nb1:np) = sim%x0(nb1:np) + dt * sim%xdot(nb1:np) &
+                + sim%udot(nb1:np) * dsq / 6 + sim%udoto(nb1:np) * dsq / 3
+            pt%z(nb1:np) = sim%z0(nb1:np) + dt * sim%zdot(nb1:np) &
+                + sim%wdot(nb1:np) * dsq / 6 + sim%wdoto(nb1:np) * dsq / 3
+            pt%u(nb1:np) = sim%u0(nb1:np) + (5 * sim%udot(nb1:np) &
+                + 8 * sim%udoto(nb1:np) - sim%udotm1(nb1:np)) * dt / 12
+            pt%w(nb1:np) = sim%w0(nb1:np) + (5 * sim%wdot(nb1:np) &
+                + 8 * sim%wdoto(nb1:np) - sim%wdotm1(nb1:np)) * dt / 12
+            pt%rho(nb1:np) = sim%rho_old(nb1:np) + (5 * sim%rates%ar(nb1:np) &
+                + 8 * sim%rdoto(nb1:np) - sim%rdotm1(nb1:np)) * dt / 12
+            pt%te(nb1:np) = sim%te0(nb1:np) + dt2 * sim%rates%ate(nb1:np)
+            call update_eos(sim, nb1, np)
+            if (dbc_now) then
+                pt%rho(1:nb) = max(sim%rho_old(1:nb) + (5 * sim%rates%ar(1:nb) &
+                    + 8 * sim%rdoto(1:nb) - sim%rdotm1(1:nb)) * dt / 12, &
+                    sim%cfg%rho0)
+                pt%te(1:nb) = sim%te0(1:nb) + dt2 * sim%rates%ate(1:nb)
+                call update_eos(sim, 1_ip, nb)
+            end if
+        end associate
+        call store_positions(sim, nb1, np)
+        call move_objects(sim)
+        call store_positions(sim, sim%pt%nbf + 1, np)
+        ! the next step's dt: the smaller of the two tests
+        if (sim%cfg%variable_dt == 1) sim%dt = min(ddt_p, sim%dt_new)
+        sim%itime = sim%itime + 1
+        sim%time = sim%time + dt
+    end subroutine beeman_step
 
     !> Predictor-corrector: corrected half step, then extrapolation.
     subroutine corrector_finish(sim, dt2, dbc_now)

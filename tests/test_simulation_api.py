@@ -69,12 +69,12 @@ def test_position_precision_option():
 
 
 @pytest.mark.parametrize("kernel", [1, 2, 3, 5])
-@pytest.mark.parametrize("algorithm", [1, 3])
+@pytest.mark.parametrize("algorithm", [1, 2, 3, 4])
 @pytest.mark.parametrize("density_filter", [0, 1, 2])
 def test_every_built_scheme_runs_stably(kernel, algorithm, density_filter):
     s = Simulation.from_sphysics_case(CASE, kernel=kernel, algorithm=algorithm,
                                       density_filter=density_filter,
-                                      ndt_filter=5, tmax=0.01)
+                                      ndt_filter=5, ndt_verlet=40, tmax=0.01)
     e0 = s.energy()
     s.run()
     e1 = s.energy()

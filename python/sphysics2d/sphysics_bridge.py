@@ -117,10 +117,6 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
     if case.restart_run in (1, 3):
         add("restarting a run (i_restartRun = %d)" % case.restart_run,
             "restart_run")
-    if case.algorithm == 2:
-        add("Verlet time stepping (i_algorithm = 2)", "algorithm")
-    elif case.algorithm == 4:
-        add("Beeman time stepping (i_algorithm = 4)", "algorithm")
     if case.floating_bodies:
         add("floating bodies (rigid-body motion)", "add_floating_body")
     if case.riemann_solver == 1:
@@ -134,8 +130,6 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
             "kernel_correction")
     if case.vorticity == 1:
         add("vorticity output (i_vort = 1)", "vorticity")
-    if case.eos == 3:
-        add("Morris equation of state (i_EoS = 3)", "eos")
     if case.periodic is not None and any(case.periodic[1:]):
         add("periodic boundaries in z", "periodic")
     found.sort(key=lambda f: f.line or 0)
