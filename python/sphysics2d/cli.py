@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BLOWUP = 0, 1, 2, 3
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_LIMIT = 0, 1, 2, 3, 4
 
 #: Folder of the cases bundled with the source tree (used when present).
 BUNDLED_CASES = Path(__file__).resolve().parents[2] / "cases"
@@ -75,7 +75,7 @@ class _Progress:
 
 def cmd_run(args) -> int:
     from .casefile import CaseFileError
-    from .core import SPHBlowUp, SPHError
+    from .core import RunLimitReached, SPHBlowUp, SPHError
     from .outputs import Hdf5Writer, SphysicsWriter
     from .simulation import Simulation
 
@@ -116,7 +116,13 @@ def cmd_run(args) -> int:
     start = time.perf_counter()
     cpu0 = time.process_time()
     try:
-        sim.run(until=args.until, callback=progress)
+        sim.run(until=args.until, callback=progress, max_steps=args.max_steps,
+                max_wall=args.max_wall)
+    except RunLimitReached as err:
+        sim.close()
+        print(f"\nsphysics2d: {err}\nThe outputs written before it are "
+              f"intact in {outdir}.", file=sys.stderr)
+        return EXIT_LIMIT
     except SPHBlowUp as err:
         sim.close()
         print(f"\nsphysics2d: run stopped: {err}\nThe outputs written "
@@ -239,6 +245,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="folder holding the paddle or wedge motion files "
                    "(FocusWavePaddle.dat, Benchmark_4_run30.txt) when they are "
                    "not beside the case file (repeatable)")
+    r.add_argument("--max-steps", type=int, default=None,
+                   help="stop after this many steps, saying what the rest "
+                   "would cost (exit status 4)")
+    r.add_argument("--max-wall", type=float, default=None,
+                   help="stop after this many seconds of wall time, saying "
+                   "what the rest would cost (exit status 4)")
     r.add_argument("--picture", action="store_true",
                    help="also save particles.png of the last state")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")

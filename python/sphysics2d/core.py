@@ -38,6 +38,10 @@ class SPHBlowUp(SPHError):
     """A runtime guard stopped the run (NaN, density, lost particles, dt)."""
 
 
+class RunLimitReached(SPHError):
+    """The run reached a limit the user set (steps or wall time)."""
+
+
 def _message(errmsg) -> str:
     if isinstance(errmsg, bytes):
         errmsg = errmsg.decode(errors="replace")

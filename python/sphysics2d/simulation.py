@@ -9,6 +9,7 @@ are refreshed from the core; the public arrays are read-only views of them.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Mapping
@@ -52,10 +53,17 @@ class GateSpec:
 
 @dataclass
 class RunLimits:
-    """Where a call to :meth:`Simulation.run` or :meth:`Simulation.step` stops."""
+    """Where a call to :meth:`Simulation.run` or :meth:`Simulation.step` stops.
+
+    ``max_steps`` ends the call quietly (``step(n)``); ``step_limit`` and
+    ``wall_limit`` are the user's limits on a run, which stop it with
+    :class:`~sphysics2d.core.RunLimitReached` and the projected cost.
+    """
 
     until: float = math.inf
     max_steps: int = 2**62
+    step_limit: int | None = None
+    wall_limit: float | None = None
 
 
 @dataclass
@@ -284,14 +292,37 @@ class Simulation:
         self._drive(RunLimits(max_steps=n))
 
     def run(self, until: float | None = None,
-            callback: Callable[["Simulation", str], None] | None = None) -> None:
+            callback: Callable[["Simulation", str], None] | None = None, *,
+            max_steps: int | None = None, max_wall: float | None = None) -> None:
         """Run to ``until`` (default: the case's tmax).
 
         ``callback(sim, event)`` is called at every output event ("part",
-        "detail", "done").
+        "detail", "done").  ``max_steps`` and ``max_wall`` (seconds) are
+        limits on this call: reaching one raises
+        :class:`~sphysics2d.core.RunLimitReached` with what the run would
+        still cost at its current time step (the outputs so far are kept).
         """
         limit = math.inf if until is None else float(until)
-        self._drive(RunLimits(until=limit), callback)
+        self._drive(RunLimits(until=limit, step_limit=max_steps,
+                              wall_limit=max_wall), callback)
+
+    def projected_cost(self, t_end: float | None = None,
+                       wall_per_step: float | None = None) -> dict:
+        """Steps (and wall seconds, given the wall time of a step) to reach
+        ``t_end`` (default tmax) at the current time step, and which limit
+        sets that step ("viscous" for a granular scene whose viscous limit
+        binds, else "force/sound")."""
+        t_end = float(self.options.get("tmax", self.time)) if t_end is None else t_end
+        c = self.clock
+        dt = max(c["dt"], 1e-300)
+        steps = max(0.0, (t_end - self.time) / dt)
+        viscous = c["dt_visc"] <= c["dt"] * (1 + 1e-9)
+        out = {"steps": steps, "dt": dt,
+               "limit": "viscous" if viscous else "force/sound",
+               "dt_visc": c["dt_visc"], "eta_peak": c["eta_peak"]}
+        if wall_per_step is not None:
+            out["wall"] = steps * wall_per_step
+        return out
 
     def _drive(self, limits: RunLimits, callback=None) -> None:
         if self.itime == 0 and not getattr(self, "_started", False):
@@ -300,10 +331,19 @@ class Simulation:
                 w.start(self)
                 w.energy(self, [self._core.energy_now()])
         start_steps = self.itime
+        wall0 = time.perf_counter()
+        # with a user limit, come back to Python every so often to check it
+        chunk = 2**62 if (limits.step_limit is None
+                          and limits.wall_limit is None) else 200
         while True:
-            remaining = limits.max_steps - (self.itime_live() - start_steps)
+            done_steps = self.itime_live() - start_steps
+            remaining = limits.max_steps - done_steps
+            if limits.step_limit is not None:
+                remaining = min(remaining, limits.step_limit - done_steps)
+            self._check_limits(limits, done_steps, wall0)
             try:
-                event, lines = self._core.advance(limits.until, remaining,
+                event, lines = self._core.advance(limits.until,
+                                                  min(remaining, chunk),
                                                   self._book.energy_buffer)
             except core.SPHBlowUp as err:
                 self._report_lost()
@@ -336,7 +376,35 @@ class Simulation:
                         callback(self, "done")
                 return
             elif event == core.EV_PAUSE:
+                done_steps = self.itime - start_steps
+                if self.time < limits.until and done_steps < limits.max_steps:
+                    continue       # a chunk of a limited run: check, go on
                 return
+
+    def _check_limits(self, limits: RunLimits, done_steps: int,
+                      wall0: float) -> None:
+        """Raise RunLimitReached, with the projected cost, past a limit."""
+        wall = time.perf_counter() - wall0
+        hit = None
+        if limits.step_limit is not None and done_steps >= limits.step_limit:
+            hit = f"the step limit {limits.step_limit}"
+        elif limits.wall_limit is not None and wall >= limits.wall_limit:
+            hit = f"the wall-time limit {limits.wall_limit:g} s"
+        if hit is None:
+            return
+        t_end = min(limits.until, float(self.options.get("tmax", math.inf)))
+        cost = self.projected_cost(t_end, wall / max(done_steps, 1))
+        msg = (f"stopped at {hit}: t = {self.time:.6g} s after {done_steps} "
+               f"steps ({wall:.1f} s); reaching t = {t_end:.6g} s at the "
+               f"current dt = {cost['dt']:.3g} s ({cost['limit']} limit"
+               + (f", largest viscosity {cost['eta_peak']:.3g} Pa s"
+                  if cost["limit"] == "viscous" else "")
+               + f") needs about {cost['steps']:.3g} more steps, "
+               f"{cost['wall']:.3g} s of wall time")
+        self.log(msg)
+        for w in self.writers:
+            w.stopped(self, msg)
+        raise core.RunLimitReached(msg)
 
     def itime_live(self) -> int:
         return int(self._core.clock()["itime"])
