@@ -262,7 +262,8 @@ contains
 
     !> A derived field of the last evaluation, by name: cs, eta (apparent
     !> viscosity), dudx, dudz, dwdx, dwdz (velocity gradients), conc (solid
-    !> concentration), ax, az (interaction acceleration), ar (drho/dt).
+    !> concentration), swab (kernel-correction sums, self excluded), ax, az
+    !> (interaction acceleration), ar (drho/dt).
     !> Fields the scene does not compute are an error.
     subroutine get_field(handle, name, np, out, stat, errmsg)
         integer(c_int), intent(in) :: handle, np
@@ -298,6 +299,12 @@ contains
                     case ('dwdx'); out = sim%rates%dwdx
                     case default; out = sim%rates%dwdz
                     end select
+                else
+                    stat = SPH_VALUE_ERROR
+                end if
+            case ('swab')
+                if (size(sim%rates%swab) == np) then
+                    out = sim%rates%swab
                 else
                     stat = SPH_VALUE_ERROR
                 end if

@@ -47,6 +47,7 @@ module config
         integer(ip) :: bc = BC_DALRYMPLE       !< iBC
         integer(ip) :: ndt_dbc = 1             !< ndt_DBCPerform
         integer(ip) :: ndt_verlet = 40         !< ndt_VerletPerform
+        integer(ip) :: kernel_correction = 0   !< i_kernelcorrection (0, 1)
         integer(ip) :: eos_kind = 1            !< i_EoS: 1 Tait, 2 ideal gas,
                                                !! 3 Morris
         integer(ip) :: variable_dt = 1         !< ivar_dt
@@ -113,6 +114,7 @@ contains
         case ('ndt_dbc'); c%ndt_dbc = value
         case ('ndt_verlet'); c%ndt_verlet = value
         case ('eos'); c%eos_kind = value
+        case ('kernel_correction'); c%kernel_correction = value
         case ('variable_dt'); c%variable_dt = value
         case ('position_precision'); c%position_precision = value
         case ('periodic_x'); c%periodic_x = value
@@ -320,6 +322,11 @@ contains
         call finalise_phases(c, stat, errmsg)
         if (stat /= SPH_OK) return
         c%ker = kernel_init(c%kernel, c%h)
+        if (c%kernel_correction /= 0 .and. c%kernel_correction /= 1) then
+            write (buf, '(a,i0)') 'kernel correction must be 0 (none) or 1 '// &
+                '(kernel correction); got ', c%kernel_correction
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
         if (c%eos_kind < 1 .or. c%eos_kind > 3 .or. &
             (c%eos_kind /= 1 .and. c%nphase > 0)) then
             write (buf, '(a,i0)') 'equation of state must be 1 (Tait), 2 '// &
@@ -344,6 +351,7 @@ contains
         c%fp%multiphase = c%nphase > 0
         c%fp%interface_k = c%interface_k
         c%fp%owen = c%owen == 1
+        c%fp%kernel_sums = c%kernel_correction == 1
         if (c%noslip_walls == -1) then
             c%noslip_walls = merge(1, 0, c%viscosity == VISC_GRANULAR)
         end if

@@ -55,6 +55,9 @@ module forces
         real(wp) :: nu = 0           !< kinematic viscosity (laminar, SPS)
         real(wp) :: eta2 = 0         !< (0.1 h)^2, keeps 1/r^2 finite
         logical :: gradients = .false.   !< velocity gradients wanted
+        !> kernel correction (SPHysics i_kernelcorrection = 1): the Shepard
+        !> sum that normalises XSPH
+        logical :: kernel_sums = .false.
         ! -- multi-phase scenes (model.md 3) --
         logical :: multiphase = .false.
         real(wp) :: interface_k = 0      !< Grenier K
@@ -89,6 +92,8 @@ module forces
         real(wp), allocatable :: dudx(:), dudz(:), dwdx(:), dwdz(:)
         !> multi-phase: solid concentration around each particle (eq. 19)
         real(wp), allocatable :: conc(:)
+        !> kernel correction: sum_j V_j W_ij over fluid neighbours
+        real(wp), allocatable :: swab(:)
         real(wp) :: visc_dt = 0   !< max of v_ij.r_ij / (r^2 + eta^2)
     end type rates_t
 
@@ -103,6 +108,7 @@ module forces
         real(wp), allocatable :: txx(:), txz(:), tzz(:)
         real(wp), allocatable :: gxx(:), gxz(:), gzx(:), gzz(:)
         real(wp), allocatable :: eta(:)   !< granular apparent viscosity
+        real(wp), allocatable :: sw(:)    !< kernel correction sums
         ! -- multi-phase: phase code, its rho0, sediment flag (1/0), the
         !    water viscosity nu (0 for sediment), concentration and its sums
         real(wp), allocatable :: ph(:), rref(:), sed(:), nuw(:), conc(:), &
@@ -125,7 +131,7 @@ contains
                   r%ate(np), source=0.0_wp)
         if (gradients) allocate (r%dudx(np), r%dudz(np), r%dwdx(np), &
                                  r%dwdz(np), source=0.0_wp)
-        allocate (r%conc(0))
+        allocate (r%conc(0), r%swab(0))
         r%visc_dt = 0
     end subroutine rates_alloc
 
@@ -175,6 +181,14 @@ contains
             do s = 1, n
                 work%eta(s) = eta(work%grid%order(s))
             end do
+        end if
+        if (fp%kernel_sums) then
+            if (.not. allocated(work%sw)) allocate (work%sw(pt%np))
+            work%sw(1:n) = 0
+            if (size(r%swab) /= pt%np) then
+                deallocate (r%swab)
+                allocate (r%swab(pt%np), source=0.0_wp)
+            end if
         end if
         if (fp%multiphase) then
             if (.not. allocated(work%ph)) allocate (work%ph(pt%np), &
@@ -237,6 +251,12 @@ contains
             r%wx(i) = work%wx(s)
             r%ate(i) = work%ate(s)
         end do
+        if (fp%kernel_sums) then
+            r%swab = 0
+            do s = 1, n
+                r%swab(work%grid%order(s)) = work%sw(s)
+            end do
+        end if
         if (fp%multiphase) then
             r%conc = 0
             do s = 1, n
@@ -332,6 +352,10 @@ contains
             call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
                            work%txz, work%tzz, work%ax, work%az, work%ate, &
                            work%jb, work%dxb, work%dzb, work%fb, acc)
+        end if
+        if (fp%kernel_sums) then
+            call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
+                                  work%jb, work%wb)
         end if
         if (fp%gradients) then
             call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
@@ -715,6 +739,26 @@ contains
         acc(2) = acc(2) + azi
         acc(6) = acc(6) + atei
     end subroutine sps_terms
+
+    !> The Shepard sums of SPHysics' kernel correction: sum_j V_j W_ij over
+    !> fluid neighbours j, for both sides of each pair.
+    subroutine kernel_sum_terms(s, nbat, rho, m, fl, sw, jb, wb)
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: rho(*), m(*), fl(*)
+        real(wp), intent(inout) :: sw(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: wb(*)
+        integer(ip) :: k, j
+        real(wp) :: si
+        si = 0
+        !$omp simd private(j) reduction(+:si)
+        do k = 1, nbat
+            j = jb(k)
+            si = si + fl(j) * wb(k) * m(j) / rho(j)
+            sw(j) = sw(j) + fl(s) * wb(k) * m(s) / rho(s)
+        end do
+        sw(s) = sw(s) + si
+    end subroutine kernel_sum_terms
 
     !> Velocity gradients by the SPH sum du_a/dx_b = sum_j V_j (u_a,j -
     !> u_a,i) dW/dx_b (model.md eq. 6-7), V_j = m_j / rho_j.

@@ -282,7 +282,7 @@ contains
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         integer(ip) :: i
-        real(wp) :: g
+        real(wp) :: g, w_sum
         call check_limits(sim%pt, sim%domain, sim%time, sim%x0, sim%z0, &
                           sim%u0, sim%w0, sim%lost)
         if (allocated(sim%tau)) then
@@ -311,6 +311,20 @@ contains
             sim%xdot(i) = sim%pt%u(i) + sim%cfg%eps_xsph * sim%rates%ux(i)
             sim%zdot(i) = sim%pt%w(i) + sim%cfg%eps_xsph * sim%rates%wx(i)
         end do
+        if (sim%cfg%kernel_correction == 1) then
+            ! kernel correction: XSPH over the Shepard sum (self included),
+            ! unless that sum is below 0.1 (SPHysics' ac_KC)
+            do i = sim%pt%nb + 1, sim%pt%np
+                w_sum = sim%rates%swab(i) + sim%cfg%ker%w0 * sim%pt%mass(i) &
+                        / sim%pt%rho(i)
+                if (.not. w_sum < 0.1_wp) then
+                    sim%xdot(i) = sim%pt%u(i) + sim%cfg%eps_xsph &
+                                  * sim%rates%ux(i) / w_sum
+                    sim%zdot(i) = sim%pt%w(i) + sim%cfg%eps_xsph &
+                                  * sim%rates%wx(i) / w_sum
+                end if
+            end do
+        end if
     end subroutine evaluate
 
     !> SPHysics' variable time step from the last evaluation.

@@ -80,3 +80,23 @@ def test_ideal_gas_pressure():
                         rho=rho, mass=rho * 1e-4), nb=0, nbf=0,
                    options=dict(h=0.013, b=1.0, rho0=1.2, eos=5, tmax=0.001,
                                 out=0.001))
+
+
+def test_kernel_correction_normalises_xsph(reference_run):
+    """i_kernelcorrection = 1: XSPH divided by the Shepard sum; in the bulk
+    the sum is 1, so the flow barely changes; at the free surface it is
+    below 1 and the correction grows."""
+    _, e_ref, front_ref = reference_run
+    sim, e, front = dam_break(kernel_correction=1, tmax=0.2)
+    assert sim.clock["lost"] == 0
+    assert e[1] == pytest.approx(e_ref[1], rel=0.02)
+    assert front == pytest.approx(front_ref, rel=0.03)
+    # the Shepard sum (with the particle itself) is 1 inside the fluid
+    fluid = sim.kind == FLUID
+    w0 = 0.557 / sim.clock["h"] ** 2                 # Wendland W(0)
+    total = sim.field("swab") + w0 * np.asarray(sim.mass) / np.asarray(sim.rho)
+    deep = fluid & (np.asarray(sim.z) > 0.2) & (np.asarray(sim.z) < 0.6) \
+        & (np.asarray(sim.x) > 0.2) & (np.asarray(sim.x) < 0.8)
+    assert np.median(total[deep]) == pytest.approx(1.0, abs=0.02)
+    with pytest.raises(SPHError, match="kernel correction"):
+        Simulation.from_sphysics_case(CASE, kernel_correction=3, tmax=0.01)

@@ -123,9 +123,7 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
         add("conservative Riemann solver (Vila)", "riemann_solver")
     elif case.riemann_solver == 2:
         add("non-conservative Riemann solver (Parshikov)", "riemann_solver")
-    if case.kernel_correction == 1:
-        add("kernel correction (i_kernelcorrection = 1)", "kernel_correction")
-    elif case.kernel_correction == 2:
+    if case.kernel_correction == 2:
         add("kernel gradient correction (i_kernelcorrection = 2)",
             "kernel_correction")
     if case.vorticity == 1:
