@@ -6,7 +6,7 @@ particle-step (wall and CPU, each step with its two force evaluations as in
 the original), and the original's figure on this machine kind from
 ../shared/reference/README.md (user CPU over steps x np, gfortran -O3).
 
-    python benchmarks/bench_cases.py            # Case1, Case2 for 0.3 s
+    python benchmarks/bench_cases.py            # Cases 1-4 for 0.3 s
     python benchmarks/bench_cases.py --full     # to each case's tmax
 """
 
@@ -34,7 +34,8 @@ def case_path(name: str) -> Path:
 
 
 def measure(name: str, until: float | None):
-    sim = Simulation.from_sphysics_case(case_path(name))
+    sim = Simulation.from_sphysics_case(case_path(name),
+                                        search_dirs=[SHARED / "sphysics" / "cases"])
     wall0, cpu0 = time.perf_counter(), time.process_time()
     sim.run(until=until)
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
@@ -44,7 +45,7 @@ def measure(name: str, until: float | None):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("cases", nargs="*", default=["Case1", "Case2"])
+    ap.add_argument("cases", nargs="*", default=["Case1", "Case2", "Case3", "Case4"])
     ap.add_argument("--until", type=float, default=0.3,
                     help="simulated time per case (s), default 0.3")
     ap.add_argument("--full", action="store_true", help="run to tmax")
