@@ -14,9 +14,10 @@
 !>
 !> Viscosity: Monaghan's artificial viscosity shares the pressure loop
 !> (with a zero coefficient when it is not chosen, a few flops); the
-!> laminar term (Lo & Shao, model.md eq. 4), the SPS stress (eq. 5) and the
-!> velocity gradients SPS needs are separate loops that only the scenes
-!> using them run.
+!> laminar term (Lo & Shao, model.md eq. 4), the SPS stress (eq. 5), the
+!> velocity gradients, the mu(I) granular term, the multi-phase terms
+!> (model.md 3) and the kernel-correction sums are separate loops that only
+!> the scenes using them run, on arrays only those scenes allocate.
 !>
 !> Shape of the sweep: the particles are gathered into cell order; for each
 !> particle the candidates of its half stencil (contiguous ranges, see
