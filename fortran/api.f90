@@ -302,6 +302,12 @@ contains
                 else
                     stat = SPH_VALUE_ERROR
                 end if
+            case ('vort')
+                if (size(sim%rates%vort) == np) then
+                    out = sim%rates%vort
+                else
+                    stat = SPH_VALUE_ERROR
+                end if
             case ('swab')
                 if (size(sim%rates%swab) == np) then
                     out = sim%rates%swab

@@ -48,6 +48,7 @@ module config
         integer(ip) :: ndt_dbc = 1             !< ndt_DBCPerform
         integer(ip) :: ndt_verlet = 40         !< ndt_VerletPerform
         integer(ip) :: kernel_correction = 0   !< i_kernelcorrection (0, 1)
+        integer(ip) :: vorticity = 0           !< i_vort: VORT files
         integer(ip) :: eos_kind = 1            !< i_EoS: 1 Tait, 2 ideal gas,
                                                !! 3 Morris
         integer(ip) :: variable_dt = 1         !< ivar_dt
@@ -115,6 +116,7 @@ contains
         case ('ndt_verlet'); c%ndt_verlet = value
         case ('eos'); c%eos_kind = value
         case ('kernel_correction'); c%kernel_correction = value
+        case ('vorticity'); c%vorticity = value
         case ('variable_dt'); c%variable_dt = value
         case ('position_precision'); c%position_precision = value
         case ('periodic_x'); c%periodic_x = value

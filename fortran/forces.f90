@@ -95,6 +95,8 @@ module forces
         real(wp), allocatable :: conc(:)
         !> kernel correction: sum_j V_j W_ij over fluid neighbours
         real(wp), allocatable :: swab(:)
+        !> vorticity du/dz - dw/dx (i_vort, at output steps only)
+        real(wp), allocatable :: vort(:)
         real(wp) :: visc_dt = 0   !< max of v_ij.r_ij / (r^2 + eta^2)
     end type rates_t
 
@@ -110,6 +112,7 @@ module forces
         real(wp), allocatable :: gxx(:), gxz(:), gzx(:), gzz(:)
         real(wp), allocatable :: eta(:)   !< granular apparent viscosity
         real(wp), allocatable :: sw(:)    !< kernel correction sums
+        real(wp), allocatable :: vt(:)    !< vorticity sums
         ! -- multi-phase: phase code, its rho0, sediment flag (1/0), the
         !    water viscosity nu (0 for sediment), concentration and its sums
         real(wp), allocatable :: ph(:), rref(:), sed(:), nuw(:), conc(:), &
@@ -132,7 +135,7 @@ contains
                   r%ate(np), source=0.0_wp)
         if (gradients) allocate (r%dudx(np), r%dudz(np), r%dwdx(np), &
                                  r%dwdz(np), source=0.0_wp)
-        allocate (r%conc(0), r%swab(0))
+        allocate (r%conc(0), r%swab(0), r%vort(0))
         r%visc_dt = 0
     end subroutine rates_alloc
 
@@ -144,7 +147,7 @@ contains
     !> multi-phase scenes: `phase` (0 boundary, 1.. fluid phases) and per
     !> phase `rho_ref`, `sediment` (1/0) and `nu_water` (0 for sediment).
     subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta, &
-                             phase, rho_ref, sediment, nu_water)
+                             phase, rho_ref, sediment, nu_water, vorticity)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
@@ -156,9 +159,14 @@ contains
         real(wp), intent(in), optional :: eta(:)
         integer(ip), intent(in), optional :: phase(:)
         real(wp), intent(in), optional :: rho_ref(:), sediment(:), nu_water(:)
+        !> also the vorticity of fluid particles (SPHysics' i_vort)
+        logical, intent(in), optional :: vorticity
         integer(ip) :: s, i, n, cap, k
+        logical :: vort
         logical :: sps
         sps = fp%viscosity == VISC_SPS
+        vort = .false.
+        if (present(vorticity)) vort = vorticity
         call grid_build(work%grid, pt%x, pt%z, pt%iflag, 2 * fp%kernel%h, &
                         stat, errmsg)
         if (stat /= SPH_OK) return
@@ -182,6 +190,10 @@ contains
             do s = 1, n
                 work%eta(s) = eta(work%grid%order(s))
             end do
+        end if
+        if (vort) then
+            if (.not. allocated(work%vt)) allocate (work%vt(pt%np))
+            work%vt(1:n) = 0
         end if
         if (fp%kernel_sums) then
             if (.not. allocated(work%sw)) allocate (work%sw(pt%np))
@@ -240,7 +252,7 @@ contains
                       work%fb(cap), work%tb(cap))
         end if
         do s = 1, n
-            call sweep_particle(work, fp, s, r%visc_dt, wall)
+            call sweep_particle(work, fp, s, r%visc_dt, vort, wall)
         end do
         r%ax = 0; r%az = 0; r%ar = 0; r%ux = 0; r%wx = 0; r%ate = 0
         do s = 1, n
@@ -256,6 +268,16 @@ contains
             r%swab = 0
             do s = 1, n
                 r%swab(work%grid%order(s)) = work%sw(s)
+            end do
+        end if
+        if (vort) then
+            if (size(r%vort) /= pt%np) then
+                deallocate (r%vort)
+                allocate (r%vort(pt%np))
+            end if
+            r%vort = 0
+            do s = 1, n
+                r%vort(work%grid%order(s)) = work%vt(s)
             end do
         end if
         if (fp%multiphase) then
@@ -297,11 +319,12 @@ contains
     end subroutine ensure_work
 
     !> All pair terms between sorted particle s and its forward candidates.
-    subroutine sweep_particle(work, fp, s, visc_dt, wall)
+    subroutine sweep_particle(work, fp, s, visc_dt, vort, wall)
         type(sweep_work_t), intent(inout) :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s
         real(wp), intent(inout) :: visc_dt
+        logical, intent(in) :: vort
         type(wall_t), intent(in), optional :: wall
         integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall
         real(wp) :: acc(6), shift(MAX_RANGES)
@@ -353,6 +376,11 @@ contains
             call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
                            work%txz, work%tzz, work%ax, work%az, work%ate, &
                            work%jb, work%dxb, work%dzb, work%fb, acc)
+        end if
+        if (vort) then
+            call vorticity_terms(s, nbat, work%u, work%w, work%rho, work%m, &
+                                 work%fl, work%vt, work%jb, work%dxb, &
+                                 work%dzb, work%fb)
         end if
         if (fp%kernel_sums) then
             call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
@@ -740,6 +768,30 @@ contains
         acc(2) = acc(2) + azi
         acc(6) = acc(6) + atei
     end subroutine sps_terms
+
+    !> Vorticity of fluid particles, SPHysics' curl: the y component
+    !> omega_y = du/dz - dw/dx (y into the page), by
+    !> sum_j (m_j / rho_i) ((w_i - w_j) dW/dx - (u_i - u_j) dW/dz) over fluid
+    !> neighbours (note m_j / rho_i, as the original).
+    subroutine vorticity_terms(s, nbat, u, w, rho, m, fl, vt, jb, dxb, dzb, fb)
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*)
+        real(wp), intent(inout) :: vt(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), fb(*)
+        integer(ip) :: k, j
+        real(wp) :: vi, c
+        vi = 0
+        !$omp simd private(j, c) reduction(+:vi)
+        do k = 1, nbat
+            j = jb(k)
+            c = fl(s) * fl(j) * fb(k) * ((w(s) - w(j)) * dxb(k) &
+                                         - (u(s) - u(j)) * dzb(k))
+            vi = vi + c * m(j) / rho(s)
+            vt(j) = vt(j) + c * m(s) / rho(j)
+        end do
+        vt(s) = vt(s) + vi
+    end subroutine vorticity_terms
 
     !> The Shepard sums of SPHysics' kernel correction: sum_j V_j W_ij over
     !> fluid neighbours j, for both sides of each pair.

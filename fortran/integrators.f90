@@ -61,6 +61,8 @@ module integrators
         real(wp), allocatable :: udotm1(:), wdotm1(:), rdotm1(:), udoto(:), &
                                  wdoto(:), rdoto(:)
         integer(ip) :: nstep_verlet = 0
+        !> this step ends with a PART file (for the i_vort vorticity)
+        logical :: output_step = .false.
         type(rates_t) :: rates
         type(sweep_work_t) :: work
         !> SPS stress over density (xx, xz, zz), SPS scenes only
@@ -283,23 +285,27 @@ contains
         character(len=*), intent(inout) :: errmsg
         integer(ip) :: i
         real(wp) :: g, w_sum
+        logical :: want_vort
+        want_vort = sim%output_step .and. sim%cfg%vorticity == 1
         call check_limits(sim%pt, sim%domain, sim%time, sim%x0, sim%z0, &
                           sim%u0, sim%w0, sim%lost)
         if (allocated(sim%tau)) then
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
-                               errmsg, tau=sim%tau, wall=sim%wall)
+                               errmsg, tau=sim%tau, wall=sim%wall, &
+                               vorticity=want_vort)
         else if (allocated(sim%phase)) then
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, wall=sim%wall, eta=sim%eta, &
                                phase=sim%phase, rho_ref=sim%phase_rho0, &
                                sediment=sim%phase_sediment, &
-                               nu_water=sim%phase_nu)
+                               nu_water=sim%phase_nu, vorticity=want_vort)
         else if (allocated(sim%eta)) then
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
-                               errmsg, wall=sim%wall, eta=sim%eta)
+                               errmsg, wall=sim%wall, eta=sim%eta, &
+                               vorticity=want_vort)
         else
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
-                               errmsg, wall=sim%wall)
+                               errmsg, wall=sim%wall, vorticity=want_vort)
         end if
         if (stat /= SPH_OK) return
         if (allocated(sim%tau)) call update_sps_stress(sim)

@@ -133,6 +133,7 @@ contains
                 end if
                 part_due = (sim%time - sim%cfg%trec_ini) &
                            - sim%cfg%out * sim%ngrab >= sim%cfg%out
+                sim%output_step = part_due
                 call take_step(sim, stat, errmsg)
                 if (stat /= SPH_OK) return
                 steps = steps + 1

@@ -100,3 +100,29 @@ def test_kernel_correction_normalises_xsph(reference_run):
     assert np.median(total[deep]) == pytest.approx(1.0, abs=0.02)
     with pytest.raises(SPHError, match="kernel correction"):
         Simulation.from_sphysics_case(CASE, kernel_correction=3, tmax=0.01)
+
+
+def test_vorticity_of_a_rigid_rotation(tmp_path):
+    """i_vort = 1: VORT_nnnn holds the y component of the curl, as the
+    original: omega_y = du/dz - dw/dx (x, y, z right-handed, y into the
+    page).  A counter-clockwise rigid rotation at Omega has omega_y = -2 Omega;
+    the SPH sum gives it to 3 % on this lattice (first-order gradient)."""
+    from sphysics2d.builder import lattice
+    from sphysics2d.outputs import SphysicsWriter
+    from sphysics2d.sphysics_io import read_part_file
+
+    omega = 0.5
+    pts = lattice(-0.2, 0.2, -0.2, 0.2, 0.01)
+    n = len(pts)
+    rho = np.full(n, 1000.0)
+    sim = Simulation(dict(x=pts[:, 0], z=pts[:, 1], u=-omega * pts[:, 1],
+                          w=omega * pts[:, 0], rho=rho, mass=rho * 1e-4),
+                     nb=0, nbf=0,
+                     options=dict(h=0.013, b=1000 * 20.0**2 / 7, rho0=1000.0,
+                                  gravity=0.0, vorticity=1, variable_dt=0,
+                                  dt=1e-5, out=1e-6, tmax=2.5e-5))
+    sim.writers.append(SphysicsWriter(tmp_path))
+    sim.run()
+    vort = read_part_file(tmp_path / "VORT_0001")[:, 0]
+    inside = (np.abs(pts[:, 0]) < 0.15) & (np.abs(pts[:, 1]) < 0.15)
+    np.testing.assert_allclose(vort[inside], -2 * omega, rtol=0.03)

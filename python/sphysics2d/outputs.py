@@ -80,6 +80,11 @@ class SphysicsWriter(Writer):
 
     def part(self, sim, index):
         self._particles(sim, f"PART_{index:04d}")
+        if int(sim.options.get("vorticity", 0)) == 1:
+            # VORT_nnnn, (1e16.8): zero for boundary particles, as the original
+            vort = sim.field("vort")
+            vort[:sim.nb] = 0.0
+            self._write(f"VORT_{index:04d}", format_e16_8(vort.reshape(-1, 1)))
         c = sim.clock
         self._write("RESTART", f"{int(c['itime']):8d}"
                     + format_e16_8(np.array([[c["time"]]])).rstrip("\n")

@@ -25,7 +25,8 @@ FIXED_BOUNDARY, MOVING_BOUNDARY, FLUID = 0, 1, 2
 INT_OPTIONS = ("kernel", "algorithm", "density_filter", "ndt_filter",
                "viscosity", "bc", "ndt_dbc", "variable_dt",
                "position_precision", "periodic_x", "owen", "backpressure",
-               "noslip_walls", "ndt_verlet", "eos", "kernel_correction")
+               "noslip_walls", "ndt_verlet", "eos", "kernel_correction",
+               "vorticity")
 REAL_OPTIONS = ("h", "rho0", "gamma", "b", "alpha", "eps_xsph", "cfl", "dt",
                 "tmax", "out", "trec_ini", "dtrec_det", "t_sta_det",
                 "t_end_det", "gravity", "body_force_x", "rho_min_ratio",

@@ -126,8 +126,6 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
     if case.kernel_correction == 2:
         add("kernel gradient correction (i_kernelcorrection = 2)",
             "kernel_correction")
-    if case.vorticity == 1:
-        add("vorticity output (i_vort = 1)", "vorticity")
     if case.periodic is not None and any(case.periodic[1:]):
         add("periodic boundaries in z", "periodic")
     found.sort(key=lambda f: f.line or 0)
