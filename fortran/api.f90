@@ -9,7 +9,7 @@ module api
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, set_error
     use particles, only: NFIELD, F_X, F_Z, F_U, F_W, F_RHO, F_P, F_MASS, F_TE
-    use integrators, only: simulation_t, sim_allocate
+    use integrators, only: simulation_t, sim_allocate, sim_memory
     use config, only: config_set_int, config_set_real, phase_set_real, &
                       phase_set_int
     use bodies, only: gate_t, paddle_t, wedge_t
@@ -23,7 +23,7 @@ module api
               get_state, initialise, advance, get_clock, get_lost, &
               energy_now, nfield_expected, kernel_values, set_wall_links, &
               set_phases, set_phase_real, set_phase_int, set_backpressure, &
-              granular_values, get_field, add_paddle, add_wedge
+              granular_values, get_field, add_paddle, add_wedge, memory_bytes
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -394,6 +394,19 @@ contains
             sim%wedges = [sim%wedges, wg]
         end associate
     end subroutine add_wedge
+
+    !> Bytes the core has allocated for this simulation: particles and
+    !> integrator, rates, sweep work, optional physics.
+    subroutine memory_bytes(handle, bytes, stat, errmsg)
+        integer(c_int), intent(in) :: handle
+        real(c_double), intent(out) :: bytes(4)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        bytes = 0
+        if (.not. valid(handle, stat, errmsg)) return
+        bytes = sim_memory(slots(handle)%sim)
+    end subroutine memory_bytes
 
     !> Copy the state in: columns x z u w rho p mass te; iflag 1 = active.
     subroutine set_state(handle, np, nf, state, iflag, stat, errmsg)

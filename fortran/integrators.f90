@@ -46,7 +46,7 @@ module integrators
     implicit none
     private
     public :: simulation_t, sim_allocate, take_step, apply_density_filter, &
-              update_eos, sim_prepare
+              update_eos, sim_prepare, sim_memory
 
     !> Everything one run owns.
     type :: simulation_t
@@ -134,6 +134,65 @@ contains
                                 sim%pt%nbf + 1, sim%pt%nb)
         end if
     end subroutine move_objects
+
+    !> Bytes of the arrays this simulation has allocated (state, work,
+    !> and whatever its physics asked for), by group: 1 particles and
+    !> integrator, 2 rates, 3 sweep work, 4 optional physics (SPS stress,
+    !> viscosities, phases, backpressure, wall normals, scheme history).
+    pure function sim_memory(sim) result(bytes)
+        type(simulation_t), intent(in) :: sim
+        real(wp) :: bytes(4)
+        bytes = 0
+        associate (pt => sim%pt, r => sim%rates, w => sim%work)
+            bytes(1) = nbytes(pt%x) + nbytes(pt%z) + nbytes(pt%u) &
+                + nbytes(pt%w) + nbytes(pt%rho) + nbytes(pt%p) &
+                + nbytes(pt%mass) + nbytes(pt%te) + nbytes(pt%cs) &
+                + 4.0_wp * size(pt%iflag) + nbytes(sim%x0) + nbytes(sim%z0) &
+                + nbytes(sim%u0) + nbytes(sim%w0) + nbytes(sim%rho_old) &
+                + nbytes(sim%te0) + nbytes(sim%xdot) + nbytes(sim%zdot) &
+                + nbytes(sim%udot) + nbytes(sim%wdot)
+            bytes(2) = nbytes(r%ax) + nbytes(r%az) + nbytes(r%ar) &
+                + nbytes(r%ux) + nbytes(r%wx) + nbytes(r%ate) &
+                + nbytes(r%dudx) + nbytes(r%dudz) + nbytes(r%dwdx) &
+                + nbytes(r%dwdz) + nbytes(r%conc) + nbytes(r%swab) &
+                + nbytes(r%vort)
+            bytes(3) = nbytes(w%x) + nbytes(w%z) + nbytes(w%u) + nbytes(w%w) &
+                + nbytes(w%rho) + nbytes(w%pr) + nbytes(w%p) + nbytes(w%m) &
+                + nbytes(w%cs) + nbytes(w%fl) + nbytes(w%ax) + nbytes(w%az) &
+                + nbytes(w%ar) + nbytes(w%ux) + nbytes(w%wx) + nbytes(w%ate) &
+                + nbytes(w%txx) + nbytes(w%txz) + nbytes(w%tzz) &
+                + nbytes(w%gxx) + nbytes(w%gxz) + nbytes(w%gzx) &
+                + nbytes(w%gzz) + nbytes(w%eta) + nbytes(w%sw) + nbytes(w%vt) &
+                + nbytes(w%ph) + nbytes(w%rref) + nbytes(w%sed) &
+                + nbytes(w%nuw) + nbytes(w%conc) + nbytes(w%cw) &
+                + nbytes(w%cd) + nbytes(w%dxb) + nbytes(w%dzb) &
+                + nbytes(w%rr2b) + nbytes(w%wb) + nbytes(w%fb) + nbytes(w%tb) &
+                + nbytes(w%dxw) + nbytes(w%dzw)
+            if (allocated(w%jb)) bytes(3) = bytes(3) + 4.0_wp * size(w%jb)
+            if (allocated(w%jw)) bytes(3) = bytes(3) + 4.0_wp * size(w%jw)
+            if (allocated(w%grid%cell_end)) bytes(3) = bytes(3) + 4.0_wp &
+                * (size(w%grid%cell_end) + size(w%grid%order) &
+                   + size(w%grid%cell_of) + size(w%grid%pcell))
+            bytes(4) = nbytes(sim%um1) + nbytes(sim%wm1) + nbytes(sim%rhom1) &
+                + nbytes(sim%tem1) + nbytes(sim%udotm1) + nbytes(sim%wdotm1) &
+                + nbytes(sim%rdotm1) + nbytes(sim%udoto) + nbytes(sim%wdoto) &
+                + nbytes(sim%rdoto) + nbytes(sim%eta) &
+                + nbytes(sim%phase_rho0) + nbytes(sim%phase_sediment) &
+                + nbytes(sim%phase_nu) + nbytes(sim%p_back) &
+                + nbytes(sim%wall%xn) + nbytes(sim%wall%zn) &
+                + nbytes(sim%wall%xt) + nbytes(sim%wall%zt) &
+                + nbytes(sim%wall%delta_back) + nbytes(sim%wall%delta_fwd)
+            if (allocated(sim%tau)) bytes(4) = bytes(4) + 8.0_wp * size(sim%tau)
+            if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
+                                                 * size(sim%phase)
+        end associate
+    contains
+        pure real(wp) function nbytes(a)
+            real(wp), allocatable, intent(in) :: a(:)
+            nbytes = 0
+            if (allocated(a)) nbytes = 8.0_wp * size(a)
+        end function nbytes
+    end function sim_memory
 
     !> Allocate what the chosen physics needs (after the options are final):
     !> the rates, the SPS stress, the wall normals.  Nothing else is.

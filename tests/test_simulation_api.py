@@ -84,3 +84,21 @@ def test_every_built_scheme_runs_stably(kernel, algorithm, density_filter):
     # +0.05 % by t = 0.02 s in Case1), nothing more
     total0, total1 = e0[1] + e0[2], e1[1] + e1[2]
     assert abs(total1 - total0) <= 0.005 * total0
+
+
+def test_a_water_scene_allocates_nothing_it_does_not_use():
+    water = Simulation.from_sphysics_case(CASE, tmax=0.002)
+    water.run()
+    sps = Simulation.from_sphysics_case(CASE, tmax=0.002, viscosity=3, nu=1e-6,
+                                        sps_dp=0.0212)
+    sps.run()
+    granular = Simulation.from_sphysics_case(CASE, tmax=0.002, viscosity=4,
+                                             eta_max=1.0, grain_rho=2500.0)
+    granular.run()
+    mw, ms, mg = water.memory(), sps.memory(), granular.memory()
+    assert mw["optional physics"] == 0
+    assert ms["optional physics"] == 3 * 8 * water.np          # the SPS stress
+    assert mg["optional physics"] == 8 * water.np              # the viscosities
+    assert ms["rates"] > mw["rates"] and ms["sweep"] > mw["sweep"]   # gradients
+    with pytest.raises(SPHError, match="does not compute"):
+        water.field("eta")

@@ -124,6 +124,12 @@ class CoreHandle:
     def set_backpressure(self, p_back: np.ndarray) -> None:
         check(*_api.set_backpressure(self.handle, p_back))
 
+    def memory(self) -> dict:
+        b, stat, errmsg = _api.memory_bytes(self.handle)
+        check(stat, errmsg)
+        return dict(zip(("particles", "rates", "sweep", "optional physics"),
+                        (int(v) for v in b)))
+
     def field(self, name: str) -> np.ndarray:
         out, stat, errmsg = _api.get_field(self.handle, name, self.np_total)
         check(stat, errmsg)

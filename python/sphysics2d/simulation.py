@@ -275,6 +275,12 @@ class Simulation:
         """A copy of x z u w rho p mass as the columns of an (np, 7) array."""
         return np.array(self._state[:, :7])
 
+    def memory(self) -> dict:
+        """Bytes the core holds for this run, by group ("particles",
+        "rates", "sweep", "optional physics"): a scene allocates only what its
+        physics uses."""
+        return self._core.memory()
+
     def field(self, name: str) -> np.ndarray:
         """A derived field of the last force evaluation, as a new array:
         ``cs``, ``ax``, ``az``, ``ar``, and where the scene computes them
