@@ -64,11 +64,14 @@ class SceneBuilder:
         n, nb = len(pts), len(fixed)
         rho = np.full(n, self.rho0)
         if hydrostatic_depth is not None:
+            # fluid and (dynamic) wall particles start at the hydrostatic
+            # density of their depth, so that the walls hold the fluid from
+            # the first step instead of letting it fall in
             g = float(options.get("gravity", 9.81))
             b = float(options["b"])
             gamma = float(options.get("gamma", 7.0))
-            p = self.rho0 * g * np.maximum(hydrostatic_depth - fluid[:, 1], 0.0)
-            rho[nb:] = self.rho0 * (1 + p / b) ** (1 / gamma)
+            p = self.rho0 * g * np.maximum(hydrostatic_depth - pts[:, 1], 0.0)
+            rho = self.rho0 * (1 + p / b) ** (1 / gamma)
         particles = {"x": pts[:, 0], "z": pts[:, 1], "u": np.zeros(n),
                      "w": np.zeros(n), "rho": rho,
                      "mass": np.full(n, self.rho0 * self.dx * self.dz)}

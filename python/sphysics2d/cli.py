@@ -221,6 +221,26 @@ def cmd_plot(args) -> int:
     return EXIT_OK
 
 
+def cmd_report(args) -> int:
+    if args.kind != "accuracy":
+        print(f"sphysics2d: report {args.kind!r} is not built yet; available: "
+              "accuracy", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from .reports import observed_orders, run_accuracy, write_report
+
+    def show(r):
+        if not args.quiet:
+            print(f"{r.problem:38s} dx {r.dx:8.4g}  {r.np:6d} particles  "
+                  f"{r.wall:7.2f} s  error {100 * r.error:6.2f} %", flush=True)
+
+    results = run_accuracy("full" if args.full else "reduced", progress=show)
+    md, png = write_report(results, args.output)
+    for k, v in observed_orders(results).items():
+        print(f"observed order, {k}: {v:.2f}")
+    print(f"wrote {md} and {png}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="sphysics2d",
@@ -284,6 +304,19 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--times", help="comma-separated times (s) of the snapshots")
     pl.add_argument("--case", help="the TOML case of the run (for references)")
     pl.set_defaults(func=cmd_plot)
+    rp = sub.add_parser("report", help="accuracy reports",
+                        description="accuracy: a ladder of resolutions of "
+                        "reference problems (hydrostatic tank, dam-break front "
+                        "against Koshizuka & Oka, Poiseuille flow) with the "
+                        "error and the wall time of each run; writes "
+                        "accuracy.md and accuracy.png.")
+    rp.add_argument("kind", choices=["accuracy", "stability"])
+    rp.add_argument("-o", "--output", default="report",
+                    help="folder for the report (default ./report)")
+    rp.add_argument("--full", action="store_true",
+                    help="the longer ladder (minutes to an hour)")
+    rp.add_argument("-q", "--quiet", action="store_true")
+    rp.set_defaults(func=cmd_report)
     return p
 
 

@@ -14,6 +14,7 @@ python_sources = files(
   'granular_analysis.py',
   'outputs.py',
   'plot.py',
+  'reports.py',
   'scenes.py',
   'simulation.py',
   'sphysics_bridge.py',

@@ -1,0 +1,216 @@
+"""``sphysics2d report accuracy``: error against run time on reference problems.
+
+For each problem a ladder of resolutions is run; each run records its wall
+time, particle count, steps and error against the reference:
+
+* hydrostatic tank: the bottom pressure against rho g H (relative), after
+  the tank has settled;
+* dam break (a 1 m x 2 m column in a 4 m tank, as SPHysics2D Case1): the
+  surge front x_max of the fluid below z = 0.5 m against Koshizuka & Oka
+  (1996), as the RMS of the relative error for T = t sqrt(2g/L) <= 2.5;
+* laminar Poiseuille flow between plates (periodic in x, body force): the
+  L2 error of the velocity profile against the parabola at steady state.
+
+The command writes ``accuracy.md`` (the table and the observed orders of
+convergence) and ``accuracy.png`` (log-log error against wall time, one
+curve per problem, points labelled by dx) into a folder.  ``--full`` runs
+the longer ladder kept for benchmarks.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .builder import SceneBuilder, lattice
+from .casefile import parse_case_text
+from .simulation import FLUID, Simulation
+
+SHARED = Path(__file__).resolve().parents[2].parent / "shared"
+BUNDLED = Path(__file__).resolve().parents[2] / "cases"
+G = 9.81
+
+
+@dataclass
+class Result:
+    problem: str
+    dx: float
+    np: int
+    steps: int
+    wall: float
+    error: float
+
+
+def _timed(sim: Simulation, **run) -> float:
+    t0 = time.perf_counter()
+    sim.run(**run)
+    return time.perf_counter() - t0
+
+
+# --------------------------------------------------------------- problems
+
+def dam_break_front(dx: float, t_end: float = 0.57,
+                    data: Path | None = None) -> Result:
+    """Case1's dam break at spacing dx; error of the front against
+    Koshizuka & Oka for T <= 2.5."""
+    text = (BUNDLED / "dambreak_box.txt").read_text()
+    lines = text.splitlines(True)
+    for k, line in enumerate(lines):
+        if "particle spacing dx, dz" in line:
+            lines[k] = f"{dx},{dx}           particle spacing dx, dz (m)\n"
+        if "water column, x from / to" in line:
+            lines[k] = f"{dx},1.              water column, x from / to (m)\n"
+        if "water column, z from / to" in line:
+            lines[k] = f"{dx},2.              water column, z from / to (m)\n"
+    case = parse_case_text("".join(lines), f"dambreak_dx{dx:g}.txt")
+    sim = Simulation.from_sphysics_case(case, tmax=t_end, out=0.01)
+    fluid = np.asarray(sim.kind) == FLUID
+    times, fronts = [], []
+
+    def record(s, event):
+        x, z = np.asarray(s.x), np.asarray(s.z)
+        m = fluid & (z < 0.5) & np.asarray(s.active)
+        times.append(s.time)
+        fronts.append(float(x[m].max()))
+
+    wall = _timed(sim, callback=record)
+    path = data or SHARED / "data" / "dambreak_front" / "koshizuka_oka_1996_exp_front.csv"
+    ref = np.loadtxt(path, delimiter=",", skiprows=1)
+    big_l = 1.0
+    t_ref = ref[:, 0] / math.sqrt(2 * G / big_l)
+    keep = (ref[:, 0] <= 2.5) & (t_ref <= max(times))
+    ours = np.interp(t_ref[keep], times, fronts) / big_l
+    rel = (ours - ref[keep, 1]) / ref[keep, 1]
+    return Result("dam break front (Koshizuka & Oka)", dx, sim.np, sim.itime,
+                  wall, float(np.sqrt(np.mean(rel**2))))
+
+
+def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0) -> Result:
+    """Water at rest in a tank; error of the bottom pressure against
+    rho g H.  The pressure is fitted linearly in z over the fluid of the
+    middle half of the tank and taken at the floor z = 0 (the particle
+    pressure of the lowest row alone is dominated by the wall layer)."""
+    width = 0.5
+    rho0, c0 = 1000.0, 10 * math.sqrt(G * depth)
+    b = SceneBuilder(dx, rho0)
+    # walls one spacing from the fluid (two rows), the fluid rows at half a
+    # spacing from the walls' planes x = 0, x = width, z = 0
+    b.add_boundary(lattice(-1.5 * dx, width + 1.5 * dx, -1.5 * dx, -0.5 * dx, dx))
+    b.add_boundary(lattice(-1.5 * dx, -0.5 * dx, 0.5 * dx, depth + 0.1, dx))
+    b.add_boundary(lattice(width + 0.5 * dx, width + 1.5 * dx, 0.5 * dx,
+                           depth + 0.1, dx))
+    b.add_fluid(lattice(dx / 2, width - dx / 2, dx / 2, depth - dx / 2, dx))
+    sim = b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=G,
+                  viscosity=1, alpha=0.1, kernel=5, density_filter=1,
+                  ndt_filter=30, tmax=t_end, out=t_end,
+                  hydrostatic_depth=depth)
+    wall = _timed(sim)
+    fluid = np.asarray(sim.kind) == FLUID
+    x, z, p = (np.asarray(a)[fluid] for a in (sim.x, sim.z, sim.p))
+    mid = np.abs(x - width / 2) < width / 4
+    slope, p_floor = np.polyfit(z[mid], p[mid], 1)
+    err = abs(p_floor - rho0 * G * depth) / (rho0 * G * depth)
+    return Result("hydrostatic tank (bottom pressure)", dx, sim.np, sim.itime,
+                  wall, float(err))
+
+
+def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5) -> Result:
+    """Laminar Poiseuille flow, periodic in x; L2 error of the profile."""
+    nu, g, c0, rho0 = 1e-3, 0.1, 0.5, 1000.0
+    dx = height / n_across
+    b = SceneBuilder(dx, rho0)
+    length = 20 * dx
+    b.add_boundary(lattice(0, length - dx, -3 * dx, -dx, dx))
+    b.add_boundary(lattice(0, length - dx, height + dx, height + 3 * dx, dx))
+    b.add_fluid(lattice(0, length - dx, 0.0, height, dx))
+    sim = b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=0.0,
+                  body_force_x=g, kernel=5, algorithm=3, viscosity=2, nu=nu,
+                  bc=2, ndt_dbc=1, periodic_x=1, period_gap=dx, eps_xsph=0.0,
+                  cfl=0.2, dt=1e-4, tmax=t_end, out=t_end)
+    wall = _timed(sim)
+    fluid = np.asarray(sim.kind) == FLUID
+    z, u = np.asarray(sim.z)[fluid], np.asarray(sim.u)[fluid]
+    exact = g / (2 * nu) * (z + dx / 2) * (height + dx / 2 - z)
+    l2 = math.sqrt(np.mean((u - exact) ** 2) / np.mean(exact**2))
+    return Result("Poiseuille flow (profile L2)", dx, sim.np, sim.itime, wall, l2)
+
+
+LADDERS = {
+    "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
+                "poiseuille": (8, 10, 14, 20)},
+    "full": {"dam": (0.06, 0.04, 0.03, 0.02, 0.015), "tank": (0.04, 0.02, 0.01, 0.005),
+             "poiseuille": (10, 20, 40, 80)},
+}
+
+
+def run_accuracy(ladder: str = "reduced", progress=None) -> list[Result]:
+    """Every problem over its ladder of resolutions."""
+    lad = LADDERS[ladder]
+    jobs = ([(dam_break_front, dx) for dx in lad["dam"]]
+            + [(hydrostatic_tank, dx) for dx in lad["tank"]]
+            + [(poiseuille, n) for n in lad["poiseuille"]])
+    out = []
+    for fn, arg in jobs:
+        r = fn(arg)
+        out.append(r)
+        if progress:
+            progress(r)
+    return out
+
+
+def observed_orders(results: list[Result]) -> dict[str, float]:
+    """Slope of log(error) against log(dx) between the two finest runs."""
+    orders = {}
+    for name in dict.fromkeys(r.problem for r in results):
+        rs = sorted((r for r in results if r.problem == name), key=lambda r: r.dx)
+        if len(rs) >= 2 and rs[0].error > 0 and rs[1].error > 0:
+            orders[name] = (math.log(rs[1].error / rs[0].error)
+                            / math.log(rs[1].dx / rs[0].dx))
+    return orders
+
+
+def write_report(results: list[Result], outdir: str | Path) -> tuple[Path, Path]:
+    """accuracy.md and accuracy.png in outdir."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .sphysics_io import atomic_write_text
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    orders = observed_orders(results)
+    lines = ["| problem | dx (m) | particles | steps | wall (s) | error |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for r in results:
+        lines.append(f"| {r.problem} | {r.dx:.4g} | {r.np} | {r.steps} | "
+                     f"{r.wall:.2f} | {100 * r.error:.2f} % |")
+    lines.append("")
+    lines.append("Observed order of convergence (the two finest runs): "
+                 + "; ".join(f"{k}: {v:.2f}" for k, v in orders.items()))
+    md = atomic_write_text(outdir / "accuracy.md", "\n".join(lines) + "\n")
+    fig, ax = plt.subplots(figsize=(7.5, 5), dpi=110)
+    for name in dict.fromkeys(r.problem for r in results):
+        rs = [r for r in results if r.problem == name]
+        ax.loglog([r.wall for r in rs], [100 * r.error for r in rs], "o-",
+                  label=name)
+        for r in rs:
+            ax.annotate(f"{r.dx:.3g}", (r.wall, 100 * r.error), fontsize=7,
+                        xytext=(3, 3), textcoords="offset points")
+    ax.set_xlabel("wall time (s), one thread")
+    ax.set_ylabel("error (%)")
+    ax.set_title("sphysics2d: error against run time (labels: dx in m)")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    png = outdir / "accuracy.png"
+    tmp = outdir / ".accuracy.png.tmp.png"
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(png)
+    return md, png

@@ -1,0 +1,29 @@
+"""``sphysics2d report accuracy`` on its reduced ladder."""
+
+import pytest
+
+from refpaths import REFERENCE
+from sphysics2d import cli
+
+
+def test_accuracy_report(tmp_path, capsys):
+    data = REFERENCE.parent / "data" / "dambreak_front"
+    if not data.is_dir():
+        pytest.skip(f"validation data not found at {data}")
+    out = tmp_path / "report"
+    assert cli.main(["report", "accuracy", "-o", str(out), "-q"]) == 0
+    md = (out / "accuracy.md").read_text()
+    assert (out / "accuracy.png").stat().st_size > 10_000
+    rows = [l for l in md.splitlines() if l.startswith("| ") and "%" in l]
+    assert len(rows) == 12
+    errors = {}
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        errors.setdefault(cells[0], []).append(float(cells[5].rstrip(" %")))
+    # the dam-break front within 6 % of the experiment at every resolution
+    assert max(errors["dam break front (Koshizuka & Oka)"]) < 6.0
+    # Poiseuille converges (DBC walls: first order)
+    pois = errors["Poiseuille flow (profile L2)"]
+    assert pois == sorted(pois, reverse=True)
+    assert "Observed order" in md
+    assert cli.main(["report", "stability", "-o", str(out)]) == cli.EXIT_BAD_INPUT
