@@ -15,7 +15,7 @@ def test_accuracy_report(tmp_path, capsys):
     md = (out / "accuracy.md").read_text()
     assert (out / "accuracy.png").stat().st_size > 10_000
     rows = [l for l in md.splitlines() if l.startswith("| ") and "%" in l]
-    assert len(rows) == 12
+    assert len(rows) >= 12
     errors = {}
     for row in rows:
         cells = [c.strip() for c in row.strip("|").split("|")]

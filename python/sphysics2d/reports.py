@@ -139,6 +139,37 @@ def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5) -> Resul
     return Result("Poiseuille flow (profile L2)", dx, sim.np, sim.itime, wall, l2)
 
 
+def original_case1_front() -> Result | None:
+    """The original SPHysics2D's own Case1 (from its outputs in
+    ../shared/reference/Case1): the same front error, with the run time
+    its README gives scaled to the compared window (T <= 2.5)."""
+    from .sphysics_io import read_dt, read_part_file
+
+    folder = SHARED / "reference" / "Case1"
+    data = SHARED / "data" / "dambreak_front" / "koshizuka_oka_1996_exp_front.csv"
+    if not (folder.is_dir() and data.exists()):
+        return None
+    times = read_dt(folder / "DT")[:, 0]
+    nb = 801
+    t_list, fronts = [0.0], [1.0]
+    for k, t in enumerate(times, start=1):
+        path = folder / f"PART_{k:04d}.gz"
+        if t > 0.6:
+            break
+        if path.exists():
+            a = read_part_file(path)[nb:]
+            t_list.append(float(t))
+            fronts.append(float(a[a[:, 1] < 0.5, 0].max()))
+    ref = np.loadtxt(data, delimiter=",", skiprows=1)
+    t_ref = ref[:, 0] / math.sqrt(2 * G)
+    keep = (ref[:, 0] <= 2.5) & (t_ref <= max(t_list))
+    ours = np.interp(t_ref[keep], t_list, fronts)
+    rel = (ours - ref[keep, 1]) / ref[keep, 1]
+    # README: 157.7 s of solver CPU for 3 s of simulated time
+    return Result("original SPHysics2D Case1 (its outputs)", 0.03, 5123,
+                  0, 157.7 * 0.57 / 3.0, float(np.sqrt(np.mean(rel**2))))
+
+
 LADDERS = {
     "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
                 "poiseuille": (8, 10, 14, 20)},
@@ -159,6 +190,11 @@ def run_accuracy(ladder: str = "reduced", progress=None) -> list[Result]:
         out.append(r)
         if progress:
             progress(r)
+    orig = original_case1_front()
+    if orig is not None:
+        out.append(orig)
+        if progress:
+            progress(orig)
     return out
 
 
@@ -167,6 +203,8 @@ def observed_orders(results: list[Result]) -> dict[str, float]:
     orders = {}
     for name in dict.fromkeys(r.problem for r in results):
         rs = sorted((r for r in results if r.problem == name), key=lambda r: r.dx)
+        if name.startswith("original"):
+            continue
         if len(rs) >= 2 and rs[0].error > 0 and rs[1].error > 0:
             orders[name] = (math.log(rs[1].error / rs[0].error)
                             / math.log(rs[1].dx / rs[0].dx))
@@ -188,8 +226,14 @@ def write_report(results: list[Result], outdir: str | Path) -> tuple[Path, Path]
     lines = ["| problem | dx (m) | particles | steps | wall (s) | error |",
              "| --- | --- | --- | --- | --- | --- |"]
     for r in results:
-        lines.append(f"| {r.problem} | {r.dx:.4g} | {r.np} | {r.steps} | "
+        steps = r.steps if r.steps else "-"
+        lines.append(f"| {r.problem} | {r.dx:.4g} | {r.np} | {steps} | "
                      f"{r.wall:.2f} | {100 * r.error:.2f} % |")
+    lines.append("")
+    lines.append("The original's line uses the PART files it kept (0.02, 0.04, "
+                 "0.06, 0.2, 0.4 s: a coarser sampling of its front than ours, "
+                 "every 0.01 s) and its solver CPU time from "
+                 "../shared/reference/README.md scaled to t = 0.57 s.")
     lines.append("")
     lines.append("Observed order of convergence (the two finest runs): "
                  + "; ".join(f"{k}: {v:.2f}" for k, v in orders.items()))
@@ -197,8 +241,8 @@ def write_report(results: list[Result], outdir: str | Path) -> tuple[Path, Path]
     fig, ax = plt.subplots(figsize=(7.5, 5), dpi=110)
     for name in dict.fromkeys(r.problem for r in results):
         rs = [r for r in results if r.problem == name]
-        ax.loglog([r.wall for r in rs], [100 * r.error for r in rs], "o-",
-                  label=name)
+        ax.loglog([r.wall for r in rs], [100 * r.error for r in rs],
+                  "s" if name.startswith("original") else "o-", label=name)
         for r in rs:
             ax.annotate(f"{r.dx:.3g}", (r.wall, 100 * r.error), fontsize=7,
                         xytext=(3, 3), textcoords="offset points")
