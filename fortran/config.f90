@@ -89,6 +89,10 @@ module config
         real(wp) :: rho_max_ratio = 2.0_wp     !< stop if fluid rho/rho0 above
         real(wp) :: max_lost_fraction = 0.1_wp !< stop if more fluid is lost
         real(wp) :: dt_min = 0                 !< stop if dt falls below
+        !> stop if the fluid's mechanical energy grows by more than this
+        !> fraction of its initial value (potential energy measured from the
+        !> lowest fluid particle); <= 0 switches the guard off
+        real(wp) :: max_energy_growth = 0.25_wp
         ! -- derived --
         type(kernel_t) :: ker
         type(eos_t) :: eos
@@ -173,6 +177,7 @@ contains
         case ('rho_max_ratio'); c%rho_max_ratio = value
         case ('max_lost_fraction'); c%max_lost_fraction = value
         case ('dt_min'); c%dt_min = value
+        case ('max_energy_growth'); c%max_energy_growth = value
         case default
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'unknown real option "'//name//'"')

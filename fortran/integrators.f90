@@ -90,6 +90,9 @@ module integrators
         !> granular scenes: the explicit viscous limit c_nu h^2 / nu_max
         real(wp) :: dt_visc = huge(1.0_wp)
         real(wp) :: eta_peak = 0     !< largest viscosity seen (Pa s)
+        !> energy guard: datum (lowest fluid z at the start), initial
+        !> mechanical energy above it
+        real(wp) :: e_datum = 0, e_initial = 0
         integer(i8) :: capped = 0    !< particle-evaluations at eta_max
         integer(i8) :: itime = 0       !< steps taken
         integer(ip) :: ngrab = 0       !< PART files due so far

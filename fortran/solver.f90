@@ -75,6 +75,10 @@ contains
             sim%filter_grid%length_x = sim%domain%length_x
         end if
         sim%dt = sim%cfg%dt
+        if (sim%pt%np > sim%pt%nb) then
+            sim%e_datum = minval(sim%pt%z(sim%pt%nb + 1:))
+            sim%e_initial = mechanical_energy(sim)
+        end if
         sim%initialised = .true.
     end subroutine sim_initialise
 
@@ -183,7 +187,21 @@ contains
         end if
     end subroutine after_output
 
-    !> Runtime guards: non-finite fields, density band, lost fraction, dt.
+    !> Kinetic plus potential energy of the fluid, potential measured from
+    !> the datum (the lowest fluid particle at the start).
+    pure real(wp) function mechanical_energy(sim) result(e)
+        type(simulation_t), intent(in) :: sim
+        integer(ip) :: nb
+        nb = sim%pt%nb
+        associate (pt => sim%pt)
+            e = sum(pt%mass(nb + 1:) * (0.5_wp * (pt%u(nb + 1:)**2 &
+                    + pt%w(nb + 1:)**2) + sim%cfg%gravity &
+                    * (pt%z(nb + 1:) - sim%e_datum)))
+        end associate
+    end function mechanical_energy
+
+    !> Runtime guards: non-finite fields, density band, lost fraction, dt,
+    !> energy growth.
     subroutine check_guards(sim, stat, errmsg)
         type(simulation_t), intent(inout) :: sim
         integer(ip), intent(out) :: stat
@@ -256,6 +274,18 @@ contains
                         'domain (limit fraction ', sim%cfg%max_lost_fraction, &
                         '); first was particle ', sim%lost%index(1), &
                         ' at x z =', sim%lost%x(1), sim%lost%z(1)
+                    call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
+                end if
+            end if
+            if (sim%cfg%max_energy_growth > 0 .and. sim%e_initial > 0) then
+                dev = mechanical_energy(sim) / sim%e_initial - 1
+                if (dev > sim%cfg%max_energy_growth) then
+                    write (buf, '(a,i0,a,es14.7,a,f0.1,a,f0.1,a)') &
+                        'guard "energy": step ', sim%itime, ', t = ', &
+                        sim%time, ': the fluid''s kinetic + potential '// &
+                        'energy has grown by ', 100 * dev, ' % (limit ', &
+                        100 * sim%cfg%max_energy_growth, ' %): the scheme '// &
+                        'creates energy (time step too large?)'
                     call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
                 end if
             end if

@@ -25,7 +25,7 @@ def test_fixed_dt_far_above_the_limit_stops_with_a_named_guard(tmp_path, capsys)
                    "--set", "out=0.002", "--set", "tmax=1.0"])
     err = capsys.readouterr().err
     assert rc == cli.EXIT_BLOWUP
-    assert re.search(r'guard "(non-finite|density|lost particles)": step \d+, t = ', err)
+    assert re.search(r'guard "(non-finite|density|lost particles|energy)": step \d+, t = ', err)
     assert "intact" in err
     log = (out / "sph.out").read_text()
     assert "STOPPED: guard" in log
@@ -59,3 +59,21 @@ def test_good_run_trips_no_guard():
     sim = Simulation.from_sphysics_case(case1(), tmax=0.01)
     sim.run()
     assert sim.finished and np.isfinite(sim.x).all()
+
+
+def test_energy_guard_fires_where_the_scheme_creates_energy():
+    """Symplectic at CFL 2 on the dam break creates energy without any NaN or
+    wild density: the energy guard stops it."""
+    from sphysics2d.reports import _dam_break_case
+
+    coarse = _dam_break_case(0.06)           # Case1 at dx = 0.06 m
+    sim = Simulation.from_sphysics_case(coarse, algorithm=3, cfl=2.0, tmax=0.3)
+    with pytest.raises(SPHBlowUp, match='guard "energy"'):
+        sim.run()
+    # with the guard off the same run goes on, and has gained energy
+    sim = Simulation.from_sphysics_case(coarse, algorithm=3, cfl=2.0, tmax=0.3,
+                                        max_energy_growth=0.0)
+    e0 = sim.energy()
+    sim.run()
+    e1 = sim.energy()
+    assert sim.finished and e1[1] + e1[2] > 1.1 * (e0[1] + e0[2])

@@ -26,4 +26,22 @@ def test_accuracy_report(tmp_path, capsys):
     pois = errors["Poiseuille flow (profile L2)"]
     assert pois == sorted(pois, reverse=True)
     assert "Observed order" in md
-    assert cli.main(["report", "stability", "-o", str(out)]) == cli.EXIT_BAD_INPUT
+
+
+def test_stability_report(tmp_path):
+    """Every stiff scene ends stable, degraded (particles lost, counted) or
+    stopped by a named guard or a limit: never a silent garbage run."""
+    out = tmp_path / "report"
+    assert cli.main(["report", "stability", "-o", str(out), "-q"]) == 0
+    rows = [l.strip("|").split("|") for l in
+            (out / "stability.md").read_text().splitlines()[2:]]
+    outcomes = {r[1].strip(): r[2].strip() for r in rows}
+    assert len(outcomes) >= 20
+    assert not any(o.startswith("unstable") for o in outcomes.values()), outcomes
+    assert outcomes["fixed dt 10x the stable one"].startswith("stopped: ")
+    assert outcomes["symplectic, CFL 2.0"].startswith("stopped: ")
+    assert outcomes["predictor-corrector, CFL 0.4"] == "stable"
+    assert outcomes["eta_max = 1e5 Pa s, 3 s wall limit"] == "limit reached"
+    assert all(o.split(":")[0] in ("stable", "degraded", "stopped",
+                                   "limit reached", "refused")
+               for o in outcomes.values())

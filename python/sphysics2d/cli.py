@@ -222,10 +222,17 @@ def cmd_plot(args) -> int:
 
 
 def cmd_report(args) -> int:
-    if args.kind != "accuracy":
-        print(f"sphysics2d: report {args.kind!r} is not built yet; available: "
-              "accuracy", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    if args.kind == "stability":
+        from .reports import run_stability, write_stability
+
+        def show_row(r):
+            if not args.quiet:
+                print(f"{r.scene:28s} {r.setting:44s} {r.outcome:24s} "
+                      f"t {r.t_end:7.4f}  {r.wall:6.1f} s", flush=True)
+
+        rows = run_stability(progress=show_row)
+        print(f"wrote {write_stability(rows, args.output)}")
+        return EXIT_OK
     from .reports import observed_orders, run_accuracy, write_report
 
     def show(r):
@@ -309,7 +316,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "reference problems (hydrostatic tank, dam-break front "
                         "against Koshizuka & Oka, Poiseuille flow) with the "
                         "error and the wall time of each run; writes "
-                        "accuracy.md and accuracy.png.")
+                        "accuracy.md and accuracy.png.  stability: stiff and "
+                        "extreme scenes, each bounded, each ending stable or "
+                        "stopped with a diagnosis; writes stability.md.")
     rp.add_argument("kind", choices=["accuracy", "stability"])
     rp.add_argument("-o", "--output", default="report",
                     help="folder for the report (default ./report)")

@@ -258,3 +258,159 @@ def write_report(results: list[Result], outdir: str | Path) -> tuple[Path, Path]
     plt.close(fig)
     tmp.replace(png)
     return md, png
+
+
+# --------------------------------------------------------------- stability
+
+@dataclass
+class StabilityRow:
+    scene: str
+    setting: str
+    outcome: str          # "stable", "stopped: <guard>", "limit: ..."
+    t_end: float
+    steps: int
+    wall: float
+    detail: str
+
+
+def _dam_break_case(dx: float = 0.06):
+    text = (BUNDLED / "dambreak_box.txt").read_text()
+    lines = text.splitlines(True)
+    for k, line in enumerate(lines):
+        if "particle spacing dx, dz" in line:
+            lines[k] = f"{dx},{dx}           particle spacing dx, dz (m)\n"
+        if "water column, x from / to" in line:
+            lines[k] = f"{dx},1.              water column, x from / to (m)\n"
+        if "water column, z from / to" in line:
+            lines[k] = f"{dx},2.              water column, z from / to (m)\n"
+    return parse_case_text("".join(lines), f"dambreak_dx{dx:g}.txt")
+
+
+def _stable_checks(sim, e0):
+    """How a run that finished ended: "stable" (mechanical energy not grown
+    by more than 5 %, no particle lost), "degraded" (particles lost through
+    the walls) or "unstable" (energy created).  Viscous dissipation lowers
+    the energy of a dam break: a decrease is not a failure."""
+    fluid = np.asarray(sim.kind) == FLUID
+    e = sim.energy()
+    growth = (e[1] + e[2]) / (e0[1] + e0[2]) - 1
+    rho = np.asarray(sim.rho)[fluid & np.asarray(sim.active)]
+    rho0 = sim.options["rho0"]
+    lost = int(sim.clock["lost"])
+    detail = (f"energy {100 * growth:+.2f} %, lost {lost}, rho/rho0 in "
+              f"[{rho.min() / rho0:.3f}, {rho.max() / rho0:.3f}]")
+    if growth > 0.05:
+        return f"unstable: energy {100 * growth:+.0f} %", detail
+    if lost:
+        return f"degraded: {lost} lost", detail
+    return "stable", detail
+
+
+def _run_scene(scene: str, setting: str, make, until=None, max_wall=60.0):
+    from .core import RunLimitReached, SPHBlowUp, SPHError
+
+    t0 = time.perf_counter()
+    try:
+        sim = make()
+    except (SPHError, ValueError) as err:
+        return StabilityRow(scene, setting, "refused", 0.0, 0,
+                            time.perf_counter() - t0, str(err)[:160])
+    e0 = sim.energy()
+    try:
+        sim.run(until=until, max_wall=max_wall)
+        outcome, detail = _stable_checks(sim, e0)
+    except SPHBlowUp as err:
+        msg = str(err)
+        outcome = "stopped: " + msg.split('"')[1] if '"' in msg else "stopped"
+        detail = msg[:200]
+    except RunLimitReached as err:
+        outcome, detail = "limit reached", str(err)[:240]
+    return StabilityRow(scene, setting, outcome, sim.time, sim.itime,
+                        time.perf_counter() - t0, detail)
+
+
+def run_stability(progress=None) -> list[StabilityRow]:
+    """The stiff and extreme scenes, each bounded in time and wall time."""
+    from .case import load_case
+
+    rows = []
+
+    def add(row):
+        rows.append(row)
+        if progress:
+            progress(row)
+
+    dam = _dam_break_case(0.06)
+    c_ref = math.sqrt(9.81 * 2.0)
+    for coef in (3, 5, 80):
+        b = 1000.0 * (coef * c_ref) ** 2 / 7
+        add(_run_scene("dam break dx 0.06", f"sound speed coefficient {coef}",
+                       lambda b=b: Simulation.from_sphysics_case(dam, b=b, tmax=0.4),
+                       max_wall=60))
+    names = {1: "predictor-corrector", 2: "Verlet", 3: "symplectic", 4: "Beeman"}
+    for alg in (1, 2, 3, 4):
+        for cfl in (0.4, 1.0, 2.0):
+            add(_run_scene("dam break dx 0.06", f"{names[alg]}, CFL {cfl}",
+                           lambda a=alg, c=cfl: Simulation.from_sphysics_case(
+                               dam, algorithm=a, cfl=c, tmax=0.3)))
+    add(_run_scene("dam break dx 0.06", "Morris EOS (the original lost the fluid)",
+                   lambda: Simulation.from_sphysics_case(dam, eos=3, tmax=0.4)))
+    add(_run_scene("dam break dx 0.06", "fixed dt 10x the stable one",
+                   lambda: Simulation.from_sphysics_case(dam, variable_dt=0,
+                                                         dt=3e-3, tmax=0.3)))
+    # a fluid particle put inside the floor, and two on top of each other
+    def misplaced(where):
+        from .sphysics_bridge import solver_inputs
+        from .generator import generate
+
+        gen = generate(dam)
+        parts, opts, gates, extras = solver_inputs(gen)
+        k = gen.nb + 10
+        if where == "wall":
+            parts["z"][k] = -0.5 * 0.06
+        else:
+            parts["x"][k], parts["z"][k] = parts["x"][k + 1], parts["z"][k + 1]
+        opts.update(tmax=0.3)
+        return Simulation(parts, nb=gen.nb, nbf=gen.nbf, options=opts)
+    add(_run_scene("dam break dx 0.06", "a fluid particle inside the floor",
+                   lambda: misplaced("wall")))
+    add(_run_scene("dam break dx 0.06", "two particles on top of each other",
+                   lambda: misplaced("overlap")))
+    # a gate lifted faster than the sound speed (c0 = 15.8 m/s)
+    gate_case = BUNDLED / "dambreak_wet_bed_gate.txt"
+    text = "".join("0.,40.   gate velocity VX, VZ (m/s)\n"
+                   if "gate velocity" in line else line
+                   for line in gate_case.read_text().splitlines(True))
+    fast = parse_case_text(text, "gate_40ms.txt")
+    add(_run_scene("wet-bed dam break, gate", "gate lifted at 40 m/s > c0",
+                   lambda: Simulation.from_sphysics_case(fast, tmax=0.05)))
+    # mu(I): a very large viscosity cap collapses the viscous time step
+    collapse = BUNDLED / "granular_collapse_lajeunesse_coarse.toml"
+    add(_run_scene("granular collapse (coarse)", "eta_max = 1e5 Pa s, 3 s wall limit",
+                   lambda: load_case(collapse).to_simulation(eta_max=1e5),
+                   max_wall=3.0))
+    add(_run_scene("granular collapse (coarse)", "eta_max = 50 Pa s",
+                   lambda: load_case(collapse).to_simulation(tmax=0.3)))
+    # density ratio across the water-sediment interface
+    bed = BUNDLED / "dambreak_movable_bed_spinewine_coarse.toml"
+    for rho_s, k in ((1892.0, 0.05), (2650.0, 0.05), (2650.0, 0.0), (4000.0, 0.05)):
+        add(_run_scene("movable bed (coarse)",
+                       f"sediment rho0 {rho_s:g} (ratio {rho_s / 1000:.2f}), K = {k}",
+                       lambda r=rho_s, kk=k: load_case(bed).with_overrides(
+                           {"phase.sand.rho0": r, "interface.k": kk,
+                            "run.tmax": 0.25}).to_simulation()))
+    return rows
+
+
+def write_stability(rows: list[StabilityRow], outdir: str | Path) -> Path:
+    from .sphysics_io import atomic_write_text
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    lines = ["| scene | setting | outcome | t reached (s) | steps | wall (s) | detail |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        detail = r.detail.replace("|", "/").replace("\n", " ")
+        lines.append(f"| {r.scene} | {r.setting} | {r.outcome} | {r.t_end:.4g} | "
+                     f"{r.steps} | {r.wall:.1f} | {detail} |")
+    return atomic_write_text(outdir / "stability.md", "\n".join(lines) + "\n")

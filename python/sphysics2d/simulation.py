@@ -30,7 +30,7 @@ INT_OPTIONS = ("kernel", "algorithm", "density_filter", "ndt_filter",
 REAL_OPTIONS = ("h", "rho0", "gamma", "b", "alpha", "eps_xsph", "cfl", "dt",
                 "tmax", "out", "trec_ini", "dtrec_det", "t_sta_det",
                 "t_end_det", "gravity", "body_force_x", "rho_min_ratio",
-                "rho_max_ratio", "max_lost_fraction", "dt_min", "nu",
+                "rho_max_ratio", "max_lost_fraction", "dt_min", "max_energy_growth", "nu",
                 "wall_visc", "h_swl", "coef", "sps_dp", "period_gap",
                 "mu_s", "mu_2", "i0", "grain_d", "grain_rho", "alpha_r",
                 "eta_max", "c_nu", "interface_k")
