@@ -15,11 +15,13 @@ def test_accuracy_report(tmp_path, capsys):
     md = (out / "accuracy.md").read_text()
     assert (out / "accuracy.png").stat().st_size > 10_000
     rows = [l for l in md.splitlines() if l.startswith("| ") and "%" in l]
-    assert len(rows) >= 12
+    assert len(rows) >= 14
     errors = {}
     for row in rows:
         cells = [c.strip() for c in row.strip("|").split("|")]
         errors.setdefault(cells[0], []).append(float(cells[5].rstrip(" %")))
+    assert "granular collapse runout (Lajeunesse law)" in errors
+    assert "residual speed" in md
     # the dam-break front within 6 % of the experiment at every resolution
     assert max(errors["dam break front (Koshizuka & Oka)"]) < 6.0
     # Poiseuille converges (DBC walls: first order)

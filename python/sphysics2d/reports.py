@@ -9,7 +9,9 @@ time, particle count, steps and error against the reference:
   surge front x_max of the fluid below z = 0.5 m against Koshizuka & Oka
   (1996), as the RMS of the relative error for T = t sqrt(2g/L) <= 2.5;
 * laminar Poiseuille flow between plates (periodic in x, body force): the
-  L2 error of the velocity profile against the parabola at steady state.
+  L2 error of the velocity profile against the parabola at steady state;
+* the granular collapse of the Lajeunesse column (a = 0.56): the runout at
+  0.8 s against the Lajeunesse et al. (2005) scaling law.
 
 The command writes ``accuracy.md`` (the table and the observed orders of
 convergence) and ``accuracy.png`` (log-log error against wall time, one
@@ -43,6 +45,7 @@ class Result:
     steps: int
     wall: float
     error: float
+    note: str = ""
 
 
 def _timed(sim: Simulation, **run) -> float:
@@ -114,8 +117,10 @@ def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0) -> Resul
     mid = np.abs(x - width / 2) < width / 4
     slope, p_floor = np.polyfit(z[mid], p[mid], 1)
     err = abs(p_floor - rho0 * G * depth) / (rho0 * G * depth)
+    speed = float(np.hypot(np.asarray(sim.u), np.asarray(sim.w))[fluid].max())
     return Result("hydrostatic tank (bottom pressure)", dx, sim.np, sim.itime,
-                  wall, float(err))
+                  wall, float(err),
+                  f"residual speed {speed / math.sqrt(G * depth):.2g} sqrt(gH)")
 
 
 def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5) -> Result:
@@ -170,11 +175,29 @@ def original_case1_front() -> Result | None:
                   0, 157.7 * 0.57 / 3.0, float(np.sqrt(np.mean(rel**2))))
 
 
+def granular_collapse(dx: float, t_end: float = 0.8) -> Result:
+    """The Lajeunesse column (a = 0.56) at spacing dx; error of the runout
+    against the Lajeunesse et al. (2005) scaling law, L_inf = 0.142 m."""
+    from .granular_analysis import collapse_runout_scaling, runout
+    from .scenes import granular_column
+
+    sim = granular_column(0.0705, 0.0395, dx, tmax=t_end,
+                          out=t_end).to_simulation()
+    wall = _timed(sim)
+    fluid = np.asarray(sim.kind) == FLUID
+    got = runout(np.asarray(sim.x), np.asarray(sim.z), fluid,
+                 min_height=0.5 * dx)
+    want = collapse_runout_scaling(0.0705, 0.0395)
+    return Result("granular collapse runout (Lajeunesse law)", dx, sim.np,
+                  sim.itime, wall, abs(got - want) / want)
+
+
 LADDERS = {
     "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
-                "poiseuille": (8, 10, 14, 20)},
+                "poiseuille": (8, 10, 14, 20), "collapse": (0.005, 0.0035)},
     "full": {"dam": (0.06, 0.04, 0.03, 0.02, 0.015), "tank": (0.04, 0.02, 0.01, 0.005),
-             "poiseuille": (10, 20, 40, 80)},
+             "poiseuille": (10, 20, 40, 80),
+             "collapse": (0.005, 0.0035, 0.0025, 0.00179)},
 }
 
 
@@ -183,7 +206,8 @@ def run_accuracy(ladder: str = "reduced", progress=None) -> list[Result]:
     lad = LADDERS[ladder]
     jobs = ([(dam_break_front, dx) for dx in lad["dam"]]
             + [(hydrostatic_tank, dx) for dx in lad["tank"]]
-            + [(poiseuille, n) for n in lad["poiseuille"]])
+            + [(poiseuille, n) for n in lad["poiseuille"]]
+            + [(granular_collapse, dx) for dx in lad["collapse"]])
     out = []
     for fn, arg in jobs:
         r = fn(arg)
@@ -223,12 +247,12 @@ def write_report(results: list[Result], outdir: str | Path) -> tuple[Path, Path]
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     orders = observed_orders(results)
-    lines = ["| problem | dx (m) | particles | steps | wall (s) | error |",
-             "| --- | --- | --- | --- | --- | --- |"]
+    lines = ["| problem | dx (m) | particles | steps | wall (s) | error | note |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in results:
         steps = r.steps if r.steps else "-"
         lines.append(f"| {r.problem} | {r.dx:.4g} | {r.np} | {steps} | "
-                     f"{r.wall:.2f} | {100 * r.error:.2f} % |")
+                     f"{r.wall:.2f} | {100 * r.error:.2f} % | {r.note} |")
     lines.append("")
     lines.append("The original's line uses the PART files it kept (0.02, 0.04, "
                  "0.06, 0.2, 0.4 s: a coarser sampling of its front than ours, "
