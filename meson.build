@@ -59,3 +59,15 @@ py.extension_module('_core',
   subdir: 'sphysics2d')
 
 subdir('python/sphysics2d')
+
+# the bundled cases travel with the package (sphysics2d/cases)
+py.install_sources(files(
+  'cases/README.md',
+  'cases/README_toml.md',
+  'cases/dambreak_box.txt',
+  'cases/dambreak_wet_bed_gate.txt',
+  'cases/granular_collapse_lajeunesse.toml',
+  'cases/granular_collapse_lajeunesse_coarse.toml',
+  'cases/dambreak_movable_bed_spinewine.toml',
+  'cases/dambreak_movable_bed_spinewine_coarse.toml',
+), subdir: 'sphysics2d/cases')

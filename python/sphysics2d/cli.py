@@ -10,8 +10,10 @@ from pathlib import Path
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_LIMIT = 0, 1, 2, 3, 4
 
-#: Folder of the cases bundled with the source tree (used when present).
-BUNDLED_CASES = Path(__file__).resolve().parents[2] / "cases"
+from .paths import bundled_cases
+
+#: Folder of the bundled cases (installed with the package).
+BUNDLED_CASES = bundled_cases()
 
 
 def _resolve_case(name: str) -> Path:

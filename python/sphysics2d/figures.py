@@ -35,7 +35,9 @@ from . import granular_analysis as ga
 PHASE_STYLE = {0: ("0.45", "boundary"), 1: ("#2b7bba", "water"),
                2: ("#c8953c", "granular")}
 #: Ritter profiles beside the repository (../shared/data/analytic).
-ANALYTIC_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "analytic"
+from .paths import shared_dir
+
+ANALYTIC_DIR = shared_dir() / "data" / "analytic"
 
 
 @dataclass

@@ -13,6 +13,7 @@ python_sources = files(
   'generator.py',
   'granular_analysis.py',
   'outputs.py',
+  'paths.py',
   'plot.py',
   'reports.py',
   'scenes.py',

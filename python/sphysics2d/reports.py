@@ -32,8 +32,10 @@ from .builder import SceneBuilder, lattice
 from .casefile import parse_case_text
 from .simulation import FLUID, Simulation
 
-SHARED = Path(__file__).resolve().parents[2].parent / "shared"
-BUNDLED = Path(__file__).resolve().parents[2] / "cases"
+from .paths import bundled_cases, shared_dir
+
+SHARED = shared_dir()
+BUNDLED = bundled_cases()
 G = 9.81
 
 
