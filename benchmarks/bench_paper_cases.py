@@ -1,0 +1,55 @@
+"""Run time of the seed paper's two cases at the paper's resolutions, beside
+the paper's own (Omidvar et al. 2018, Intel i7-6800K): 7 420 s for the
+granular collapse (19 275 particles) and 2 716 s for the dam break over a
+movable bed (33 708 particles).  Targets: 1/20 and 1/10 of those.
+
+Each case runs a window of steps on one thread; the table gives ns per
+particle-step and the projected wall time to the case's tmax at the time step
+the run has reached (which the viscous limit of the mu(I) cap sets for the
+collapse), and ``--full`` runs them to the end.
+
+    python benchmarks/bench_paper_cases.py [--steps 300] [--full]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from sphysics2d.case import load_case
+
+CASES = Path(__file__).resolve().parents[1] / "cases"
+PAPER = {"granular_collapse_lajeunesse": (7420.0, 19275, 20),
+         "dambreak_movable_bed_spinewine": (2716.0, 33708, 10)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--full", action="store_true")
+    args = ap.parse_args(argv)
+    head = (f"{'case':32s} {'np':>7s} {'steps':>7s} {'dt (s)':>9s} {'ns/ps':>7s} "
+            f"{'to tmax (s)':>12s} {'paper (s)':>10s} {'paper np':>9s} "
+            f"{'target (s)':>10s}")
+    print(head)
+    print("-" * len(head))
+    for name, (paper_s, paper_np, factor) in PAPER.items():
+        case = load_case(CASES / f"{name}.toml")
+        sim = case.to_simulation()
+        t0 = time.perf_counter()
+        if args.full:
+            sim.run()
+        else:
+            sim.step(args.steps)
+        wall = time.perf_counter() - t0
+        per_step = wall / max(sim.itime, 1)
+        projected = wall if args.full else wall + sim.projected_cost(
+            wall_per_step=per_step)["wall"]
+        print(f"{name:32s} {sim.np:7d} {sim.itime:7d} {sim.dt:9.2e} "
+              f"{1e9 * per_step / sim.np:7.0f} {projected:12.0f} {paper_s:10.0f} "
+              f"{paper_np:9d} {paper_s / factor:10.0f}")
+
+
+if __name__ == "__main__":
+    main()
