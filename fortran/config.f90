@@ -91,8 +91,10 @@ module config
         real(wp) :: dt_min = 0                 !< stop if dt falls below
         !> stop if the fluid's mechanical energy grows by more than this
         !> fraction of its initial value (potential energy measured from the
-        !> lowest fluid particle); <= 0 switches the guard off
-        real(wp) :: max_energy_growth = 0.25_wp
+        !> lowest fluid particle); 0 switches the guard off; the default (-1)
+        !> is 0.25, and off where something does work on the fluid (a body
+        !> force along x, paddles, wedges)
+        real(wp) :: max_energy_growth = -1
         ! -- derived --
         type(kernel_t) :: ker
         type(eos_t) :: eos

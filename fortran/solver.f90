@@ -79,6 +79,15 @@ contains
             sim%e_datum = minval(sim%pt%z(sim%pt%nb + 1:))
             sim%e_initial = mechanical_energy(sim)
         end if
+        if (sim%cfg%max_energy_growth < 0) then
+            ! external work on the fluid would trip the guard: off then
+            if (sim%cfg%body_force_x /= 0 .or. size(sim%paddles) > 0 .or. &
+                size(sim%wedges) > 0) then
+                sim%cfg%max_energy_growth = 0
+            else
+                sim%cfg%max_energy_growth = 0.25_wp
+            end if
+        end if
         sim%initialised = .true.
     end subroutine sim_initialise
 
