@@ -58,10 +58,9 @@ def _timed(sim: Simulation, **run) -> float:
 
 # --------------------------------------------------------------- problems
 
-def dam_break_front(dx: float, t_end: float = 0.57,
-                    data: Path | None = None) -> Result:
-    """Case1's dam break at spacing dx; error of the front against
-    Koshizuka & Oka for T <= 2.5."""
+def _dam_break_case(dx: float = 0.06):
+    """The bundled Case1 (dambreak_box.txt) at spacing dx, its column
+    starting one spacing from the walls as the original's."""
     text = (BUNDLED / "dambreak_box.txt").read_text()
     lines = text.splitlines(True)
     for k, line in enumerate(lines):
@@ -71,7 +70,14 @@ def dam_break_front(dx: float, t_end: float = 0.57,
             lines[k] = f"{dx},1.              water column, x from / to (m)\n"
         if "water column, z from / to" in line:
             lines[k] = f"{dx},2.              water column, z from / to (m)\n"
-    case = parse_case_text("".join(lines), f"dambreak_dx{dx:g}.txt")
+    return parse_case_text("".join(lines), f"dambreak_dx{dx:g}.txt")
+
+
+def dam_break_front(dx: float, t_end: float = 0.57,
+                    data: Path | None = None) -> Result:
+    """Case1's dam break at spacing dx; error of the front against
+    Koshizuka & Oka for T <= 2.5."""
+    case = _dam_break_case(dx)
     sim = Simulation.from_sphysics_case(case, tmax=t_end, out=0.01)
     fluid = np.asarray(sim.kind) == FLUID
     times, fronts = [], []
@@ -297,19 +303,6 @@ class StabilityRow:
     steps: int
     wall: float
     detail: str
-
-
-def _dam_break_case(dx: float = 0.06):
-    text = (BUNDLED / "dambreak_box.txt").read_text()
-    lines = text.splitlines(True)
-    for k, line in enumerate(lines):
-        if "particle spacing dx, dz" in line:
-            lines[k] = f"{dx},{dx}           particle spacing dx, dz (m)\n"
-        if "water column, x from / to" in line:
-            lines[k] = f"{dx},1.              water column, x from / to (m)\n"
-        if "water column, z from / to" in line:
-            lines[k] = f"{dx},2.              water column, z from / to (m)\n"
-    return parse_case_text("".join(lines), f"dambreak_dx{dx:g}.txt")
 
 
 def _stable_checks(sim, e0):
