@@ -235,7 +235,15 @@ def cmd_report(args) -> int:
         rows = run_stability(progress=show_row)
         print(f"wrote {write_stability(rows, args.output)}")
         return EXIT_OK
+    from .paths import shared_dir
     from .reports import observed_orders, run_accuracy, write_report
+
+    data = shared_dir() / "data" / "dambreak_front"
+    if not data.is_dir():
+        print(f"sphysics2d: the validation data are not at {data}; run from "
+              "the repository (with ../shared beside it) or set "
+              "SPHYSICS2D_SHARED", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
     def show(r):
         if not args.quiet:
