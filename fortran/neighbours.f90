@@ -8,7 +8,9 @@
 !> contiguous ranges per particle: the rest of its own row segment, and
 !> one segment in each of the nsub rows above.  Each pair is visited once,
 !> and with nsub = 2 a third fewer candidates lie beyond 2h than with 2h
-!> cells (half of them instead of two thirds).
+!> cells (half of them instead of two thirds).  A grid periodic in x has
+!> whole cells across the period; a segment that crosses its end is split
+!> in two, the wrapped part carrying the shift of one period.
 module neighbours
     use kinds, only: wp, ip
     use status, only: SPH_OK, SPH_LIMIT, set_error
