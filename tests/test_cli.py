@@ -69,3 +69,9 @@ def test_bad_case_file_and_bad_option(tmp_path, capsys):
         == cli.EXIT_BAD_INPUT
     assert "cfll" in capsys.readouterr().err
     assert cli.main(["run", str(tmp_path / "missing.txt")]) == cli.EXIT_BAD_INPUT
+
+
+def test_cases_lists_the_bundled_cases(capsys):
+    assert cli.main(["cases"]) == 0
+    out = capsys.readouterr().out
+    assert "dambreak_box.txt" in out and "granular_collapse_lajeunesse.toml" in out

@@ -223,6 +223,26 @@ def cmd_plot(args) -> int:
     return EXIT_OK
 
 
+def cmd_cases(args) -> int:
+    """List the bundled cases with a line about each."""
+    import tomllib
+
+    for path in sorted(BUNDLED_CASES.glob("*")):
+        if path.suffix == ".toml":
+            try:
+                run = tomllib.loads(path.read_text()).get("run", {})
+                what = run.get("description", "")
+            except tomllib.TOMLDecodeError:
+                what = "(unreadable)"
+        elif path.suffix == ".txt":
+            what = "SPHysics2D case file"
+        else:
+            continue
+        print(f"{path.name:48s} {what}")
+    print(f"(in {BUNDLED_CASES}; run one with: sphysics2d run NAME)")
+    return EXIT_OK
+
+
 def cmd_report(args) -> int:
     if args.kind == "stability":
         from .reports import run_stability, write_stability
@@ -321,7 +341,11 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--times", help="comma-separated times (s) of the snapshots")
     pl.add_argument("--case", help="the TOML case of the run (for references)")
     pl.set_defaults(func=cmd_plot)
-    rp = sub.add_parser("report", help="accuracy reports",
+    cs = sub.add_parser("cases", help="list the bundled cases",
+                        description="List the bundled case files.")
+    cs.set_defaults(func=cmd_cases)
+
+    rp = sub.add_parser("report", help="accuracy and stability reports",
                         description="accuracy: a ladder of resolutions of "
                         "reference problems (hydrostatic tank, dam-break front "
                         "against Koshizuka & Oka, Poiseuille flow) with the "
