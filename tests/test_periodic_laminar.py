@@ -13,28 +13,18 @@ import numpy as np
 import pytest
 
 from sphysics2d.builder import SceneBuilder, lattice
+from sphysics2d.reports import POISEUILLE, poiseuille_error, poiseuille_scene
 
-H, NU, G, C0, RHO0 = 0.05, 1e-3, 0.1, 0.5, 1000.0
+H = 0.05
+C0, RHO0 = POISEUILLE["c0"], POISEUILLE["rho0"]
 
 
 def poiseuille(n_across: int, t_end: float = 1.5):
-    dx = H / n_across
-    length = 20 * dx
-    b = SceneBuilder(dx, RHO0)
-    b.add_boundary(lattice(0, length - dx, -3 * dx, -dx, dx))
-    b.add_boundary(lattice(0, length - dx, H + dx, H + 3 * dx, dx))
-    b.add_fluid(lattice(0, length - dx, 0.0, H, dx))
-    sim = b.build(h=1.3 * dx, b=RHO0 * C0**2 / 7, rho0=RHO0, gravity=0.0,
-                  body_force_x=G, kernel=5, algorithm=3, viscosity=2, nu=NU,
-                  bc=2, ndt_dbc=1, periodic_x=1, period_gap=dx, eps_xsph=0.0,
-                  cfl=0.2, dt=1e-4, tmax=t_end, out=t_end)
+    """The report's Poiseuille scene, run; its L2 error and initial mass."""
+    sim = poiseuille_scene(n_across, H, t_end)
     mass0 = float(np.sum(sim.mass))
     sim.run()
-    fluid = sim.kind == 2
-    z, u = np.asarray(sim.z)[fluid], np.asarray(sim.u)[fluid]
-    exact = G / (2 * NU) * (z + dx / 2) * (H + dx / 2 - z)
-    l2 = np.sqrt(np.mean((u - exact) ** 2) / np.mean(exact**2))
-    return sim, l2, mass0, length
+    return sim, poiseuille_error(sim, n_across, H), mass0, 20 * H / n_across
 
 
 def test_poiseuille_profile_converges():

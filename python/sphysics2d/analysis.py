@@ -21,11 +21,3 @@ def surge_front(x, z, kind, *, z_below: float = np.inf, active=None) -> float:
     if not mask.any():
         return float("nan")
     return float(x[mask].max())
-
-
-def kinds_from_counts(np_total: int, nb: int, nbf: int) -> np.ndarray:
-    """Particle kinds (0 fixed, 1 moving boundary, 2 fluid) in SPHysics order."""
-    kind = np.full(np_total, 2, dtype=np.int8)
-    kind[:nbf] = 0
-    kind[nbf:nb] = 1
-    return kind

@@ -131,25 +131,46 @@ def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0) -> Resul
                   f"residual speed {speed / math.sqrt(G * depth):.2g} sqrt(gH)")
 
 
-def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5) -> Result:
-    """Laminar Poiseuille flow, periodic in x; L2 error of the profile."""
-    nu, g, c0, rho0 = 1e-3, 0.1, 0.5, 1000.0
+POISEUILLE = {"nu": 1e-3, "g": 0.1, "c0": 0.5, "rho0": 1000.0}
+
+
+def poiseuille_scene(n_across: int, height: float = 0.05,
+                     t_end: float = 1.5) -> Simulation:
+    """Plates at z = 0 and z = height (three rows of dynamic wall particles
+    each), fluid between them driven by a body force along x, periodic in x
+    over 20 spacings."""
+    nu, g, c0, rho0 = (POISEUILLE[k] for k in ("nu", "g", "c0", "rho0"))
     dx = height / n_across
     b = SceneBuilder(dx, rho0)
     length = 20 * dx
     b.add_boundary(lattice(0, length - dx, -3 * dx, -dx, dx))
     b.add_boundary(lattice(0, length - dx, height + dx, height + 3 * dx, dx))
     b.add_fluid(lattice(0, length - dx, 0.0, height, dx))
-    sim = b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=0.0,
-                  body_force_x=g, kernel=5, algorithm=3, viscosity=2, nu=nu,
-                  bc=2, ndt_dbc=1, periodic_x=1, period_gap=dx, eps_xsph=0.0,
-                  cfl=0.2, dt=1e-4, tmax=t_end, out=t_end)
-    wall = _timed(sim)
+    return b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=0.0,
+                   body_force_x=g, kernel=5, algorithm=3, viscosity=2, nu=nu,
+                   bc=2, ndt_dbc=1, periodic_x=1, period_gap=dx, eps_xsph=0.0,
+                   cfl=0.2, dt=1e-4, tmax=t_end, out=t_end)
+
+
+def poiseuille_error(sim: Simulation, n_across: int,
+                     height: float = 0.05) -> float:
+    """L2 error of the velocity profile against the parabola
+    u = g / (2 nu) (z - z_b)(z_t - z), the walls halfway between the last
+    wall row and the first fluid row."""
+    dx = height / n_across
     fluid = np.asarray(sim.kind) == FLUID
     z, u = np.asarray(sim.z)[fluid], np.asarray(sim.u)[fluid]
-    exact = g / (2 * nu) * (z + dx / 2) * (height + dx / 2 - z)
-    l2 = math.sqrt(np.mean((u - exact) ** 2) / np.mean(exact**2))
-    return Result("Poiseuille flow (profile L2)", dx, sim.np, sim.itime, wall, l2)
+    exact = (POISEUILLE["g"] / (2 * POISEUILLE["nu"])
+             * (z + dx / 2) * (height + dx / 2 - z))
+    return math.sqrt(np.mean((u - exact) ** 2) / np.mean(exact**2))
+
+
+def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5) -> Result:
+    """Laminar Poiseuille flow, periodic in x; L2 error of the profile."""
+    sim = poiseuille_scene(n_across, height, t_end)
+    wall = _timed(sim)
+    return Result("Poiseuille flow (profile L2)", height / n_across, sim.np,
+                  sim.itime, wall, poiseuille_error(sim, n_across, height))
 
 
 def original_case1_front() -> Result | None:
