@@ -343,7 +343,7 @@ class Simulation:
         chunk = 2**62 if (limits.step_limit is None
                           and limits.wall_limit is None) else 200
         while True:
-            done_steps = self.itime_live() - start_steps
+            done_steps = self.itime - start_steps   # the clock is synced
             remaining = limits.max_steps - done_steps
             if limits.step_limit is not None:
                 remaining = min(remaining, limits.step_limit - done_steps)
@@ -412,9 +412,6 @@ class Simulation:
         for w in self.writers:
             w.stopped(self, msg)
         raise core.RunLimitReached(msg)
-
-    def itime_live(self) -> int:
-        return int(self._core.clock()["itime"])
 
     def _sync(self) -> None:
         self._core.get_state(self._state, self._iflag)
