@@ -17,13 +17,16 @@ module api
     use kernels, only: kernel_t, kernel_init, kernel_w, kernel_f, kernel_valid
     use rheology, only: granular_t, inertial_number, friction_coefficient, &
                         granular_viscosity
+    use eos, only: eos_t
+    use riemann, only: hllc_state, limit_slopes
     implicit none
     private
     public :: create, destroy, set_int, set_real, add_gate, set_state, &
               get_state, initialise, advance, get_clock, get_lost, &
               energy_now, nfield_expected, kernel_values, set_wall_links, &
               set_phases, set_phase_real, set_phase_int, set_backpressure, &
-              granular_values, get_field, add_paddle, add_wedge, memory_bytes
+              granular_values, get_field, add_paddle, add_wedge, memory_bytes, &
+              riemann_values
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -260,6 +263,30 @@ contains
         eta = granular_viscosity(m, real(g, wp), real(p, wp))
     end subroutine granular_values
 
+    !> The pair Riemann solver's state for tests: HLLC between left and
+    !> right states (density, normal and tangential velocity, total energy
+    !> per volume) on the ray s0, for EOS eos_kind (1 Tait, 2 ideal gas,
+    !> 3 Morris) with rho0, B, gamma; and the beta-minmod limited increments
+    !> (li, lj) of slopes (a, b) and pair differences d.
+    subroutine riemann_values(n, eos_kind, rho0, b, gamma, rl, ul, wl, el, &
+                              rr, ur, wr, er, s0, beta, a, bb, d, ra, ua, wa, &
+                              ea, li, lj)
+        integer(c_int), intent(in) :: n, eos_kind
+        real(c_double), intent(in) :: rho0, b, gamma, beta
+        real(c_double), intent(in), dimension(n) :: rl, ul, wl, el, rr, ur, &
+                                                    wr, er, s0, a, bb, d
+        real(c_double), intent(out), dimension(n) :: ra, ua, wa, ea, li, lj
+        type(eos_t) :: e
+        integer(ip) :: k
+        e = eos_t(int(eos_kind, ip), real(rho0, wp), real(b, wp), &
+                  real(gamma, wp), nint(gamma), sqrt(gamma * b / rho0))
+        do k = 1, n
+            call hllc_state(e, rl(k), ul(k), wl(k), el(k), rr(k), ur(k), &
+                            wr(k), er(k), s0(k), ra(k), ua(k), wa(k), ea(k))
+        end do
+        call limit_slopes(real(beta, wp), a, bb, d, li, lj)
+    end subroutine riemann_values
+
     !> A derived field of the last evaluation, by name: cs, eta (apparent
     !> viscosity), dudx, dudz, dwdx, dwdz (velocity gradients), conc (solid
     !> concentration), swab (kernel-correction sums, self excluded), ax, az
@@ -285,6 +312,12 @@ contains
             case ('ax'); out = sim%rates%ax
             case ('az'); out = sim%rates%az
             case ('ar'); out = sim%rates%ar
+            case ('av')
+                if (size(sim%rates%av) == np) then
+                    out = sim%rates%av
+                else
+                    stat = SPH_VALUE_ERROR
+                end if
             case ('eta')
                 if (allocated(sim%eta)) then
                     out = sim%eta
@@ -451,6 +484,10 @@ contains
             state(:, F_U) = pt%u; state(:, F_W) = pt%w
             state(:, F_RHO) = pt%rho; state(:, F_P) = pt%p
             state(:, F_MASS) = pt%mass; state(:, F_TE) = pt%te
+            ! Vila's form: the particle mass V rho evolves (pt%mass keeps the
+            ! initial one, which XSPH and the energies use, as the original)
+            if (allocated(slots(handle)%sim%vmass)) state(:, F_MASS) = &
+                slots(handle)%sim%vmass
             iflag = pt%iflag
         end associate
     end subroutine get_state

@@ -12,6 +12,7 @@ module config
                       VISC_SPS, VISC_GRANULAR, BC_REPULSIVE
     use rheology, only: granular_t
     use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
+    use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV
     implicit none
     private
     public :: config_t, phase_t, config_set_int, config_set_real, &
@@ -56,6 +57,10 @@ module config
         !> build (its "Precision of XYZ variables" = 1); 2: double
         integer(ip) :: position_precision = 2
         integer(ip) :: periodic_x = 0          !< i_periodicOBs(1)
+        integer(ip) :: riemann = 0             !< iRiemannSolver: 0 none,
+                                               !! 1 Vila, 2 Parshikov
+        integer(ip) :: tvd = 0                 !< iTVD: MUSCL + limiter
+        real(wp) :: beta_lim = 1               !< beta_lim (beta-minmod)
         real(wp) :: h = 0                      !< smoothing length
         real(wp) :: rho0 = 1000, gamma = 7, b = 0   !< Tait constants
         real(wp) :: alpha = 0                  !< viscos_val (artificial)
@@ -126,6 +131,8 @@ contains
         case ('variable_dt'); c%variable_dt = value
         case ('position_precision'); c%position_precision = value
         case ('periodic_x'); c%periodic_x = value
+        case ('riemann'); c%riemann = value
+        case ('tvd'); c%tvd = value
         case ('owen'); c%owen = value
         case ('backpressure'); c%backpressure = value
         case ('noslip_walls'); c%noslip_walls = value
@@ -180,6 +187,7 @@ contains
         case ('max_lost_fraction'); c%max_lost_fraction = value
         case ('dt_min'); c%dt_min = value
         case ('max_energy_growth'); c%max_energy_growth = value
+        case ('beta_lim'); c%beta_lim = value
         case default
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'unknown real option "'//name//'"')
@@ -330,6 +338,8 @@ contains
         end if
         call finalise_phases(c, stat, errmsg)
         if (stat /= SPH_OK) return
+        call check_riemann(c, stat, errmsg)
+        if (stat /= SPH_OK) return
         c%ker = kernel_init(c%kernel, c%h)
         if (c%kernel_correction /= 0 .and. c%kernel_correction /= 1) then
             write (buf, '(a,i0)') 'kernel correction must be 0 (none) or 1 '// &
@@ -370,7 +380,63 @@ contains
         c%fp%c0 = c%eos%c0
         c%fp%gravity = c%gravity
         c%fp%inv_beta = 10 / c%coef
+        c%fp%rs%solver = c%riemann
+        c%fp%rs%tvd = c%tvd == 1
+        c%fp%rs%beta = c%beta_lim
+        c%fp%rs%eos = c%eos
+        if (c%riemann == RIEMANN_VILA) then
+            ! as the original's Vila build: no wall viscosity, and the
+            ! kernel-correction sums normalise nothing
+            c%fp%wall_visc = 0
+            c%fp%kernel_sums = .false.
+        end if
     end subroutine config_finalise
+
+    !> The combinations the Riemann solvers run with (SPHysics2D's own
+    !> limits: no artificial viscosity, no density filter, Vila only with
+    !> predictor-corrector or symplectic stepping and without SPS); both
+    !> need the repulsive boundaries whose pair terms the original wrote for
+    !> them.
+    subroutine check_riemann(c, stat, errmsg)
+        type(config_t), intent(in) :: c
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        character(len=200) :: buf
+        stat = SPH_OK
+        if (c%riemann == RIEMANN_NONE) return
+        if (c%riemann /= RIEMANN_VILA .and. c%riemann /= RIEMANN_PARSHIKOV) then
+            write (buf, '(a,i0)') 'Riemann solver must be 0 (none), 1 (Vila) '// &
+                'or 2 (Parshikov); got ', c%riemann
+        else if (c%viscosity == VISC_ARTIFICIAL) then
+            buf = 'a Riemann solver cannot be combined with artificial '// &
+                  'viscosity (choose laminar viscosity)'
+        else if (c%viscosity == VISC_GRANULAR .or. c%nphase > 0) then
+            buf = 'the Riemann solvers are for single-phase Newtonian '// &
+                  'fluids, not granular or multi-phase scenes'
+        else if (c%density_filter /= FILTER_NONE) then
+            buf = 'a Riemann solver is not combined with a density filter '// &
+                  '(the original disables the filter)'
+        else if (c%bc /= BC_REPULSIVE) then
+            buf = 'the Riemann solvers need repulsive boundaries (iBC = 1)'
+        else if (c%riemann == RIEMANN_VILA .and. c%algorithm /= &
+                 ALG_PREDICTOR_CORRECTOR .and. c%algorithm /= ALG_SYMPLECTIC) &
+            then
+            buf = 'the conservative (Vila) form steps with predictor-'// &
+                  'corrector or symplectic only'
+        else if (c%riemann == RIEMANN_VILA .and. c%viscosity == VISC_SPS) then
+            buf = 'the conservative (Vila) form has no SPS model (laminar '// &
+                  'viscosity only)'
+        else if (c%tvd /= 0 .and. c%tvd /= 1) then
+            write (buf, '(a,i0)') 'TVD flag must be 0 or 1; got ', c%tvd
+        else if (c%tvd == 1 .and. .not. (c%beta_lim >= 1 .and. &
+                                         c%beta_lim <= 2)) then
+            write (buf, '(a,es11.3)') 'beta_lim of the beta-minmod '// &
+                'limiter must be in [1, 2]; got ', c%beta_lim
+        else
+            return
+        end if
+        call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
+    end subroutine check_riemann
 
     !> Multi-phase scenes: each phase's sound speed, and the checks.
     subroutine finalise_phases(c, stat, errmsg)

@@ -33,6 +33,8 @@ module forces
     use kernels, only: kernel_t, kernel_eval
     use particles, only: particles_t
     use neighbours, only: cell_grid_t, grid_build, grid_ranges, MAX_RANGES
+    use riemann, only: riemann_t, RIEMANN_NONE, RIEMANN_VILA, &
+                       RIEMANN_PARSHIKOV, NSLOPE, vila_terms, parshikov_terms
     implicit none
     private
     public :: force_params_t, rates_t, sweep_work_t, wall_t, rates_alloc, &
@@ -73,6 +75,8 @@ module forces
         real(wp) :: c0 = 0           !< reference sound speed
         real(wp) :: gravity = 9.81_wp
         real(wp) :: inv_beta = 0     !< 10 / coef
+        !> Riemann solver of fluid-fluid pairs (`riemann`); none by default
+        type(riemann_t) :: rs
     end type force_params_t
 
     !> Normals of repulsive boundary particles (original order, 1..nb).
@@ -97,6 +101,12 @@ module forces
         real(wp), allocatable :: swab(:)
         !> vorticity du/dz - dw/dx (i_vort, at output steps only)
         real(wp), allocatable :: vort(:)
+        !> Vila's form: volume rate of each particle (ax, az, ar and ate are
+        !> then momentum, mass and total-energy rates per volume)
+        real(wp), allocatable :: av(:)
+        !> Riemann solvers with TVD: this evaluation's gradients for the
+        !> next one's reconstruction (riemann's NSLOPE per particle)
+        real(wp), allocatable :: slopes(:, :)
         real(wp) :: visc_dt = 0   !< max of v_ij.r_ij / (r^2 + eta^2)
     end type rates_t
 
@@ -113,6 +123,10 @@ module forces
         real(wp), allocatable :: eta(:)   !< granular apparent viscosity
         real(wp), allocatable :: sw(:)    !< kernel correction sums
         real(wp), allocatable :: vt(:)    !< vorticity sums
+        ! -- Riemann solvers: total energy per volume (Vila) or specific
+        !    thermal energy (Parshikov), volume, volume rate, lagged and new
+        !    gradients (TVD)
+        real(wp), allocatable :: en(:), vol(:), av(:), sl(:, :), gs(:, :)
         ! -- multi-phase: phase code, its rho0, sediment flag (1/0), the
         !    water viscosity nu (0 for sediment), concentration and its sums
         real(wp), allocatable :: ph(:), rref(:), sed(:), nuw(:), conc(:), &
@@ -135,7 +149,7 @@ contains
                   r%ate(np), source=0.0_wp)
         if (gradients) allocate (r%dudx(np), r%dudz(np), r%dwdx(np), &
                                  r%dwdz(np), source=0.0_wp)
-        allocate (r%conc(0), r%swab(0), r%vort(0))
+        allocate (r%conc(0), r%swab(0), r%vort(0), r%av(0), r%slopes(0, 0))
         r%visc_dt = 0
     end subroutine rates_alloc
 
@@ -146,8 +160,12 @@ contains
     !> the apparent dynamic viscosity of each particle, granular scenes;
     !> multi-phase scenes: `phase` (0 boundary, 1.. fluid phases) and per
     !> phase `rho_ref`, `sediment` (1/0) and `nu_water` (0 for sediment).
+    !> Riemann solvers: `vol` the particle volumes, `energy` the total
+    !> energy per volume (Vila) or the specific thermal energy (Parshikov),
+    !> `slopes` the gradients of the last evaluation (TVD).
     subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta, &
-                             phase, rho_ref, sediment, nu_water, vorticity)
+                             phase, rho_ref, sediment, nu_water, vorticity, &
+                             vol, energy, slopes)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
@@ -161,6 +179,7 @@ contains
         real(wp), intent(in), optional :: rho_ref(:), sediment(:), nu_water(:)
         !> also the vorticity of fluid particles (SPHysics' i_vort)
         logical, intent(in), optional :: vorticity
+        real(wp), intent(in), optional :: vol(:), energy(:), slopes(:, :)
         integer(ip) :: s, i, n, cap, k
         logical :: vort
         logical :: sps
@@ -222,6 +241,8 @@ contains
             end do
             work%cw(1:n) = 0; work%cd(1:n) = 0
         end if
+        if (fp%rs%solver /= RIEMANN_NONE) call gather_riemann(work, fp, pt%np, &
+                                                           r, vol, energy, slopes)
         if (sps) then
             do s = 1, n
                 i = work%grid%order(s)
@@ -264,6 +285,7 @@ contains
             r%wx(i) = work%wx(s)
             r%ate(i) = work%ate(s)
         end do
+        if (fp%rs%solver /= RIEMANN_NONE) call scatter_riemann(work, fp, r)
         if (fp%kernel_sums) then
             r%swab = 0
             do s = 1, n
@@ -298,6 +320,65 @@ contains
             end do
         end if
     end subroutine compute_rates
+
+    !> Sorted copies of the Riemann solvers' inputs; their sums zeroed.
+    subroutine gather_riemann(work, fp, np, r, vol, energy, slopes)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: np
+        type(rates_t), intent(inout) :: r
+        real(wp), intent(in) :: vol(:), energy(:)
+        real(wp), intent(in), optional :: slopes(:, :)
+        integer(ip) :: s, i, n
+        n = work%grid%n
+        if (.not. allocated(work%en)) then
+            allocate (work%en(np), work%vol(np))
+            if (fp%rs%solver == RIEMANN_VILA) allocate (work%av(np))
+            if (fp%rs%tvd) allocate (work%sl(NSLOPE, np), work%gs(NSLOPE, np))
+        end if
+        do s = 1, n
+            i = work%grid%order(s)
+            work%en(s) = energy(i)
+            work%vol(s) = vol(i)
+        end do
+        if (fp%rs%solver == RIEMANN_VILA) then
+            work%av(1:n) = 0
+            if (size(r%av) /= np) then
+                deallocate (r%av)
+                allocate (r%av(np), source=0.0_wp)
+            end if
+        end if
+        if (fp%rs%tvd) then
+            do s = 1, n
+                work%sl(:, s) = slopes(:, work%grid%order(s))
+            end do
+            work%gs(:, 1:n) = 0
+            if (size(r%slopes, 2) /= np) then
+                deallocate (r%slopes)
+                allocate (r%slopes(NSLOPE, np), source=0.0_wp)
+            end if
+        end if
+    end subroutine gather_riemann
+
+    !> The Riemann solvers' sums back in the original order.
+    subroutine scatter_riemann(work, fp, r)
+        type(sweep_work_t), intent(in) :: work
+        type(force_params_t), intent(in) :: fp
+        type(rates_t), intent(inout) :: r
+        integer(ip) :: s
+        if (fp%rs%solver == RIEMANN_VILA) then
+            r%av = 0
+            do s = 1, work%grid%n
+                r%av(work%grid%order(s)) = work%av(s)
+            end do
+        end if
+        if (fp%rs%tvd) then
+            r%slopes = 0
+            do s = 1, work%grid%n
+                r%slopes(:, work%grid%order(s)) = work%gs(:, s)
+            end do
+        end if
+    end subroutine scatter_riemann
 
     subroutine ensure_work(work, np, sps, gradients, granular)
         type(sweep_work_t), intent(inout) :: work
@@ -349,11 +430,15 @@ contains
         end if
         if (nbat == 0) return
         call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
-        call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
-                        work%p, work%m, work%cs, work%ax, work%az, work%ar, &
-                        work%ux, work%wx, work%ate, work%jb, work%dxb, &
-                        work%dzb, work%rr2b, work%wb, work%fb, work%tb, acc, &
-                        visc_dt)
+        if (fp%rs%solver /= RIEMANN_NONE) then
+            call riemann_pairs(work, fp, s, nbat, visc_dt)
+        else
+            call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
+                            work%p, work%m, work%cs, work%ax, work%az, &
+                            work%ar, work%ux, work%wx, work%ate, work%jb, &
+                            work%dxb, work%dzb, work%rr2b, work%wb, work%fb, &
+                            work%tb, acc, visc_dt)
+        end if
         if (fp%multiphase) then
             call multiphase_terms(fp, s, nbat, work%u, work%w, work%rho, &
                                   work%p, work%m, work%fl, work%ph, &
@@ -367,7 +452,8 @@ contains
                                 work%w, work%rho, &
                                 work%m, work%fl, work%eta, work%ax, work%az, &
                                 work%ate, work%jb, work%rr2b, work%fb, acc)
-        else if (fp%viscosity /= VISC_ARTIFICIAL) then
+        else if (fp%viscosity /= VISC_ARTIFICIAL .and. &
+                 fp%rs%solver == RIEMANN_NONE) then
             call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
                                work%rho, work%m, work%ax, work%az, work%ate, &
                                work%jb, work%rr2b, work%fb, acc)
@@ -399,6 +485,52 @@ contains
         work%wx(s) = work%wx(s) + acc(5)
         work%ate(s) = work%ate(s) + acc(6)
     end subroutine sweep_particle
+
+    !> The Riemann solver's terms of sorted particle s and its batch; they
+    !> replace `pair_terms` and the laminar viscosity (`riemann`).
+    subroutine riemann_pairs(work, fp, s, nbat, visc_dt)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(inout) :: visc_dt
+        real(wp) :: acc(6), acc_v, gs_i(NSLOPE), dummy(NSLOPE, 1)
+        acc = 0; acc_v = 0; gs_i = 0
+        if (fp%rs%tvd) then
+            associate (sl => work%sl, gs => work%gs)
+                call dispatch(sl, gs)
+            end associate
+        else
+            call dispatch(dummy, dummy)
+        end if
+        work%ax(s) = work%ax(s) + acc(1)
+        work%az(s) = work%az(s) + acc(2)
+        work%ar(s) = work%ar(s) + acc(3)
+        work%ux(s) = work%ux(s) + acc(4)
+        work%wx(s) = work%wx(s) + acc(5)
+        work%ate(s) = work%ate(s) + acc(6)
+        if (fp%rs%solver == RIEMANN_VILA) work%av(s) = work%av(s) + acc_v
+        if (fp%rs%tvd) work%gs(:, s) = work%gs(:, s) + gs_i
+    contains
+        subroutine dispatch(sl, gs)
+            real(wp), intent(in) :: sl(NSLOPE, *)
+            real(wp), intent(inout) :: gs(NSLOPE, *)
+            if (fp%rs%solver == RIEMANN_VILA) then
+                call vila_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
+                                work%rho, work%en, work%vol, work%m, sl, gs, &
+                                work%ax, work%az, work%ar, work%av, work%ate, &
+                                work%ux, work%wx, work%jb, work%dxb, work%dzb, &
+                                work%rr2b, work%wb, work%fb, acc, acc_v, gs_i, &
+                                visc_dt)
+            else
+                call parshikov_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, &
+                                     work%w, work%rho, work%en, work%vol, &
+                                     work%m, sl, gs, work%ax, work%az, &
+                                     work%ar, work%ate, work%ux, work%wx, &
+                                     work%jb, work%dxb, work%dzb, work%rr2b, &
+                                     work%wb, work%fb, acc, gs_i, visc_dt)
+            end if
+        end subroutine dispatch
+    end subroutine riemann_pairs
 
     !> Append the neighbours of sorted particle s among candidates lo..hi
     !> to the batch: within 2h, not coincident, not boundary-boundary.
@@ -861,7 +993,9 @@ contains
     !> weight along the wall over the spacing to the neighbouring boundary
     !> particle; A = 0.01 c^2 / beta^2 / h (less c u_n / beta / h when the
     !> particle moves away); eps a depth and approach-speed factor.  The
-    !> force is an acceleration, as in the original.
+    !> force is an acceleration, as in the original; in Vila's conservative
+    !> form it enters as rho_a times that, and (as the original's Vila build)
+    !> without the wall viscosity (`config` zeroes it).
     subroutine repulsive_terms(work, fp, s, nwall, wall, visc_dt)
         type(sweep_work_t), intent(inout) :: work
         type(force_params_t), intent(in) :: fp
@@ -870,7 +1004,7 @@ contains
         real(wp), intent(inout) :: visc_dt
         integer(ip) :: k, j, a, b, ib
         real(wp) :: drx, drz, dux, duz, rr2, psi, xpp, delta, q, un, app, &
-                    eps_z, eps_dyn, dyn_head, fac, temp, wk(1), fk(1), &
+                    eps_z, eps_dyn, dyn_head, fac, temp, wk(1), fk(1), scale, &
                     pi_ = 3.141592653589793238_wp
         do k = 1, nwall
             j = work%jw(k)
@@ -884,6 +1018,10 @@ contains
                 drx = -work%dxw(k); drz = -work%dzw(k)
             end if
             ib = work%grid%order(b)
+            ! Vila's form sums momentum rates per volume: rho_a times the
+            ! acceleration
+            scale = 1
+            if (fp%rs%solver == RIEMANN_VILA) scale = work%rho(a)
             dux = work%u(a) - work%u(b)
             duz = work%w(a) - work%w(b)
             rr2 = drx * drx + drz * drz
@@ -911,14 +1049,15 @@ contains
                 eps_dyn = 0
                 if (un <= 0) eps_dyn = min(40 * abs(un) / fp%c0, 1.0_wp)
                 fac = 0.5_wp * (1 + cos(pi_ * abs(xpp) / delta)) &
-                      * app * (eps_z + eps_dyn) * (1 - q) / sqrt(q)
+                      * app * (eps_z + eps_dyn) * (1 - q) / sqrt(q) * scale
                 work%ax(a) = work%ax(a) + wall%xn(ib) * fac
                 work%az(a) = work%az(a) + wall%zn(ib) * fac
             end if
             ! wall viscosity V_a visc_wall r.gradW / (r^2 + eta^2) u_ab
+            if (fp%wall_visc == 0) cycle
             call kernel_eval(fp%kernel, 1_ip, [rr2], wk, fk)
             temp = work%m(a) / work%rho(a) * fp%wall_visc * fk(1) * rr2 &
-                   / (rr2 + fp%eta2)
+                   / (rr2 + fp%eta2) * scale
             work%ax(a) = work%ax(a) + temp * dux
             work%az(a) = work%az(a) + temp * duz
         end do

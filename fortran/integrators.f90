@@ -43,6 +43,7 @@ module integrators
                       move_wedge
     use boundaries, only: domain_t, lost_log_t, check_limits, wall_links_t, &
                           update_normals
+    use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV, NSLOPE
     implicit none
     private
     public :: simulation_t, sim_allocate, take_step, apply_density_filter, &
@@ -75,6 +76,14 @@ module integrators
         integer(ip), allocatable :: phase(:)
         real(wp), allocatable :: phase_rho0(:), phase_sediment(:), &
                                  phase_nu(:), p_back(:)
+        !> Riemann solvers only: particle volumes (Parshikov: m / rho at
+        !> each evaluation); with TVD the gradients of the last evaluation
+        real(wp), allocatable :: vol(:), slopes_lag(:, :)
+        !> Vila's conservative form only: mass, momentum and total energy
+        !> of each particle volume (V rho, V rho u, V rho w, V E), total
+        !> energy per volume E, and the step's starting values
+        real(wp), allocatable :: vmass(:), vmx(:), vmz(:), ven(:), etot(:)
+        real(wp), allocatable :: vol0(:), vmass0(:), vmx0(:), vmz0(:), ven0(:)
         !> repulsive boundaries only: wall links and normals
         type(wall_links_t) :: links
         type(wall_t) :: wall
@@ -184,7 +193,16 @@ contains
                 + nbytes(sim%phase_nu) + nbytes(sim%p_back) &
                 + nbytes(sim%wall%xn) + nbytes(sim%wall%zn) &
                 + nbytes(sim%wall%xt) + nbytes(sim%wall%zt) &
-                + nbytes(sim%wall%delta_back) + nbytes(sim%wall%delta_fwd)
+                + nbytes(sim%wall%delta_back) + nbytes(sim%wall%delta_fwd) &
+                + nbytes(sim%vol) + nbytes(sim%vmass) + nbytes(sim%vmx) &
+                + nbytes(sim%vmz) + nbytes(sim%ven) + nbytes(sim%etot) &
+                + nbytes(sim%vol0) + nbytes(sim%vmass0) + nbytes(sim%vmx0) &
+                + nbytes(sim%vmz0) + nbytes(sim%ven0) + nbytes(r%av) &
+                + nbytes(w%en) + nbytes(w%vol) + nbytes(w%av)
+            if (allocated(sim%slopes_lag)) bytes(4) = bytes(4) + 8.0_wp &
+                * (size(sim%slopes_lag) + size(r%slopes))
+            if (allocated(w%sl)) bytes(4) = bytes(4) + 8.0_wp &
+                * (size(w%sl) + size(w%gs))
             if (allocated(sim%tau)) bytes(4) = bytes(4) + 8.0_wp * size(sim%tau)
             if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
                                                  * size(sim%phase)
@@ -232,6 +250,7 @@ contains
             allocate (sim%eta(np), source=0.0_wp)
             call update_granular_viscosity(sim, .false.)
         end if
+        if (sim%cfg%riemann /= RIEMANN_NONE) call riemann_prepare(sim)
         if (sim%cfg%bc == BC_REPULSIVE) then
             allocate (sim%wall%xn(nb), sim%wall%zn(nb), sim%wall%xt(nb), &
                       sim%wall%zt(nb), sim%wall%delta_back(nb), &
@@ -240,6 +259,30 @@ contains
                                 1_ip, nb)
         end if
     end subroutine sim_prepare
+
+    !> The Riemann solvers' state: volumes, lagged gradients (zero: the
+    !> first evaluation is first order, as the original's), and for Vila's
+    !> form the conserved quantities of each particle volume.
+    subroutine riemann_prepare(sim)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip) :: np
+        np = sim%pt%np
+        allocate (sim%vol(np))
+        sim%vol = sim%pt%mass / sim%pt%rho
+        if (sim%cfg%tvd == 1) allocate (sim%slopes_lag(NSLOPE, np), &
+                                        source=0.0_wp)
+        if (sim%cfg%riemann /= RIEMANN_VILA) return
+        associate (pt => sim%pt)
+            allocate (sim%vmass(np), sim%vmx(np), sim%vmz(np), sim%ven(np), &
+                      sim%etot(np), sim%vol0(np), sim%vmass0(np), &
+                      sim%vmx0(np), sim%vmz0(np), sim%ven0(np))
+            sim%vmass = pt%mass
+            sim%vmx = pt%mass * pt%u
+            sim%vmz = pt%mass * pt%w
+            sim%etot = pt%rho * (pt%te + 0.5_wp * (pt%u**2 + pt%w**2))
+            sim%ven = sim%vol * sim%etot
+        end associate
+    end subroutine riemann_prepare
 
     !> Apparent viscosity of the granular particles from the strain rate of
     !> the last evaluation (or zero strain) and the current pressure, for
@@ -351,25 +394,36 @@ contains
         want_vort = sim%output_step .and. sim%cfg%vorticity == 1
         call check_limits(sim%pt, sim%domain, sim%time, sim%x0, sim%z0, &
                           sim%u0, sim%w0, sim%lost)
-        if (allocated(sim%tau)) then
+        if (sim%cfg%riemann == RIEMANN_PARSHIKOV) then
+            sim%vol = sim%pt%mass / sim%pt%rho
+        else if (sim%cfg%riemann == RIEMANN_VILA) then
+            ! a particle just found outside the domain stops (check_limits)
+            where (sim%pt%iflag == 0)
+                sim%vmx = 0; sim%vmz = 0; sim%vmx0 = 0; sim%vmz0 = 0
+            end where
+        end if
+        ! arrays a scene does not use are unallocated, and an unallocated
+        ! actual argument is an absent optional one (Fortran 2008)
+        if (sim%cfg%riemann == RIEMANN_VILA) then
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
-                               errmsg, tau=sim%tau, wall=sim%wall, &
-                               vorticity=want_vort)
-        else if (allocated(sim%phase)) then
-            call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
-                               errmsg, wall=sim%wall, eta=sim%eta, &
-                               phase=sim%phase, rho_ref=sim%phase_rho0, &
-                               sediment=sim%phase_sediment, &
-                               nu_water=sim%phase_nu, vorticity=want_vort)
-        else if (allocated(sim%eta)) then
-            call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
-                               errmsg, wall=sim%wall, eta=sim%eta, &
-                               vorticity=want_vort)
+                               errmsg, wall=sim%wall, vorticity=want_vort, &
+                               vol=sim%vol, energy=sim%etot, &
+                               slopes=sim%slopes_lag)
         else
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
-                               errmsg, wall=sim%wall, vorticity=want_vort)
+                               errmsg, tau=sim%tau, wall=sim%wall, eta=sim%eta, &
+                               phase=sim%phase, rho_ref=sim%phase_rho0, &
+                               sediment=sim%phase_sediment, &
+                               nu_water=sim%phase_nu, vorticity=want_vort, &
+                               vol=sim%vol, energy=sim%pt%te, &
+                               slopes=sim%slopes_lag)
         end if
         if (stat /= SPH_OK) return
+        if (allocated(sim%slopes_lag)) sim%slopes_lag = sim%rates%slopes
+        if (sim%cfg%riemann == RIEMANN_VILA) then
+            call vila_correct(sim)
+            return
+        end if
         if (allocated(sim%tau)) call update_sps_stress(sim)
         if (allocated(sim%eta)) call update_granular_viscosity(sim, .true.)
         g = sim%cfg%gravity
@@ -460,6 +514,170 @@ contains
         sim%pt%te(1:nb) = sim%te0(1:nb) + dt2 * sim%rates%ate(1:nb)
     end subroutine dbc_half_step
 
+    !> Vila's form after the sweep (SPHysics2D's conservative `correct`):
+    !> rates per volume times the volume, plus gravity (and the body force)
+    !> on the momentum; rates%ax, az become d(V rho u)/dt, d(V rho w)/dt,
+    !> ar d(V rho)/dt, av dV/dt, ate d(V E)/dt.  XSPH as usual.
+    pure subroutine vila_correct(sim)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip) :: i
+        associate (r => sim%rates, pt => sim%pt)
+            do i = pt%nb + 1, pt%np
+                r%av(i) = sim%vol(i) * r%av(i)
+                r%ar(i) = sim%vol(i) * r%ar(i)
+                r%ax(i) = sim%vol(i) * r%ax(i) &
+                          + sim%vmass(i) * sim%cfg%body_force_x * pt%iflag(i)
+                r%az(i) = sim%vol(i) * r%az(i) &
+                          - sim%vmass(i) * sim%cfg%gravity * pt%iflag(i)
+                r%ate(i) = sim%vol(i) * r%ate(i)
+                sim%xdot(i) = pt%u(i) + sim%cfg%eps_xsph * r%ux(i)
+                sim%zdot(i) = pt%w(i) + sim%cfg%eps_xsph * r%wx(i)
+            end do
+        end associate
+    end subroutine vila_correct
+
+    !> The variable time step of Vila's form: as `time_step_test`, with
+    !> the particle of largest interaction force (momentum rate less its
+    !> weight) and dt_1 = sqrt(h) / sqrt(|F| / (V rho)).
+    subroutine vila_time_step(sim)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip) :: i, i_fa
+        real(wp) :: fa, fa_max, cs_max, h
+        h = sim%cfg%h
+        fa_max = -1; cs_max = -1; i_fa = 0
+        associate (r => sim%rates)
+            do i = sim%pt%nb + 1, sim%pt%np
+                fa = sqrt((r%ax(i) - sim%vmass(i) * sim%cfg%body_force_x)**2 &
+                          + (r%az(i) + sim%vmass(i) * sim%cfg%gravity)**2)
+                if (fa >= fa_max) then
+                    i_fa = i
+                    fa_max = fa
+                end if
+                cs_max = max(cs_max, sim%pt%cs(i))
+            end do
+            if (i_fa > 0) then
+                sim%dt_1 = sqrt(h) / ((r%ax(i_fa)**2 + r%az(i_fa)**2)**0.25_wp &
+                                      / sqrt(sim%vmass(i_fa)))
+            else
+                sim%dt_1 = sqrt(h) / (sim%cfg%body_force_x**2 &
+                                      + sim%cfg%gravity**2)**0.25_wp
+            end if
+        end associate
+        if (cs_max > 0) then
+            sim%dt_2 = h / (cs_max + h * sim%rates%visc_dt)
+        else
+            sim%dt_2 = sim%dt_1
+        end if
+        sim%dt_new = sim%cfg%cfl * min(sim%dt_1, sim%dt_2)
+    end subroutine vila_time_step
+
+    !> Primitive variables of fluid particles from the conserved ones:
+    !> rho = V rho / V, u = V rho u / V rho, E = V E / V, the specific
+    !> internal energy e = E / rho - |u|^2 / 2, then the EOS.
+    subroutine vila_primitives(sim)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip) :: nb1, np
+        nb1 = sim%pt%nb + 1; np = sim%pt%np
+        associate (pt => sim%pt)
+            pt%rho(nb1:np) = sim%vmass(nb1:np) / sim%vol(nb1:np)
+            pt%u(nb1:np) = sim%vmx(nb1:np) / sim%vmass(nb1:np)
+            pt%w(nb1:np) = sim%vmz(nb1:np) / sim%vmass(nb1:np)
+            sim%etot(nb1:np) = sim%ven(nb1:np) / sim%vol(nb1:np)
+            pt%te(nb1:np) = sim%etot(nb1:np) / pt%rho(nb1:np) &
+                            - 0.5_wp * (pt%u(nb1:np)**2 + pt%w(nb1:np)**2)
+        end associate
+        call update_eos(sim, nb1, np)
+    end subroutine vila_primitives
+
+    !> A step of Vila's conservative form (predictor-corrector or
+    !> symplectic, SPHysics2D's *_Conservative steps): the conserved
+    !> quantities of each particle volume advance, then the primitives
+    !> follow.  The symplectic corrector takes the volume and mass with the
+    !> implicit-in-rate update phi_old (2 + eps dt)/(2 - eps dt) of the
+    !> original (eps = dV/dt / V; for the mass, eps = 2 ar / (2 V rho)) and
+    !> the energy from the half step.
+    subroutine vila_step(sim, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(ip) :: nb1, np
+        real(wp) :: dt, dt2, ddt_p
+        np = sim%pt%np; nb1 = sim%pt%nb + 1
+        dt = sim%dt; dt2 = 0.5_wp * dt
+        sim%rates%visc_dt = 0
+        ddt_p = dt
+        call evaluate(sim, stat, errmsg)
+        if (stat /= SPH_OK) return
+        if (sim%cfg%variable_dt == 1) then
+            call vila_time_step(sim)
+            ddt_p = sim%dt_new
+        end if
+        sim%x0 = sim%pt%x; sim%z0 = sim%pt%z
+        sim%u0 = sim%pt%u; sim%w0 = sim%pt%w
+        sim%vol0 = sim%vol; sim%vmass0 = sim%vmass
+        sim%vmx0 = sim%vmx; sim%vmz0 = sim%vmz; sim%ven0 = sim%ven
+        call half_step()
+        call vila_primitives(sim)
+        call store_positions(sim, nb1, np)
+        call evaluate(sim, stat, errmsg)
+        if (stat /= SPH_OK) return
+        associate (r => sim%rates, pt => sim%pt)
+            if (sim%cfg%algorithm == ALG_SYMPLECTIC) then
+                sim%vol(nb1:np) = sim%vol0(nb1:np) &
+                    * (2 + r%av(nb1:np) / sim%vol(nb1:np) * dt) &
+                    / (2 - r%av(nb1:np) / sim%vol(nb1:np) * dt)
+                sim%vmass(nb1:np) = sim%vmass0(nb1:np) &
+                    * (2 * sim%vmass(nb1:np) + r%ar(nb1:np) * dt) &
+                    / (2 * sim%vmass(nb1:np) - r%ar(nb1:np) * dt)
+                sim%vmx(nb1:np) = sim%vmx0(nb1:np) + dt * r%ax(nb1:np)
+                sim%vmz(nb1:np) = sim%vmz0(nb1:np) + dt * r%az(nb1:np)
+                sim%ven(nb1:np) = sim%ven(nb1:np) + dt2 * r%ate(nb1:np)
+                call vila_primitives(sim)
+                pt%x(nb1:np) = sim%x0(nb1:np) + dt2 * (sim%u0(nb1:np) &
+                                                       + pt%u(nb1:np))
+                pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * (sim%w0(nb1:np) &
+                                                       + pt%w(nb1:np))
+                call move_objects(sim)
+                call store_positions(sim, sim%pt%nbf + 1, np)
+                if (sim%cfg%variable_dt == 1) then
+                    call vila_time_step(sim)
+                    sim%dt = min(ddt_p, sim%dt_new)
+                end if
+            else
+                if (sim%cfg%variable_dt == 1) then
+                    call vila_time_step(sim)
+                    sim%dt = min(ddt_p, sim%dt_new)
+                end if
+                call half_step()
+                sim%vol(nb1:np) = 2 * sim%vol(nb1:np) - sim%vol0(nb1:np)
+                sim%vmass(nb1:np) = 2 * sim%vmass(nb1:np) - sim%vmass0(nb1:np)
+                sim%vmx(nb1:np) = 2 * sim%vmx(nb1:np) - sim%vmx0(nb1:np)
+                sim%vmz(nb1:np) = 2 * sim%vmz(nb1:np) - sim%vmz0(nb1:np)
+                sim%ven(nb1:np) = 2 * sim%ven(nb1:np) - sim%ven0(nb1:np)
+                pt%x(nb1:np) = 2 * pt%x(nb1:np) - sim%x0(nb1:np)
+                pt%z(nb1:np) = 2 * pt%z(nb1:np) - sim%z0(nb1:np)
+                call vila_primitives(sim)
+                call move_objects(sim)
+                call store_positions(sim, sim%pt%nbf + 1, np)
+            end if
+        end associate
+        sim%itime = sim%itime + 1
+        sim%time = sim%time + sim%dt
+    contains
+        !> Half a step from the step's start with the latest rates.
+        subroutine half_step()
+            associate (r => sim%rates, pt => sim%pt)
+                sim%vol(nb1:np) = sim%vol0(nb1:np) + dt2 * r%av(nb1:np)
+                sim%vmass(nb1:np) = sim%vmass0(nb1:np) + dt2 * r%ar(nb1:np)
+                sim%vmx(nb1:np) = sim%vmx0(nb1:np) + dt2 * r%ax(nb1:np)
+                sim%vmz(nb1:np) = sim%vmz0(nb1:np) + dt2 * r%az(nb1:np)
+                sim%ven(nb1:np) = sim%ven0(nb1:np) + dt2 * r%ate(nb1:np)
+                pt%x(nb1:np) = sim%x0(nb1:np) + dt2 * sim%xdot(nb1:np)
+                pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * sim%zdot(nb1:np)
+            end associate
+        end subroutine half_step
+    end subroutine vila_step
+
     !> One step of the chosen scheme; time and itime are advanced.
     subroutine take_step(sim, stat, errmsg)
         type(simulation_t), intent(inout) :: sim
@@ -468,7 +686,10 @@ contains
         integer(ip) :: nb1, np, nb
         real(wp) :: dt, dt2, ddt_p
         logical :: dbc_now
-        if (sim%cfg%algorithm == ALG_VERLET) then
+        if (sim%cfg%riemann == RIEMANN_VILA) then
+            call vila_step(sim, stat, errmsg)
+            return
+        else if (sim%cfg%algorithm == ALG_VERLET) then
             call verlet_step(sim, stat, errmsg)
             return
         else if (sim%cfg%algorithm == ALG_BEEMAN) then

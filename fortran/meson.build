@@ -4,7 +4,7 @@ core_sources = files(
   'status.f90',
   'kernels.f90',
   'eos.f90',
-  'rheology.f90',
+  'riemann.f90',
   'rheology.f90',
   'particles.f90',
   'neighbours.f90',

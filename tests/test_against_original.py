@@ -24,6 +24,13 @@ Two differences are known and left out of the velocity checks:
   error of about 1e-3 m/s on every wedge particle (Case4); here both are
   double.  The fluid next to the wedge then differs by up to 2.3e-4 of the
   largest velocity, so Case4's fluid velocities are checked to 5e-4.
+Case7 runs the conservative Riemann solver (Vila, with TVD): the star state's
+velocity is (c_i - c_j) / (gamma - 1) plus the mean, a difference of two sound
+speeds of about 30 m/s that the original forms in single precision (about
+2e-6 m/s of round-off on velocities of 1e-2 m/s), and its particle masses
+evolve.  Its tolerances (``CASE_TOL``) are wider for that reason: u, w, p 2e-3,
+rho 3e-6, mass 5e-6 (seen: 7e-4, 1e-3, 2e-6, 2e-6); positions and time steps
+keep the common ones.
 """
 
 import numpy as np
@@ -37,6 +44,8 @@ from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
 TOL = {"x": 5e-7, "z": 5e-7, "u": 1e-4, "w": 1e-4, "rho": 2e-6, "p": 2e-4,
        "mass": 1e-7}
 COLS = ("x", "z", "u", "w", "rho", "p", "mass")
+CASE_TOL = {"Case7_early": {"u": 2e-3, "w": 2e-3, "p": 2e-3, "rho": 3e-6,
+                            "mass": 5e-6}}
 
 
 class Recorder:
@@ -73,14 +82,15 @@ def run_case(folder, **overrides):
 
 
 @pytest.mark.parametrize("name", ["Case1_early", "Case2_early", "Case3_early",
-                                  "Case4_early"])
+                                  "Case4_early", "Case7_early"])
 def test_early_steps_match_to_round_off(name):
     folder = reference(name)
     sim, rec = run_case(folder)
     wedge = np.zeros(sim.np, dtype=bool)
     for wg in getattr(sim, "_wedges", ()):
         wedge[wg["first"] - 1:wg["last"]] = True
-    vel_tol = 5e-4 if wedge.any() else TOL["u"]
+    tols = dict(TOL, **CASE_TOL.get(name, {}))
+    vel_tol = 5e-4 if wedge.any() else tols["u"]
     ref_dt = read_dt(folder / "DT")
     n_part = len(list(folder.glob("PART_*.gz")))
     assert len(rec.frames) == n_part + 1          # PART files and EPART
@@ -94,7 +104,7 @@ def test_early_steps_match_to_round_off(name):
         scale = np.abs(ref).max(axis=0)
         for c, key in enumerate(COLS):
             diff = np.abs(ours[:, c] - ref[:, c])
-            tol = TOL[key]
+            tol = tols[key]
             if key == "w":
                 top = parked & (ref[:, 1] >= clock["zmax_ini"] - 1e-6)
                 diff = np.where(top, 0.0, diff)

@@ -33,7 +33,8 @@ def real4(value) -> float:
 _INT_MAP = {"i_kernel": "kernel", "i_algorithm": "algorithm",
             "i_densityFilter": "density_filter",
             "ndt_FilterPerform": "ndt_filter", "i_viscos": "viscosity",
-            "iBC": "bc", "ndt_DBCPerform": "ndt_dbc", "ivar_dt": "variable_dt"}
+            "iBC": "bc", "ndt_DBCPerform": "ndt_dbc", "ivar_dt": "variable_dt",
+            "iRiemannSolver": "riemann", "iTVD": "tvd"}
 _REAL_MAP = {"h": "h", "rho0": "rho0", "gamma": "gamma", "B": "b",
              "eps": "eps_xsph", "visc_wall": "wall_visc", "h_SWL": "h_swl",
              "coef": "coef",
@@ -52,6 +53,12 @@ def solver_inputs(gen):
         options[dst] = int(indat[src])
     for src, dst in _REAL_MAP.items():
         options[dst] = real4(indat[src])
+    if options["riemann"] > 0:
+        options["beta_lim"] = real4(indat["beta_lim"])
+    if options["riemann"] == 2 and options["bc"] == 2:
+        # the original links its Parshikov pair terms only with the
+        # repulsive boundaries; with dynamic ones it builds the plain scheme
+        options["riemann"] = options["tvd"] = 0
     # viscos_val is alpha for the artificial viscosity, nu otherwise
     key = "alpha" if int(indat["i_viscos"]) == 1 else "nu"
     options[key] = real4(indat["viscos_val"])
@@ -119,10 +126,13 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
             "restart_run")
     if case.floating_bodies:
         add("floating bodies (rigid-body motion)", "add_floating_body")
-    if case.riemann_solver == 1:
-        add("conservative Riemann solver (Vila)", "riemann_solver")
-    elif case.riemann_solver == 2:
-        add("non-conservative Riemann solver (Parshikov)", "riemann_solver")
+    if case.riemann_solver == 1 and case.boundary == 2:
+        add("conservative Riemann solver (Vila) with dynamic boundaries",
+            "riemann_solver", "the original links the conservative steps with "
+            "the dynamic-boundary pair terms, which sum accelerations where "
+            "momentum rates are expected (every force is divided by rho); "
+            "use the repulsive boundaries (iBC = 1), as the original's Vila "
+            "cases do")
     if case.kernel_correction == 2:
         add("kernel gradient correction (i_kernelcorrection = 2)",
             "kernel_correction")
