@@ -6,7 +6,7 @@ particle-step (wall and CPU, each step with its two force evaluations as in
 the original), and the original's figure on this machine kind from
 ../shared/reference/README.md (user CPU over steps x np, gfortran -O3).
 
-    python benchmarks/bench_cases.py            # Cases 1-4 for 0.3 s
+    python benchmarks/bench_cases.py            # all seven cases for 0.3 s
     python benchmarks/bench_cases.py --full     # to each case's tmax
 """
 
@@ -18,6 +18,7 @@ import platform
 import time
 from pathlib import Path
 
+from sphysics2d.casefile import UnsupportedFeature
 from sphysics2d.simulation import Simulation
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
@@ -45,7 +46,7 @@ def measure(name: str, until: float | None):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("cases", nargs="*", default=["Case1", "Case2", "Case3", "Case4"])
+    ap.add_argument("cases", nargs="*", default=list(ORIGINAL_NS))
     ap.add_argument("--until", type=float, default=0.3,
                     help="simulated time per case (s), default 0.3")
     ap.add_argument("--full", action="store_true", help="run to tmax")
@@ -59,7 +60,12 @@ def main(argv=None):
     print(head)
     print("-" * len(head))
     for name in args.cases:
-        sim, wall, cpu, ns_wall, ns_cpu = measure(name, None if args.full else args.until)
+        try:
+            sim, wall, cpu, ns_wall, ns_cpu = measure(name, None if args.full
+                                                      else args.until)
+        except UnsupportedFeature as err:
+            print(f"{name:6s} not run: {err}")
+            continue
         orig = ORIGINAL_NS.get(name)
         ratio = f"{orig / ns_cpu:8.1f}x" if orig else "       -"
         print(f"{name:6s} {sim.np:6d} {sim.itime:7d} {sim.time:7.3f} {wall:8.2f} "

@@ -11,18 +11,33 @@ and the water-only scene allocates none of the arrays of the others (see
 viscosities, phases, concentration, wall normals are allocated only when
 used).
 
-    python benchmarks/bench_pays_nothing.py [--until 0.2]
+Then the water-only scene against the fastest variant of itself: the core
+built without the optional physics (meson -Doptional_physics=false: the
+branches of the laminar, SPS, kernel-correction, Riemann, mu(I) and
+multi-phase terms are compile-time false and dropped).  The script builds
+that core once into a cache folder (meson and ninja needed), and runs the
+two alternately, --repeat times each, in fresh processes; it prints the
+fastest run of each and their ratio.
+
+    python benchmarks/bench_pays_nothing.py [--until 0.2] [--repeat 3]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
-CASE = Path(__file__).resolve().parents[1] / "cases" / "dambreak_box.txt"
+import sphysics2d
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE = ROOT / "cases" / "dambreak_box.txt"
+LEAN_CACHE = Path(tempfile.gettempdir()) / "sphysics2d-lean"
 
 VARIANTS = {
     "water only (as the case)": {},
@@ -49,16 +64,43 @@ print(json.dumps({"np": sim.np, "steps": sim.itime, "core_kb": sum(mem.values())
 """
 
 
+def run_child(opts, until, env=None):
+    out = subprocess.run([sys.executable, "-c", CHILD, str(CASE),
+                          json.dumps(opts), str(until)],
+                         capture_output=True, text=True, check=True, env=env)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def lean_package(cache: Path) -> Path:
+    """A folder holding the sphysics2d package with the water-only core."""
+    build, pkg = cache / "build", cache / "pkg" / "sphysics2d"
+    so = sorted(build.glob("_core*.so")) if build.exists() else []
+    if not so:
+        subprocess.run(["meson", "setup", str(build), str(ROOT),
+                        "-Doptional_physics=false", "--buildtype=release"],
+                       check=True, capture_output=True)
+        subprocess.run(["ninja", "-C", str(build)], check=True,
+                       capture_output=True)
+        so = sorted(build.glob("_core*.so"))
+    if pkg.exists():
+        shutil.rmtree(pkg)
+    pkg.mkdir(parents=True)
+    for f in (ROOT / "python" / "sphysics2d").glob("*.py"):
+        shutil.copy(f, pkg / f.name)
+    shutil.copy(so[0], pkg / so[0].name)
+    return pkg.parent
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--until", type=float, default=0.2)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--lean-cache", type=Path, default=LEAN_CACHE,
+                    help="folder for the water-only build")
     args = ap.parse_args(argv)
     rows = []
     for name, opts in VARIANTS.items():
-        out = subprocess.run([sys.executable, "-c", CHILD, str(CASE),
-                              json.dumps(opts), str(args.until)],
-                             capture_output=True, text=True, check=True)
-        rows.append((name, json.loads(out.stdout.strip().splitlines()[-1])))
+        rows.append((name, run_child(opts, args.until)))
     base = rows[0][1]["ns"]
     print(f"Case1 dam break, {rows[0][1]['np']} particles, to t = {args.until} s, "
           "one thread")
@@ -69,6 +111,21 @@ def main(argv=None):
     for name, r in rows:
         print(f"{name:28s} {r['steps']:6d} {r['ns']:10.0f} {r['ns'] / base:8.2f}x "
               f"{r['core_kb']:8.0f} {r['optional_kb']:18.0f} {r['rss_mb']:12.1f}")
+
+    # the water-only scene, full core against the water-only core
+    lean_env = dict(os.environ, PYTHONPATH=str(lean_package(args.lean_cache)))
+    full_env = dict(os.environ, PYTHONPATH=str(Path(sphysics2d.__file__).parents[1]))
+    full, lean = [], []
+    for _ in range(args.repeat):
+        full.append(run_child({}, args.until, full_env)["ns"])
+        lean.append(run_child({}, args.until, lean_env)["ns"])
+    print()
+    print(f"water only, fastest of {args.repeat} alternating runs each (ns/ps CPU):")
+    print(f"  full core (all physics built)   {min(full):8.0f}   runs: "
+          + ", ".join(f"{v:.0f}" for v in full))
+    print(f"  water-only core (fastest build) {min(lean):8.0f}   runs: "
+          + ", ".join(f"{v:.0f}" for v in lean))
+    print(f"  full / water-only: {min(full) / min(lean):.3f}")
 
 
 if __name__ == "__main__":

@@ -127,7 +127,13 @@ contains
                 pt%u(i) = -w * zf * 0.5_wp * pd%stroke * sin(w * t)
             end do
         case (3)
-            do k = 2, size(pd%tab_t)
+            ! the last interval of the table that holds t, as the original's
+            ! lookup (which visits every row): FocusWavePaddle.dat (Case7)
+            ! is two tables end to end, 0-20 s every 0.05 s and then again
+            ! from 0.40 s every 0.002 s (times printed to 0.01 s), so from
+            ! t = 0.40 s the paddle follows the second one, with a jump of
+            ! 6.4 mm there, as in the original's run
+            do k = size(pd%tab_t), 2, -1
                 if (t > pd%tab_t(k - 1) .and. t <= pd%tab_t(k)) then
                     f = (t - pd%tab_t(k - 1)) / (pd%tab_t(k) - pd%tab_t(k - 1))
                     pt%x(pd%first:pd%last) = pd%tab_x(k - 1) &
@@ -148,7 +154,8 @@ contains
         real(wp), intent(in) :: t, dt
         integer(ip) :: k, i, m
         real(wp) :: f, xo, zo
-        do k = 2, size(wg%tab_t)
+        ! the last interval that holds t, as the paddle's table
+        do k = size(wg%tab_t), 2, -1
             if (t > wg%tab_t(k - 1) .and. t <= wg%tab_t(k)) then
                 f = (t - wg%tab_t(k - 1)) / (wg%tab_t(k) - wg%tab_t(k - 1))
                 do i = wg%first, wg%last

@@ -13,6 +13,7 @@ module config
     use rheology, only: granular_t
     use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
     use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV
+    use build_options, only: OPTIONAL_PHYSICS
     implicit none
     private
     public :: config_t, phase_t, config_set_int, config_set_real, &
@@ -340,6 +341,15 @@ contains
         if (stat /= SPH_OK) return
         call check_riemann(c, stat, errmsg)
         if (stat /= SPH_OK) return
+        if (.not. OPTIONAL_PHYSICS .and. (c%viscosity /= VISC_ARTIFICIAL &
+            .or. c%kernel_correction /= 0 .or. c%riemann /= RIEMANN_NONE &
+            .or. c%nphase > 0 .or. c%vorticity /= 0)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'this core was '// &
+                'built without the optional physics (-Doptional_physics='// &
+                'false): artificial viscosity, no kernel correction, '// &
+                'Riemann solver, phases or vorticity only')
+            return
+        end if
         c%ker = kernel_init(c%kernel, c%h)
         if (c%kernel_correction /= 0 .and. c%kernel_correction /= 1) then
             write (buf, '(a,i0)') 'kernel correction must be 0 (none) or 1 '// &

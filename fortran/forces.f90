@@ -33,6 +33,7 @@ module forces
     use kernels, only: kernel_t, kernel_eval
     use particles, only: particles_t
     use neighbours, only: cell_grid_t, grid_build, grid_ranges, MAX_RANGES
+    use build_options, only: OPTIONAL_PHYSICS
     use riemann, only: riemann_t, RIEMANN_NONE, RIEMANN_VILA, &
                        RIEMANN_PARSHIKOV, NSLOPE, vila_terms, parshikov_terms
     implicit none
@@ -430,7 +431,7 @@ contains
         end if
         if (nbat == 0) return
         call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
-        if (fp%rs%solver /= RIEMANN_NONE) then
+        if (OPTIONAL_PHYSICS .and. fp%rs%solver /= RIEMANN_NONE) then
             call riemann_pairs(work, fp, s, nbat, visc_dt)
         else
             call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
@@ -439,6 +440,24 @@ contains
                             work%dxb, work%dzb, work%rr2b, work%wb, work%fb, &
                             work%tb, acc, visc_dt)
         end if
+        if (OPTIONAL_PHYSICS) call optional_terms(work, fp, s, nbat, vort, acc)
+        work%ax(s) = work%ax(s) + acc(1)
+        work%az(s) = work%az(s) + acc(2)
+        work%ar(s) = work%ar(s) + acc(3)
+        work%ux(s) = work%ux(s) + acc(4)
+        work%wx(s) = work%wx(s) + acc(5)
+        work%ate(s) = work%ate(s) + acc(6)
+    end subroutine sweep_particle
+
+    !> The terms of the optional physics for sorted particle s and its batch
+    !> (viscosity models, SPS, vorticity, kernel-correction sums, velocity
+    !> gradients); absent from the water-only build.
+    subroutine optional_terms(work, fp, s, nbat, vort, acc)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        logical, intent(in) :: vort
+        real(wp), intent(inout) :: acc(6)
         if (fp%multiphase) then
             call multiphase_terms(fp, s, nbat, work%u, work%w, work%rho, &
                                   work%p, work%m, work%fl, work%ph, &
@@ -478,13 +497,7 @@ contains
                                 work%gxz, work%gzx, work%gzz, work%jb, &
                                 work%dxb, work%dzb, work%fb)
         end if
-        work%ax(s) = work%ax(s) + acc(1)
-        work%az(s) = work%az(s) + acc(2)
-        work%ar(s) = work%ar(s) + acc(3)
-        work%ux(s) = work%ux(s) + acc(4)
-        work%wx(s) = work%wx(s) + acc(5)
-        work%ate(s) = work%ate(s) + acc(6)
-    end subroutine sweep_particle
+    end subroutine optional_terms
 
     !> The Riemann solver's terms of sorted particle s and its batch; they
     !> replace `pair_terms` and the laminar viscosity (`riemann`).

@@ -1,5 +1,11 @@
 # The numerical core, compiled once; the extension and Fortran tests link it.
-core_sources = files(
+build_conf = configuration_data()
+build_conf.set('OPTIONAL_PHYSICS',
+               get_option('optional_physics') ? '.true.' : '.false.')
+build_options_src = configure_file(input: 'build_options.f90.in',
+                                   output: 'build_options.f90',
+                                   configuration: build_conf)
+core_sources = [build_options_src] + files(
   'kinds.f90',
   'status.f90',
   'kernels.f90',
