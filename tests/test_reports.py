@@ -20,7 +20,9 @@ def test_accuracy_report(tmp_path, capsys):
     for row in rows:
         cells = [c.strip() for c in row.strip("|").split("|")]
         errors.setdefault(cells[0], []).append(float(cells[5].rstrip(" %")))
-    assert "granular collapse runout (Lajeunesse law)" in errors
+    for a in ("0.56", "0.4"):
+        assert f"granular collapse runout, a = {a} (Lajeunesse law)" in errors
+        assert f"granular collapse final height, a = {a} (H0)" in errors
     assert "residual speed" in md
     # the dam-break front within 6 % of the experiment at every resolution
     assert max(errors["dam break front (Koshizuka & Oka)"]) < 6.0

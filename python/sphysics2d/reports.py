@@ -10,8 +10,10 @@ time, particle count, steps and error against the reference:
   (1996), as the RMS of the relative error for T = t sqrt(2g/L) <= 2.5;
 * laminar Poiseuille flow between plates (periodic in x, body force): the
   L2 error of the velocity profile against the parabola at steady state;
-* the granular collapse of the Lajeunesse column (a = 0.56): the runout at
-  0.8 s against the Lajeunesse et al. (2005) scaling law.
+* the granular collapse of the Lajeunesse column (a = 0.56, and a = 0.4):
+  the runout at 0.8 s against the Lajeunesse et al. (2005) scaling law, and
+  the final height at the centre against H0 (the plateau stays at rest below
+  a = 0.7).
 
 The command writes ``accuracy.md`` (the table and the observed orders of
 convergence) and ``accuracy.png`` (log-log error against wall time, one
@@ -204,21 +206,30 @@ def original_case1_front() -> Result | None:
                   0, 157.7 * 0.57 / 3.0, float(np.sqrt(np.mean(rel**2))))
 
 
-def granular_collapse(dx: float, t_end: float = 0.8) -> Result:
-    """The Lajeunesse column (a = 0.56) at spacing dx; error of the runout
-    against the Lajeunesse et al. (2005) scaling law, L_inf = 0.142 m."""
-    from .granular_analysis import collapse_runout_scaling, runout
+def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8
+                      ) -> list[Result]:
+    """The Lajeunesse column (half-width L0 = 0.0705 m, height a L0) at
+    spacing dx: the runout against the Lajeunesse et al. (2005) scaling law
+    (L_inf = 0.142 m at a = 0.56), and the final height at the centre
+    against H0 (below a = 0.7 the top of the column stays at rest)."""
+    from .granular_analysis import collapse_runout_scaling, deposit_height, runout
     from .scenes import granular_column
 
-    sim = granular_column(0.0705, 0.0395, dx, tmax=t_end,
-                          out=t_end).to_simulation()
+    l0 = 0.0705
+    h0 = round(aspect * l0, 6)
+    sim = granular_column(l0, h0, dx, tmax=t_end, out=t_end).to_simulation()
     wall = _timed(sim)
     fluid = np.asarray(sim.kind) == FLUID
-    got = runout(np.asarray(sim.x), np.asarray(sim.z), fluid,
-                 min_height=0.5 * dx)
-    want = collapse_runout_scaling(0.0705, 0.0395)
-    return Result("granular collapse runout (Lajeunesse law)", dx, sim.np,
-                  sim.itime, wall, abs(got - want) / want)
+    x, z = np.asarray(sim.x), np.asarray(sim.z)
+    got = runout(x, z, fluid, min_height=0.5 * dx)
+    want = collapse_runout_scaling(l0, h0)
+    height = deposit_height(x, z, fluid, half_width=0.25 * l0, top_offset=0.5 * dx)
+    tag = f"a = {aspect:g}"
+    return [Result(f"granular collapse runout, {tag} (Lajeunesse law)", dx,
+                   sim.np, sim.itime, wall, abs(got - want) / want),
+            Result(f"granular collapse final height, {tag} (H0)", dx, sim.np,
+                   sim.itime, wall, abs(height - h0) / h0,
+                   note="same run as the runout")]
 
 
 LADDERS = {
@@ -236,13 +247,16 @@ def run_accuracy(ladder: str = "reduced", progress=None) -> list[Result]:
     jobs = ([(dam_break_front, dx) for dx in lad["dam"]]
             + [(hydrostatic_tank, dx) for dx in lad["tank"]]
             + [(poiseuille, n) for n in lad["poiseuille"]]
-            + [(granular_collapse, dx) for dx in lad["collapse"]])
+            + [(granular_collapse, dx) for dx in lad["collapse"]]
+            + [(lambda dx: granular_collapse(dx, aspect=0.4), dx)
+               for dx in lad["collapse"]])
     out = []
     for fn, arg in jobs:
-        r = fn(arg)
-        out.append(r)
-        if progress:
-            progress(r)
+        got = fn(arg)
+        for r in (got if isinstance(got, list) else [got]):
+            out.append(r)
+            if progress:
+                progress(r)
     orig = original_case1_front()
     if orig is not None:
         out.append(orig)
