@@ -351,10 +351,18 @@ contains
             return
         end if
         c%ker = kernel_init(c%kernel, c%h)
-        if (c%kernel_correction /= 0 .and. c%kernel_correction /= 1) then
-            write (buf, '(a,i0)') 'kernel correction must be 0 (none) or 1 '// &
-                '(kernel correction); got ', c%kernel_correction
+        if (c%kernel_correction < 0 .or. c%kernel_correction > 2) then
+            write (buf, '(a,i0)') 'kernel correction must be 0 (none), 1 '// &
+                '(kernel correction) or 2 (kernel gradient correction); got ', &
+                c%kernel_correction
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%kernel_correction == 2 .and. (c%viscosity == VISC_GRANULAR &
+                                            .or. c%nphase > 0)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'the kernel '// &
+                'gradient correction is for the SPHysics water models, not '// &
+                'mu(I) or multi-phase scenes')
+            return
         end if
         if (c%eos_kind < 1 .or. c%eos_kind > 3 .or. &
             (c%eos_kind /= 1 .and. c%nphase > 0)) then
@@ -381,6 +389,7 @@ contains
         c%fp%interface_k = c%interface_k
         c%fp%owen = c%owen == 1
         c%fp%kernel_sums = c%kernel_correction == 1
+        c%fp%kgc = c%kernel_correction == 2
         if (c%noslip_walls == -1) then
             c%noslip_walls = merge(1, 0, c%viscosity == VISC_GRANULAR)
         end if

@@ -78,6 +78,9 @@ module forces
         real(wp) :: inv_beta = 0     !< 10 / coef
         !> Riemann solver of fluid-fluid pairs (`riemann`); none by default
         type(riemann_t) :: rs
+        !> kernel gradient correction (SPHysics i_kernelcorrection = 2):
+        !> each side of a pair takes its own corrected gradient L_i grad W
+        logical :: kgc = .false.
     end type force_params_t
 
     !> Normals of repulsive boundary particles (original order, 1..nb).
@@ -128,6 +131,12 @@ module forces
         !    thermal energy (Parshikov), volume, volume rate, lagged and new
         !    gradients (TVD)
         real(wp), allocatable :: en(:), vol(:), av(:), sl(:, :), gs(:, :)
+        !> kernel gradient correction: L = M^-1 of each sorted particle
+        !> (l11, l12, l21, l22 in the columns)
+        real(wp), allocatable :: lm(:, :)
+        !> the batch's kernel gradients as the i side (gxi, gzi) and the j
+        !> side (gxj, gzj) of each pair see them: F r_ij, or L F r_ij
+        real(wp), allocatable :: gxi(:), gzi(:), gxj(:), gzj(:)
         ! -- multi-phase: phase code, its rho0, sediment flag (1/0), the
         !    water viscosity nu (0 for sediment), concentration and its sums
         real(wp), allocatable :: ph(:), rref(:), sed(:), nuw(:), conc(:), &
@@ -267,12 +276,18 @@ contains
             if (allocated(work%dxb)) deallocate (work%dxb, work%dzb, &
                                                   work%rr2b, work%wb, work%fb, &
                                                   work%tb, work%jb, work%jw, &
-                                                  work%dxw, work%dzw)
+                                                  work%dxw, work%dzw, &
+                                                  work%gxi, work%gzi)
             allocate (work%jb(cap), work%jw(cap), work%dxw(cap), &
                       work%dzw(cap), work%dxb(cap), &
                       work%dzb(cap), work%rr2b(cap), work%wb(cap), &
-                      work%fb(cap), work%tb(cap))
+                      work%fb(cap), work%tb(cap), work%gxi(cap), work%gzi(cap))
+            if (fp%kgc) then
+                if (allocated(work%gxj)) deallocate (work%gxj, work%gzj)
+                allocate (work%gxj(cap), work%gzj(cap))
+            end if
         end if
+        if (fp%kgc) call kgc_matrices(work, fp)
         do s = 1, n
             call sweep_particle(work, fp, s, r%visc_dt, vort, wall)
         end do
@@ -335,7 +350,13 @@ contains
         if (.not. allocated(work%en)) then
             allocate (work%en(np), work%vol(np))
             if (fp%rs%solver == RIEMANN_VILA) allocate (work%av(np))
-            if (fp%rs%tvd) allocate (work%sl(NSLOPE, np), work%gs(NSLOPE, np))
+            ! without TVD the slopes are never read: one column to pass
+            if (fp%rs%tvd) then
+                allocate (work%sl(NSLOPE, np), work%gs(NSLOPE, np))
+            else
+                allocate (work%sl(NSLOPE, 1), work%gs(NSLOPE, 1), source=0.0_wp)
+            end if
+            if (fp%rs%solver /= RIEMANN_VILA) allocate (work%av(1))
         end if
         do s = 1, n
             i = work%grid%order(s)
@@ -431,14 +452,23 @@ contains
         end if
         if (nbat == 0) return
         call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
+        call batch_gradients(work, fp, s, nbat)
         if (OPTIONAL_PHYSICS .and. fp%rs%solver /= RIEMANN_NONE) then
+            ! the solver adds its own sums; acc takes the optional terms'
+            acc = 0
             call riemann_pairs(work, fp, s, nbat, visc_dt)
+        else if (OPTIONAL_PHYSICS .and. fp%kgc) then
+            call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
+                            work%p, work%m, work%cs, work%ax, work%az, &
+                            work%ar, work%ux, work%wx, work%ate, work%jb, &
+                            work%dxb, work%dzb, work%rr2b, work%wb, work%gxi, &
+                            work%gzi, work%gxj, work%gzj, work%tb, acc, visc_dt)
         else
             call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                             work%p, work%m, work%cs, work%ax, work%az, &
                             work%ar, work%ux, work%wx, work%ate, work%jb, &
-                            work%dxb, work%dzb, work%rr2b, work%wb, work%fb, &
-                            work%tb, acc, visc_dt)
+                            work%dxb, work%dzb, work%rr2b, work%wb, work%gxi, &
+                            work%gzi, work%gxi, work%gzi, work%tb, acc, visc_dt)
         end if
         if (OPTIONAL_PHYSICS) call optional_terms(work, fp, s, nbat, vort, acc)
         work%ax(s) = work%ax(s) + acc(1)
@@ -448,6 +478,88 @@ contains
         work%wx(s) = work%wx(s) + acc(5)
         work%ate(s) = work%ate(s) + acc(6)
     end subroutine sweep_particle
+
+    !> The batch's kernel gradients: F r_ij for both sides, or with the
+    !> kernel gradient correction L_s F r_ij (i side) and L_j F r_ij (j side).
+    subroutine batch_gradients(work, fp, s, nbat)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        integer(ip) :: k, j
+        real(wp) :: fx, fz
+        if (.not. (OPTIONAL_PHYSICS .and. fp%kgc)) then
+            !$omp simd
+            do k = 1, nbat
+                work%gxi(k) = work%fb(k) * work%dxb(k)
+                work%gzi(k) = work%fb(k) * work%dzb(k)
+            end do
+            return
+        end if
+        associate (lm => work%lm)
+            do k = 1, nbat
+                j = work%jb(k)
+                fx = work%fb(k) * work%dxb(k)
+                fz = work%fb(k) * work%dzb(k)
+                work%gxi(k) = lm(1, s) * fx + lm(2, s) * fz
+                work%gzi(k) = lm(3, s) * fx + lm(4, s) * fz
+                work%gxj(k) = lm(1, j) * fx + lm(2, j) * fz
+                work%gzj(k) = lm(3, j) * fx + lm(4, j) * fz
+            end do
+        end associate
+    end subroutine batch_gradients
+
+    !> Kernel gradient correction (SPHysics' KGC, Bonet & Lok 1999): the
+    !> matrix M_i = -sum_j V_j grad_i W_ij (x) r_ij over all pairs but
+    !> boundary-boundary ones, symmetrised, and its inverse L_i for fluid
+    !> particles where M is well conditioned (|det M| > 0.01, |M_11|,
+    !> |M_22| > 0.25, the original's test); L = 1 elsewhere.  V_j = m_j /
+    !> rho_j (the original keeps the initial volumes unless a filter runs).
+    subroutine kgc_matrices(work, fp)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, s, k, j, n
+        real(wp) :: shift(MAX_RANGES), m11, m12, m21, m22, fx, fz, vi, vj, det
+        real(wp), allocatable :: mm(:, :)
+        n = work%grid%n
+        if (.not. allocated(work%lm)) allocate (work%lm(4, size(work%x)))
+        allocate (mm(4, n), source=0.0_wp)
+        do s = 1, n
+            call grid_ranges(work%grid, s, lo, hi, shift, nr)
+            nbat = 0
+            do t = 1, nr
+                if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
+                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
+                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+            end do
+            if (nbat == 0) cycle
+            call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
+            vi = work%m(s) / work%rho(s)
+            m11 = 0; m12 = 0; m21 = 0; m22 = 0
+            do k = 1, nbat
+                j = work%jb(k)
+                vj = work%m(j) / work%rho(j)
+                fx = work%fb(k) * work%dxb(k)
+                fz = work%fb(k) * work%dzb(k)
+                m11 = m11 - vj * fx * work%dxb(k)
+                m12 = m12 - vj * fx * work%dzb(k)
+                m21 = m21 - vj * fz * work%dxb(k)
+                m22 = m22 - vj * fz * work%dzb(k)
+                mm(:, j) = mm(:, j) - vi * [fx * work%dxb(k), fx * work%dzb(k), &
+                                            fz * work%dxb(k), fz * work%dzb(k)]
+            end do
+            mm(:, s) = mm(:, s) + [m11, m12, m21, m22]
+        end do
+        do s = 1, n
+            work%lm(:, s) = [1.0_wp, 0.0_wp, 0.0_wp, 1.0_wp]
+            if (work%fl(s) < 0.5_wp) cycle
+            m12 = 0.5_wp * (mm(2, s) + mm(3, s))
+            det = mm(1, s) * mm(4, s) - m12 * m12
+            if (abs(det) > 0.01_wp .and. abs(mm(1, s)) > 0.25_wp .and. &
+                abs(mm(4, s)) > 0.25_wp) then
+                work%lm(:, s) = [mm(4, s), -m12, -m12, mm(1, s)] / det
+            end if
+        end do
+    end subroutine kgc_matrices
 
     !> The terms of the optional physics for sorted particle s and its batch
     !> (viscosity models, SPS, vorticity, kernel-correction sums, velocity
@@ -473,29 +585,60 @@ contains
                                 work%ate, work%jb, work%rr2b, work%fb, acc)
         else if (fp%viscosity /= VISC_ARTIFICIAL .and. &
                  fp%rs%solver == RIEMANN_NONE) then
-            call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
-                               work%rho, work%m, work%ax, work%az, work%ate, &
-                               work%jb, work%rr2b, work%fb, acc)
+            if (fp%kgc) then
+                call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
+                                   work%rho, work%m, work%ax, work%az, &
+                                   work%ate, work%jb, work%dxb, work%dzb, &
+                                   work%rr2b, work%gxi, work%gzi, work%gxj, &
+                                   work%gzj, acc)
+            else
+                call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
+                                   work%rho, work%m, work%ax, work%az, &
+                                   work%ate, work%jb, work%dxb, work%dzb, &
+                                   work%rr2b, work%gxi, work%gzi, work%gxi, &
+                                   work%gzi, acc)
+            end if
         end if
         if (fp%viscosity == VISC_SPS) then
-            call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
-                           work%txz, work%tzz, work%ax, work%az, work%ate, &
-                           work%jb, work%dxb, work%dzb, work%fb, acc)
+            if (fp%kgc) then
+                call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
+                               work%txz, work%tzz, work%ax, work%az, work%ate, &
+                               work%jb, work%gxi, work%gzi, work%gxj, &
+                               work%gzj, acc)
+            else
+                call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
+                               work%txz, work%tzz, work%ax, work%az, work%ate, &
+                               work%jb, work%gxi, work%gzi, work%gxi, &
+                               work%gzi, acc)
+            end if
         end if
         if (vort) then
-            call vorticity_terms(s, nbat, work%u, work%w, work%rho, work%m, &
-                                 work%fl, work%vt, work%jb, work%dxb, &
-                                 work%dzb, work%fb)
+            if (fp%kgc) then
+                call vorticity_terms(s, nbat, work%u, work%w, work%rho, &
+                                     work%m, work%fl, work%vt, work%jb, &
+                                     work%gxi, work%gzi, work%gxj, work%gzj)
+            else
+                call vorticity_terms(s, nbat, work%u, work%w, work%rho, &
+                                     work%m, work%fl, work%vt, work%jb, &
+                                     work%gxi, work%gzi, work%gxi, work%gzi)
+            end if
         end if
         if (fp%kernel_sums) then
             call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
                                   work%jb, work%wb)
         end if
         if (fp%gradients) then
-            call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
-                                work%rho, work%m, work%fl, work%gxx, &
-                                work%gxz, work%gzx, work%gzz, work%jb, &
-                                work%dxb, work%dzb, work%fb)
+            if (fp%kgc) then
+                call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
+                                    work%rho, work%m, work%fl, work%gxx, &
+                                    work%gxz, work%gzx, work%gzz, work%jb, &
+                                    work%gxi, work%gzi, work%gxj, work%gzj)
+            else
+                call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
+                                    work%rho, work%m, work%fl, work%gxx, &
+                                    work%gxz, work%gzx, work%gzz, work%jb, &
+                                    work%gxi, work%gzi, work%gxi, work%gzi)
+            end if
         end if
     end subroutine optional_terms
 
@@ -506,14 +649,43 @@ contains
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(inout) :: visc_dt
-        real(wp) :: acc(6), acc_v, gs_i(NSLOPE), dummy(NSLOPE, 1)
+        real(wp) :: acc(6), acc_v, gs_i(NSLOPE)
         acc = 0; acc_v = 0; gs_i = 0
-        if (fp%rs%tvd) then
-            associate (sl => work%sl, gs => work%gs)
-                call dispatch(sl, gs)
-            end associate
+        ! (explicit calls, no internal procedure: gfortran 12 at -O3 gave
+        ! NaN XSPH sums through one that reached `work` by host association)
+        if (fp%rs%solver == RIEMANN_VILA) then
+            if (fp%kgc) then
+                call vila_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
+                                work%rho, work%en, work%vol, work%m, work%sl, &
+                                work%gs, work%ax, work%az, work%ar, work%av, &
+                                work%ate, work%ux, work%wx, work%jb, work%dxb, &
+                                work%dzb, work%rr2b, work%wb, work%gxi, &
+                                work%gzi, work%gxj, work%gzj, acc, acc_v, gs_i, &
+                                visc_dt)
+            else
+                call vila_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
+                                work%rho, work%en, work%vol, work%m, work%sl, &
+                                work%gs, work%ax, work%az, work%ar, work%av, &
+                                work%ate, work%ux, work%wx, work%jb, work%dxb, &
+                                work%dzb, work%rr2b, work%wb, work%gxi, &
+                                work%gzi, work%gxi, work%gzi, acc, acc_v, gs_i, &
+                                visc_dt)
+            end if
+            work%av(s) = work%av(s) + acc_v
+        else if (fp%kgc) then
+            call parshikov_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
+                                 work%rho, work%en, work%vol, work%m, work%sl, &
+                                 work%gs, work%ax, work%az, work%ar, work%ate, &
+                                 work%ux, work%wx, work%jb, work%dxb, work%dzb, &
+                                 work%rr2b, work%wb, work%gxi, work%gzi, &
+                                 work%gxj, work%gzj, acc, gs_i, visc_dt)
         else
-            call dispatch(dummy, dummy)
+            call parshikov_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
+                                 work%rho, work%en, work%vol, work%m, work%sl, &
+                                 work%gs, work%ax, work%az, work%ar, work%ate, &
+                                 work%ux, work%wx, work%jb, work%dxb, work%dzb, &
+                                 work%rr2b, work%wb, work%gxi, work%gzi, &
+                                 work%gxi, work%gzi, acc, gs_i, visc_dt)
         end if
         work%ax(s) = work%ax(s) + acc(1)
         work%az(s) = work%az(s) + acc(2)
@@ -521,28 +693,7 @@ contains
         work%ux(s) = work%ux(s) + acc(4)
         work%wx(s) = work%wx(s) + acc(5)
         work%ate(s) = work%ate(s) + acc(6)
-        if (fp%rs%solver == RIEMANN_VILA) work%av(s) = work%av(s) + acc_v
         if (fp%rs%tvd) work%gs(:, s) = work%gs(:, s) + gs_i
-    contains
-        subroutine dispatch(sl, gs)
-            real(wp), intent(in) :: sl(NSLOPE, *)
-            real(wp), intent(inout) :: gs(NSLOPE, *)
-            if (fp%rs%solver == RIEMANN_VILA) then
-                call vila_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
-                                work%rho, work%en, work%vol, work%m, sl, gs, &
-                                work%ax, work%az, work%ar, work%av, work%ate, &
-                                work%ux, work%wx, work%jb, work%dxb, work%dzb, &
-                                work%rr2b, work%wb, work%fb, acc, acc_v, gs_i, &
-                                visc_dt)
-            else
-                call parshikov_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, &
-                                     work%w, work%rho, work%en, work%vol, &
-                                     work%m, sl, gs, work%ax, work%az, &
-                                     work%ar, work%ate, work%ux, work%wx, &
-                                     work%jb, work%dxb, work%dzb, work%rr2b, &
-                                     work%wb, work%fb, acc, gs_i, visc_dt)
-            end if
-        end subroutine dispatch
     end subroutine riemann_pairs
 
     !> Append the neighbours of sorted particle s among candidates lo..hi
@@ -610,21 +761,24 @@ contains
 
     !> Pressure, continuity, XSPH, thermal energy and Monaghan's artificial
     !> viscosity for sorted particle s and the nbat neighbours of its batch.
+    !> (gxi, gzi): the kernel gradient as particle s sees it, (gxj, gzj) as
+    !> its neighbour does; the same arrays unless the gradient is corrected.
     subroutine pair_terms(fp, s, nbat, u, w, rho, pr, p, m, cs, ax, az, ar, &
-                          ux, wx, ate, jb, dxb, dzb, rr2b, wb, fb, tb, acc, &
-                          visc_dt)
+                          ux, wx, ate, jb, dxb, dzb, rr2b, wb, gxi, gzi, gxj, &
+                          gzj, tb, acc, visc_dt)
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), p(*), m(*), cs(*)
         real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*)
-        real(wp), intent(inout) :: wb(*), fb(*), tb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
+        real(wp), intent(inout) :: wb(*), tb(*)
         real(wp), intent(inout) :: acc(6), visc_dt
         integer(ip) :: k, j
         real(wp) :: ui, wi, rhoi, pri, mi, csi, ra, rb, fab
         real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
-        real(wp) :: dux, duz, frx, frz, dot, rhobar_inv, visc, coef, dfu, &
+        real(wp) :: dux, duz, dot, rhobar_inv, visc, coef, dfu, dfu_j, &
                     mjw, miw, inv_r2, eta2, ah, inv_wdp, fcont
         if (fp%kernel%tensile) then
             ! Monaghan (2000) tensile correction with SPHysics' factors:
@@ -653,16 +807,14 @@ contains
         fcont = merge(0.0_wp, 1.0_wp, fp%multiphase)
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         vdt = visc_dt
-        !$omp simd private(j, dux, duz, frx, frz, dot, rhobar_inv, &
-        !$omp& visc, coef, dfu, mjw, miw, inv_r2) &
+        !$omp simd private(j, dux, duz, dot, rhobar_inv, &
+        !$omp& visc, coef, dfu, dfu_j, mjw, miw, inv_r2) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
         !$omp& reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             dux = ui - u(j)
             duz = wi - w(j)
-            frx = fb(k) * dxb(k)
-            frz = fb(k) * dzb(k)
             dot = dxb(k) * dux + dzb(k) * duz
             inv_r2 = 1 / (rr2b(k) + eta2)
             vdt = max(vdt, dot * inv_r2)
@@ -672,15 +824,16 @@ contains
             visc = ah * (csi + cs(j)) * merge(dot, 0.0_wp, dot <= 0) &
                    * inv_r2 * rhobar_inv
             coef = pri + pr(j) + tb(k) + visc
-            axi = axi - m(j) * coef * frx
-            azi = azi - m(j) * coef * frz
-            ax(j) = ax(j) + mi * coef * frx
-            az(j) = az(j) + mi * coef * frz
-            dfu = frx * dux + frz * duz
+            axi = axi - m(j) * coef * gxi(k)
+            azi = azi - m(j) * coef * gzi(k)
+            ax(j) = ax(j) + mi * coef * gxj(k)
+            az(j) = az(j) + mi * coef * gzj(k)
+            dfu = gxi(k) * dux + gzi(k) * duz
+            dfu_j = gxj(k) * dux + gzj(k) * duz
             ari = ari + fcont * m(j) * dfu
-            ar(j) = ar(j) + fcont * mi * dfu
+            ar(j) = ar(j) + fcont * mi * dfu_j
             atei = atei + m(j) * 0.5_wp * coef * dfu
-            ate(j) = ate(j) + mi * 0.5_wp * coef * dfu
+            ate(j) = ate(j) + mi * 0.5_wp * coef * dfu_j
             mjw = m(j) * wb(k) * rhobar_inv
             miw = mi * wb(k) * rhobar_inv
             uxi = uxi - dux * mjw
@@ -696,31 +849,35 @@ contains
     !> sum_j m_j 4 nu r.gradW / ((rho_i + rho_j)(r^2 + eta^2)) v_ij, with
     !> r.gradW = F r^2; and its thermal energy term.
     subroutine laminar_terms(s, nbat, nu, eta2, u, w, rho, m, ax, az, ate, &
-                             jb, rr2b, fb, acc)
+                             jb, dxb, dzb, rr2b, gxi, gzi, gxj, gzj, acc)
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(in) :: nu, eta2
         real(wp), intent(in) :: u(*), w(*), rho(*), m(*)
         real(wp), intent(inout) :: ax(*), az(*), ate(*)
         integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: rr2b(*), fb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), gxi(*), gzi(*), &
+                                gxj(*), gzj(*)
         real(wp), intent(inout) :: acc(6)
         integer(ip) :: k, j
-        real(wp) :: axi, azi, atei, lam, dux, duz, e
+        real(wp) :: axi, azi, atei, lam, lam_j, dux, duz, q, c
         axi = 0; azi = 0; atei = 0
-        !$omp simd private(j, lam, dux, duz, e) reduction(+:axi, azi, atei)
+        !$omp simd private(j, lam, lam_j, dux, duz, q, c) &
+        !$omp& reduction(+:axi, azi, atei)
         do k = 1, nbat
             j = jb(k)
             dux = u(s) - u(j)
             duz = w(s) - w(j)
-            lam = 4 * nu / (rho(s) + rho(j)) * fb(k) * rr2b(k) &
-                  / (rr2b(k) + eta2)
-            e = -0.5_wp * lam * (dux * dux + duz * duz)
+            ! r.gradW as each side sees it (F r^2 unless corrected)
+            c = 4 * nu / ((rho(s) + rho(j)) * (rr2b(k) + eta2))
+            lam = c * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
+            lam_j = c * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
+            q = -0.5_wp * (dux * dux + duz * duz)
             axi = axi + m(j) * lam * dux
             azi = azi + m(j) * lam * duz
-            ax(j) = ax(j) - m(s) * lam * dux
-            az(j) = az(j) - m(s) * lam * duz
-            atei = atei + m(j) * e
-            ate(j) = ate(j) + m(s) * e
+            ax(j) = ax(j) - m(s) * lam_j * dux
+            az(j) = az(j) - m(s) * lam_j * duz
+            atei = atei + m(j) * lam * q
+            ate(j) = ate(j) + m(s) * lam_j * q
         end do
         acc(1) = acc(1) + axi
         acc(2) = acc(2) + azi
@@ -879,35 +1036,35 @@ contains
     !> with tau/rho^2 as SPHysics holds it (tau over density of the previous
     !> evaluation, see `integrators`).
     subroutine sps_terms(s, nbat, u, w, m, txx, txz, tzz, ax, az, ate, jb, &
-                         dxb, dzb, fb, acc)
+                         gxi, gzi, gxj, gzj, acc)
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(in) :: u(*), w(*), m(*), txx(*), txz(*), tzz(*)
         real(wp), intent(inout) :: ax(*), az(*), ate(*)
         integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), fb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
         real(wp), intent(inout) :: acc(6)
         integer(ip) :: k, j
-        real(wp) :: axi, azi, atei, cxx, cxz, czz, frx, frz, fx, fz, dux, duz
+        real(wp) :: axi, azi, atei, cxx, cxz, czz, fx, fz, fxj, fzj, dux, duz
         axi = 0; azi = 0; atei = 0
-        !$omp simd private(j, cxx, cxz, czz, frx, frz, fx, fz, dux, duz) &
+        !$omp simd private(j, cxx, cxz, czz, fx, fz, fxj, fzj, dux, duz) &
         !$omp& reduction(+:axi, azi, atei)
         do k = 1, nbat
             j = jb(k)
             cxx = txx(s) + txx(j)
             cxz = txz(s) + txz(j)
             czz = tzz(s) + tzz(j)
-            frx = fb(k) * dxb(k)
-            frz = fb(k) * dzb(k)
-            fx = cxx * frx + cxz * frz
-            fz = cxz * frx + czz * frz
+            fx = cxx * gxi(k) + cxz * gzi(k)
+            fz = cxz * gxi(k) + czz * gzi(k)
+            fxj = cxx * gxj(k) + cxz * gzj(k)
+            fzj = cxz * gxj(k) + czz * gzj(k)
             dux = u(s) - u(j)
             duz = w(s) - w(j)
             axi = axi + m(j) * fx
             azi = azi + m(j) * fz
-            ax(j) = ax(j) - m(s) * fx
-            az(j) = az(j) - m(s) * fz
+            ax(j) = ax(j) - m(s) * fxj
+            az(j) = az(j) - m(s) * fzj
             atei = atei - m(j) * 0.5_wp * (dux * fx + duz * fz)
-            ate(j) = ate(j) - m(s) * 0.5_wp * (dux * fx + duz * fz)
+            ate(j) = ate(j) - m(s) * 0.5_wp * (dux * fxj + duz * fzj)
         end do
         acc(1) = acc(1) + axi
         acc(2) = acc(2) + azi
@@ -918,22 +1075,24 @@ contains
     !> omega_y = du/dz - dw/dx (y into the page), by
     !> sum_j (m_j / rho_i) ((w_i - w_j) dW/dx - (u_i - u_j) dW/dz) over fluid
     !> neighbours (note m_j / rho_i, as the original).
-    subroutine vorticity_terms(s, nbat, u, w, rho, m, fl, vt, jb, dxb, dzb, fb)
+    subroutine vorticity_terms(s, nbat, u, w, rho, m, fl, vt, jb, gxi, gzi, &
+                               gxj, gzj)
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*)
         real(wp), intent(inout) :: vt(*)
         integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), fb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
         integer(ip) :: k, j
-        real(wp) :: vi, c
+        real(wp) :: vi, c, cj, both
         vi = 0
-        !$omp simd private(j, c) reduction(+:vi)
+        !$omp simd private(j, c, cj, both) reduction(+:vi)
         do k = 1, nbat
             j = jb(k)
-            c = fl(s) * fl(j) * fb(k) * ((w(s) - w(j)) * dxb(k) &
-                                         - (u(s) - u(j)) * dzb(k))
+            both = fl(s) * fl(j)
+            c = both * ((w(s) - w(j)) * gxi(k) - (u(s) - u(j)) * gzi(k))
+            cj = both * ((w(s) - w(j)) * gxj(k) - (u(s) - u(j)) * gzj(k))
             vi = vi + c * m(j) / rho(s)
-            vt(j) = vt(j) + c * m(s) / rho(j)
+            vt(j) = vt(j) + cj * m(s) / rho(j)
         end do
         vt(s) = vt(s) + vi
     end subroutine vorticity_terms
@@ -961,36 +1120,34 @@ contains
     !> Velocity gradients by the SPH sum du_a/dx_b = sum_j V_j (u_a,j -
     !> u_a,i) dW/dx_b (model.md eq. 6-7), V_j = m_j / rho_j.
     subroutine gradient_terms(s, nbat, wall_factor, u, w, rho, m, fl, gxx, &
-                              gxz, gzx, gzz, jb, dxb, dzb, fb)
+                              gxz, gzx, gzz, jb, gxi, gzi, gxj, gzj)
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(in) :: wall_factor
         real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*)
         real(wp), intent(inout) :: gxx(*), gxz(*), gzx(*), gzz(*)
         integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), fb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
         integer(ip) :: k, j
-        real(wp) :: sxx, sxz, szx, szz, frx, frz, dux, duz, vi, vj, f
+        real(wp) :: sxx, sxz, szx, szz, dux, duz, vi, vj, f
         sxx = 0; sxz = 0; szx = 0; szz = 0
         vi = m(s) / rho(s)
-        !$omp simd private(j, frx, frz, dux, duz, vj, f) &
+        !$omp simd private(j, dux, duz, vj, f) &
         !$omp& reduction(+:sxx, sxz, szx, szz)
         do k = 1, nbat
             j = jb(k)
             vj = m(j) / rho(j)
-            frx = fb(k) * dxb(k)
-            frz = fb(k) * dzb(k)
             ! no-slip walls: the wall side mirrors the fluid velocity
             f = 1 + (wall_factor - 1) * (1 - fl(s) * fl(j))
             dux = f * (u(s) - u(j))
             duz = f * (w(s) - w(j))
-            sxx = sxx - dux * vj * frx
-            sxz = sxz - dux * vj * frz
-            szx = szx - duz * vj * frx
-            szz = szz - duz * vj * frz
-            gxx(j) = gxx(j) - dux * vi * frx
-            gxz(j) = gxz(j) - dux * vi * frz
-            gzx(j) = gzx(j) - duz * vi * frx
-            gzz(j) = gzz(j) - duz * vi * frz
+            sxx = sxx - dux * vj * gxi(k)
+            sxz = sxz - dux * vj * gzi(k)
+            szx = szx - duz * vj * gxi(k)
+            szz = szz - duz * vj * gzi(k)
+            gxx(j) = gxx(j) - dux * vi * gxj(k)
+            gxz(j) = gxz(j) - dux * vi * gzj(k)
+            gzx(j) = gzx(j) - duz * vi * gxj(k)
+            gzz(j) = gzz(j) - duz * vi * gzj(k)
         end do
         gxx(s) = gxx(s) + sxx
         gxz(s) = gxz(s) + sxz
@@ -1017,7 +1174,7 @@ contains
         real(wp), intent(inout) :: visc_dt
         integer(ip) :: k, j, a, b, ib
         real(wp) :: drx, drz, dux, duz, rr2, psi, xpp, delta, q, un, app, &
-                    eps_z, eps_dyn, dyn_head, fac, temp, wk(1), fk(1), scale, &
+                    eps_z, eps_dyn, dyn_head, fac, temp, wk(1), fk(1), scale, rgw, &
                     pi_ = 3.141592653589793238_wp
         do k = 1, nwall
             j = work%jw(k)
@@ -1069,7 +1226,11 @@ contains
             ! wall viscosity V_a visc_wall r.gradW / (r^2 + eta^2) u_ab
             if (fp%wall_visc == 0) cycle
             call kernel_eval(fp%kernel, 1_ip, [rr2], wk, fk)
-            temp = work%m(a) / work%rho(a) * fp%wall_visc * fk(1) * rr2 &
+            rgw = fk(1) * rr2
+            if (fp%kgc) rgw = fk(1) * (drx * (work%lm(1, a) * drx &
+                + work%lm(2, a) * drz) + drz * (work%lm(3, a) * drx &
+                + work%lm(4, a) * drz))
+            temp = work%m(a) / work%rho(a) * fp%wall_visc * rgw &
                    / (rr2 + fp%eta2) * scale
             work%ax(a) = work%ax(a) + temp * dux
             work%az(a) = work%az(a) + temp * duz

@@ -31,7 +31,8 @@ module riemann
     implicit none
     private
     public :: riemann_t, RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV, &
-              NSLOPE, limit_slopes, hllc_state, vila_terms, parshikov_terms
+              NSLOPE, limit_slopes, hllc_state, vila_terms, parshikov_terms, &
+              cube_root
 
     integer(ip), parameter :: RIEMANN_NONE = 0
     integer(ip), parameter :: RIEMANN_VILA = 1
@@ -100,7 +101,7 @@ contains
             ! two-rarefaction estimate; c ~ rho^3 for this EOS
             u_star = 0.5_wp * (ul + ur) + (cl - cr) / (e%gamma - 1)
             c_star = 0.5_wp * (cl + cr) + 0.25_wp * (e%gamma - 1) * (ul - ur)
-            rho_star = e%rho0 * (c_star / e%c0)**(1.0_wp / 3)
+            rho_star = e%rho0 * cube_root(c_star / e%c0)
             p_star = e%b * ((rho_star / e%rho0)**e%i_gamma - 1)
         case default
             ! acoustic estimate (Morris, ideal gas)
@@ -110,8 +111,8 @@ contains
                       - rl * cl * rr * cr * (ur - ul)) / (rl * cl + rr * cr)
             if (e%kind == EOS_MORRIS) rho_star = p_star / e%c0**2 + e%rho0
         end select
-        ql = shock_factor(pl, rl, cl)
-        qr = shock_factor(pr, rr, cr)
+        ql = shock_factor(e, p_star, rho_star, pl, rl, cl)
+        qr = shock_factor(e, p_star, rho_star, pr, rr, cr)
         sl = ul - cl * ql
         sr = ur + cr * qr
         if (sl > s0) then
@@ -127,23 +128,41 @@ contains
         else
             ra = rr; ua = ur; wa = wr; ea = er
         end if
-    contains
-        !> Wave-speed factor q of one side: 1 for a rarefaction, the shock
-        !> relation for a shock.
-        pure real(wp) function shock_factor(pk, rk, ck) result(qk)
-            real(wp), intent(in) :: pk, rk, ck
-            real(wp) :: rs, drs
-            qk = 1
-            if (.not. p_star > pk) return
-            if (e%kind == EOS_IDEAL_GAS) then
-                rs = rk * (p_star / pk)**(1 / e%gamma)
-                qk = sqrt(((pk - p_star) / (rk / rs - 1)) / (e%gamma * pk))
-            else
-                drs = rk - rho_star
-                if (drs > 0) qk = sqrt((rho_star / rk) * (p_star - pk) / drs) / ck
-            end if
-        end function shock_factor
     end subroutine hllc_state
+
+    !> Wave-speed factor q of one side of the pair (pressure pk, density
+    !> rk, sound speed ck): 1 for a rarefaction, the shock relation of the
+    !> EOS for a shock.
+    pure real(wp) function shock_factor(e, p_star, rho_star, pk, rk, ck) &
+        result(qk)
+        type(eos_t), intent(in) :: e
+        real(wp), intent(in) :: p_star, rho_star, pk, rk, ck
+        real(wp) :: rs, drs
+        qk = 1
+        if (.not. p_star > pk) return
+        if (e%kind == EOS_IDEAL_GAS) then
+            rs = rk * (p_star / pk)**(1 / e%gamma)
+            qk = sqrt(((pk - p_star) / (rk / rs - 1)) / (e%gamma * pk))
+        else
+            drs = rk - rho_star
+            if (drs > 0) qk = sqrt((rho_star / rk) * (p_star - pk) / drs) / ck
+        end if
+    end function shock_factor
+
+    !> x^(1/3) by Halley's iteration y <- y (y^3 + 2x) / (2y^3 + x) from 1:
+    !> for the ratios of a weakly compressible fluid (|x - 1| < 0.5) three
+    !> steps reach round-off and the fourth keeps it to x in [1/8, 8]; a
+    !> quarter of the cost of x**(1/3.), which was 15 % of a Vila run.
+    elemental real(wp) function cube_root(x) result(y)
+        real(wp), intent(in) :: x
+        integer :: it
+        real(wp) :: y3
+        y = 1
+        do it = 1, 4
+            y3 = y * y * y
+            y = y * (y3 + 2 * x) / (2 * y3 + x)
+        end do
+    end function cube_root
 
     !> Pressure and sound speed of the solver's state: the EOS at its
     !> density and specific internal energy.
@@ -161,7 +180,8 @@ contains
     !> lagged ones sl.
     subroutine vila_terms(rs, nu, eta2, s, nbat, u, w, rho, en, vol, m, &
                           sl, gs, ax, az, ar, av, ae, ux, wx, jb, dxb, dzb, &
-                          rr2b, wb, fb, acc, acc_v, gs_i, visc_dt)
+                          rr2b, wb, gxi, gzi, gxj, gzj, acc, acc_v, gs_i, &
+                          visc_dt)
         type(riemann_t), intent(in) :: rs
         real(wp), intent(in) :: nu, eta2
         integer(ip), intent(in) :: s, nbat
@@ -171,7 +191,9 @@ contains
         real(wp), intent(inout) :: ax(*), az(*), ar(*), av(*), ae(*), &
                                    ux(*), wx(*)
         integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*)
+        !> the kernel gradient as s sees it (gxi, gzi) and as j does
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), gxi(*), &
+                                gzi(*), gxj(*), gzj(*)
         real(wp), intent(inout) :: acc(6), acc_v, gs_i(NSLOPE), visc_dt
         integer(ip) :: k, j
         real(wp) :: ui, wi, rhoi, ei, vi, mi, ri_u, ri_w
@@ -179,15 +201,14 @@ contains
                     urj, wrj, el, er, u0, w0, s0, ra, una, wta, ea, ua, wa, &
                     pa, tx, tz, sx, sz, fx1, fx2, fz1, fz2, d2i, d2j, d2v, &
                     rhobar_inv, visc, mjw, miw, lr(2), lu(2), lw(2), le(2), &
-                    hx, hz, drho, dru, drw, de
+                    hx, hz, drho, dru, drw, de, fxj, fzj, visc_i, visc_j
         ui = u(s); wi = w(s); rhoi = rho(s); ei = en(s); vi = vol(s); mi = m(s)
         ri_u = rhoi * ui; ri_w = rhoi * wi
         do k = 1, nbat
             j = jb(k)
             dux = ui - u(j)
             duz = wi - w(j)
-            frx = fb(k) * dxb(k)
-            frz = fb(k) * dzb(k)
+            frx = gxi(k); frz = gzi(k); fxj = gxj(k); fzj = gzj(k)
             visc_dt = max(visc_dt, (dxb(k) * dux + dzb(k) * duz) &
                           / (rr2b(k) + eta2))
             drho = rhoi - rho(j)
@@ -240,7 +261,7 @@ contains
             fz1 = ra * ua * (wa - w0)
             fz2 = ra * wa * (wa - w0) + pa
             tx = 2 * vol(j) * frx; tz = 2 * vol(j) * frz
-            sx = 2 * vi * frx; sz = 2 * vi * frz
+            sx = 2 * vi * fxj; sz = 2 * vi * fzj
             acc(1) = acc(1) - (fx1 * tx + fx2 * tz)
             acc(2) = acc(2) - (fz1 * tx + fz2 * tz)
             ax(j) = ax(j) + (fx1 * sx + fx2 * sz)
@@ -251,16 +272,18 @@ contains
             ar(j) = ar(j) + ra * d2i
             d2v = dux * frx + duz * frz
             acc_v = acc_v - d2v * vol(j)
-            av(j) = av(j) - d2v * vi
+            av(j) = av(j) - (dux * fxj + duz * fzj) * vi
             acc(6) = acc(6) - (ea * d2j + pa * (ua * tx + wa * tz))
             ae(j) = ae(j) + (ea * d2i + pa * (ua * sx + wa * sz))
             rhobar_inv = 2 / (rhoi + rho(j))
             ! laminar viscosity, as a momentum rate per volume
-            visc = 2 * nu * rhobar_inv * fb(k) * rr2b(k) / (rr2b(k) + eta2)
-            acc(1) = acc(1) + rhoi * m(j) * visc * dux
-            acc(2) = acc(2) + rhoi * m(j) * visc * duz
-            ax(j) = ax(j) - rho(j) * mi * visc * dux
-            az(j) = az(j) - rho(j) * mi * visc * duz
+            visc = 2 * nu * rhobar_inv / (rr2b(k) + eta2)
+            visc_i = visc * (dxb(k) * frx + dzb(k) * frz)
+            visc_j = visc * (dxb(k) * fxj + dzb(k) * fzj)
+            acc(1) = acc(1) + rhoi * m(j) * visc_i * dux
+            acc(2) = acc(2) + rhoi * m(j) * visc_i * duz
+            ax(j) = ax(j) - rho(j) * mi * visc_j * dux
+            az(j) = az(j) - rho(j) * mi * visc_j * duz
             mjw = m(j) * wb(k) * rhobar_inv
             miw = mi * wb(k) * rhobar_inv
             acc(4) = acc(4) - dux * mjw
@@ -269,8 +292,8 @@ contains
             wx(j) = wx(j) + duz * miw
             if (rs%tvd) then
                 call add_gradients(gs_i, gs(:, j), drho, dru, drw, de, &
-                                   vol(j) * frx, vol(j) * frz, vi * frx, &
-                                   vi * frz)
+                                   vol(j) * frx, vol(j) * frz, vi * fxj, &
+                                   vi * fzj)
             end if
         end do
     end subroutine vila_terms
@@ -281,7 +304,7 @@ contains
     !> gradients of u, w, rho, e (next evaluation's) from the lagged ones.
     subroutine parshikov_terms(rs, nu, eta2, s, nbat, u, w, rho, te, vol, m, &
                                sl, gs, ax, az, ar, ae, ux, wx, jb, dxb, dzb, &
-                               rr2b, wb, fb, acc, gs_i, visc_dt)
+                               rr2b, wb, gxi, gzi, gxj, gzj, acc, gs_i, visc_dt)
         type(riemann_t), intent(in) :: rs
         real(wp), intent(in) :: nu, eta2
         integer(ip), intent(in) :: s, nbat
@@ -290,21 +313,23 @@ contains
         real(wp), intent(inout) :: gs(NSLOPE, *)
         real(wp), intent(inout) :: ax(*), az(*), ar(*), ae(*), ux(*), wx(*)
         integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*)
+        !> the kernel gradient as s sees it (gxi, gzi) and as j does
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), gxi(*), &
+                                gzi(*), gxj(*), gzj(*)
         real(wp), intent(inout) :: acc(6), gs_i(NSLOPE), visc_dt
         integer(ip) :: k, j
         real(wp) :: ui, wi, rhoi, tei, vi, mi
         real(wp) :: dux, duz, frx, frz, r_inv, cth, sth, rl, rr, uli, wli, &
                     urj, wrj, tl, tr, s0, ra, una, wta, ea, ua, wa, pa, tx, &
                     tz, sx, sz, d2i, d2j, rhobar_inv, visc, mjw, miw, lr(2), &
-                    lu(2), lw(2), le(2), hx, hz, drho, dte, uln, wlt, urn, wrt
+                    lu(2), lw(2), le(2), hx, hz, drho, dte, uln, wlt, urn, wrt, &
+                    fxj, fzj, visc_i, visc_j
         ui = u(s); wi = w(s); rhoi = rho(s); tei = te(s); vi = vol(s); mi = m(s)
         do k = 1, nbat
             j = jb(k)
             dux = ui - u(j)
             duz = wi - w(j)
-            frx = fb(k) * dxb(k)
-            frz = fb(k) * dzb(k)
+            frx = gxi(k); frz = gzi(k); fxj = gxj(k); fzj = gzj(k)
             visc_dt = max(visc_dt, (dxb(k) * dux + dzb(k) * duz) &
                           / (rr2b(k) + eta2))
             drho = rhoi - rho(j)
@@ -347,7 +372,7 @@ contains
             wa = una * sth + wta * cth
             pa = state_pressure(rs%eos, ra, ua, wa, ea)
             tx = 2 * vol(j) * frx; tz = 2 * vol(j) * frz
-            sx = 2 * vi * frx; sz = 2 * vi * frz
+            sx = 2 * vi * fxj; sz = 2 * vi * fzj
             acc(1) = acc(1) - pa * tx / rhoi
             acc(2) = acc(2) - pa * tz / rhoi
             ax(j) = ax(j) + pa * sx / rho(j)
@@ -359,11 +384,13 @@ contains
             acc(6) = acc(6) - pa * d2j / rhoi
             ae(j) = ae(j) + pa * d2i / rho(j)
             rhobar_inv = 2 / (rhoi + rho(j))
-            visc = 2 * nu * rhobar_inv * fb(k) * rr2b(k) / (rr2b(k) + eta2)
-            acc(1) = acc(1) + m(j) * visc * dux
-            acc(2) = acc(2) + m(j) * visc * duz
-            ax(j) = ax(j) - mi * visc * dux
-            az(j) = az(j) - mi * visc * duz
+            visc = 2 * nu * rhobar_inv / (rr2b(k) + eta2)
+            visc_i = visc * (dxb(k) * frx + dzb(k) * frz)
+            visc_j = visc * (dxb(k) * fxj + dzb(k) * fzj)
+            acc(1) = acc(1) + m(j) * visc_i * dux
+            acc(2) = acc(2) + m(j) * visc_i * duz
+            ax(j) = ax(j) - mi * visc_j * dux
+            az(j) = az(j) - mi * visc_j * duz
             mjw = m(j) * wb(k) * rhobar_inv
             miw = mi * wb(k) * rhobar_inv
             acc(4) = acc(4) - dux * mjw
@@ -372,8 +399,8 @@ contains
             wx(j) = wx(j) + duz * miw
             if (rs%tvd) then
                 call add_gradients(gs_i, gs(:, j), dux, duz, drho, dte, &
-                                   vol(j) * frx, vol(j) * frz, vi * frx, &
-                                   vi * frz)
+                                   vol(j) * frx, vol(j) * frz, vi * fxj, &
+                                   vi * fzj)
             end if
         end do
     end subroutine parshikov_terms

@@ -7,9 +7,8 @@ message that names the conflict, where the original refuses it (or, for
 Vila's form with dynamic boundaries, where the original builds a scheme
 that divides every force by rho: see ``sphysics_bridge``).
 
-Kernel gradient correction (i_kernelcorrection = 2) is not in the matrix:
-the reader refuses it as not yet built.  One combination the original runs
-is unstable: Parshikov with Verlet (see the test).
+One combination the original runs is unstable: Parshikov with Verlet (see
+the test).
 """
 
 import itertools
@@ -97,7 +96,7 @@ def test_every_combination_runs_or_is_refused(bc, riemann):
     failures = []
     ran = refused = 0
     for kernel, algorithm, density_filter, correction, viscosity in \
-            itertools.product((1, 2, 3, 5), (1, 2, 3, 4), (0, 1, 2), (0, 1),
+            itertools.product((1, 2, 3, 5), (1, 2, 3, 4), (0, 1, 2), (0, 1, 2),
                               (1, 2, 3)):
         label = (f"kernel {kernel} stepping {algorithm} filter {density_filter} "
                  f"correction {correction} viscosity {viscosity}")
@@ -123,12 +122,12 @@ def test_every_combination_runs_or_is_refused(bc, riemann):
         # Parshikov's dissipative pair terms integrated by Verlet's leapfrog
         # (phi(n+1) = phi(n-1) + 2 dt dphi/dt) grow: a central step of a
         # diffusion is unstable; the original runs it too.  It must grow or
-        # be stopped by the energy guard, never run on silently.
+        # be stopped by a guard (energy or density), never run on silently.
         leapfrog = riemann == 2 and algorithm == 2
         try:
             sim.step(50)
         except SPHError as err:
-            if not (leapfrog and 'guard "energy"' in str(err)):
+            if not (leapfrog and re.search('guard "(energy|density)"', str(err))):
                 failures.append(f"{label}: stopped: {err}")
             ran += 1
             continue
@@ -147,6 +146,6 @@ def test_every_combination_runs_or_is_refused(bc, riemann):
                             f"{mechanical_energy(sim):.5g}")
     assert not failures, f"{len(failures)} of {ran + refused + len(failures)}:\n" \
         + "\n".join(failures[:20])
-    assert ran + refused == 4 * 4 * 3 * 2 * 3
+    assert ran + refused == 4 * 4 * 3 * 3 * 3
     if riemann == 0 or bc == 1:
         assert ran > 0

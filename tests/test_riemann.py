@@ -211,7 +211,7 @@ def test_core_refuses_combinations_the_solvers_do_not_have():
     with pytest.raises(Exception, match="repulsive boundaries"):
         case7(bc=2, ndt_dbc=1)
     with pytest.raises(Exception, match="predictor-corrector or symplectic"):
-        case7(algorithm=2)
+        case7(algorithm=2, ndt_verlet=40)
     with pytest.raises(Exception, match="no SPS"):
         case7(viscosity=3)
     with pytest.raises(Exception, match="beta_lim"):

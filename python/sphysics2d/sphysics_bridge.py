@@ -34,7 +34,9 @@ _INT_MAP = {"i_kernel": "kernel", "i_algorithm": "algorithm",
             "i_densityFilter": "density_filter",
             "ndt_FilterPerform": "ndt_filter", "i_viscos": "viscosity",
             "iBC": "bc", "ndt_DBCPerform": "ndt_dbc", "ivar_dt": "variable_dt",
-            "iRiemannSolver": "riemann", "iTVD": "tvd"}
+            "iRiemannSolver": "riemann", "iTVD": "tvd",
+            "i_kernelcorrection": "kernel_correction", "i_vort": "vorticity",
+            "i_EoS": "eos"}
 _REAL_MAP = {"h": "h", "rho0": "rho0", "gamma": "gamma", "B": "b",
              "eps": "eps_xsph", "visc_wall": "wall_visc", "h_SWL": "h_swl",
              "coef": "coef",
@@ -53,6 +55,10 @@ def solver_inputs(gen):
         options[dst] = int(indat[src])
     for src, dst in _REAL_MAP.items():
         options[dst] = real4(indat[src])
+    # (0 unless the case steps with Verlet: then the core's default stays,
+    # for a run that switches to Verlet with --set)
+    if int(indat["ndt_VerletPerform"]) > 0:
+        options["ndt_verlet"] = int(indat["ndt_VerletPerform"])
     if options["riemann"] > 0:
         options["beta_lim"] = real4(indat["beta_lim"])
     if options["riemann"] == 2 and options["bc"] == 2:
@@ -133,9 +139,6 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
             "momentum rates are expected (every force is divided by rho); "
             "use the repulsive boundaries (iBC = 1), as the original's Vila "
             "cases do")
-    if case.kernel_correction == 2:
-        add("kernel gradient correction (i_kernelcorrection = 2)",
-            "kernel_correction")
     if case.periodic is not None and any(case.periodic[1:]):
         add("periodic boundaries in z", "periodic")
     found.sort(key=lambda f: f.line or 0)
