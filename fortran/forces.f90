@@ -423,7 +423,7 @@ contains
 
     !> All pair terms between sorted particle s and its forward candidates.
     subroutine sweep_particle(work, fp, s, visc_dt, vort, wall)
-        type(sweep_work_t), intent(inout) :: work
+        type(sweep_work_t), intent(inout), target :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s
         real(wp), intent(inout) :: visc_dt
@@ -431,6 +431,9 @@ contains
         type(wall_t), intent(in), optional :: wall
         integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall
         real(wp) :: acc(6), shift(MAX_RANGES)
+        !> the j side's kernel gradients: the i side's unless corrected (one
+        !> call site per term keeps them inlined, which was 8 % on Case3)
+        real(wp), pointer, contiguous :: gxj(:), gzj(:)
         call grid_ranges(work%grid, s, lo, hi, shift, nr)
         nbat = 0
         nwall = 0
@@ -453,24 +456,24 @@ contains
         if (nbat == 0) return
         call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
         call batch_gradients(work, fp, s, nbat)
+        if (OPTIONAL_PHYSICS .and. fp%kgc) then
+            gxj => work%gxj; gzj => work%gzj
+        else
+            gxj => work%gxi; gzj => work%gzi
+        end if
         if (OPTIONAL_PHYSICS .and. fp%rs%solver /= RIEMANN_NONE) then
             ! the solver adds its own sums; acc takes the optional terms'
             acc = 0
-            call riemann_pairs(work, fp, s, nbat, visc_dt)
-        else if (OPTIONAL_PHYSICS .and. fp%kgc) then
-            call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
-                            work%p, work%m, work%cs, work%ax, work%az, &
-                            work%ar, work%ux, work%wx, work%ate, work%jb, &
-                            work%dxb, work%dzb, work%rr2b, work%wb, work%gxi, &
-                            work%gzi, work%gxj, work%gzj, work%tb, acc, visc_dt)
+            call riemann_pairs(work, fp, s, nbat, gxj, gzj, visc_dt)
         else
             call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                             work%p, work%m, work%cs, work%ax, work%az, &
                             work%ar, work%ux, work%wx, work%ate, work%jb, &
                             work%dxb, work%dzb, work%rr2b, work%wb, work%gxi, &
-                            work%gzi, work%gxi, work%gzi, work%tb, acc, visc_dt)
+                            work%gzi, gxj, gzj, work%tb, acc, visc_dt)
         end if
-        if (OPTIONAL_PHYSICS) call optional_terms(work, fp, s, nbat, vort, acc)
+        if (OPTIONAL_PHYSICS) call optional_terms(work, fp, s, nbat, vort, gxj, &
+                                                  gzj, acc)
         work%ax(s) = work%ax(s) + acc(1)
         work%az(s) = work%az(s) + acc(2)
         work%ar(s) = work%ar(s) + acc(3)
@@ -564,11 +567,12 @@ contains
     !> The terms of the optional physics for sorted particle s and its batch
     !> (viscosity models, SPS, vorticity, kernel-correction sums, velocity
     !> gradients); absent from the water-only build.
-    subroutine optional_terms(work, fp, s, nbat, vort, acc)
+    subroutine optional_terms(work, fp, s, nbat, vort, gxj, gzj, acc)
         type(sweep_work_t), intent(inout) :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
         logical, intent(in) :: vort
+        real(wp), intent(in) :: gxj(*), gzj(*)   !< j side's kernel gradients
         real(wp), intent(inout) :: acc(6)
         if (fp%multiphase) then
             call multiphase_terms(fp, s, nbat, work%u, work%w, work%rho, &
@@ -585,107 +589,60 @@ contains
                                 work%ate, work%jb, work%rr2b, work%fb, acc)
         else if (fp%viscosity /= VISC_ARTIFICIAL .and. &
                  fp%rs%solver == RIEMANN_NONE) then
-            if (fp%kgc) then
-                call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
-                                   work%rho, work%m, work%ax, work%az, &
-                                   work%ate, work%jb, work%dxb, work%dzb, &
-                                   work%rr2b, work%gxi, work%gzi, work%gxj, &
-                                   work%gzj, acc)
-            else
-                call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
-                                   work%rho, work%m, work%ax, work%az, &
-                                   work%ate, work%jb, work%dxb, work%dzb, &
-                                   work%rr2b, work%gxi, work%gzi, work%gxi, &
-                                   work%gzi, acc)
-            end if
+            call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
+                               work%rho, work%m, work%ax, work%az, &
+                               work%ate, work%jb, work%dxb, work%dzb, &
+                               work%rr2b, work%gxi, work%gzi, gxj, &
+                               gzj, acc)
         end if
         if (fp%viscosity == VISC_SPS) then
-            if (fp%kgc) then
-                call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
-                               work%txz, work%tzz, work%ax, work%az, work%ate, &
-                               work%jb, work%gxi, work%gzi, work%gxj, &
-                               work%gzj, acc)
-            else
-                call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
-                               work%txz, work%tzz, work%ax, work%az, work%ate, &
-                               work%jb, work%gxi, work%gzi, work%gxi, &
-                               work%gzi, acc)
-            end if
+            call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
+                           work%txz, work%tzz, work%ax, work%az, work%ate, &
+                           work%jb, work%gxi, work%gzi, gxj, &
+                           gzj, acc)
         end if
         if (vort) then
-            if (fp%kgc) then
-                call vorticity_terms(s, nbat, work%u, work%w, work%rho, &
-                                     work%m, work%fl, work%vt, work%jb, &
-                                     work%gxi, work%gzi, work%gxj, work%gzj)
-            else
-                call vorticity_terms(s, nbat, work%u, work%w, work%rho, &
-                                     work%m, work%fl, work%vt, work%jb, &
-                                     work%gxi, work%gzi, work%gxi, work%gzi)
-            end if
+            call vorticity_terms(s, nbat, work%u, work%w, work%rho, &
+                                 work%m, work%fl, work%vt, work%jb, &
+                                 work%gxi, work%gzi, gxj, gzj)
         end if
         if (fp%kernel_sums) then
             call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
                                   work%jb, work%wb)
         end if
         if (fp%gradients) then
-            if (fp%kgc) then
-                call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
-                                    work%rho, work%m, work%fl, work%gxx, &
-                                    work%gxz, work%gzx, work%gzz, work%jb, &
-                                    work%gxi, work%gzi, work%gxj, work%gzj)
-            else
-                call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
-                                    work%rho, work%m, work%fl, work%gxx, &
-                                    work%gxz, work%gzx, work%gzz, work%jb, &
-                                    work%gxi, work%gzi, work%gxi, work%gzi)
-            end if
+            call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
+                                work%rho, work%m, work%fl, work%gxx, &
+                                work%gxz, work%gzx, work%gzz, work%jb, &
+                                work%gxi, work%gzi, gxj, gzj)
         end if
     end subroutine optional_terms
 
     !> The Riemann solver's terms of sorted particle s and its batch; they
     !> replace `pair_terms` and the laminar viscosity (`riemann`).
-    subroutine riemann_pairs(work, fp, s, nbat, visc_dt)
+    subroutine riemann_pairs(work, fp, s, nbat, gxj, gzj, visc_dt)
         type(sweep_work_t), intent(inout) :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: gxj(*), gzj(*)   !< j side's kernel gradients
         real(wp), intent(inout) :: visc_dt
         real(wp) :: acc(6), acc_v, gs_i(NSLOPE)
         acc = 0; acc_v = 0; gs_i = 0
-        ! (explicit calls, no internal procedure: gfortran 12 at -O3 gave
-        ! NaN XSPH sums through one that reached `work` by host association)
         if (fp%rs%solver == RIEMANN_VILA) then
-            if (fp%kgc) then
-                call vila_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
-                                work%rho, work%en, work%vol, work%m, work%sl, &
-                                work%gs, work%ax, work%az, work%ar, work%av, &
-                                work%ate, work%ux, work%wx, work%jb, work%dxb, &
-                                work%dzb, work%rr2b, work%wb, work%gxi, &
-                                work%gzi, work%gxj, work%gzj, acc, acc_v, gs_i, &
-                                visc_dt)
-            else
-                call vila_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
-                                work%rho, work%en, work%vol, work%m, work%sl, &
-                                work%gs, work%ax, work%az, work%ar, work%av, &
-                                work%ate, work%ux, work%wx, work%jb, work%dxb, &
-                                work%dzb, work%rr2b, work%wb, work%gxi, &
-                                work%gzi, work%gxi, work%gzi, acc, acc_v, gs_i, &
-                                visc_dt)
-            end if
+            call vila_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
+                            work%rho, work%en, work%vol, work%m, work%sl, &
+                            work%gs, work%ax, work%az, work%ar, work%av, &
+                            work%ate, work%ux, work%wx, work%jb, work%dxb, &
+                            work%dzb, work%rr2b, work%wb, work%gxi, work%gzi, &
+                            gxj, gzj, acc, acc_v, gs_i, visc_dt)
             work%av(s) = work%av(s) + acc_v
-        else if (fp%kgc) then
-            call parshikov_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
-                                 work%rho, work%en, work%vol, work%m, work%sl, &
-                                 work%gs, work%ax, work%az, work%ar, work%ate, &
-                                 work%ux, work%wx, work%jb, work%dxb, work%dzb, &
-                                 work%rr2b, work%wb, work%gxi, work%gzi, &
-                                 work%gxj, work%gzj, acc, gs_i, visc_dt)
         else
             call parshikov_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
                                  work%rho, work%en, work%vol, work%m, work%sl, &
                                  work%gs, work%ax, work%az, work%ar, work%ate, &
                                  work%ux, work%wx, work%jb, work%dxb, work%dzb, &
-                                 work%rr2b, work%wb, work%gxi, work%gzi, &
-                                 work%gxi, work%gzi, acc, gs_i, visc_dt)
+                                 work%rr2b, work%wb, work%gxi, work%gzi, gxj, &
+                                 gzj, acc, gs_i, visc_dt)
         end if
         work%ax(s) = work%ax(s) + acc(1)
         work%az(s) = work%az(s) + acc(2)
