@@ -17,13 +17,17 @@ module api
     use kernels, only: kernel_t, kernel_init, kernel_w, kernel_f, kernel_valid
     use rheology, only: granular_t, inertial_number, friction_coefficient, &
                         granular_viscosity
+    use checkpoint, only: ckpt_visit, resume_from_output, CK_QUERY, CK_GET, &
+                          CK_PUT
     implicit none
     private
     public :: create, destroy, set_int, set_real, add_gate, set_state, &
               get_state, initialise, advance, get_clock, get_lost, &
               energy_now, nfield_expected, kernel_values, set_wall_links, &
               set_phases, set_phase_real, set_phase_int, set_backpressure, &
-              granular_values, get_field, add_paddle, add_wedge, memory_bytes
+              granular_values, get_field, add_paddle, add_wedge, memory_bytes, &
+              checkpoint_query, checkpoint_get, checkpoint_put, &
+              restart_from_output
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -580,4 +584,98 @@ contains
         f = kernel_f(k, real(r, wp))
         w0 = k%w0
     end subroutine kernel_values
+
+    ! ---------------------------------------------------------------------
+    ! Checkpoint and restart (see the `checkpoint` module)
+    ! ---------------------------------------------------------------------
+
+    !> Checkpoint entry k (1, 2, ...): its name, number of values n (-1:
+    !> not used by this run, -2: past the last entry) and flags (1: integer
+    !> values, 2: a size that may change during a run).
+    subroutine checkpoint_query(handle, k, name, n, flags, stat, errmsg)
+        integer(c_int), intent(in) :: handle, k
+        character(len=32), intent(out) :: name
+        integer(c_int), intent(out) :: n, flags
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        real(wp) :: none(0)
+        integer(ip) :: nn, fl, st
+        errmsg = ''
+        name = ''
+        n = 0
+        flags = 0
+        if (.not. valid(handle, stat, errmsg)) return
+        nn = 0
+        call ckpt_visit(slots(handle)%sim, int(k, ip), CK_QUERY, name, nn, fl, &
+                        none, st, errmsg)
+        n = nn
+        flags = fl
+        stat = st
+    end subroutine checkpoint_query
+
+    !> The n values of checkpoint entry k (n from checkpoint_query).
+    subroutine checkpoint_get(handle, k, n, values, stat, errmsg)
+        integer(c_int), intent(in) :: handle, k, n
+        real(c_double), intent(out) :: values(n)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        character(len=32) :: name
+        integer(ip) :: nn, fl, st
+        errmsg = ''
+        values = 0
+        if (.not. valid(handle, stat, errmsg)) return
+        nn = n
+        call ckpt_visit(slots(handle)%sim, int(k, ip), CK_GET, name, nn, fl, &
+                        values, st, errmsg)
+        stat = st
+        if (stat == SPH_OK .and. nn /= n) call set_error(stat, errmsg, &
+            SPH_VALUE_ERROR, 'checkpoint entry "'//trim(name)//'" changed size')
+    end subroutine checkpoint_get
+
+    !> Set checkpoint entry k from n values; on an initialised simulation.
+    subroutine checkpoint_put(handle, k, n, values, stat, errmsg)
+        integer(c_int), intent(in) :: handle, k, n
+        real(c_double), intent(in) :: values(n)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        character(len=32) :: name
+        real(wp) :: buf(n)
+        integer(ip) :: nn, fl, st
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        if (.not. slots(handle)%sim%initialised) then
+            call set_error(stat, errmsg, SPH_STATE_ERROR, 'initialise must '// &
+                           'be called before a checkpoint is restored')
+            return
+        end if
+        buf = values
+        nn = n
+        call ckpt_visit(slots(handle)%sim, int(k, ip), CK_PUT, name, nn, fl, &
+                        buf, st, errmsg)
+        stat = st
+    end subroutine checkpoint_put
+
+    !> The original's restart (i_restartRun = 1, 3), after set_state with
+    !> the PART file's particles: clock from RESTART (itime, time, ngrab,
+    !> dt; itime as a real, exact below 2**53), ngrab_det DETPART files so
+    !> far, the history reset as the original does.
+    subroutine restart_from_output(handle, itime, time, ngrab, dt, ngrab_det, &
+                                   stat, errmsg)
+        integer(c_int), intent(in) :: handle, ngrab, ngrab_det
+        real(c_double), intent(in) :: itime, time, dt
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        integer(ip) :: st
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        if (.not. slots(handle)%sim%initialised) then
+            call set_error(stat, errmsg, SPH_STATE_ERROR, 'initialise must '// &
+                           'be called before restarting')
+            return
+        end if
+        call resume_from_output(slots(handle)%sim, nint(itime, i8), &
+                                real(time, wp), int(ngrab, ip), real(dt, wp), &
+                                int(ngrab_det, ip), st, errmsg)
+        stat = st
+    end subroutine restart_from_output
 end module api

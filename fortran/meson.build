@@ -15,6 +15,7 @@ core_sources = files(
   'boundaries.f90',
   'integrators.f90',
   'solver.f90',
+  'checkpoint.f90',
   'api.f90',
 )
 api_source = files('api.f90')
