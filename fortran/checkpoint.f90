@@ -351,11 +351,12 @@ contains
     !> equation of state, the clock from RESTART (itime, time, ngrab, dt),
     !> and what the files do not hold reset as the original resets it:
     !> the scheme's history (Verlet's "one step back" is the state read,
-    !> Beeman's earlier rates and the SPS stress zero), the Verlet and DBC
-    !> counters, the energy and detail clocks, the lost-particle log; the
-    !> wall normals recomputed from the positions read.  `advance` then
-    !> starts with the filter and energy bookkeeping of the restart step
-    !> (the original skips them; an uninterrupted run does them).
+    !> Beeman's earlier rates and the SPS stress zero), the energy and
+    !> detail clocks, the lost-particle log; the wall normals recomputed
+    !> from the positions read.  Unlike the original, the DBC and Verlet
+    !> step counters are those of an uninterrupted run (the step count
+    !> modulo their periods), and `advance` starts with the filter and
+    !> energy bookkeeping of the restart step (the original skips them).
     !> `ngrab_det`: DETPART files already written.
     subroutine resume_from_output(sim, itime, time, ngrab, dt, ngrab_det, &
                                   stat, errmsg)
@@ -390,8 +391,11 @@ contains
         if (allocated(sim%tau)) sim%tau = 0
         sim%rates%ax = 0; sim%rates%az = 0; sim%rates%ar = 0
         sim%rates%ux = 0; sim%rates%wx = 0; sim%rates%ate = 0
-        sim%nstep_verlet = 0
-        sim%nstep_dbc = 0
+        ! the step counters of the DBC update and of Verlet's Euler step are
+        ! the step count modulo their periods in an uninterrupted run (the
+        ! original restarts them from zero, which shifts both schedules)
+        sim%nstep_verlet = int(mod(itime, int(sim%cfg%ndt_verlet, i8)), ip)
+        sim%nstep_dbc = int(mod(itime, int(max(sim%cfg%ndt_dbc, 1_ip), i8)), ip)
         if (sim%cfg%bc == BC_REPULSIVE) then
             call update_normals(sim%pt, sim%links, sim%cfg%h, sim%wall, 1_ip, &
                                 sim%pt%nb)
