@@ -23,6 +23,9 @@ SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, SPH_BLOWUP, SPH_LIMIT = range(5)
 #: Events returned by ``advance`` (fortran/solver.f90).
 EV_PART, EV_DETAIL, EV_DONE, EV_PAUSE, EV_FLUSH = range(1, 6)
 
+#: Checkpoint entry flags and sizes (fortran/checkpoint.f90).
+CK_INTEGER, CK_RESIZABLE, CK_ABSENT, CK_END = 1, 2, -1, -2
+
 #: Fields of ``get_clock`` (fortran/api.f90).
 CLOCK_FIELDS = ("time", "dt", "dt_1", "dt_2", "dt_new", "itime", "ngrab",
                 "ngrab_det", "lost", "h", "c0", "B", "zmax_ini",
@@ -166,6 +169,35 @@ class CoreHandle:
         check(stat, errmsg)
         return [(int(idx[k]), float(t[k]), float(x[k]), float(z[k]))
                 for k in range(n)]
+
+    # -- checkpoints (fortran/checkpoint.f90) --
+    def checkpoint_entries(self) -> list[tuple[int, str, int, int]]:
+        """(k, name, n, flags) of every checkpoint entry; n < 0 for an
+        entry this run does not use."""
+        out, k = [], 1
+        while True:
+            name, n, flags, stat, errmsg = _api.checkpoint_query(self.handle, k)
+            check(stat, errmsg)
+            if n == CK_END:
+                return out
+            out.append((k, _message(name), int(n), int(flags)))
+            k += 1
+
+    def checkpoint_get(self, k: int, n: int) -> np.ndarray:
+        if n == 0:
+            return np.zeros(0)
+        values, stat, errmsg = _api.checkpoint_get(self.handle, k, n)
+        check(stat, errmsg)
+        return np.array(values)
+
+    def checkpoint_put(self, k: int, values: np.ndarray) -> None:
+        values = np.ascontiguousarray(values, dtype=np.float64).ravel()
+        check(*_api.checkpoint_put(self.handle, k, values))
+
+    def restart_from_output(self, itime: int, time: float, ngrab: int,
+                            dt: float, ngrab_det: int) -> None:
+        check(*_api.restart_from_output(self.handle, float(itime), float(time),
+                                        int(ngrab), float(dt), int(ngrab_det)))
 
     def energy_now(self) -> np.ndarray:
         e, stat, errmsg = _api.energy_now(self.handle)

@@ -7,6 +7,8 @@
   original's post-processing and :mod:`sphysics2d.compare` read them alike.
 * :class:`Hdf5Writer`: one HDF5 file with every frame and the run's
   parameters.
+* :class:`CheckpointWriter`: the exact checkpoint (:mod:`.restart`) at every
+  PART file and at the end.
 
 Nothing is ever half-written: text files are replaced atomically (the
 growing ``DT`` and ``ENERGY`` are rewritten whole, which costs little at
@@ -28,9 +30,18 @@ from .sphysics_io import (atomic_write_text, format_e16_8,
 
 
 class Writer:
-    """Interface of output writers (all hooks optional)."""
+    """Interface of output writers (all hooks optional).
+
+    ``resume(sim, state)`` replaces ``start`` for a run restored from a
+    checkpoint or restarted from a run folder (:mod:`.restart`): ``state``
+    says how many ``DT`` lines (``dt_lines``), ``ENERGY`` lines
+    (``energy_lines``) and HDF5 frames (``h5_frames``, the initial one
+    included) the run had written at that point, so that a writer can cut its
+    files back to them and continue.  By default it starts anew.
+    """
 
     def start(self, sim): ...
+    def resume(self, sim, state): self.start(sim)
     def energy(self, sim, lines): ...
     def part(self, sim, index: int): ...
     def detail(self, sim, index: int): ...
@@ -53,15 +64,41 @@ class SphysicsWriter(Writer):
         self.outdir.mkdir(parents=True, exist_ok=True)
         self._dt = [" time dt1 dt2 dt_new\n"]
         self._energy: list[str] = []
-        (self.outdir / "sph.out").unlink(missing_ok=True)
 
     def _write(self, name: str, text: str) -> None:
         atomic_write_text(self.outdir / name, text)
 
     def start(self, sim):
+        (self.outdir / "sph.out").unlink(missing_ok=True)
         if sim.generated is not None:
             write_generator_files(sim.generated, self.outdir)
         self._write("DT", "".join(self._dt))
+
+    def resume(self, sim, state):
+        """Continue DT, ENERGY and sph.out of the run restored: the lines
+        written after the restart point are dropped (the continued run
+        writes them again); the generator's files are left as they are."""
+        dt = self._lines("DT")
+        if dt:
+            self._dt = dt[:1]
+        kept = dt[1:1 + state["dt_lines"]]
+        self._dt += kept
+        energy = self._lines("ENERGY")[:state["energy_lines"]]
+        self._energy = ["".join(energy)] if energy else []
+        self._write("DT", "".join(self._dt))
+        self._write("ENERGY", "".join(self._energy))
+        for name, have, want in (("DT", len(kept), state["dt_lines"]),
+                                 ("ENERGY", len(energy), state["energy_lines"])):
+            if have < want:
+                self.log(sim, f"note: {self.outdir / name} held {have} of the "
+                              f"{want} lines of the run restored; continued "
+                              "from those")
+
+    def _lines(self, name: str) -> list[str]:
+        path = self.outdir / name
+        if not path.is_file():
+            return []
+        return path.read_text(encoding="utf-8").splitlines(keepends=True)
 
     def energy(self, sim, lines):
         if len(lines) == 0:
@@ -124,7 +161,7 @@ class Hdf5Writer(Writer):
     def partial_path(self) -> Path:
         return self.path.with_name(self.path.name + ".part")
 
-    def start(self, sim):
+    def start(self, sim, label: str = "initial"):
         import h5py
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -143,7 +180,30 @@ class Hdf5Writer(Writer):
         f.create_group("frames")
         f.create_dataset("energy", shape=(0, 7), maxshape=(None, 7),
                          dtype="f8", chunks=True)
-        self._frame(sim, "initial")
+        self._frame(sim, label)
+
+    def resume(self, sim, state):
+        """Reopen the run's file (finished or partial) and drop the frames
+        and energy lines after the restart point; without a file, a new one
+        whose first frame is the restart."""
+        import h5py
+
+        if self.path.is_file() and not self.partial_path.is_file():
+            os.replace(self.path, self.partial_path)
+        if not self.partial_path.is_file():
+            self.start(sim, label="restart")
+            return
+        self._file = f = h5py.File(self.partial_path, "a")
+        frames = f["frames"]
+        for name in sorted(frames):
+            if int(name) >= state["h5_frames"]:
+                del frames[name]
+        self._nframes = len(frames)
+        n = min(f["energy"].shape[0], state["energy_lines"])
+        f["energy"].resize(n, axis=0)
+        if "stopped" in f.attrs:
+            del f.attrs["stopped"]
+        f.flush()
 
     def _frame(self, sim, label: str) -> None:
         f = self._file
@@ -184,3 +244,18 @@ class Hdf5Writer(Writer):
             self._file.close()
             self._file = None
             os.replace(self.partial_path, self.path)
+
+
+class CheckpointWriter(Writer):
+    """The exact checkpoint of the run (:mod:`.restart`), replaced atomically
+    at every PART file and at the end, so that a run stopped anywhere resumes
+    from its last output."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+
+    def part(self, sim, index):
+        sim.checkpoint(self.path)
+
+    def final(self, sim):
+        sim.checkpoint(self.path)

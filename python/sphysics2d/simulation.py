@@ -120,6 +120,10 @@ class Simulation:
                  generated=None, wall_links=None, phase=None,
                  phase_options=None, backpressure=None, paddles=(),
                  wedges=()):
+        # what built this run, for checkpoints (restart.py): every argument,
+        # so that a new one is carried without being listed here
+        self._init_args = {k: v for k, v in locals().items()
+                           if k not in ("self", "__class__")}
         n = len(particles["x"])
         if not 0 <= nbf <= nb <= n:
             raise ValueError(f"need 0 <= nbf <= nb <= np; got nbf={nbf}, "
@@ -182,6 +186,10 @@ class Simulation:
         for wg in wedges:
             self._core.add_wedge(wg)
         self._paddles, self._wedges = tuple(paddles), tuple(wedges)
+        self._init_args.update(
+            particles={k: np.array(v) for k, v in particles.items()},
+            options=dict(self.options), gates=self.gates,
+            paddles=self._paddles, wedges=self._wedges, generated=None)
         self._core.initialise()
         self._core.get_state(self._state, self._iflag)
         self.nb, self.nbf, self.np = nb, nbf, n
@@ -194,6 +202,11 @@ class Simulation:
         self.finished = False
         self.writers: list = []
         self.log_lines: list[str] = []
+        self._started = False
+        #: ENERGY lines handed to the writers so far (for checkpoints)
+        self._n_energy = 0
+        #: set by a restore: how the writers continue their files
+        self._resume: dict | None = None
 
     # ------------------------------------------------------------ construction
     @classmethod
@@ -223,6 +236,45 @@ class Simulation:
                    wall_links=extras.get("wall_links"),
                    paddles=extras.get("paddles", ()),
                    wedges=extras.get("wedges", ()))
+
+    # ------------------------------------------------------------ restarts
+    def checkpoint(self, path: str | Path) -> Path:
+        """Write an exact checkpoint of the run to ``path`` (``.npz``),
+        atomically: every array and counter the core carries between steps,
+        the inputs that built the run and the writers' counters.  A run
+        restored from it continues bit for bit (see :mod:`.restart`)."""
+        from .restart import save_checkpoint
+
+        return save_checkpoint(self, path)
+
+    def restore(self, path: str | Path) -> None:
+        """Continue the run of checkpoint ``path`` in this new Simulation of
+        the same case.  A checkpoint of another case (particle count,
+        options, particles, scheme) is refused with the mismatch named; the
+        options ``restart.MAY_DIFFER`` (tmax, output intervals, guards) may
+        differ.  The writers continue their files on the first run call."""
+        from .restart import read_checkpoint, restore_checkpoint
+
+        restore_checkpoint(self, read_checkpoint(path))
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path, **overrides) -> "Simulation":
+        """The run saved in checkpoint ``path``, rebuilt from the inputs the
+        checkpoint holds and restored; ``overrides`` may change the options
+        of ``restart.MAY_DIFFER`` (e.g. a later ``tmax``)."""
+        from .restart import simulation_from_checkpoint
+
+        return simulation_from_checkpoint(cls, path, **overrides)
+
+    def resume_from_output(self, folder: str | Path) -> bool:
+        """Restart as SPHysics2D does (i_restartRun = 1, 3): from the
+        ``RESTART`` file of run folder ``folder`` and the ``PART_nnnn`` it
+        names, with the schemes' history reset as the original resets it.
+        Not exact (8 printed digits; see :mod:`.restart`).  False, with the
+        state untouched, when RESTART records no step yet (a new run)."""
+        from .restart import resume_from_sphysics_output
+
+        return resume_from_sphysics_output(self, folder)
 
     # ------------------------------------------------------------ state views
     def _column(self, key: str) -> np.ndarray:
@@ -332,11 +384,9 @@ class Simulation:
         return out
 
     def _drive(self, limits: RunLimits, callback=None) -> None:
-        if self.itime == 0 and not getattr(self, "_started", False):
+        if not self._started:
             self._started = True
-            for w in self.writers:
-                w.start(self)
-                w.energy(self, [self._core.energy_now()])
+            self._start_writers()
         start_steps = self.itime
         wall0 = time.perf_counter()
         # with a user limit, come back to Python every so often to check it
@@ -355,12 +405,14 @@ class Simulation:
             except core.SPHBlowUp as err:
                 self._report_lost()
                 self.log(f"STOPPED: {err}")
+                self._n_energy += len(self._core.last_energy_lines)
                 for w in self.writers:
                     w.energy(self, self._core.last_energy_lines)
                     w.stopped(self, str(err))
                 raise
             self._sync()
             if len(lines):
+                self._n_energy += len(lines)
                 for w in self.writers:
                     w.energy(self, lines)
             self._report_lost()
@@ -387,6 +439,26 @@ class Simulation:
                 if self.time < limits.until and done_steps < limits.max_steps:
                     continue       # a chunk of a limited run: check, go on
                 return
+
+    def _start_writers(self) -> None:
+        """Start the writers (a new run: its ENERGY line at t = 0) or, after
+        a restore, let them continue the files of the run restored."""
+        resume = self._resume
+        if resume is None:
+            for w in self.writers:
+                w.start(self)
+            first = [self._core.energy_now()]
+        else:
+            for w in self.writers:
+                w.resume(self, resume)
+            # the original's restart writes an ENERGY line at the restart
+            # time; an exact restart continues the series as it was
+            first = [self._core.energy_now()] if resume.get("energy_line") else []
+            self.log(resume["message"])
+        if first:
+            self._n_energy += 1
+            for w in self.writers:
+                w.energy(self, first)
 
     def _check_limits(self, limits: RunLimits, done_steps: int,
                       wall0: float) -> None:

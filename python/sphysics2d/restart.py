@@ -1,0 +1,485 @@
+"""Restarting a run that stopped: exact checkpoints, and the original's restart.
+
+Two ways to continue a run, which differ in what they promise:
+
+* **Checkpoint** (this port's own, exact).  :func:`save_checkpoint` writes one
+  ``.npz`` file, atomically (a temporary file in the same folder, fsync'ed,
+  then renamed), holding every array and counter the core carries from one
+  step to the next in double precision (the list is
+  ``fortran/checkpoint.f90``: particle state, the schemes' history, lagged
+  SPS stress and granular viscosity, wall normals, moving objects, lost
+  particles, every clock and counter), the inputs that built the run and the
+  writers' counters.  :func:`restore_checkpoint` puts it back into a new
+  Simulation of the same case: the run continues bit for bit, and the
+  writers cut their files (``DT``, ``ENERGY``, the HDF5 frames) back to what
+  they held at the checkpoint, so that the files end up equal to those of an
+  uninterrupted run.  A checkpoint of another case is refused, the mismatch
+  named.
+* **The original's restart** (SPHysics2D ``i_restartRun`` = 1 or 3, and 2
+  when a run is launched again): :func:`resume_from_sphysics_output` reads
+  the ``RESTART`` record of a run folder (step, time, output index, dt, as
+  ``(i8,e16.8,i8,e16.8)``) and the ``PART_nnnn`` it names, as the original's
+  reader does: x z u w rho p mass to their 8 printed digits (and single
+  precision, as the bridge reads ``IPART``), p and cs from the equation of
+  state, thermal energy zero, every particle active, the schemes' history and
+  the DBC and Verlet counters reset, the wall normals recomputed, an
+  ``ENERGY`` line at the restart time.  The continued run is close to an
+  uninterrupted one, not equal.  Where the original's restart loses what its
+  files still hold, this one keeps it: the ``ENERGY`` and ``DT`` lines before
+  the restart (the original starts ``ENERGY`` over, and ``DT`` too with
+  ``i_restartRun = 2``), the ``DETPART`` numbering, the density filter due
+  at the restart step (the original skips it), and the paddle's and wedge's
+  initial positions (the original takes those of the PART file).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import json
+import math
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import core
+
+#: File name of the checkpoint in a run folder (the CLI writes it there).
+CHECKPOINT_NAME = "checkpoint.npz"
+FORMAT = "sphysics2d-checkpoint"
+VERSION = 1
+
+#: Options a restored run may change: the end, the output intervals and the
+#: guards.  Any other difference means another case and is refused.
+MAY_DIFFER = frozenset({"tmax", "out", "dtrec_det", "t_sta_det", "t_end_det",
+                        "rho_min_ratio", "rho_max_ratio", "max_lost_fraction",
+                        "dt_min", "max_energy_growth"})
+
+
+class CheckpointError(ValueError):
+    """A checkpoint or restart file that cannot be used for this run."""
+
+
+# --------------------------------------------------------------------------
+# exact checkpoints
+# --------------------------------------------------------------------------
+
+def save_checkpoint(sim, path: str | Path) -> Path:
+    """Write the exact checkpoint of ``sim`` to ``path`` (see module doc)."""
+    path = Path(path)
+    arrays: dict[str, np.ndarray] = {}
+    for k, name, n, flags in sim._core.checkpoint_entries():
+        if n < 0:
+            continue              # not used by this run
+        values = sim._core.checkpoint_get(k, n)
+        if flags & core.CK_INTEGER:
+            values = values.astype(np.int64)
+        arrays["core/" + name] = values
+    init = _encode(sim._init_args, arrays)
+    meta = {"format": FORMAT, "version": VERSION, "name": sim.name,
+            "np": sim.np, "nb": sim.nb, "nbf": sim.nbf,
+            "options": sim.options, "init": init,
+            "started": sim._started, "finished": sim.finished,
+            "energy_lines": sim._n_energy}
+    arrays["meta"] = np.array(json.dumps(meta))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
+                               dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            np.savez(handle, **arrays)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+@dataclasses.dataclass
+class Checkpoint:
+    """A checkpoint as read: its metadata, the core's entries, the inputs."""
+
+    path: Path
+    meta: dict
+    entries: dict[str, np.ndarray]
+    init: dict
+
+    @property
+    def time(self) -> float:
+        return float(self.entries["time"][0])
+
+    @property
+    def itime(self) -> int:
+        return int(self.entries["itime"][0])
+
+
+def read_checkpoint(path: str | Path) -> Checkpoint:
+    """Read a checkpoint; a missing or foreign file is a clear error."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no checkpoint there (a run writes "
+                                f"{CHECKPOINT_NAME} into its output folder at "
+                                "every PART file and where it stops)")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {key: z[key] for key in z.files}
+        meta = json.loads(str(data.pop("meta")))
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as err:
+        raise CheckpointError(f"{path}: not a readable sphysics2d checkpoint "
+                              f"({err})") from None
+    if meta.get("format") != FORMAT or meta.get("version") != VERSION:
+        raise CheckpointError(f"{path}: not a {FORMAT} file of version "
+                              f"{VERSION} (format {meta.get('format')!r}, "
+                              f"version {meta.get('version')!r})")
+    entries = {k[5:]: v for k, v in data.items() if k.startswith("core/")}
+    init = _decode(meta["init"], data)
+    return Checkpoint(path, meta, entries, init)
+
+
+def simulation_from_checkpoint(cls, path: str | Path, **overrides):
+    """A Simulation rebuilt from the inputs in checkpoint ``path``, then
+    restored; ``overrides`` may change the options of :data:`MAY_DIFFER`."""
+    ckpt = read_checkpoint(path)
+    bad = sorted(set(overrides) - MAY_DIFFER)
+    if bad:
+        raise CheckpointError(f"{ckpt.path}: a restored run may change only "
+                              f"{', '.join(sorted(MAY_DIFFER))}; not "
+                              f"{', '.join(bad)}")
+    args = dict(ckpt.init)
+    args["options"] = {**args["options"], **overrides}
+    sim = cls(**args)
+    restore_checkpoint(sim, ckpt)
+    return sim
+
+
+def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
+    """Continue the run of ``ckpt`` in the new Simulation ``sim``."""
+    src = ckpt.path
+    if sim._started or sim.itime != 0:
+        raise CheckpointError(f"{src}: a checkpoint is restored into a new "
+                              "Simulation, before it runs")
+    meta = ckpt.meta
+    sizes = [f"{key} = {meta[key]} in the checkpoint, {getattr(sim, key)} "
+             "here" for key in ("np", "nb", "nbf")
+             if meta[key] != getattr(sim, key)]
+    if sizes:
+        raise CheckpointError(f"{src}: written by another case: particle "
+                              "counts differ (" + "; ".join(sizes) + ")")
+    diffs = _option_differences(meta["options"], sim.options)
+    if diffs:
+        raise CheckpointError(f"{src}: written by another case: options "
+                              "differ (" + "; ".join(diffs) + "); only "
+                              + ", ".join(sorted(MAY_DIFFER))
+                              + " may change on a restart")
+    for key in sorted(set(ckpt.init) | set(sim._init_args)):
+        if key in ("options", "name", "generated"):
+            continue
+        what = _difference(ckpt.init.get(key), sim._init_args.get(key), key)
+        if what:
+            raise CheckpointError(f"{src}: written by another case: {what}")
+    target = {name: (k, n, flags)
+              for k, name, n, flags in sim._core.checkpoint_entries()}
+    problems = []
+    for name, (k, n, flags) in target.items():
+        if n >= 0 and name not in ckpt.entries:
+            problems.append(f'"{name}" is used by this run but not saved')
+    for name, values in ckpt.entries.items():
+        if name not in target:
+            problems.append(f'"{name}" is unknown to this build')
+        elif target[name][1] < 0:
+            problems.append(f'"{name}" is saved but this run does not use it')
+        elif (not target[name][2] & core.CK_RESIZABLE
+              and values.size != target[name][1]):
+            problems.append(f'"{name}" has {values.size} values, this run '
+                            f'{target[name][1]}')
+    if problems:
+        raise CheckpointError(f"{src}: does not fit this run (another scheme, "
+                              "other physics or another version?): "
+                              + "; ".join(problems))
+    for name, values in ckpt.entries.items():
+        sim._core.checkpoint_put(target[name][0], values)
+    sim._sync()
+    if not meta["started"]:
+        return                       # saved before the first step: a new run
+    finished = bool(meta["finished"]) and not sim.time < sim.options.get(
+        "tmax", math.inf)
+    sim.finished = finished
+    sim._n_energy = int(meta["energy_lines"])
+    c = sim.clock
+    parts, details = int(c["ngrab"]), int(c["ngrab_det"])
+    sim._resume = {
+        "kind": "checkpoint", "time": sim.time, "itime": sim.itime,
+        "dt_lines": parts + details + int(finished),
+        "energy_lines": sim._n_energy,
+        "h5_frames": 1 + parts + int(finished),
+        "energy_line": False,
+        "message": (f"Restarted from the checkpoint {src} at step "
+                    f"{sim.itime}, t = {sim.time:.8g} s (exact)")}
+
+
+def _option_differences(saved: Mapping, here: Mapping) -> list[str]:
+    out = []
+    for key in sorted(set(saved) | set(here)):
+        if key in MAY_DIFFER:
+            continue
+        a, b = saved.get(key), here.get(key)
+        if a is None or b is None:
+            if a is not b:
+                out.append(f"{key} = {a!r} in the checkpoint, {b!r} here"
+                           .replace("None", "unset"))
+        elif float(a) != float(b):
+            out.append(f"{key} = {a!r} in the checkpoint, {b!r} here")
+    return out
+
+
+def _difference(a: Any, b: Any, where: str) -> str | None:
+    """What differs between two construction inputs, or None."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        if a.shape != b.shape:
+            return f"{where} has shape {a.shape} in the checkpoint, {b.shape} here"
+        same = (a == b) | ((a != a) & (b != b)) if a.dtype.kind == "f" else a == b
+        if not np.all(same):
+            i = int(np.flatnonzero(~np.asarray(same).ravel())[0])
+            return (f"{where} differs (first at index {i}: "
+                    f"{a.ravel()[i]!r} in the checkpoint, {b.ravel()[i]!r} here)")
+        return None
+    if dataclasses.is_dataclass(a) and dataclasses.is_dataclass(b):
+        if type(a) is not type(b):
+            return f"{where}: {type(a).__name__} against {type(b).__name__}"
+        for f in dataclasses.fields(a):
+            d = _difference(getattr(a, f.name), getattr(b, f.name),
+                            f"{where}.{f.name}")
+            if d:
+                return d
+        return None
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        for key in sorted(set(a) | set(b), key=str):
+            if key not in a or key not in b:
+                return f"{where}[{key!r}] is only in the " + (
+                    "checkpoint" if key in a else "run here")
+            d = _difference(a[key], b[key], f"{where}[{key!r}]")
+            if d:
+                return d
+        return None
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        if len(a) != len(b):
+            return f"{where} has {len(a)} items in the checkpoint, {len(b)} here"
+        for i, (x, y) in enumerate(zip(a, b)):
+            d = _difference(x, y, f"{where}[{i}]")
+            if d:
+                return d
+        return None
+    if a is None or b is None:
+        return None if a is b else (f"{where} is set only in the "
+                                    + ("checkpoint" if b is None else "run here"))
+    if isinstance(a, (int, float, np.number)) and isinstance(b, (int, float, np.number)):
+        if float(a) == float(b) or (a != a and b != b):
+            return None
+    elif a == b:
+        return None
+    return f"{where} = {a!r} in the checkpoint, {b!r} here"
+
+
+def _encode(value: Any, arrays: dict) -> Any:
+    """JSON form of a construction input; arrays go to ``arrays``."""
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    if isinstance(value, np.ndarray):
+        key = f"init/{sum(k.startswith('init/') for k in arrays)}"
+        arrays[key] = value
+        return {"__array__": key}
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        cls = type(value)
+        return {"__dataclass__": f"{cls.__module__}:{cls.__qualname__}",
+                "fields": {f.name: _encode(getattr(value, f.name), arrays)
+                           for f in dataclasses.fields(value)}}
+    if isinstance(value, Mapping):
+        return {"__dict__": [[_encode(k, arrays), _encode(v, arrays)]
+                             for k, v in value.items()]}
+    if isinstance(value, (list, tuple)):
+        return {"__tuple__" if isinstance(value, tuple) else "__list__":
+                [_encode(v, arrays) for v in value]}
+    raise CheckpointError(f"cannot save a {type(value).__name__} in a "
+                          "checkpoint (extend restart._encode)")
+
+
+def _decode(value: Any, arrays: Mapping) -> Any:
+    if not isinstance(value, dict):
+        return value
+    if "__array__" in value:
+        return np.array(arrays[value["__array__"]])
+    if "__dict__" in value:
+        return {_decode(k, arrays): _decode(v, arrays)
+                for k, v in value["__dict__"]}
+    if "__tuple__" in value:
+        return tuple(_decode(v, arrays) for v in value["__tuple__"])
+    if "__list__" in value:
+        return [_decode(v, arrays) for v in value["__list__"]]
+    if "__dataclass__" in value:
+        module, _, qualname = value["__dataclass__"].partition(":")
+        if module.split(".")[0] != __name__.split(".")[0]:
+            raise CheckpointError(f"checkpoint names a foreign type {module}")
+        cls = importlib.import_module(module)
+        for part in qualname.split("."):
+            cls = getattr(cls, part)
+        return cls(**{k: _decode(v, arrays) for k, v in value["fields"].items()})
+    raise CheckpointError(f"unknown value in a checkpoint: {value!r}")
+
+
+# --------------------------------------------------------------------------
+# the original's restart: RESTART and PART_nnnn
+# --------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class RestartRecord:
+    """The ``RESTART`` file: the state of the last PART file written."""
+
+    itime: int
+    time: float
+    ngrab: int
+    dt: float
+
+
+def read_restart_file(path: str | Path) -> RestartRecord:
+    """Read ``RESTART`` ``(i8,e16.8,i8,e16.8)``: step count, time, output
+    index, dt (as the original's reader, or whitespace-separated)."""
+    path = Path(path)
+    lines = [ln for ln in path.read_text().splitlines() if ln.strip()]
+    if not lines:
+        raise CheckpointError(f"{path}: empty; a RESTART record is "
+                              "(i8,e16.8,i8,e16.8): step, time, output, dt")
+    line = lines[0]
+    try:
+        rec = RestartRecord(int(line[0:8]), float(line[8:24]),
+                            int(line[24:32]), float(line[32:48]))
+    except ValueError:
+        try:
+            a, b, c, d = line.split()
+            rec = RestartRecord(int(a), float(b), int(c), float(d))
+        except ValueError:
+            raise CheckpointError(f"{path}: not a RESTART record "
+                                  f"(i8,e16.8,i8,e16.8): {line!r}") from None
+    if rec.itime < 0 or rec.ngrab < 0 or not rec.dt > 0:
+        raise CheckpointError(f"{path}: step {rec.itime}, output {rec.ngrab}, "
+                              f"dt {rec.dt}: not the record of a run")
+    return rec
+
+
+def resume_from_sphysics_output(sim, folder: str | Path) -> bool:
+    """Restart ``sim`` (new, built from its case) as SPHysics2D does, from
+    run folder ``folder`` (see module doc).  Returns False, leaving ``sim``
+    as it is, when RESTART records no step yet (the original then starts a
+    new run from IPART)."""
+    from .sphysics_bridge import as_printed_e16_8
+    from .sphysics_io import read_part_file
+
+    folder = Path(folder)
+    if sim._started or sim.itime != 0:
+        raise CheckpointError("a restart is made on a new Simulation, before "
+                              "it runs")
+    rpath = folder / "RESTART"
+    if not rpath.is_file():
+        raise FileNotFoundError(f"{rpath}: no such file; restarting a run "
+                                "(i_restartRun = 1 or 3) needs the RESTART "
+                                "file and the last PART file that the run "
+                                "left in its folder")
+    rec = read_restart_file(rpath)
+    if rec.itime == 0:
+        return False
+    part = folder / f"PART_{rec.ngrab:04d}"
+    if not part.is_file() and part.with_name(part.name + ".gz").is_file():
+        part = part.with_name(part.name + ".gz")
+    if not part.is_file():
+        raise FileNotFoundError(f"{part}: no such file; {rpath} records "
+                                f"step {rec.itime} at output {rec.ngrab}, and "
+                                "the restart reads the particles from it")
+    table = read_part_file(part)
+    if table.ndim != 2 or table.shape != (sim.np, 7):
+        raise CheckpointError(f"{part}: {table.shape[0]} particles of "
+                              f"{table.shape[1] if table.ndim == 2 else '?'} "
+                              f"columns; this case has {sim.np} particles of "
+                              "7 (x z u w rho p mass): another case's run?")
+    table = as_printed_e16_8(table)
+    mass0 = np.asarray(sim.mass)
+    if not np.allclose(table[:, 6], mass0, rtol=1e-6, atol=0.0):
+        i = int(np.flatnonzero(~np.isclose(table[:, 6], mass0, rtol=1e-6,
+                                           atol=0.0))[0])
+        raise CheckpointError(f"{part}: particle {i + 1} has mass "
+                              f"{table[i, 6]:.8g}, the case gives "
+                              f"{mass0[i]:.8g}: another case's run?")
+    state, iflag = core.new_state(sim.np)
+    for col, key in enumerate(("x", "z", "u", "w", "rho", "p", "mass")):
+        state[:, core.FIELDS.index(key)] = table[:, col]
+    state[:, core.FIELDS.index("te")] = 0.0     # as the original's reader
+    dt_lines, n_dt = _dt_lines_before(folder / "DT", rec)
+    ngrab_det = max(0, n_dt - rec.ngrab)
+    sim._core.set_state(state, iflag)
+    sim._core.restart_from_output(rec.itime, rec.time, rec.ngrab, rec.dt,
+                                  ngrab_det)
+    sim._sync()
+    n_energy = _energy_lines_before(folder / "ENERGY", rec.time)
+    sim._n_energy = n_energy
+    sim._resume = {
+        "kind": "sphysics", "time": rec.time, "itime": rec.itime,
+        "dt_lines": n_dt, "energy_lines": n_energy,
+        "h5_frames": 1 + rec.ngrab, "energy_line": True,
+        "message": (f"Restarted as SPHysics2D does from {part} and {rpath}: "
+                    f"step {rec.itime}, t = {rec.time:.8g} s, dt = "
+                    f"{rec.dt:.8g} s (8 printed digits, history reset)")}
+    return True
+
+
+def restart_record_step(folder: str | Path) -> int | None:
+    """The step a run folder's RESTART records, or None without one."""
+    path = Path(folder) / "RESTART"
+    return read_restart_file(path).itime if path.is_file() else None
+
+
+def _dt_lines_before(path: Path, rec: RestartRecord) -> tuple[list[str], int]:
+    """DT data lines up to the restart's PART file (the first line at its
+    time; times are printed as REAL*4, the RESTART time with 8 digits)."""
+    if not path.is_file():
+        return [], 0
+    lines = path.read_text().splitlines()[1:]
+    tol = 2e-7 * abs(rec.time)
+    kept = 0
+    for line in lines:
+        try:
+            t = float(line.split()[0])
+        except (ValueError, IndexError):
+            break
+        if t < rec.time - tol:
+            kept += 1
+        else:
+            if abs(t - rec.time) <= tol:
+                kept += 1
+            break
+    return lines[:kept], kept
+
+
+def _energy_lines_before(path: Path, time: float) -> int:
+    """ENERGY lines strictly before the restart time (both printed e16.8)."""
+    if not path.is_file():
+        return 0
+    kept = 0
+    for line in path.read_text().splitlines():
+        try:
+            t = float(line[:16])
+        except ValueError:
+            break
+        if not t < time:
+            break
+        kept += 1
+    return kept
