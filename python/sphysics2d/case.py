@@ -195,6 +195,9 @@ class RunSettings(_Table):
     stepping: str = _key("symplectic", str, choices=tuple(STEPPING))
     variable_dt: bool = _key(True, bool)
     gravity: float = _key(9.81, float, _nonnegative)
+    #: "yes": continue exactly from the checkpoint in the output folder
+    #: (``sphysics2d run --restart``); "auto": if there is one
+    restart: str = _key("no", str, choices=("no", "yes", "auto"))
 
 
 @dataclass(kw_only=True)

@@ -75,13 +75,37 @@ class _Progress:
         sys.stderr.flush()
 
 
+def _start_from_restart(sim, outdir: Path, exact: str | None,
+                        restart_run: int | None) -> str | None:
+    """Restore or restart ``sim`` from the run folder, as asked: ``exact``
+    "yes" (our checkpoint, required) or "auto" (if there is one); else the
+    case file's i_restartRun (1, 3: the original's restart from RESTART and
+    the last PART file; 2: that too when RESTART records a step).  Returns
+    what was done, for the log, or None for a new run."""
+    from .restart import CHECKPOINT_NAME, restart_record_step
+
+    ckpt = outdir / CHECKPOINT_NAME
+    if exact == "yes" or (exact == "auto" and ckpt.is_file()):
+        sim.restore(ckpt)
+        return f"restarted exactly from {ckpt} at t = {sim.time:.6g} s"
+    if restart_run in (1, 3) or (restart_run == 2
+                                 and (restart_record_step(outdir) or 0) > 0):
+        if sim.resume_from_output(outdir):
+            return (f"restarted as SPHysics2D does from {outdir / 'RESTART'} "
+                    f"at t = {sim.time:.6g} s")
+        return f"{outdir / 'RESTART'} records no step yet: a new run"
+    return None
+
+
 def cmd_run(args) -> int:
-    from .casefile import CaseFileError
+    from .casefile import CaseFileError, read_case_file
     from .core import RunLimitReached, SPHBlowUp, SPHError
-    from .outputs import Hdf5Writer, SphysicsWriter
+    from .outputs import CheckpointWriter, Hdf5Writer, SphysicsWriter
+    from .restart import CHECKPOINT_NAME
     from .simulation import Simulation
 
     case_summary = {}
+    exact, restart_run = args.restart, None
     try:
         path = _resolve_case(args.case)
         if path.suffix == ".toml":
@@ -94,14 +118,23 @@ def cmd_run(args) -> int:
                 case = case.with_overrides(case_keys)
             sim = case.to_simulation(**overrides)
             case_summary = case.summary()
+            if exact is None and case.run.restart != "no":
+                exact = case.run.restart
         else:
             overrides = _parse_overrides(args.set)
-            sim = Simulation.from_sphysics_case(path, search_dirs=args.data_dir,
+            sph_case = read_case_file(path)
+            restart_run = sph_case.restart_run
+            sim = Simulation.from_sphysics_case(sph_case,
+                                                search_dirs=args.data_dir,
                                                 **overrides)
+        outdir = Path(args.output or f"runs/{path.stem}")
+        how = _start_from_restart(sim, outdir, exact, restart_run)
     except (CaseFileError, FileNotFoundError, ValueError, SPHError) as err:
         print(f"sphysics2d: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    outdir = Path(args.output or f"runs/{path.stem}")
+    if how and not args.quiet:
+        print(f"sphysics2d: {how}", file=sys.stderr)
+    itime0 = sim.itime
     formats = {f.strip() for f in args.format.split(",") if f.strip()}
     unknown = formats - {"sphysics", "hdf5"}
     if unknown:
@@ -113,6 +146,10 @@ def cmd_run(args) -> int:
     if "hdf5" in formats:
         sim.writers.append(Hdf5Writer(outdir / f"{path.stem}.h5",
                                       case_summary | {"case_file": str(path)}))
+    checkpoint = None
+    if not args.no_checkpoint:
+        checkpoint = outdir / CHECKPOINT_NAME
+        sim.writers.append(CheckpointWriter(checkpoint))
     t_end = min(args.until, sim.options["tmax"]) if args.until else sim.options["tmax"]
     progress = _Progress(t_end, sys.stderr.isatty() and not args.quiet)
     start = time.perf_counter()
@@ -122,8 +159,14 @@ def cmd_run(args) -> int:
                 max_wall=args.max_wall)
     except RunLimitReached as err:
         sim.close()
+        resume = ""
+        if checkpoint is not None:
+            sim.checkpoint(checkpoint)
+            sets = "".join(f" --set {item}" for item in args.set or [])
+            resume = (f" Continue it exactly with: sphysics2d run {args.case} "
+                      f"-o {outdir}{sets} --restart")
         print(f"\nsphysics2d: {err}\nThe outputs written before it are "
-              f"intact in {outdir}.", file=sys.stderr)
+              f"intact in {outdir}.{resume}", file=sys.stderr)
         return EXIT_LIMIT
     except SPHBlowUp as err:
         sim.close()
@@ -141,8 +184,8 @@ def cmd_run(args) -> int:
         for w in sim.writers:
             w.final(sim)
     sim.close()
-    psteps = max(sim.itime, 1) * sim.np
-    msg = (f"{sim.name}: {sim.np} particles, {sim.itime} steps to t = "
+    psteps = max(sim.itime - itime0, 1) * sim.np
+    msg = (f"{sim.name}: {sim.np} particles, {sim.itime - itime0} steps to t = "
            f"{sim.time:.5g} s in {wall:.2f} s wall, {cpu:.2f} s CPU "
            f"({1e9 * wall / psteps:.0f} ns per particle-step); "
            f"outputs in {outdir}")
@@ -308,6 +351,17 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--max-wall", type=float, default=None,
                    help="stop after this many seconds of wall time, saying "
                    "what the rest would cost (exit status 4)")
+    r.add_argument("--restart", nargs="?", const="yes", choices=("yes", "auto"),
+                   default=None,
+                   help="continue the run in the output folder exactly, from "
+                   "the checkpoint.npz it wrote at its last PART file or "
+                   "where it stopped (an error if there is none); "
+                   "--restart=auto: if there is one, else a new run.  Without "
+                   "it, a case file's i_restartRun = 1 or 3 restarts as the "
+                   "original does, from RESTART and the last PART file")
+    r.add_argument("--no-checkpoint", action="store_true",
+                   help="do not write checkpoint.npz (the exact checkpoint "
+                   "written at every PART file and where the run stops)")
     r.add_argument("--picture", action="store_true",
                    help="also save particles.png of the last state")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")

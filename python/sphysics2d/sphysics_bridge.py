@@ -114,9 +114,6 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
         found.append(UnsupportedFeature(feature, case.source,
                                         case.lines.get(name), detail))
 
-    if case.restart_run in (1, 3):
-        add("restarting a run (i_restartRun = %d)" % case.restart_run,
-            "restart_run")
     if case.floating_bodies:
         add("floating bodies (rigid-body motion)", "add_floating_body")
     if case.riemann_solver == 1:
