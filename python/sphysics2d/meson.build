@@ -16,6 +16,7 @@ python_sources = files(
   'paths.py',
   'plot.py',
   'reports.py',
+  'restart.py',
   'scenes.py',
   'simulation.py',
   'sphysics_bridge.py',

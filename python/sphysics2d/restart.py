@@ -47,6 +47,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import core
+from .sphysics_io import _fsync_folder
 
 #: File name of the checkpoint in a run folder (the CLI writes it there).
 CHECKPOINT_NAME = "checkpoint.npz"
@@ -99,6 +100,7 @@ def save_checkpoint(sim, path: str | Path) -> Path:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    _fsync_folder(path.parent)
     return path
 
 
@@ -423,7 +425,7 @@ def resume_from_sphysics_output(sim, folder: str | Path) -> bool:
     for col, key in enumerate(("x", "z", "u", "w", "rho", "p", "mass")):
         state[:, core.FIELDS.index(key)] = table[:, col]
     state[:, core.FIELDS.index("te")] = 0.0     # as the original's reader
-    dt_lines, n_dt = _dt_lines_before(folder / "DT", rec)
+    n_dt = _dt_lines_before(folder / "DT", rec)
     ngrab_det = max(0, n_dt - rec.ngrab)
     sim._core.set_state(state, iflag)
     sim._core.restart_from_output(rec.itime, rec.time, rec.ngrab, rec.dt,
@@ -447,11 +449,11 @@ def restart_record_step(folder: str | Path) -> int | None:
     return read_restart_file(path).itime if path.is_file() else None
 
 
-def _dt_lines_before(path: Path, rec: RestartRecord) -> tuple[list[str], int]:
+def _dt_lines_before(path: Path, rec: RestartRecord) -> int:
     """DT data lines up to the restart's PART file (the first line at its
     time; times are printed as REAL*4, the RESTART time with 8 digits)."""
     if not path.is_file():
-        return [], 0
+        return 0
     lines = path.read_text().splitlines()[1:]
     tol = 2e-7 * abs(rec.time)
     kept = 0
@@ -466,7 +468,7 @@ def _dt_lines_before(path: Path, rec: RestartRecord) -> tuple[list[str], int]:
             if abs(t - rec.time) <= tol:
                 kept += 1
             break
-    return lines[:kept], kept
+    return kept
 
 
 def _energy_lines_before(path: Path, time: float) -> int:
