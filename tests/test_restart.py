@@ -42,11 +42,12 @@ def edit_case(base: str, changes: dict[str, str]) -> str:
 
 
 def dam_break_text(restart_run: int = 0, algorithm: int = 1,
-                   tmax: float = 0.03, dx: float = 0.04) -> str:
+                   tmax: float = 0.03, dx: float = 0.04,
+                   detail: bool = True) -> str:
     """Case1 in a small tank at dx 0.04 m (265 particles, about 130 steps):
     MLS filter every 5 steps, DBC update every 3 and Verlet's Euler step
     every 7 (so that the counters can be mid-period at the checkpoints), a
-    PART file every 2 ms."""
+    PART file every 2 ms and a DETPART file every 3 ms."""
     return edit_case("dambreak_box.txt", {
         "start: 0 new run": str(restart_run),
         # (Verlet asks for ndt_VerletPerform next)
@@ -58,6 +59,8 @@ def dam_break_text(restart_run: int = 0, algorithm: int = 1,
         "water column, z from / to": f"{dx},0.3",
         "end time and output interval": f"{tmax},0.002",
         "apply the filter every": "5",
+        "detailed output: interval, start, end": (
+            "0.003,0.0,1.0" if detail else "0.0005,1.0,-1.0"),
         # (the original refuses the DBC correction with Verlet)
         "dynamic boundaries update": "3" if algorithm != 2 else "1"})
 
@@ -210,7 +213,7 @@ def assert_same_files(dir_a: Path, dir_b: Path) -> None:
     names = sorted(n for n in os.listdir(dir_a)
                    if n.startswith(("PART_", "DETPART_")) or n in
                    ("EPART", "DT", "ENERGY", "RESTART"))
-    assert len(names) > 5
+    assert len(names) > 5 and "EPART" in names
     theirs = sorted(n for n in os.listdir(dir_b)
                     if n.startswith(("PART_", "DETPART_")) or n in
                     ("EPART", "DT", "ENERGY", "RESTART"))
@@ -238,6 +241,7 @@ def test_exact_restart_every_scheme(tmp_path, algorithm, split):
     b = restored(ckpt, tmp_path / "b")
     assert_same_run(a, b)
     assert_same_files(tmp_path / "a", tmp_path / "b")
+    assert (tmp_path / "b" / "DETPART_0008").is_file()
 
 
 @pytest.mark.parametrize("scene", ["gate", "paddle_sps"])
@@ -371,9 +375,11 @@ def test_cli_original_restart_after_max_steps(tmp_path, capsys):
     RESTART and the last PART file and writes the PART files that follow;
     they agree with an uninterrupted run to about the 8 printed digits of
     the state it resumed from (measured: x, z 1e-7, u, w 1e-5, p 2e-5 of
-    each field's largest magnitude after 85 more steps)."""
-    new = write_case(tmp_path, dam_break_text(restart_run=0), "new.txt")
-    again = write_case(tmp_path, dam_break_text(restart_run=1), "again.txt")
+    each field's largest magnitude after 85 more steps).  (Without detailed
+    output: its clock restarts at the restart, as in the original, so the
+    DETPART times after it differ.)"""
+    new = write_case(tmp_path, dam_break_text(0, detail=False), "new.txt")
+    again = write_case(tmp_path, dam_break_text(1, detail=False), "again.txt")
     a, b = tmp_path / "a", tmp_path / "b"
     assert cli.main(["run", str(new), "-o", str(a), "-q"]) == cli.EXIT_OK
     assert cli.main(["run", str(new), "-o", str(b), "-q", "--max-steps",
@@ -414,9 +420,10 @@ def test_cli_original_restart_after_max_steps(tmp_path, capsys):
 def test_original_restart_after_tmax(tmp_path):
     """A finished run continued to a later tmax with i_restartRun = 1."""
     a, b = tmp_path / "a", tmp_path / "b"
-    full = uninterrupted(case(dam_break_text(tmax=0.03)), a)
-    uninterrupted(case(dam_break_text(tmax=0.016)), b)
-    sim = Simulation.from_sphysics_case(case(dam_break_text(1, tmax=0.03)))
+    full = uninterrupted(case(dam_break_text(tmax=0.03, detail=False)), a)
+    uninterrupted(case(dam_break_text(tmax=0.016, detail=False)), b)
+    sim = Simulation.from_sphysics_case(case(dam_break_text(1, tmax=0.03,
+                                                           detail=False)))
     assert sim.resume_from_output(b)
     assert 0.014 < sim.time < 0.017 and sim.itime > 50
     sim.writers.append(SphysicsWriter(b))
