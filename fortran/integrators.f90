@@ -47,7 +47,7 @@ module integrators
     implicit none
     private
     public :: simulation_t, sim_allocate, take_step, apply_density_filter, &
-              update_eos, sim_prepare, sim_memory
+              update_eos, sim_prepare, sim_memory, riemann_reset
 
     !> Everything one run owns.
     type :: simulation_t
@@ -268,21 +268,32 @@ contains
         integer(ip) :: np
         np = sim%pt%np
         allocate (sim%vol(np))
-        sim%vol = sim%pt%mass / sim%pt%rho
-        if (sim%cfg%tvd == 1) allocate (sim%slopes_lag(NSLOPE, np), &
-                                        source=0.0_wp)
-        if (sim%cfg%riemann /= RIEMANN_VILA) return
-        associate (pt => sim%pt)
+        if (sim%cfg%tvd == 1) allocate (sim%slopes_lag(NSLOPE, np))
+        if (sim%cfg%riemann == RIEMANN_VILA) then
             allocate (sim%vmass(np), sim%vmx(np), sim%vmz(np), sim%ven(np), &
                       sim%etot(np), sim%vol0(np), sim%vmass0(np), &
                       sim%vmx0(np), sim%vmz0(np), sim%ven0(np))
+        end if
+        call riemann_reset(sim)
+    end subroutine riemann_prepare
+
+    !> The Riemann solvers' state from the particles' (also after the
+    !> original's restart from a PART file, whose mass column is V rho in a
+    !> Vila run): V = m / rho, no lagged gradients.
+    subroutine riemann_reset(sim)
+        type(simulation_t), intent(inout) :: sim
+        if (.not. allocated(sim%vol)) return
+        sim%vol = sim%pt%mass / sim%pt%rho
+        if (allocated(sim%slopes_lag)) sim%slopes_lag = 0
+        if (.not. allocated(sim%vmass)) return
+        associate (pt => sim%pt)
             sim%vmass = pt%mass
             sim%vmx = pt%mass * pt%u
             sim%vmz = pt%mass * pt%w
             sim%etot = pt%rho * (pt%te + 0.5_wp * (pt%u**2 + pt%w**2))
             sim%ven = sim%vol * sim%etot
         end associate
-    end subroutine riemann_prepare
+    end subroutine riemann_reset
 
     !> Apparent viscosity of the granular particles from the strain rate of
     !> the last evaluation (or zero strain) and the current pressure, for
