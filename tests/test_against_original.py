@@ -158,3 +158,22 @@ def test_case2_full_run_energy():
     sim, rec = run_case(folder)
     for col in (1, 2):
         assert energy_rms_error(rec, folder, col) <= 0.01, col
+
+
+def test_case7_energy_through_the_paddle_table_switch():
+    """Case7 (Vila + TVD, file-driven piston, trapezoid) to 0.45 s: past the
+    time (0.40 s) where FocusWavePaddle.dat's second table takes over (the
+    original's lookup takes the last interval that holds t).  Kinetic,
+    potential and thermal energy of the fluid within 0.1 % RMS of the
+    original's ENERGY over that window (the whole 3 s run, in
+    benchmarks/bench_agreement.py, gives 0.03 %, 2e-6 and 0.03 %)."""
+    folder = reference("Case7")
+    sim, rec = run_case(folder, tmax=0.45)
+    ref = read_energy(folder / "ENERGY")
+    ours = np.array(rec.energy_lines)
+    keep = ref[:, 0] <= ours[-1, 0]
+    for col in (1, 2, 3):
+        o = np.interp(ref[keep, 0], ours[:, 0], ours[:, col])
+        rms = np.sqrt(np.mean((o - ref[keep, col]) ** 2)) \
+            / np.sqrt(np.mean(ref[keep, col] ** 2))
+        assert rms <= 1e-3, (col, rms)

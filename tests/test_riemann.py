@@ -189,13 +189,15 @@ def _case7_with(line_no, answer):
 def test_case_files_the_original_refuses_are_refused_with_the_line():
     # line 3: the time-stepping algorithm; Vila with Verlet makes the
     # original's generator stop
+    # (the original's generator writes the input files, then stops)
+    case = parse_case_text(_case7_with(3, "2\n40  ndt_VerletPerform"),
+                           "Case7v.txt")
     with pytest.raises(CaseFileError, match="Verlet") as err:
-        parse_case_text(_case7_with(3, "2\n40  ndt_VerletPerform"),
-                        "Case7v.txt")
+        check_solver_support(case)
     assert "Case7v.txt:58" in str(err.value)
     # line 6: SPS with Vila
     with pytest.raises(CaseFileError, match="SPS"):
-        parse_case_text(_case7_with(6, 3), "Case7s.txt")
+        check_solver_support(parse_case_text(_case7_with(6, 3), "Case7s.txt"))
 
 
 def test_vila_with_dynamic_boundaries_is_refused_with_the_reason():

@@ -1238,16 +1238,6 @@ class _CaseParser:
                 raise self.reader.error(
                     "a Riemann solver cannot be combined with artificial viscosity "
                     "(i_viscos = 1, the original stops)", c.lines["riemann_solver"])
-            if c.riemann_solver == 1 and c.algorithm in (2, 4):
-                raise self.reader.error(
-                    "the conservative (Vila) Riemann solver steps with "
-                    "predictor-corrector or symplectic only, not %s (the "
-                    "original stops)" % _ALGORITHMS[c.algorithm],
-                    c.lines["riemann_solver"])
-            if c.riemann_solver == 1 and c.viscosity == 3:
-                raise self.reader.error(
-                    "the conservative (Vila) Riemann solver has no SPS model "
-                    "(i_viscos = 3; the original stops)", c.lines["riemann_solver"])
             values = self._read(c, [("tvd", "iTVD", "int"),
                                     ("beta_lim", "beta_lim", "real")],
                                 "use TVD, slope limiter beta_lim")

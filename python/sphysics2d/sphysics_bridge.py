@@ -142,8 +142,28 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
     return found
 
 
+def check_solver_refusals(case) -> None:
+    """Raise CaseFileError for combinations whose solver the original does
+    not build (its generator writes the input files, then stops at the
+    makefile): Vila's conservative form with Verlet or Beeman stepping, or
+    with the SPS model."""
+    line = case.lines.get("riemann_solver")
+    if case.riemann_solver == 1 and case.algorithm in (2, 4):
+        name = {2: "Verlet", 4: "Beeman"}[case.algorithm]
+        raise CaseFileError(
+            f"the conservative (Vila) Riemann solver steps with predictor-"
+            f"corrector or symplectic only, not {name} (the original's "
+            f"generator stops)", case.source, line)
+    if case.riemann_solver == 1 and case.viscosity == 3:
+        raise CaseFileError(
+            "the conservative (Vila) Riemann solver has no SPS model "
+            "(i_viscos = 3; the original's generator stops)", case.source, line)
+
+
 def check_solver_support(case) -> None:
-    """Raise UnsupportedFeature for the first option the core cannot run."""
+    """Raise CaseFileError for what the original refuses to build, then
+    UnsupportedFeature for the first option the core cannot run."""
+    check_solver_refusals(case)
     found = solver_unsupported(case)
     if found:
         first = found[0]
