@@ -16,12 +16,16 @@ module neighbours
     use status, only: SPH_OK, SPH_LIMIT, set_error
     implicit none
     private
-    public :: cell_grid_t, grid_build, grid_ranges, MAX_CELLS, MAX_RANGES
+    public :: cell_grid_t, grid_build, grid_ranges, grid_full_ranges, &
+              MAX_CELLS, MAX_RANGES, MAX_FULL_RANGES
 
     !> Refuse grids larger than this: it means particles have flown apart.
     integer(ip), parameter :: MAX_CELLS = 50000000
     !> Most ranges grid_ranges returns (periodic: 2 + 2 nsub, nsub <= 3).
     integer(ip), parameter :: MAX_RANGES = 8
+    !> Most ranges grid_full_ranges returns (2 nsub + 1 rows, each split in
+    !> two where it wraps, nsub <= 3).
+    integer(ip), parameter :: MAX_FULL_RANGES = 14
 
     type :: cell_grid_t
         integer(ip) :: ncx = 0, ncz = 0, ncell = 0
@@ -207,4 +211,42 @@ contains
             end if
         end do
     end subroutine grid_ranges
+
+    !> The ranges of sorted positions of every cell within nsub cells of
+    !> cell c (the full stencil, both directions): all the candidates of a
+    !> particle in c, for the few particles whose every neighbour is wanted
+    !> (floating bodies).  The particles of range t are to be compared with
+    !> x - shift(t), as in `grid_ranges`.  The particle itself is included.
+    pure subroutine grid_full_ranges(g, c, lo, hi, shift, n)
+        type(cell_grid_t), intent(in) :: g
+        integer(ip), intent(in) :: c
+        integer(ip), intent(out) :: lo(:), hi(:), n
+        real(wp), intent(out) :: shift(:)
+        integer(ip) :: ix, iz, r, row0, a, b
+        ix = mod(c - 1, g%ncx)
+        iz = (c - 1) / g%ncx
+        n = 0
+        do r = max(iz - g%nsub, 0_ip), min(iz + g%nsub, g%ncz - 1)
+            row0 = r * g%ncx          ! cells row0 + 1 .. row0 + ncx
+            a = max(ix - g%nsub, 0_ip)
+            b = min(ix + g%nsub, g%ncx - 1)
+            n = n + 1
+            lo(n) = g%cell_end(row0 + a) + 1
+            hi(n) = g%cell_end(row0 + b + 1)
+            shift(n) = 0
+            if (.not. g%periodic_x) cycle
+            if (ix - g%nsub < 0) then       ! the west end wraps to the east
+                n = n + 1
+                lo(n) = g%cell_end(row0 + g%ncx + ix - g%nsub) + 1
+                hi(n) = g%cell_end(row0 + g%ncx)
+                shift(n) = -g%length_x
+            end if
+            if (ix + g%nsub >= g%ncx) then  ! the east end wraps to the west
+                n = n + 1
+                lo(n) = g%cell_end(row0) + 1
+                hi(n) = g%cell_end(row0 + ix + g%nsub - g%ncx + 1)
+                shift(n) = g%length_x
+            end if
+        end do
+    end subroutine grid_full_ranges
 end module neighbours
