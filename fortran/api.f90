@@ -13,6 +13,7 @@ module api
     use config, only: config_set_int, config_set_real, phase_set_real, &
                       phase_set_int
     use bodies, only: gate_t, paddle_t, wedge_t
+    use floating_bodies, only: floating_body_t, body_state, N_BODY_STATE
     use solver, only: sim_initialise, advance_sim => advance, energy_record
     use kernels, only: kernel_t, kernel_init, kernel_w, kernel_f, kernel_valid
     use rheology, only: granular_t, inertial_number, friction_coefficient, &
@@ -23,7 +24,8 @@ module api
               get_state, initialise, advance, get_clock, get_lost, &
               energy_now, nfield_expected, kernel_values, set_wall_links, &
               set_phases, set_phase_real, set_phase_int, set_backpressure, &
-              granular_values, get_field, add_paddle, add_wedge, memory_bytes
+              granular_values, get_field, add_paddle, add_wedge, memory_bytes, &
+              add_floating_body, get_floating_bodies
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -394,6 +396,89 @@ contains
             sim%wedges = [sim%wedges, wg]
         end associate
     end subroutine add_wedge
+
+    !> A floating body over moving boundary particles first..last (after
+    !> the previous body's last): mass M, inertia I about its centre
+    !> (xc, zc), velocity (u, w), rotation rate omega (u = U + omega z',
+    !> w = W - omega x'), Coulomb friction; its dimensions, density and
+    !> specific weight are carried for the output files.  Before initialise.
+    subroutine add_floating_body(handle, first, last, mass, inertia, x_size, &
+                                 z_size, density, specific_weight, friction, &
+                                 xc, zc, u, w, omega, stat, errmsg)
+        integer(c_int), intent(in) :: handle, first, last
+        real(c_double), intent(in) :: mass, inertia, x_size, z_size, density, &
+                                      specific_weight, friction, xc, zc, u, w, &
+                                      omega
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        type(floating_body_t) :: b
+        type(floating_body_t), allocatable :: grown(:)
+        integer :: n
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (sim%initialised) then
+                call set_error(stat, errmsg, SPH_STATE_ERROR, 'floating '// &
+                               'bodies are added before initialise')
+                return
+            end if
+            n = 0
+            if (allocated(sim%bodies%body)) n = size(sim%bodies%body)
+            if (first < sim%pt%nbf + 1 .or. last > sim%pt%nb .or. &
+                first >= last) then
+                write (errmsg, '(a,i0,a,i0,a,i0,a,i0,a,i0)') 'floating body ', &
+                    n + 1, ': particles ', first, '..', last, ' are not two '// &
+                    'or more of the moving boundary particles ', &
+                    sim%pt%nbf + 1, '..', sim%pt%nb
+                stat = SPH_VALUE_ERROR
+                return
+            end if
+            if (.not. (mass > 0 .and. inertia > 0 .and. friction >= 0)) then
+                write (errmsg, '(a,i0,a,3es12.4)') 'floating body ', n + 1, &
+                    ' needs a positive mass and inertia and a friction '// &
+                    'coefficient >= 0; got', mass, inertia, friction
+                stat = SPH_VALUE_ERROR
+                return
+            end if
+            b = floating_body_t(first=first, last=last, mass=mass, &
+                                inertia=inertia, x_size=x_size, z_size=z_size, &
+                                density=density, &
+                                specific_weight=specific_weight, &
+                                friction=friction, xc=xc, zc=zc, u=u, w=w, &
+                                omega=omega)
+            allocate (grown(n + 1))
+            if (n > 0) grown(1:n) = sim%bodies%body
+            grown(n + 1) = b
+            call move_alloc(grown, sim%bodies%body)
+        end associate
+    end subroutine add_floating_body
+
+    !> The floating bodies' state, one column each (see
+    !> `floating_bodies::body_state`); n is how many the run has (at most
+    !> cap are returned).
+    subroutine get_floating_bodies(handle, cap, state, n, stat, errmsg)
+        integer(c_int), intent(in) :: handle, cap
+        ! (17 = N_BODY_STATE, spelled out for f2py)
+        real(c_double), intent(out) :: state(17, cap)
+        integer(c_int), intent(out) :: n, stat
+        character(len=512), intent(out) :: errmsg
+        real(wp) :: st(N_BODY_STATE, cap)
+        errmsg = ''
+        n = 0
+        state = 0
+        if (.not. valid(handle, stat, errmsg)) return
+        if (N_BODY_STATE /= 17) then
+            call set_error(stat, errmsg, SPH_STATE_ERROR, 'build mismatch: '// &
+                           'N_BODY_STATE is not 17')
+            return
+        end if
+        associate (sim => slots(handle)%sim)
+            if (.not. allocated(sim%bodies%body)) return
+            n = size(sim%bodies%body)
+            call body_state(sim%bodies, st)
+            state = st
+        end associate
+    end subroutine get_floating_bodies
 
     !> Bytes the core has allocated for this simulation: particles and
     !> integrator, rates, sweep work, optional physics.

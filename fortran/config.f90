@@ -65,6 +65,9 @@ module config
         real(wp) :: coef = 10                  !< sound speed coefficient
         real(wp) :: sps_dp = 0                 !< SPS length sqrt(dx^2+dz^2)/2
         real(wp) :: period_gap = 0             !< periodic: vnorm_mass dx
+        !> vnorm_mass: 1 for an SC, 0.5 for a BCC lattice; scales the
+        !> repulsive forces of a scene with floating bodies, as the original
+        real(wp) :: vnorm_mass = 1
         ! -- mu(I) granular material (viscosity = 4) --
         type(granular_t) :: granular
         real(wp) :: c_nu = 0.125_wp            !< dt <= c_nu h^2 / nu_max
@@ -155,6 +158,7 @@ contains
         case ('coef'); c%coef = value
         case ('sps_dp'); c%sps_dp = value
         case ('period_gap'); c%period_gap = value
+        case ('vnorm_mass'); c%vnorm_mass = value
         case ('mu_s'); c%granular%mu_s = value
         case ('mu_2'); c%granular%mu_2 = value
         case ('i0'); c%granular%i0 = value

@@ -4,7 +4,12 @@
 !> the continuity term, the pressure gradient (with Monaghan's tensile
 !> correction where the kernel asks for it), the viscous terms, the thermal
 !> energy rate and the XSPH velocity correction, as SPHysics2D `ac` does.
-!> Boundary-boundary pairs are skipped, as in the original.
+!> Boundary-boundary pairs are skipped, as in the original, except in a
+!> scene with floating bodies (`fp%floating`): there, as in the original's
+!> floating-body sweeps, dynamic boundaries also pair every moving boundary
+!> particle with every boundary particle, and repulsive walls take the
+!> reaction of their force on the fluid (a force, not per unit mass; see
+!> `floating_bodies`).
 !>
 !> Boundary conditions decide what a fluid-boundary pair does:
 !> - dynamic (Dalrymple) boundaries are particles like the fluid: every term;
@@ -73,6 +78,11 @@ module forces
         real(wp) :: c0 = 0           !< reference sound speed
         real(wp) :: gravity = 9.81_wp
         real(wp) :: inv_beta = 0     !< 10 / coef
+        ! -- floating bodies (see the module doc and `floating_bodies`) --
+        logical :: floating = .false.
+        !> factor of the repulsive wall force: the original's vnorm_mass in
+        !> a scene with floating bodies (1 SC, 0.5 BCC lattice), else 1
+        real(wp) :: repulsion_scale = 1
     end type force_params_t
 
     !> Normals of repulsive boundary particles (original order, 1..nb).
@@ -106,6 +116,9 @@ module forces
         real(wp), allocatable :: x(:), z(:), u(:), w(:), rho(:), pr(:), &
                                  p(:), m(:), cs(:)
         real(wp), allocatable :: fl(:)   !< 1 for fluid, 0 for boundary
+        !> floating bodies, dynamic boundaries: 0 for fixed boundary
+        !> particles, 1 for the others (which pair with every particle)
+        real(wp), allocatable :: el(:)
         real(wp), allocatable :: ax(:), az(:), ar(:), ux(:), wx(:), ate(:)
         ! -- SPS and gradients, allocated only when used --
         real(wp), allocatable :: txx(:), txz(:), tzz(:)
@@ -189,6 +202,12 @@ contains
         if (fp%viscosity == VISC_GRANULAR) then
             do s = 1, n
                 work%eta(s) = eta(work%grid%order(s))
+            end do
+        end if
+        if (fp%floating .and. fp%bc /= BC_REPULSIVE) then
+            if (.not. allocated(work%el)) allocate (work%el(pt%np))
+            do s = 1, n
+                work%el(s) = merge(1.0_wp, 0.0_wp, work%grid%order(s) > pt%nbf)
             end do
         end if
         if (vort) then
@@ -340,6 +359,13 @@ contains
             end do
             if (nwall > 0) call repulsive_terms(work, fp, s, nwall, wall, &
                                                 visc_dt)
+        else if (fp%floating) then
+            ! (work%el in place of work%fl: moving boundary pairs too)
+            do t = 1, nr
+                if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
+                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
+                    work%el, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+            end do
         else
             do t = 1, nr
                 if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
@@ -911,9 +937,14 @@ contains
                 eps_dyn = 0
                 if (un <= 0) eps_dyn = min(40 * abs(un) / fp%c0, 1.0_wp)
                 fac = 0.5_wp * (1 + cos(pi_ * abs(xpp) / delta)) &
-                      * app * (eps_z + eps_dyn) * (1 - q) / sqrt(q)
+                      * app * (eps_z + eps_dyn) * (1 - q) / sqrt(q) &
+                      * fp%repulsion_scale
                 work%ax(a) = work%ax(a) + wall%xn(ib) * fac
                 work%az(a) = work%az(a) + wall%zn(ib) * fac
+                if (fp%floating) then   ! the reaction on the wall (a force)
+                    work%ax(b) = work%ax(b) - work%m(a) * wall%xn(ib) * fac
+                    work%az(b) = work%az(b) - work%m(a) * wall%zn(ib) * fac
+                end if
             end if
             ! wall viscosity V_a visc_wall r.gradW / (r^2 + eta^2) u_ab
             call kernel_eval(fp%kernel, 1_ip, [rr2], wk, fk)
@@ -921,6 +952,10 @@ contains
                    / (rr2 + fp%eta2)
             work%ax(a) = work%ax(a) + temp * dux
             work%az(a) = work%az(a) + temp * duz
+            if (fp%floating) then
+                work%ax(b) = work%ax(b) - work%m(a) * temp * dux
+                work%az(b) = work%az(b) - work%m(a) * temp * duz
+            end if
         end do
     end subroutine repulsive_terms
 end module forces

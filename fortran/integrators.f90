@@ -43,6 +43,8 @@ module integrators
                       move_wedge
     use boundaries, only: domain_t, lost_log_t, check_limits, wall_links_t, &
                           update_normals
+    use floating_bodies, only: body_set_t, body_forces, body_time_step, &
+                               move_bodies, body_set_bytes
     implicit none
     private
     public :: simulation_t, sim_allocate, take_step, apply_density_filter, &
@@ -83,6 +85,8 @@ module integrators
         type(gate_t), allocatable :: gates(:)
         type(paddle_t), allocatable :: paddles(:)
         type(wedge_t), allocatable :: wedges(:)
+        !> floating bodies (nothing allocated in a scene without them)
+        type(body_set_t) :: bodies
         type(lost_log_t) :: lost
         ! -- clock and counters, as SPHysics keeps them --
         real(wp) :: time = 0, dt = 0
@@ -138,6 +142,21 @@ contains
         end if
     end subroutine move_objects
 
+    !> Move the floating bodies over dt_move (see `floating_bodies`): twice
+    !> per step with dt/2 in the predictor-corrector and symplectic steps,
+    !> once with dt in Verlet and Beeman.  As the original, not in the
+    !> first step.  (The original's Verlet step never moves them and its
+    !> Beeman step by half a step only: both use a half step dt2 that the
+    !> Verlet step never sets and that Beeman's single call halves.)
+    subroutine move_floating(sim, dt_move)
+        type(simulation_t), intent(inout) :: sim
+        real(wp), intent(in) :: dt_move
+        if (.not. allocated(sim%bodies%body) .or. sim%itime == 0) return
+        call move_bodies(sim%bodies, sim%pt, sim%rates, dt_move, &
+                         sim%cfg%body_force_x, -sim%cfg%gravity, sim%domain, &
+                         sim%links, sim%wall, sim%cfg%h)
+    end subroutine move_floating
+
     !> Bytes of the arrays this simulation has allocated (state, work,
     !> and whatever its physics asked for), by group: 1 particles and
     !> integrator, 2 rates, 3 sweep work, 4 optional physics (SPS stress,
@@ -188,6 +207,8 @@ contains
             if (allocated(sim%tau)) bytes(4) = bytes(4) + 8.0_wp * size(sim%tau)
             if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
                                                  * size(sim%phase)
+            bytes(4) = bytes(4) + body_set_bytes(sim%bodies)
+            if (allocated(w%el)) bytes(3) = bytes(3) + nbytes(w%el)
         end associate
     contains
         pure real(wp) function nbytes(a)
@@ -370,6 +391,9 @@ contains
                                errmsg, wall=sim%wall, vorticity=want_vort)
         end if
         if (stat /= SPH_OK) return
+        if (allocated(sim%bodies%body)) call body_forces(sim%bodies, sim%pt, &
+            sim%cfg%fp, sim%work, sim%rates, sim%wall, sim%links, &
+            sim%cfg%h_swl)
         if (allocated(sim%tau)) call update_sps_stress(sim)
         if (allocated(sim%eta)) call update_granular_viscosity(sim, .true.)
         g = sim%cfg%gravity
@@ -417,6 +441,8 @@ contains
             end if
             cs_max = max(cs_max, sim%pt%cs(i))
         end do
+        if (allocated(sim%bodies%body)) call body_time_step(sim%bodies, &
+            sim%pt, sim%rates, i_fa, fa_max, cs_max)
         if (i_fa > 0) then
             sim%dt_1 = sqrt(h) / ((sim%rates%ax(i_fa) + sim%cfg%body_force_x)**2 &
                                   + (sim%rates%az(i_fa) - g)**2)**0.25_wp
@@ -510,6 +536,7 @@ contains
         sim%pt%u(nb1:np) = sim%u0(nb1:np) + dt2 * sim%udot(nb1:np)
         sim%pt%w(nb1:np) = sim%w0(nb1:np) + dt2 * sim%wdot(nb1:np)
         call store_positions(sim, nb1, np)
+        call move_floating(sim, dt2)
         ! ---- second evaluation, at the half step ----
         call evaluate(sim, stat, errmsg)
         if (stat /= SPH_OK) return
@@ -517,6 +544,7 @@ contains
             call symplectic_finish(sim, dt, dt2, dbc_now)
             call move_objects(sim)
             call store_positions(sim, sim%pt%nbf + 1, np)
+            call move_floating(sim, dt2)
             if (sim%cfg%variable_dt == 1) then
                 call time_step_test(sim)
                 sim%dt = min(ddt_p, sim%dt_new)
@@ -529,6 +557,7 @@ contains
             call corrector_finish(sim, dt2, dbc_now)
             call move_objects(sim)
             call store_positions(sim, sim%pt%nbf + 1, np)
+            call move_floating(sim, dt2)
         end if
         sim%itime = sim%itime + 1
         sim%time = sim%time + sim%dt
@@ -591,6 +620,7 @@ contains
         call store_positions(sim, nb1, np)
         call move_objects(sim)
         call store_positions(sim, sim%pt%nbf + 1, np)
+        call move_floating(sim, dt)
         sim%itime = sim%itime + 1
         sim%time = sim%time + sim%dt
     end subroutine verlet_step
@@ -676,6 +706,7 @@ contains
         call store_positions(sim, nb1, np)
         call move_objects(sim)
         call store_positions(sim, sim%pt%nbf + 1, np)
+        call move_floating(sim, dt)
         ! the next step's dt: the smaller of the two tests
         if (sim%cfg%variable_dt == 1) sim%dt = min(ddt_p, sim%dt_new)
         sim%itime = sim%itime + 1

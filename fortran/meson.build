@@ -13,6 +13,7 @@ core_sources = files(
   'config.f90',
   'bodies.f90',
   'boundaries.f90',
+  'floating_bodies.f90',
   'integrators.f90',
   'solver.f90',
   'api.f90',

@@ -14,6 +14,8 @@ module solver
                            update_eos, sim_prepare
     use boundaries, only: domain_init
     use config, only: config_finalise, BC_REPULSIVE
+    use forces, only: VISC_GRANULAR
+    use floating_bodies, only: body_set_prepare
     implicit none
     private
     public :: sim_initialise, advance, energy_record, ENERGY_CAP, &
@@ -62,6 +64,10 @@ contains
         end if
         if (sim%cfg%backpressure == 0 .and. allocated(sim%p_back)) &
             deallocate (sim%p_back)
+        if (allocated(sim%bodies%body)) then
+            call prepare_bodies(sim, stat, errmsg)
+            if (stat /= SPH_OK) return
+        end if
         call update_eos(sim, 1_ip, sim%pt%np)
         call sim_prepare(sim)
         call domain_init(sim%pt, sim%cfg%h, sim%cfg%periodic_x == 1, &
@@ -82,7 +88,7 @@ contains
         if (sim%cfg%max_energy_growth < 0) then
             ! external work on the fluid would trip the guard: off then
             if (sim%cfg%body_force_x /= 0 .or. size(sim%paddles) > 0 .or. &
-                size(sim%wedges) > 0) then
+                size(sim%wedges) > 0 .or. allocated(sim%bodies%body)) then
                 sim%cfg%max_energy_growth = 0
             else
                 sim%cfg%max_energy_growth = 0.25_wp
@@ -90,6 +96,57 @@ contains
         end if
         sim%initialised = .true.
     end subroutine sim_initialise
+
+    !> Check the floating bodies against the scene and set them up.
+    subroutine prepare_bodies(sim, stat, errmsg)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(ip) :: lo, hi, k
+        character(len=300) :: buf
+        stat = SPH_OK
+        if (sim%cfg%viscosity == VISC_GRANULAR .or. sim%cfg%nphase > 0) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'floating bodies '// &
+                           'are not built for granular or multi-phase scenes')
+            return
+        end if
+        if (.not. (sim%cfg%vnorm_mass > 0)) then
+            write (buf, '(a,es11.4)') 'vnorm_mass must be positive; got ', &
+                sim%cfg%vnorm_mass
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        call body_set_prepare(sim%bodies, sim%pt, sim%cfg%eos%c0, &
+                              sim%cfg%position_precision == 1, stat, errmsg)
+        if (stat /= SPH_OK) return
+        lo = sim%bodies%lo; hi = sim%bodies%hi
+        do k = 1, size(sim%gates)
+            call refuse_overlap('gate', sim%gates(k)%first, sim%gates(k)%last)
+            if (stat /= SPH_OK) return
+        end do
+        do k = 1, size(sim%paddles)
+            call refuse_overlap('paddle', sim%paddles(k)%first, &
+                                sim%paddles(k)%last)
+            if (stat /= SPH_OK) return
+        end do
+        do k = 1, size(sim%wedges)
+            call refuse_overlap('wedge', sim%wedges(k)%first, &
+                                sim%wedges(k)%last)
+            if (stat /= SPH_OK) return
+        end do
+        sim%cfg%fp%floating = .true.
+        if (sim%cfg%bc == BC_REPULSIVE) &
+            sim%cfg%fp%repulsion_scale = sim%cfg%vnorm_mass
+    contains
+        subroutine refuse_overlap(what, first, last)
+            character(len=*), intent(in) :: what
+            integer(ip), intent(in) :: first, last
+            if (first > hi .or. last < lo) return
+            write (buf, '(a,i0,a,i0,a,i0,a,i0,a)') 'the '//what// &
+                ' particles ', first, '..', last, ' overlap the floating '// &
+                'bodies'' particles ', lo, '..', hi
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
+        end subroutine refuse_overlap
+    end subroutine prepare_bodies
 
     !> Energies as SPHysics2D `energy`: fluid then boundary particles,
     !> each kinetic, potential (m g z) and thermal (m e).
