@@ -1095,6 +1095,7 @@ class _CaseParser:
                        "initial angle (degrees) and rotation rate")
             b.friction = self._one(b, "friction", "friction_coeff", "real",
                                    "coefficient of friction")
+            self._non_negative(b, "friction", "coefficient of friction")
             c.floating_bodies.append(b)
 
     def _parse_fill_region(self, region: Literal["box", "flat", "inclined"]

@@ -29,6 +29,12 @@ CLOCK_FIELDS = ("time", "dt", "dt_1", "dt_2", "dt_new", "itime", "ngrab",
                 "xmin_container", "xmax_container", "zmin_container",
                 "dt_visc", "eta_peak", "eta_capped")
 
+#: Columns of ``get_floating_bodies`` (fortran/floating_bodies.f90,
+#: body_state): the body and the rates of its last move.
+BODY_FIELDS = ("first", "last", "mass", "inertia", "x_size", "z_size",
+               "density", "specific_weight", "friction", "x_centre",
+               "z_centre", "u", "w", "omega", "udot", "wdot", "omegadot")
+
 
 class SPHError(RuntimeError):
     """An error reported by the Fortran core."""
@@ -111,6 +117,28 @@ class CoreHandle:
         check(*_api.add_wedge(self.handle, int(wg["first"]), int(wg["last"]),
                               float(wg["slope"]), np.ascontiguousarray(table[:, 0]),
                               np.ascontiguousarray(table[:, 1])))
+
+    def add_floating_body(self, body: dict) -> None:
+        """A floating body (keys of :data:`BODY_FIELDS` from ``first`` to
+        ``omega``; ``x_size z_size density specific_weight`` optional)."""
+        get = lambda key: float(body.get(key, 0.0))  # noqa: E731
+        check(*_api.add_floating_body(
+            self.handle, int(body["first"]), int(body["last"]),
+            float(body["mass"]), float(body["inertia"]), get("x_size"),
+            get("z_size"), get("density"), get("specific_weight"),
+            get("friction"), float(body["x_centre"]), float(body["z_centre"]),
+            get("u"), get("w"), get("omega")))
+
+    def floating_bodies(self, cap: int = 64) -> list[dict]:
+        """The bodies' current state: one dict of :data:`BODY_FIELDS` each."""
+        state, n, stat, errmsg = _api.get_floating_bodies(self.handle, cap)
+        check(stat, errmsg)
+        out = []
+        for k in range(min(int(n), cap)):
+            row = dict(zip(BODY_FIELDS, state[:, k].tolist()))
+            row["first"], row["last"] = int(row["first"]), int(row["last"])
+            out.append(row)
+        return out
 
     def set_phases(self, phase: np.ndarray) -> None:
         check(*_api.set_phases(self.handle, phase))

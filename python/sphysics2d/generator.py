@@ -946,6 +946,13 @@ class _Builder:
         n_finish = _nint(_r4(x_bl + x_size) / dx) + 1
         l_start = _nint(z_bl / dz) + 1
         l_finish = _nint(_r4(z_bl + z_size) / dz) + 1
+        if n_finish <= n_start or l_finish <= l_start:
+            # (the original lays its sides on top of each other: no body)
+            raise CaseFileError(
+                f"the floating body {t['x_size']} x {t['z_size']} does not "
+                f"span one particle spacing ({dx:g} x {dz:g}) in x and in z: "
+                "its outline would have no inside", self.case.source,
+                body.lines.get("x_size"))
         x = _r4((n_start - 1) * dx)
         z = _r4((l_start - 1) * dz)
         if z < z_bl:

@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .sphysics_io import (atomic_write_text, format_e16_8,
-                          format_list_directed_int,
-                          format_list_directed_real4, write_generator_files)
+from .sphysics_io import (atomic_write_text, floating_bodies_restart_text,
+                          format_e16_8, format_list_directed_real4,
+                          write_generator_files)
 
 
 class Writer:
@@ -73,10 +73,11 @@ class SphysicsWriter(Writer):
         self._write(name, format_e16_8(sim.state_array()))
         self._dt.append(_dt_line(sim.clock))
         self._write("DT", "".join(self._dt))
-        # no floating bodies yet: the original writes the empty record
+        # the bodies' state at every particle file, as the original's poute
+        # (the record "0, 0" in a scene without bodies)
+        double = int(sim.options.get("position_precision", 2)) == 2
         self._write("Floating_Bodies.RESTART",
-                    format_list_directed_int(0) + "\n"
-                    + format_list_directed_int(0) + "\n")
+                    floating_bodies_restart_text(sim.nbfm, sim.bodies, double))
 
     def part(self, sim, index):
         self._particles(sim, f"PART_{index:04d}")
@@ -155,6 +156,12 @@ class Hdf5Writer(Writer):
         for key in ("x", "z", "u", "w", "rho", "p", "mass"):
             g.create_dataset(key, data=np.asarray(getattr(sim, key)))
         g.create_dataset("active", data=np.asarray(sim.active, dtype=np.int8))
+        bodies = sim.bodies
+        if bodies:
+            # one row per body: centre, velocity, rotation rate
+            g.create_dataset("bodies", data=np.array(
+                [[b[k] for k in ("x_centre", "z_centre", "u", "w", "omega")]
+                 for b in bodies]))
         self._nframes += 1
         f.flush()
 

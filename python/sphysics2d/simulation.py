@@ -31,7 +31,7 @@ REAL_OPTIONS = ("h", "rho0", "gamma", "b", "alpha", "eps_xsph", "cfl", "dt",
                 "tmax", "out", "trec_ini", "dtrec_det", "t_sta_det",
                 "t_end_det", "gravity", "body_force_x", "rho_min_ratio",
                 "rho_max_ratio", "max_lost_fraction", "dt_min", "max_energy_growth", "nu",
-                "wall_visc", "h_swl", "coef", "sps_dp", "period_gap",
+                "wall_visc", "h_swl", "coef", "sps_dp", "period_gap", "vnorm_mass",
                 "mu_s", "mu_2", "i0", "grain_d", "grain_rho", "alpha_r",
                 "eta_max", "c_nu", "interface_k")
 
@@ -112,6 +112,16 @@ class Simulation:
         For repulsive boundaries: for each boundary particle the 1-based
         index of the previous and the next particle along its wall (a
         particle that is its own neighbour ends a wall).
+    floating_bodies : sequence of dicts, optional
+        Rigid bodies over moving boundary particles (SPHysics2D's floating
+        bodies), in particle order, each starting right after the last:
+        ``first``, ``last`` (1-based, inclusive), ``mass`` and ``inertia``
+        (per metre of span), centre ``x_centre``, ``z_centre``, velocity
+        ``u``, ``w``, rotation rate ``omega`` (u = U + omega (z - Zc),
+        w = W - omega (x - Xc)), Coulomb ``friction`` (repulsive walls), and
+        for the output files ``x_size``, ``z_size``, ``density``,
+        ``specific_weight``.  The option ``vnorm_mass`` (1 for an SC, 0.5
+        for a BCC lattice) scales their repulsive forces as the original.
     """
 
     def __init__(self, particles: Mapping[str, np.ndarray], *, nb: int,
@@ -119,7 +129,7 @@ class Simulation:
                  gates: Iterable[GateSpec] = (), name: str = "case",
                  generated=None, wall_links=None, phase=None,
                  phase_options=None, backpressure=None, paddles=(),
-                 wedges=()):
+                 wedges=(), floating_bodies=()):
         n = len(particles["x"])
         if not 0 <= nbf <= nb <= n:
             raise ValueError(f"need 0 <= nbf <= nb <= np; got nbf={nbf}, "
@@ -181,8 +191,14 @@ class Simulation:
             self._core.add_paddle(pd)
         for wg in wedges:
             self._core.add_wedge(wg)
+        for body in floating_bodies:
+            self._core.add_floating_body(body)
+        self._has_bodies = bool(floating_bodies)
+        self._nbfm = (int(floating_bodies[0]["first"]) - 1 if floating_bodies
+                      else 0)
         self._paddles, self._wedges = tuple(paddles), tuple(wedges)
         self._core.initialise()
+        self._bodies = self._core.floating_bodies() if self._has_bodies else []
         self._core.get_state(self._state, self._iflag)
         self.nb, self.nbf, self.np = nb, nbf, n
         kind = np.full(n, FLUID, dtype=np.int8)
@@ -222,7 +238,8 @@ class Simulation:
                    gates=gates, name=name, generated=gen,
                    wall_links=extras.get("wall_links"),
                    paddles=extras.get("paddles", ()),
-                   wedges=extras.get("wedges", ()))
+                   wedges=extras.get("wedges", ()),
+                   floating_bodies=extras.get("floating_bodies", ()))
 
     # ------------------------------------------------------------ state views
     def _column(self, key: str) -> np.ndarray:
@@ -270,6 +287,18 @@ class Simulation:
     def clock(self) -> dict:
         """Time, dt and its criteria (dt_1, dt_2, dt_new), counters, constants."""
         return dict(self._clock)
+
+    @property
+    def bodies(self) -> list[dict]:
+        """The floating bodies now: per body its particle range, mass,
+        inertia, centre ``x_centre z_centre``, ``u w omega`` and the rates
+        ``udot wdot omegadot`` of its last move (copies)."""
+        return [dict(b) for b in self._bodies]
+
+    @property
+    def nbfm(self) -> int:
+        """Particles before the first floating body (0 without bodies)."""
+        return self._nbfm
 
     def state_array(self) -> np.ndarray:
         """A copy of x z u w rho p mass as the columns of an (np, 7) array."""
@@ -416,6 +445,8 @@ class Simulation:
     def _sync(self) -> None:
         self._core.get_state(self._state, self._iflag)
         self._clock = self._core.clock()
+        if self._has_bodies:
+            self._bodies = self._core.floating_bodies()
 
     def _report_lost(self) -> None:
         for idx, t, x, z in self._core.lost():

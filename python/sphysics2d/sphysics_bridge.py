@@ -15,6 +15,7 @@ import numpy as np
 
 from .casefile import CaseFileError, UnsupportedFeature
 from .simulation import GateSpec
+from .sphysics_io import floating_bodies_text, read_floating_bodies
 
 
 def as_printed_e16_8(values) -> np.ndarray:
@@ -61,8 +62,9 @@ def solver_inputs(gen):
     periodic = indat["i_periodicOBs"]
     options["periodic_x"] = int(periodic[0])
     # the period ends one lattice step (vnorm_mass dx) past the last wall
-    options["period_gap"] = float(np.float32(1.0 if int(indat["lattice"]) == 1
-                                             else 0.5) * dx)
+    vnorm_mass = np.float32(1.0 if int(indat["lattice"]) == 1 else 0.5)
+    options["period_gap"] = float(vnorm_mass * dx)
+    options["vnorm_mass"] = float(vnorm_mass)
     # SPHysics2D holds g = 9.81 in single precision
     options["gravity"] = real4(9.81)
     # the original's "Precision of XYZ variables": 1 single, 2 double
@@ -91,6 +93,12 @@ def solver_inputs(gen):
             period=np.asarray(wm["Period"], float),
             t_start=np.asarray(wm["twinitial"], float), table=table))
     extras["paddles"] = paddles
+    if getattr(gen, "floating_bodies", None):
+        # what the original solver reads back from Floating_Bodies.txt
+        _, bodies = read_floating_bodies(
+            "Floating_Bodies.txt", floating_bodies_text(gen), nbf=gen.nbf,
+            nb=gen.nb, double_centre=options["position_precision"] == 2)
+        extras["floating_bodies"] = bodies
     wedge = getattr(gen, "sliding_wedge", None)
     if wedge and getattr(gen, "wedge_motion", None) is None:
         raise CaseFileError("the sliding wedge needs its motion file "
@@ -117,8 +125,6 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
     if case.restart_run in (1, 3):
         add("restarting a run (i_restartRun = %d)" % case.restart_run,
             "restart_run")
-    if case.floating_bodies:
-        add("floating bodies (rigid-body motion)", "add_floating_body")
     if case.riemann_solver == 1:
         add("conservative Riemann solver (Vila)", "riemann_solver")
     elif case.riemann_solver == 2:

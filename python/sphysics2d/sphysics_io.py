@@ -54,6 +54,8 @@ __all__ = [
     "read_indat",
     "read_dt",
     "read_energy",
+    "read_floating_bodies",
+    "floating_bodies_restart_text",
 ]
 
 # --------------------------------------------------------------------------
@@ -605,3 +607,149 @@ def read_indat(path: str | Path) -> dict[str, Any]:
         index += 1
     return values
 
+
+
+# --------------------------------------------------------------------------
+# Floating bodies: Floating_Bodies.txt (generator) and .RESTART (solver)
+# --------------------------------------------------------------------------
+
+#: Records of one body in Floating_Bodies.txt, as the original solver reads
+#: them (one ``read(77,*)`` each): name, the fields it holds.
+_BODY_RECORDS = (("number", ("number",)), ("mass", ("mass",)),
+                 ("inertia", ("inertia",)),
+                 ("dimensions", ("x_size", "z_size")),
+                 ("density", ("density",)),
+                 ("specific weight", ("specific_weight",)),
+                 ("friction", ("friction",)),
+                 ("centre", ("x_centre", "z_centre")),
+                 ("velocity", ("u", "w", "omega")),
+                 ("last particle", ("last",)))
+
+
+def read_floating_bodies(source: str | Path, text: str | None = None, *,
+                         nbf: int | None = None, nb: int | None = None,
+                         double_centre: bool = False) -> tuple[int, list[dict]]:
+    """Read Floating_Bodies.txt (or .RESTART) as the original solver does.
+
+    Returns ``(nbfm, bodies)``: the particles before the first body and, per
+    body, ``number, mass, inertia, x_size, z_size, density,
+    specific_weight, friction, x_centre, z_centre, u, w, omega, first,
+    last``.  Reals are the REAL(4) values the original reads, the centre a
+    REAL(8) of the printed decimal when ``double_centre`` (the original's
+    double-precision positions).  ``nbf`` and ``nb`` (the fixed and all
+    boundary particles) are checked against when given.
+
+    Raises
+    ------
+    CaseFileError
+        Naming the file, the line and the value that is wrong: a missing or
+        unreadable value, bodies out of order, a particle range that is
+        empty or outside nbf+1..nb, a mass or inertia that is not positive,
+        a negative friction coefficient.
+    """
+    from .casefile import CaseFileError
+
+    if text is None:
+        text = _read_text(source)
+    lines = text.splitlines()
+    pos = 0
+
+    def record(what: str, count: int, kind=float):
+        nonlocal pos
+        while pos < len(lines) and not lines[pos].strip():
+            pos += 1
+        if pos >= len(lines):
+            raise CaseFileError(f"the file ends before the {what}", source,
+                                len(lines) or None)
+        tokens = lines[pos].replace(",", " ").split()
+        pos += 1
+        if len(tokens) < count:
+            raise CaseFileError(f"{what}: {count} value(s) expected, got "
+                                f"{lines[pos - 1].strip()!r}", source, pos)
+        try:
+            if kind is int:
+                return [int(t) for t in tokens[:count]], pos
+            return [float(_EXPONENT_WITHOUT_E.sub(r"E\1", t).replace("d", "e")
+                          .replace("D", "e")) for t in tokens[:count]], pos
+        except ValueError:
+            raise CaseFileError(f"{what}: cannot read {lines[pos - 1].strip()!r}",
+                                source, pos) from None
+
+    (iopt,), _ = record("iopt_FloatingBodies", 1, int)
+    if iopt != 1:
+        return 0, []
+    (nbfm,), line = record("nbfm (particles before the first body)", 1, int)
+    if nbfm < 0 or (nbf is not None and nbfm < nbf) or (nb is not None
+                                                        and nbfm >= nb):
+        raise CaseFileError(
+            f"nbfm = {nbfm}: the bodies must start after the fixed boundary "
+            f"particles (nbf = {nbf}) and before the fluid (nb = {nb})",
+            source, line)
+    bodies: list[dict] = []
+    first = nbfm + 1
+    while True:
+        while pos < len(lines) and not lines[pos].strip():
+            pos += 1
+        if pos >= len(lines):
+            break
+        body: dict[str, Any] = {}
+        lines_of: dict[str, int] = {}
+        for what, names in _BODY_RECORDS:
+            kind = int if what in ("number", "last particle") else float
+            values, line = record(f"body {len(bodies) + 1}: {what}", len(names),
+                                  kind)
+            for name, value in zip(names, values):
+                body[name] = value
+                lines_of[name] = line
+        k = len(bodies) + 1
+        if body["number"] != k:
+            raise CaseFileError(f"body number {body['number']}: body {k} "
+                                "expected (bodies are numbered in order)",
+                                source, lines_of["number"])
+        last = body["last"]
+        top = nb if nb is not None else last
+        if not first < last <= top:
+            raise CaseFileError(
+                f"body {k} ends at particle {last}: its particles must be "
+                f"{first}..{last} with at least two of them, within the "
+                f"boundary particles (nb = {nb})", source, lines_of["last"])
+        for name in ("mass", "inertia"):
+            if not body[name] > 0:
+                raise CaseFileError(f"body {k}: the {name} must be positive; "
+                                    f"got {body[name]!r}", source, lines_of[name])
+        if not body["friction"] >= 0:
+            raise CaseFileError(f"body {k}: the friction coefficient must be "
+                                f">= 0; got {body['friction']!r}", source,
+                                lines_of["friction"])
+        for name in ("mass", "inertia", "x_size", "z_size", "density",
+                     "specific_weight", "friction", "u", "w", "omega"):
+            body[name] = float(np.float32(body[name]))
+        if not double_centre:
+            for name in ("x_centre", "z_centre"):
+                body[name] = float(np.float32(body[name]))
+        body["first"] = first
+        first = last + 1
+        bodies.append(body)
+    if not bodies:
+        raise CaseFileError("iopt_FloatingBodies = 1 but no body follows",
+                            source, line)
+    return nbfm, bodies
+
+
+def floating_bodies_restart_text(nbfm: int, bodies, double_centre: bool) -> str:
+    """Text of Floating_Bodies.RESTART (``poute``): the records of
+    Floating_Bodies.txt with the bodies' current centre, velocity and
+    rotation rate, list-directed; the centre as REAL(8) in a run with
+    double-precision positions, everything else as REAL(4)."""
+    i4, r4 = format_list_directed_int, format_list_directed_real4
+    rc = format_list_directed_real8 if double_centre else r4
+    if not bodies:
+        return i4(0) + "\n" + i4(0) + "\n"
+    lines = [i4(1), i4(nbfm)]
+    for k, b in enumerate(bodies, start=1):
+        lines += [i4(k), r4(b["mass"]), r4(b["inertia"]),
+                  r4(b["x_size"]) + r4(b["z_size"]), r4(b["density"]),
+                  r4(b["specific_weight"]), r4(b["friction"]),
+                  rc(b["x_centre"]) + rc(b["z_centre"]),
+                  r4(b["u"]) + r4(b["w"]) + r4(b["omega"]), i4(b["last"])]
+    return "\n".join(lines) + "\n"
