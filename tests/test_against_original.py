@@ -24,6 +24,15 @@ Two differences are known and left out of the velocity checks:
   error of about 1e-3 m/s on every wedge particle (Case4); here both are
   double.  The fluid next to the wedge then differs by up to 2.3e-4 of the
   largest velocity, so Case4's fluid velocities are checked to 5e-4.
+
+Case8 (floating bodies) has a sound-speed coefficient of 20, Case1's 10:
+the pressure noise that the single-precision density (5e-8 relative) makes,
+c0^2 d rho, is four times larger against the hydrostatic pressure, and so
+are the velocity and pressure differences it drives (9e-5 and 1.7e-4 of
+the scales by step 22, largest in the fluid against the dense obstacle
+wall); Case8's u, w are checked to 2e-4 and p to 4e-4.  Its floating
+bodies are checked against their own velocity scale in
+test_floating_bodies.py.
 """
 
 import numpy as np
@@ -36,6 +45,8 @@ from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
 
 TOL = {"x": 5e-7, "z": 5e-7, "u": 1e-4, "w": 1e-4, "rho": 2e-6, "p": 2e-4,
        "mass": 1e-7}
+#: per case, where the module doc says why
+CASE_TOL = {"Case8_early": {"u": 2e-4, "w": 2e-4, "p": 4e-4}}
 COLS = ("x", "z", "u", "w", "rho", "p", "mass")
 
 
@@ -73,14 +84,15 @@ def run_case(folder, **overrides):
 
 
 @pytest.mark.parametrize("name", ["Case1_early", "Case2_early", "Case3_early",
-                                  "Case4_early"])
+                                  "Case4_early", "Case8_early"])
 def test_early_steps_match_to_round_off(name):
     folder = reference(name)
     sim, rec = run_case(folder)
     wedge = np.zeros(sim.np, dtype=bool)
     for wg in getattr(sim, "_wedges", ()):
         wedge[wg["first"] - 1:wg["last"]] = True
-    vel_tol = 5e-4 if wedge.any() else TOL["u"]
+    tols = dict(TOL, **CASE_TOL.get(name, {}))
+    vel_tol = 5e-4 if wedge.any() else tols["u"]
     ref_dt = read_dt(folder / "DT")
     n_part = len(list(folder.glob("PART_*.gz")))
     assert len(rec.frames) == n_part + 1          # PART files and EPART
@@ -94,7 +106,7 @@ def test_early_steps_match_to_round_off(name):
         scale = np.abs(ref).max(axis=0)
         for c, key in enumerate(COLS):
             diff = np.abs(ours[:, c] - ref[:, c])
-            tol = TOL[key]
+            tol = tols[key]
             if key == "w":
                 top = parked & (ref[:, 1] >= clock["zmax_ini"] - 1e-6)
                 diff = np.where(top, 0.0, diff)
