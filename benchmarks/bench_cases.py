@@ -6,7 +6,7 @@ particle-step (wall and CPU, each step with its two force evaluations as in
 the original), and the original's figure on this machine kind from
 ../shared/reference/README.md (user CPU over steps x np, gfortran -O3).
 
-    python benchmarks/bench_cases.py            # Cases 1-4 for 0.3 s
+    python benchmarks/bench_cases.py            # Cases 1-4 and 8 for 0.3 s
     python benchmarks/bench_cases.py --full     # to each case's tmax
 """
 
@@ -45,7 +45,8 @@ def measure(name: str, until: float | None):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("cases", nargs="*", default=["Case1", "Case2", "Case3", "Case4"])
+    ap.add_argument("cases", nargs="*",
+                    default=["Case1", "Case2", "Case3", "Case4", "Case8"])
     ap.add_argument("--until", type=float, default=0.3,
                     help="simulated time per case (s), default 0.3")
     ap.add_argument("--full", action="store_true", help="run to tmax")

@@ -96,7 +96,7 @@ module config
         !> fraction of its initial value (potential energy measured from the
         !> lowest fluid particle); 0 switches the guard off; the default (-1)
         !> is 0.25, and off where something does work on the fluid (a body
-        !> force along x, paddles, wedges)
+        !> force along x, paddles, wedges, floating bodies)
         real(wp) :: max_energy_growth = -1
         ! -- derived --
         type(kernel_t) :: ker

@@ -111,15 +111,26 @@ def test_case8_first_second_energy_and_trajectories():
     assert 0.5 < sim.bodies[0]["x_centre"] < 1.2
 
 
-def test_floating_bodies_restart_file_format(tmp_path):
+def test_floating_bodies_output_files(tmp_path):
     """Floating_Bodies.RESTART is written at every PART file in the
-    original's list-directed layout (ours reads back as the original's)."""
+    original's list-directed layout; HDF5 frames hold the bodies' state."""
+    h5py = pytest.importorskip("h5py")
+    from sphysics2d.outputs import Hdf5Writer
+
     folder = reference("Case8_early")
     sim = Simulation.from_sphysics_case(next(folder.glob("Case*.txt")),
                                         tmax=2e-4)
     sim.writers.append(SphysicsWriter(tmp_path))
+    sim.writers.append(Hdf5Writer(tmp_path / "case8.h5"))
     sim.run()
     sim.close()
+    with h5py.File(tmp_path / "case8.h5") as f:
+        frames = list(f["frames"].values())
+        assert len(frames) >= 3
+        last = frames[-1]["bodies"][()]
+        assert last.shape == (2, 5)
+        assert last[0, 1] == pytest.approx(sim.bodies[0]["z_centre"])
+        assert last[1, 4] == pytest.approx(sim.bodies[1]["omega"])
     ours = (tmp_path / "Floating_Bodies.RESTART").read_text()
     ref = (folder / "Floating_Bodies.RESTART").read_text()
     # the same records and widths; the values at the end of a shorter run
