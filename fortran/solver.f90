@@ -16,6 +16,7 @@ module solver
     use config, only: config_finalise, BC_REPULSIVE
     use forces, only: VISC_GRANULAR
     use floating_bodies, only: body_set_prepare
+    use riemann, only: RIEMANN_NONE
     implicit none
     private
     public :: sim_initialise, advance, energy_record, ENERGY_CAP, &
@@ -108,6 +109,11 @@ contains
         if (sim%cfg%viscosity == VISC_GRANULAR .or. sim%cfg%nphase > 0) then
             call set_error(stat, errmsg, SPH_VALUE_ERROR, 'floating bodies '// &
                            'are not built for granular or multi-phase scenes')
+            return
+        end if
+        if (sim%cfg%riemann /= RIEMANN_NONE) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'floating bodies '// &
+                           'with a Riemann solver are not built yet')
             return
         end if
         if (.not. (sim%cfg%vnorm_mass > 0)) then

@@ -33,6 +33,14 @@ the scales by step 22, largest in the fluid against the dense obstacle
 wall); Case8's u, w are checked to 2e-4 and p to 4e-4.  Its floating
 bodies are checked against their own velocity scale in
 test_floating_bodies.py.
+
+Case7 runs the conservative Riemann solver (Vila, with TVD): the star state's
+velocity is (c_i - c_j) / (gamma - 1) plus the mean, a difference of two sound
+speeds of about 30 m/s that the original forms in single precision (about
+2e-6 m/s of round-off on velocities of 1e-2 m/s), and its particle masses
+evolve.  Its tolerances (``CASE_TOL``) are wider for that reason: u, w, p 2e-3,
+rho 3e-6, mass 5e-6 (seen: 7e-4, 1e-3, 2e-6, 2e-6); positions and time steps
+keep the common ones.
 """
 
 import numpy as np
@@ -45,9 +53,11 @@ from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
 
 TOL = {"x": 5e-7, "z": 5e-7, "u": 1e-4, "w": 1e-4, "rho": 2e-6, "p": 2e-4,
        "mass": 1e-7}
-#: per case, where the module doc says why
-CASE_TOL = {"Case8_early": {"u": 2e-4, "w": 2e-4, "p": 4e-4}}
 COLS = ("x", "z", "u", "w", "rho", "p", "mass")
+#: per case, where the module doc says why
+CASE_TOL = {"Case7_early": {"u": 2e-3, "w": 2e-3, "p": 2e-3, "rho": 3e-6,
+                            "mass": 5e-6},
+            "Case8_early": {"u": 2e-4, "w": 2e-4, "p": 4e-4}}
 
 
 class Recorder:
@@ -84,7 +94,7 @@ def run_case(folder, **overrides):
 
 
 @pytest.mark.parametrize("name", ["Case1_early", "Case2_early", "Case3_early",
-                                  "Case4_early", "Case8_early"])
+                                  "Case4_early", "Case7_early", "Case8_early"])
 def test_early_steps_match_to_round_off(name):
     folder = reference(name)
     sim, rec = run_case(folder)
