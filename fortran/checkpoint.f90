@@ -11,7 +11,8 @@
 !> position), the domain limits (taken from the initial state), the
 !> paddles' and wedges' initial positions and the piston's current
 !> frequency, the Riemann solvers' volumes, Vila's conserved quantities and
-!> the lagged TVD gradients, the log of lost particles, and every clock and
+!> the lagged TVD gradients, the floating bodies' motion and the offsets of
+!> their particles, the log of lost particles, and every clock and
 !> counter (dt and
 !> its criteria, step, output and DBC counters, the energy and detail
 !> clocks, where `advance` resumes, the energy guard's reference).
@@ -254,6 +255,39 @@ contains
                 if (mode == CK_PUT .and. stat == SPH_OK) &
                     sim%slopes_lag = reshape(tmp, shape(sim%slopes_lag))
             end if
+        ! -- floating bodies: the motion of each body and what its friction
+        !    carries to the next evaluation; the particles' offsets --
+        case (90)
+            name = 'bodies'
+            if (.not. allocated(sim%bodies%body)) then
+                call absent()
+            else
+                associate (bd => sim%bodies%body)
+                    tmp = [(bd(j)%xc, bd(j)%zc, bd(j)%u, bd(j)%w, bd(j)%omega, &
+                            bd(j)%udot, bd(j)%wdot, bd(j)%omegadot, &
+                            bd(j)%fx_friction, bd(j)%fz_friction, &
+                            real(bd(j)%n_friction, wp), bd(j)%fx_rest, &
+                            bd(j)%fz_rest, j = 1, size(bd))]
+                    call values(tmp)
+                    if (mode == CK_PUT .and. stat == SPH_OK) then
+                        do j = 1, size(bd)
+                            m = 13 * (j - 1)
+                            bd(j)%xc = tmp(m + 1); bd(j)%zc = tmp(m + 2)
+                            bd(j)%u = tmp(m + 3); bd(j)%w = tmp(m + 4)
+                            bd(j)%omega = tmp(m + 5); bd(j)%udot = tmp(m + 6)
+                            bd(j)%wdot = tmp(m + 7)
+                            bd(j)%omegadot = tmp(m + 8)
+                            bd(j)%fx_friction = tmp(m + 9)
+                            bd(j)%fz_friction = tmp(m + 10)
+                            bd(j)%n_friction = nint(tmp(m + 11))
+                            bd(j)%fx_rest = tmp(m + 12)
+                            bd(j)%fz_rest = tmp(m + 13)
+                        end do
+                    end if
+                end associate
+            end if
+        case (91); call reals('body_xr', sim%bodies%xr)
+        case (92); call reals('body_zr', sim%bodies%zr)
         case default
             n = CK_END
         end select

@@ -19,6 +19,7 @@ core_sources = [build_options_src] + files(
   'config.f90',
   'bodies.f90',
   'boundaries.f90',
+  'floating_bodies.f90',
   'integrators.f90',
   'solver.f90',
   'checkpoint.f90',

@@ -276,14 +276,17 @@ def test_exact_restart_with_the_wedge(tmp_path):
     assert_same_files(tmp_path / "a", tmp_path / "b")
 
 
-@pytest.mark.parametrize("riemann", [1, 2])
-def test_exact_restart_with_a_riemann_solver(tmp_path, riemann):
+@pytest.mark.parametrize("number, options", [
+    (7, dict(riemann=1)), (7, dict(riemann=2)), (8, {})],
+    ids=["case7_vila", "case7_parshikov", "case8_floating_bodies"])
+def test_exact_restart_riemann_and_floating_bodies(tmp_path, number, options):
     """Case7's first steps (file-driven piston, TVD): Vila's conserved
-    quantities and the lagged gradients travel in the checkpoint."""
+    quantities and the lagged gradients travel in the checkpoint; Case8's
+    (two floating bodies): the bodies' motion and friction state."""
     from conftest import shipped_case
 
-    c = read_case_file(shipped_case(7))
-    opts = dict(tmax=0.012, out=0.002, riemann=riemann)
+    c = read_case_file(shipped_case(number))
+    opts = dict(tmax=0.012, out=0.002, **options)
     a = uninterrupted(c, tmp_path / "a", **opts)
     ckpt = tmp_path / "b" / CHECKPOINT_NAME
     interrupted(c, tmp_path / "b", "step", ckpt, **opts)

@@ -15,6 +15,7 @@ import numpy as np
 
 from .casefile import CaseFileError, UnsupportedFeature
 from .simulation import GateSpec
+from .sphysics_io import floating_bodies_text, read_floating_bodies
 
 
 def as_printed_e16_8(values) -> np.ndarray:
@@ -74,8 +75,9 @@ def solver_inputs(gen):
     periodic = indat["i_periodicOBs"]
     options["periodic_x"] = int(periodic[0])
     # the period ends one lattice step (vnorm_mass dx) past the last wall
-    options["period_gap"] = float(np.float32(1.0 if int(indat["lattice"]) == 1
-                                             else 0.5) * dx)
+    vnorm_mass = np.float32(1.0 if int(indat["lattice"]) == 1 else 0.5)
+    options["period_gap"] = float(vnorm_mass * dx)
+    options["vnorm_mass"] = float(vnorm_mass)
     # SPHysics2D holds g = 9.81 in single precision
     options["gravity"] = real4(9.81)
     # the original's "Precision of XYZ variables": 1 single, 2 double
@@ -104,6 +106,12 @@ def solver_inputs(gen):
             period=np.asarray(wm["Period"], float),
             t_start=np.asarray(wm["twinitial"], float), table=table))
     extras["paddles"] = paddles
+    if getattr(gen, "floating_bodies", None):
+        # what the original solver reads back from Floating_Bodies.txt
+        _, bodies = read_floating_bodies(
+            "Floating_Bodies.txt", floating_bodies_text(gen), nbf=gen.nbf,
+            nb=gen.nb, double_centre=options["position_precision"] == 2)
+        extras["floating_bodies"] = bodies
     wedge = getattr(gen, "sliding_wedge", None)
     if wedge and getattr(gen, "wedge_motion", None) is None:
         raise CaseFileError("the sliding wedge needs its motion file "
@@ -127,8 +135,11 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
         found.append(UnsupportedFeature(feature, case.source,
                                         case.lines.get(name), detail))
 
-    if case.floating_bodies:
-        add("floating bodies (rigid-body motion)", "add_floating_body")
+    if case.floating_bodies and case.riemann_solver in (1, 2):
+        add("floating bodies with a Riemann solver (Case6)", "riemann_solver",
+            "floating bodies run with the standard pair terms; their "
+            "coupling with the Riemann pair terms and with Vila's "
+            "conservative steps is not built yet")
     if case.riemann_solver == 1 and case.boundary == 2:
         add("conservative Riemann solver (Vila) with dynamic boundaries",
             "riemann_solver", "the original links the conservative steps with "
