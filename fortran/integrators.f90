@@ -592,6 +592,20 @@ contains
                 end if
                 cs_max = max(cs_max, sim%pt%cs(i))
             end do
+            ! floating bodies: their particles by force too (body forces
+            ! are forces here), with their speeds among the signal speeds
+            if (allocated(sim%bodies%body)) then
+                do i = sim%bodies%lo, sim%bodies%hi
+                    fa = sqrt(r%ax(i)**2 + r%az(i)**2)
+                    if (fa >= fa_max) then
+                        i_fa = i
+                        fa_max = fa
+                    end if
+                    cs_max = max(cs_max, sim%pt%cs(i), &
+                                 sqrt(sim%pt%u(i)**2 + sim%pt%w(i)**2))
+                end do
+                if (.not. abs(fa_max) > 0) i_fa = 0
+            end if
             if (i_fa > 0) then
                 sim%dt_1 = sqrt(h) / ((r%ax(i_fa)**2 + r%az(i_fa)**2)**0.25_wp &
                                       / sqrt(sim%vmass(i_fa)))
@@ -656,6 +670,7 @@ contains
         call half_step()
         call vila_primitives(sim)
         call store_positions(sim, nb1, np)
+        call move_floating(sim, dt2)
         call evaluate(sim, stat, errmsg)
         if (stat /= SPH_OK) return
         associate (r => sim%rates, pt => sim%pt)
@@ -676,6 +691,7 @@ contains
                                                        + pt%w(nb1:np))
                 call move_objects(sim)
                 call store_positions(sim, sim%pt%nbf + 1, np)
+                call move_floating(sim, dt2)
                 if (sim%cfg%variable_dt == 1) then
                     call vila_time_step(sim)
                     sim%dt = min(ddt_p, sim%dt_new)
@@ -696,6 +712,7 @@ contains
                 call vila_primitives(sim)
                 call move_objects(sim)
                 call store_positions(sim, sim%pt%nbf + 1, np)
+                call move_floating(sim, dt2)
             end if
         end associate
         sim%itime = sim%itime + 1

@@ -111,11 +111,6 @@ contains
                            'are not built for granular or multi-phase scenes')
             return
         end if
-        if (sim%cfg%riemann /= RIEMANN_NONE) then
-            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'floating bodies '// &
-                           'with a Riemann solver are not built yet')
-            return
-        end if
         if (.not. (sim%cfg%vnorm_mass > 0)) then
             write (buf, '(a,es11.4)') 'vnorm_mass must be positive; got ', &
                 sim%cfg%vnorm_mass

@@ -57,7 +57,11 @@ COLS = ("x", "z", "u", "w", "rho", "p", "mass")
 #: per case, where the module doc says why
 CASE_TOL = {"Case7_early": {"u": 2e-3, "w": 2e-3, "p": 2e-3, "rho": 3e-6,
                             "mass": 5e-6},
-            "Case8_early": {"u": 2e-4, "w": 2e-4, "p": 4e-4}}
+            "Case8_early": {"u": 2e-4, "w": 2e-4, "p": 4e-4},
+            # Case6: Vila + TVD with three floating bodies (seen: u 1.1e-4,
+            # w 3.5e-4, p 3.1e-4, rho 1.5e-6, mass 1.6e-6 over 34 steps)
+            "Case6_early": {"u": 5e-4, "w": 1e-3, "p": 1e-3, "rho": 3e-6,
+                            "mass": 5e-6}}
 
 
 class Recorder:
@@ -94,7 +98,7 @@ def run_case(folder, **overrides):
 
 
 @pytest.mark.parametrize("name", ["Case1_early", "Case2_early", "Case3_early",
-                                  "Case4_early", "Case7_early", "Case8_early"])
+                                  "Case4_early", "Case6_early", "Case7_early", "Case8_early"])
 def test_early_steps_match_to_round_off(name):
     folder = reference(name)
     sim, rec = run_case(folder)

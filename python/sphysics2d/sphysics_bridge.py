@@ -18,10 +18,13 @@ from .simulation import GateSpec
 from .sphysics_io import floating_bodies_text, read_floating_bodies
 
 
-def as_printed_e16_8(values) -> np.ndarray:
-    """Values as written by ``e16.8`` and read back into REAL*4, as float64."""
+def as_printed_e16_8(values, real8: bool = False) -> np.ndarray:
+    """Values as written by ``e16.8`` and read back into REAL*4 (or REAL*8
+    with ``real8``), as float64."""
     arr = np.asarray(values, dtype=np.float64)
     printed = np.array([float(f"{v:.7e}") for v in arr.ravel()])
+    if real8:
+        return printed.reshape(arr.shape)
     return printed.astype(np.float32).astype(np.float64).reshape(arr.shape)
 
 
@@ -49,7 +52,13 @@ _REAL_MAP = {"h": "h", "rho0": "rho0", "gamma": "gamma", "B": "b",
 def solver_inputs(gen):
     """Particles, core options and gates of a generated SPHysics case."""
     indat = gen.indat
-    particles = {key: as_printed_e16_8(getattr(gen, key))
+    # the original's "double" positions are REAL*8 (read back from the
+    # printed digits as such), everything else REAL*4; a particle on the
+    # still-water level z = h_SWL of a repulsive wall sits exactly on a
+    # branch of the wall force, so the difference shows (Case6's shoreline)
+    double_xz = int(getattr(gen.case, "xz_precision", 2) or 2) == 2
+    particles = {key: as_printed_e16_8(getattr(gen, key),
+                                       real8=double_xz and key in ("x", "z"))
                  for key in ("x", "z", "u", "w", "rho", "p", "mass")}
     options: dict[str, float | int] = {}
     for src, dst in _INT_MAP.items():
@@ -135,11 +144,6 @@ def solver_unsupported(case) -> list[UnsupportedFeature]:
         found.append(UnsupportedFeature(feature, case.source,
                                         case.lines.get(name), detail))
 
-    if case.floating_bodies and case.riemann_solver in (1, 2):
-        add("floating bodies with a Riemann solver (Case6)", "riemann_solver",
-            "floating bodies run with the standard pair terms; their "
-            "coupling with the Riemann pair terms and with Vila's "
-            "conservative steps is not built yet")
     if case.riemann_solver == 1 and case.boundary == 2:
         add("conservative Riemann solver (Vila) with dynamic boundaries",
             "riemann_solver", "the original links the conservative steps with "
