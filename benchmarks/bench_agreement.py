@@ -5,8 +5,13 @@ For each case in ../shared/reference: the shipped case file run to its tmax
 potential and thermal energy against the original's ENERGY file (relative
 to the reference's RMS), the steps taken beside the original's (its DT and
 RESTART files), and the CPU time with ns per particle-step beside the
-original's.  The tests check Cases 1 and 2 whole and Case7 to 0.45 s; this
-prints the rest (several minutes per case).
+original's.  With moving boundaries (paddles, wedge, bodies) it also
+compares the free surface: at every PART file the reference kept, the
+highest fluid particle in bins of 2 dx along x, ours against the original's,
+as the RMS over the bins (in mm, and relative to the range of the
+original's surface then); and the floating bodies' centres (mean of their
+particles) at those files.  The tests check Cases 1 and 2 whole, Case7 to
+0.45 s and Case8 to 0.81 s; this prints the rest (minutes per case).
 
     python benchmarks/bench_agreement.py [Case3 Case4 Case7 ...]
 """
@@ -30,17 +35,72 @@ ORIGINAL_NS = {"Case1": 1668, "Case2": 1716, "Case3": 1114, "Case4": 1216,
                "Case6": 2507, "Case7": 2455, "Case8": 1714}
 
 
-class EnergyRecorder:
-    """Collects the ENERGY lines a run writes."""
+class Recorder:
+    """Collects the ENERGY lines a run writes and its states at the PART
+    files the reference kept."""
 
-    def __init__(self):
+    def __init__(self, wanted):
         self.lines = []
+        self.wanted = set(wanted)
+        self.states = {}
 
     def __getattr__(self, name):          # the writer events not needed
         return lambda *args, **kw: None
 
     def energy(self, sim, lines):
         self.lines.extend(np.asarray(lines).tolist())
+
+    def part(self, sim, index):
+        if index in self.wanted:
+            self.states[index] = sim.state_array()
+
+
+def surface(state, fluid, x_edges):
+    """Highest fluid z in each x bin (NaN where a bin holds no fluid)."""
+    x, z = state[fluid, 0], state[fluid, 1]
+    k = np.digitize(x, x_edges) - 1
+    top = np.full(len(x_edges) - 1, np.nan)
+    ok = (k >= 0) & (k < len(top))
+    np.fmax.at(top, k[ok], z[ok])
+    return top
+
+
+def surface_error(rec, folder, sim):
+    """Largest RMS surface difference over the kept PART files (m), and the
+    largest relative to the range of the reference surface."""
+    from sphysics2d.sphysics_io import read_part_file
+
+    fluid = np.arange(sim.np) >= sim.nb
+    dx = float(sim.options.get("h", 0.01)) / 0.92 / np.sqrt(2)
+    worst, worst_rel = 0.0, 0.0
+    for index, ours in rec.states.items():
+        ref = read_part_file(folder / f"PART_{index:04d}.gz")
+        edges = np.arange(ref[fluid, 0].min(), ref[fluid, 0].max() + 2 * dx,
+                          2 * dx)
+        a, b = surface(ours, fluid, edges), surface(ref, fluid, edges)
+        both = np.isfinite(a) & np.isfinite(b)
+        rms = float(np.sqrt(np.mean((a[both] - b[both]) ** 2)))
+        span = float(np.nanmax(b) - np.nanmin(b)) or 1.0
+        worst, worst_rel = max(worst, rms), max(worst_rel, rms / span)
+    return worst, worst_rel
+
+
+def body_error(rec, folder, sim):
+    """Largest distance between our body centres and the original's (mean of
+    the body particles) over the kept PART files, m."""
+    from sphysics2d.sphysics_io import read_part_file
+
+    bodies = getattr(sim, "bodies", None)
+    if not bodies or int(sim.options.get("periodic_x", 0)):
+        return None           # (periodic: benchmarks/compare_case8.py)
+    worst = 0.0
+    for index, ours in rec.states.items():
+        ref = read_part_file(folder / f"PART_{index:04d}.gz")
+        for b in bodies:
+            sl = slice(int(b["first"]) - 1, int(b["last"]))
+            d = np.hypot(*(ours[sl, :2].mean(axis=0) - ref[sl, :2].mean(axis=0)))
+            worst = max(worst, float(d))
+    return worst
 
 
 def rms_error(ours, ref, col):
@@ -70,7 +130,8 @@ def main(argv=None):
         except UnsupportedFeature as err:
             print(f"{name:6s} not run: {err}")
             continue
-        rec = EnergyRecorder()
+        kept = sorted(int(p.name[5:9]) for p in folder.glob("PART_*.gz"))
+        rec = Recorder(kept)
         sim.writers.append(rec)
         rec.energy(sim, [sim.energy()])
         t0 = time.process_time()
@@ -82,6 +143,14 @@ def main(argv=None):
         print(f"{name:6s} {sim.np:6d} {sim.itime:7d} {original_steps(folder):8d} "
               + " ".join(f"{100 * e:7.3f}%" for e in errs)
               + f" {cpu:7.1f} {ns:6.0f} {ORIGINAL_NS[name]:8d}", flush=True)
+        if sim.nb > sim.nbf:          # moving boundaries: surface and bodies
+            worst, rel = surface_error(rec, folder, sim)
+            line = (f"       free surface at {len(rec.states)} kept PART files: "
+                    f"RMS up to {1000 * worst:.2f} mm ({100 * rel:.1f} % of its range)")
+            be = body_error(rec, folder, sim)
+            if be is not None:
+                line += f"; body centres within {1000 * be:.1f} mm"
+            print(line, flush=True)
 
 
 if __name__ == "__main__":

@@ -149,19 +149,24 @@ contains
         end if
     end function shock_factor
 
-    !> x^(1/3) by Halley's iteration y <- y (y^3 + 2x) / (2y^3 + x) from 1:
-    !> for the ratios of a weakly compressible fluid (|x - 1| < 0.5) three
-    !> steps reach round-off and the fourth keeps it to x in [1/8, 8]; a
-    !> quarter of the cost of x**(1/3.), which was 15 % of a Vila run.
+    !> x^(1/3) for the sound-speed ratios of a weakly compressible fluid:
+    !> near 1, r = x^(-1/3) from its Taylor polynomial at 1, refined by two
+    !> Newton steps r <- r (4 - x r^3) / 3, which need no division, then
+    !> x r^2; round-off for |x - 1| < 0.1, densities within 3 % of rho0
+    !> (Taylor error below 2e-5, squared twice), the library's power beyond.
+    !> x**(1/3.) was 15 % of a Vila run.
     elemental real(wp) function cube_root(x) result(y)
         real(wp), intent(in) :: x
-        integer :: it
-        real(wp) :: y3
-        y = 1
-        do it = 1, 4
-            y3 = y * y * y
-            y = y * (y3 + 2 * x) / (2 * y3 + x)
-        end do
+        real(wp) :: d, r
+        d = x - 1
+        if (abs(d) < 0.1_wp) then
+            r = 1 + d * (-1.0_wp / 3 + d * (2.0_wp / 9 - d * 14.0_wp / 81))
+            r = r * (4 - x * r * r * r) * (1.0_wp / 3)
+            r = r * (4 - x * r * r * r) * (1.0_wp / 3)
+            y = x * r * r
+        else
+            y = x**(1.0_wp / 3)
+        end if
     end function cube_root
 
     !> Pressure and sound speed of the solver's state: the EOS at its
