@@ -277,6 +277,16 @@ contains
         real(wp) :: lo, hi, dev, worst_dev, rref
         character(len=400) :: buf
         stat = SPH_OK
+        if (.not. (sim%dt > 0 .and. sim%dt <= huge(1.0_wp) .and. &
+                   abs(sim%time) <= huge(1.0_wp))) then
+            ! a NaN rate reaches the time step before the fields
+            write (buf, '(a,i0,a,es14.7,a,es11.3,a,es11.3,a,es11.3,a)') &
+                'guard "non-finite": step ', sim%itime, ', t = ', sim%time, &
+                ': the time step dt = ', sim%dt, ' (force criterion ', &
+                sim%dt_1, ', sound and viscosity criterion ', sim%dt_2, &
+                ') is not a positive number: a rate became NaN or Inf'
+            call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
+        end if
         associate (pt => sim%pt)
             nbad = 0
             worst = 0

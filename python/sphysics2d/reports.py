@@ -63,6 +63,10 @@ def _timed(sim: Simulation, **run) -> float:
 def _dam_break_case(dx: float = 0.06):
     """The bundled Case1 (dambreak_box.txt) at spacing dx, its column
     starting one spacing from the walls as the original's."""
+    return parse_case_text(_dam_break_text(dx), f"dambreak_dx{dx:g}.txt")
+
+
+def _dam_break_text(dx: float) -> str:
     text = (BUNDLED / "dambreak_box.txt").read_text()
     lines = text.splitlines(True)
     for k, line in enumerate(lines):
@@ -72,7 +76,25 @@ def _dam_break_case(dx: float = 0.06):
             lines[k] = f"{dx},1.              water column, x from / to (m)\n"
         if "water column, z from / to" in line:
             lines[k] = f"{dx},2.              water column, z from / to (m)\n"
-    return parse_case_text("".join(lines), f"dambreak_dx{dx:g}.txt")
+    return "".join(lines)
+
+
+def _dam_break_riemann_case(dx: float, solver: int):
+    """Case1's dam break at spacing dx with a Riemann solver (1 Vila, 2
+    Parshikov, TVD with beta 1.5): laminar viscosity and repulsive walls,
+    which the solvers need."""
+    answers = {"viscosity: 1 artificial": "2",
+               "artificial viscosity alpha": "1e-6",
+               "boundaries: 1 repulsive force": "1",
+               "dynamic boundaries update their density": "0.0",
+               "Riemann solver: 0 none": f"{solver}\n1,1.5   TVD, beta_lim"}
+    lines = []
+    for line in _dam_break_text(dx).splitlines(True):
+        for key, answer in answers.items():
+            if key in line:
+                line = f"{answer}   {line.split(None, 1)[1]}"
+        lines.append(line)
+    return parse_case_text("".join(lines), f"dambreak_dx{dx:g}_riemann{solver}.txt")
 
 
 def dam_break_front(dx: float, t_end: float = 0.57,
@@ -407,6 +429,17 @@ def run_stability(progress=None) -> list[StabilityRow]:
             add(_run_scene("dam break dx 0.06", f"{names[alg]}, CFL {cfl}",
                            lambda a=alg, c=cfl: Simulation.from_sphysics_case(
                                dam, algorithm=a, cfl=c, tmax=0.3)))
+    # the Riemann solvers' own schemes (repulsive walls, laminar viscosity)
+    for solver, label, algs in ((1, "Vila", (1, 3)), (2, "Parshikov", (1, 2, 3))):
+        rcase = _dam_break_riemann_case(0.06, solver)
+        for alg in algs:
+            for cfl in ((0.4, 1.0, 2.0) if solver == 1 else (0.4, 1.0)):
+                add(_run_scene("dam break dx 0.06, repulsive walls",
+                               f"{label}, {names[alg]}, CFL {cfl}",
+                               lambda c=rcase, a=alg, f=cfl:
+                               Simulation.from_sphysics_case(
+                                   c, algorithm=a, cfl=f, tmax=0.3,
+                                   ndt_verlet=40)))
     add(_run_scene("dam break dx 0.06", "Morris EOS (the original lost the fluid)",
                    lambda: Simulation.from_sphysics_case(dam, eos=3, tmax=0.4)))
     add(_run_scene("dam break dx 0.06", "fixed dt 10x the stable one",
