@@ -524,3 +524,32 @@ def test_toml_case_exact_restart(tmp_path, capsys, name, sets):
     assert cli.main(["run", str(path), "-o", str(c), "-q", "--format",
                      "sphysics", *args, "--restart=auto"]) == cli.EXIT_OK
     assert_same_files(a, c)
+
+
+def test_original_restart_of_vila_and_of_floating_bodies(tmp_path):
+    """Case7 (Vila: the PART files' mass column is V rho, which evolves)
+    restarts from its PART file and runs on close to the uninterrupted run;
+    Case8's bodies are not read back from Floating_Bodies.RESTART, so that
+    restart is refused with the way out instead of leaving them behind."""
+    from conftest import shipped_case
+
+    c7 = read_case_file(shipped_case(7))
+    opts = dict(tmax=0.006, out=0.002)
+    a = uninterrupted(c7, tmp_path / "a", **opts)
+    first = Simulation.from_sphysics_case(c7, **dict(opts, tmax=0.0041))
+    first.writers.append(SphysicsWriter(tmp_path / "b"))
+    first.run()
+    b = Simulation.from_sphysics_case(c7, **opts)
+    assert b.resume_from_output(tmp_path / "b")
+    b.run()
+    # (the original's reader starts the TVD gradients from zero: the first
+    # evaluation after the restart is first order; seen 4.6e-3 of max |u|)
+    scale = np.abs(np.asarray(a.u)).max()
+    assert np.abs(np.asarray(b.u) - np.asarray(a.u)).max() < 1e-2 * scale
+    c8 = read_case_file(shipped_case(8))
+    run8 = Simulation.from_sphysics_case(c8, tmax=0.0041, out=0.002)
+    run8.writers.append(SphysicsWriter(tmp_path / "c"))
+    run8.run()
+    again = Simulation.from_sphysics_case(c8, tmax=0.006, out=0.002)
+    with pytest.raises(CheckpointError, match="floating bodies .* --restart"):
+        again.resume_from_output(tmp_path / "c")

@@ -400,6 +400,13 @@ def resume_from_sphysics_output(sim, folder: str | Path) -> bool:
     rec = read_restart_file(rpath)
     if rec.itime == 0:
         return False
+    if getattr(sim, "_has_bodies", False):
+        # the original reads the bodies back from Floating_Bodies.RESTART;
+        # not built here, and bodies left at their start would be wrong
+        raise CheckpointError(f"{rpath}: restarting a run with floating bodies "
+                              "from its PART and Floating_Bodies.RESTART files "
+                              "is not built; restart it from its exact "
+                              "checkpoint (sphysics2d run --restart)")
     part = folder / f"PART_{rec.ngrab:04d}"
     if not part.is_file() and part.with_name(part.name + ".gz").is_file():
         part = part.with_name(part.name + ".gz")
@@ -413,10 +420,16 @@ def resume_from_sphysics_output(sim, folder: str | Path) -> bool:
                               f"{table.shape[1] if table.ndim == 2 else '?'} "
                               f"columns; this case has {sim.np} particles of "
                               "7 (x z u w rho p mass): another case's run?")
+    # as the original reads them: x, z REAL*8 in "double" cases
+    real8 = int(sim.options.get("position_precision", 2)) == 2
+    xz = as_printed_e16_8(table[:, :2], real8=real8)
     table = as_printed_e16_8(table)
+    table[:, :2] = xz
     mass0 = np.asarray(sim.mass)
-    if not np.allclose(table[:, 6], mass0, rtol=1e-6, atol=0.0):
-        i = int(np.flatnonzero(~np.isclose(table[:, 6], mass0, rtol=1e-6,
+    # Vila's form evolves the masses (V rho, its PART column 7)
+    rtol = 1e-2 if int(sim.options.get("riemann", 0)) == 1 else 1e-6
+    if not np.allclose(table[:, 6], mass0, rtol=rtol, atol=0.0):
+        i = int(np.flatnonzero(~np.isclose(table[:, 6], mass0, rtol=rtol,
                                            atol=0.0))[0])
         raise CheckpointError(f"{part}: particle {i + 1} has mass "
                               f"{table[i, 6]:.8g}, the case gives "
