@@ -3,9 +3,9 @@
 For each case in ../shared/reference: the shipped case file run to its tmax
 (as the reference was), then the RMS difference of the fluid's kinetic,
 potential and thermal energy against the original's ENERGY file (relative
-to the reference's RMS), the steps taken beside the original's (its DT and
-RESTART files), and the CPU time with ns per particle-step beside the
-original's.  With moving boundaries (paddles, wedge, bodies) it also
+to the reference's RMS), the steps taken to the original's last PART file
+beside its own (its RESTART record), and the CPU time with ns per
+particle-step beside the original's.  With moving boundaries (paddles, wedge, bodies) it also
 compares the free surface: at every PART file the reference kept, the
 highest fluid particle in bins of 2 dx along x, ours against the original's,
 as the RMS over the bins (in mm, and relative to the range of the
@@ -43,6 +43,7 @@ class Recorder:
         self.lines = []
         self.wanted = set(wanted)
         self.states = {}
+        self.itime = {}
 
     def __getattr__(self, name):          # the writer events not needed
         return lambda *args, **kw: None
@@ -51,6 +52,7 @@ class Recorder:
         self.lines.extend(np.asarray(lines).tolist())
 
     def part(self, sim, index):
+        self.itime[index] = sim.itime
         if index in self.wanted:
             self.states[index] = sim.state_array()
 
@@ -109,8 +111,11 @@ def rms_error(ours, ref, col):
     return float(np.sqrt(np.mean((o - ref[:, col]) ** 2)) / scale) if scale else 0.0
 
 
-def original_steps(folder: Path) -> int:
-    return int((folder / "RESTART").read_text().split()[0])
+def original_steps(folder: Path) -> tuple[int, int]:
+    """The step count and the output index of the original's last PART
+    file (its RESTART record)."""
+    words = (folder / "RESTART").read_text().split()
+    return int(words[0]), int(words[2])
 
 
 def main(argv=None):
@@ -140,7 +145,9 @@ def main(argv=None):
         ours, ref = np.array(rec.lines), read_energy(folder / "ENERGY")
         errs = [rms_error(ours, ref, c) for c in (1, 2, 3)]
         ns = 1e9 * cpu / (sim.itime * sim.np)
-        print(f"{name:6s} {sim.np:6d} {sim.itime:7d} {original_steps(folder):8d} "
+        steps_ref, last = original_steps(folder)
+        steps = rec.itime.get(last, sim.itime)      # both at that PART file
+        print(f"{name:6s} {sim.np:6d} {steps:7d} {steps_ref:8d} "
               + " ".join(f"{100 * e:7.3f}%" for e in errs)
               + f" {cpu:7.1f} {ns:6.0f} {ORIGINAL_NS[name]:8d}", flush=True)
         if sim.nb > sim.nbf:          # moving boundaries: surface and bodies

@@ -256,7 +256,8 @@ def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8
 
 LADDERS = {
     "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
-                "poiseuille": (8, 10, 14, 20), "collapse": (0.005, 0.0035)},
+                "poiseuille": (8, 10, 14, 20),
+                "collapse": (0.007, 0.006, 0.005, 0.0035)},
     "full": {"dam": (0.06, 0.04, 0.03, 0.02, 0.015), "tank": (0.04, 0.02, 0.01, 0.005),
              "poiseuille": (10, 20, 40, 80),
              "collapse": (0.005, 0.0035, 0.0025, 0.00179)},
