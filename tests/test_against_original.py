@@ -182,9 +182,22 @@ def test_case7_energy_through_the_paddle_table_switch():
     original's lookup takes the last interval that holds t).  Kinetic,
     potential and thermal energy of the fluid within 0.1 % RMS of the
     original's ENERGY over that window (the whole 3 s run, in
-    benchmarks/bench_agreement.py, gives 0.03 %, 2e-6 and 0.03 %)."""
+    benchmarks/bench_agreement.py, gives 0.03 %, 2e-6 and 0.03 %), and the
+    free surface the piston drives at 0.40 s."""
     folder = reference("Case7")
     sim, rec = run_case(folder, tmax=0.45)
+    # the paddle-driven free surface at t = 0.40 s (PART_0010): within 0.5 mm
+    # RMS of the original's, on bins of 2 dx
+    from sphysics2d.granular_analysis import surface_profile
+    ours = dict((f, st) for f, st, _ in rec.frames)["PART_0010"]
+    theirs = read_part_file(folder / "PART_0010.gz")
+    fluid = np.arange(sim.np) >= sim.nb
+    edges = np.arange(0.0, 10.0, 0.04)
+    _, a = surface_profile(ours[:, 0], ours[:, 1], fluid, edges=edges)
+    _, b = surface_profile(theirs[:, 0], theirs[:, 1], fluid, edges=edges)
+    both = np.isfinite(a) & np.isfinite(b)
+    assert both.sum() > 200
+    assert np.sqrt(np.mean((a[both] - b[both]) ** 2)) < 5e-4
     ref = read_energy(folder / "ENERGY")
     ours = np.array(rec.energy_lines)
     keep = ref[:, 0] <= ours[-1, 0]
