@@ -14,7 +14,7 @@ module eos
     implicit none
     private
     public :: eos_t, tait_pressure, tait_sound_speed, eos_pressure, &
-              eos_sound_speed, EOS_TAIT, EOS_IDEAL_GAS, EOS_MORRIS
+              eos_sound_speed, power, EOS_TAIT, EOS_IDEAL_GAS, EOS_MORRIS
 
     integer(ip), parameter :: EOS_TAIT = 1, EOS_IDEAL_GAS = 2, EOS_MORRIS = 3
 
@@ -34,8 +34,22 @@ contains
     elemental real(wp) function tait_pressure(e, rho) result(p)
         type(eos_t), intent(in) :: e
         real(wp), intent(in) :: rho
-        p = e%b * ((rho / e%rho0)**e%i_gamma - 1)
+        p = e%b * (power(rho / e%rho0, e%i_gamma) - 1)
     end function tait_pressure
+
+    !> x**n, with the exponent 7 of water multiplied out (x**n with a
+    !> variable n is a library call in the pair loop of the Riemann solvers).
+    elemental real(wp) function power(x, n) result(y)
+        real(wp), intent(in) :: x
+        integer(ip), intent(in) :: n
+        real(wp) :: x2
+        if (n == 7) then
+            x2 = x * x
+            y = x2 * x2 * x2 * x
+        else
+            y = x**n
+        end if
+    end function power
 
     !> Sound speed at density rho, c0 (rho/rho0)^3 as SPHysics2D.
     elemental real(wp) function tait_sound_speed(e, rho) result(c)
@@ -54,7 +68,7 @@ contains
         case (EOS_MORRIS)
             p = e%c0**2 * (rho - e%rho0)
         case default
-            p = e%b * ((rho / e%rho0)**e%i_gamma - 1)
+            p = e%b * (power(rho / e%rho0, e%i_gamma) - 1)
         end select
     end function eos_pressure
 

@@ -26,7 +26,7 @@
 !> viscosity of its case file.
 module riemann
     use kinds, only: wp, ip
-    use eos, only: eos_t, eos_pressure, eos_sound_speed, EOS_TAIT, &
+    use eos, only: eos_t, eos_pressure, eos_sound_speed, power, EOS_TAIT, &
                    EOS_IDEAL_GAS, EOS_MORRIS
     implicit none
     private
@@ -59,24 +59,17 @@ contains
     elemental subroutine limit_slopes(beta, a, b, d, li, lj)
         real(wp), intent(in) :: beta, a, b, d
         real(wp), intent(out) :: li, lj
-        real(wp) :: s
-        if (b > 0) then
-            s = max(0.0_wp, min(beta * a, b), min(a, beta * b))
-            if (s > d .and. abs(s) > 0) then
-                li = merge(0.5_wp * d, 0.0_wp, a > b)
-                lj = merge(0.0_wp, 0.5_wp * d, a > b)
-                return
-            end if
-        else
-            s = min(0.0_wp, max(beta * a, b), max(a, beta * b))
-            if (s < d .and. abs(s) > 0) then
-                li = merge(0.5_wp * d, 0.0_wp, a < b)
-                lj = merge(0.0_wp, 0.5_wp * d, a < b)
-                return
-            end if
-        end if
-        li = s
-        lj = s
+        real(wp) :: s, up, dn
+        logical :: rising, over, to_i
+        ! (merges, no branches: this runs four times for every pair)
+        up = max(0.0_wp, min(beta * a, b), min(a, beta * b))
+        dn = min(0.0_wp, max(beta * a, b), max(a, beta * b))
+        rising = b > 0
+        s = merge(up, dn, rising)
+        over = merge(s > d, s < d, rising) .and. abs(s) > 0
+        to_i = merge(a > b, a < b, rising)
+        li = merge(merge(0.5_wp * d, 0.0_wp, to_i), s, over)
+        lj = merge(merge(0.0_wp, 0.5_wp * d, to_i), s, over)
     end subroutine limit_slopes
 
     !> HLLC state on the ray x/t = s0 of the Riemann problem between the
@@ -89,12 +82,20 @@ contains
         real(wp), intent(out) :: ra, ua, wa, ea
         real(wp) :: pl, pr, cl, cr, tel, ter, u_star, p_star, rho_star, &
                     c_star, ql, qr, sl, sr, q
-        tel = el / rl - 0.5_wp * (ul * ul + wl * wl)
-        ter = er / rr - 0.5_wp * (ur * ur + wr * wr)
-        pl = eos_pressure(e, rl, tel)
-        pr = eos_pressure(e, rr, ter)
-        cl = eos_sound_speed(e, rl, pl)
-        cr = eos_sound_speed(e, rr, pr)
+        if (e%kind == EOS_TAIT) then
+            ! (the EOS written out: this runs for every pair)
+            pl = rl / e%rho0; pr = rr / e%rho0
+            cl = e%c0 * pl * pl * pl; cr = e%c0 * pr * pr * pr
+            pl = e%b * (power(pl, e%i_gamma) - 1)
+            pr = e%b * (power(pr, e%i_gamma) - 1)
+        else
+            tel = el / rl - 0.5_wp * (ul * ul + wl * wl)
+            ter = er / rr - 0.5_wp * (ur * ur + wr * wr)
+            pl = eos_pressure(e, rl, tel)
+            pr = eos_pressure(e, rr, ter)
+            cl = eos_sound_speed(e, rl, pl)
+            cr = eos_sound_speed(e, rr, pr)
+        end if
         rho_star = 0
         select case (e%kind)
         case (EOS_TAIT)
@@ -102,7 +103,7 @@ contains
             u_star = 0.5_wp * (ul + ur) + (cl - cr) / (e%gamma - 1)
             c_star = 0.5_wp * (cl + cr) + 0.25_wp * (e%gamma - 1) * (ul - ur)
             rho_star = e%rho0 * cube_root(c_star / e%c0)
-            p_star = e%b * ((rho_star / e%rho0)**e%i_gamma - 1)
+            p_star = e%b * (power(rho_star / e%rho0, e%i_gamma) - 1)
         case default
             ! acoustic estimate (Morris, ideal gas)
             u_star = (ur * rr * cr + ul * rl * cl - pr + pl) &
@@ -174,7 +175,11 @@ contains
     elemental real(wp) function state_pressure(e, ra, ua, wa, ea) result(pa)
         type(eos_t), intent(in) :: e
         real(wp), intent(in) :: ra, ua, wa, ea
-        pa = eos_pressure(e, ra, ea / ra - 0.5_wp * (ua * ua + wa * wa))
+        if (e%kind == EOS_TAIT) then
+            pa = e%b * (power(ra / e%rho0, e%i_gamma) - 1)
+        else
+            pa = eos_pressure(e, ra, ea / ra - 0.5_wp * (ua * ua + wa * wa))
+        end if
     end function state_pressure
 
     !> Conservative (Vila) pair terms of sorted particle s and its nbat
