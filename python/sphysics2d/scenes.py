@@ -18,7 +18,7 @@ import dataclasses
 import math
 from typing import Any, Mapping
 
-from .case import (Analysis, Block, Boundary, Case, Gate, Interface, Numerics,
+from .case import (_ncells, Analysis, Block, Boundary, Case, Gate, Interface, Numerics,
                    Phase, RunSettings)
 
 #: Glass beads of Lajeunesse et al. (2004): d = 1.15 mm, rho_s = 2500 kg/m^3,
@@ -134,14 +134,20 @@ def granular_column(L0: float, H0: float, dx: float, *,
         boundary = Boundary(x0=-half, x1=half, z0=0.0, side_walls="none",
                             layers=layers)
         block = Block(phase=mat.name, x0=-L0, x1=L0, z0=0.0, z1=H0)
-        gates = [_gate(-L0 - thick, -L0, 0.0, wall_height, walls, "left"),
-                 _gate(L0, L0 + thick, 0.0, wall_height, walls, "right")]
+        # the gates against the cells the column fills: 2 L0 / dx rounds to
+        # whole cells, which may reach past L0 (dx = 6 mm: 24 cells for 23.5)
+        edge = 0.5 * _ncells(2 * L0, dx) * dx
+        gates = [_gate(-edge - thick, -edge, 0.0, wall_height, walls, "left"),
+                 _gate(edge, edge + thick, 0.0, wall_height, walls, "right")]
     else:
         length = floor_length if floor_length is not None else reach
         boundary = Boundary(x0=0.0, x1=length, z0=0.0, height=wall_height,
                             side_walls="left", layers=layers)
-        block = Block(phase=mat.name, x0=0.0, x1=L0, z0=0.0, z1=H0)
-        gates = [_gate(L0, L0 + thick, 0.0, wall_height, walls, "right")]
+        # whole cells from the wall: the column ends at the cell edge nearest
+        # L0, and the gate there
+        edge = _ncells(L0, dx) * dx
+        block = Block(phase=mat.name, x0=0.0, x1=edge, z0=0.0, z1=H0)
+        gates = [_gate(edge, edge + thick, 0.0, wall_height, walls, "right")]
     run_t = _settings(RunSettings, dict(name=name, description=description,
                                         tmax=tmax, out=out, dt=1.0e-5,
                                         cfl=0.2, kernel="wendland",
