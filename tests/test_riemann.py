@@ -218,3 +218,19 @@ def test_core_refuses_combinations_the_solvers_do_not_have():
         case7(viscosity=3)
     with pytest.raises(Exception, match="beta_lim"):
         case7(beta_lim=3.0)
+
+
+def test_parshikov_with_floating_bodies_follows_vila():
+    """Case6's three bodies in waves with Parshikov's form in place of
+    Vila's: over 30 steps the bodies fall as with Vila, to 1 %."""
+    folder = reference("Case6_early")
+    case = next(folder.glob("Case*.txt"))
+    runs = []
+    for solver in (1, 2):
+        sim = Simulation.from_sphysics_case(case, search_dirs=[CASES],
+                                            riemann=solver)
+        sim.step(30)
+        runs.append(np.array([[b["w"], b["z_centre"]] for b in sim.bodies]))
+    vila, parshikov = runs
+    assert np.abs(vila[:, 0]).min() > 0.01            # the bodies move
+    assert np.abs(parshikov[:, 0] - vila[:, 0]).max() < 0.01 * np.abs(vila[:, 0]).max()
