@@ -186,6 +186,7 @@ contains
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         integer(i8) :: steps
+        real(wp) :: t_before
         logical :: part_due
         stat = SPH_OK
         event = 0
@@ -205,10 +206,11 @@ contains
                 part_due = (sim%time - sim%cfg%trec_ini) &
                            - sim%cfg%out * sim%ngrab >= sim%cfg%out
                 sim%output_step = part_due
+                t_before = sim%time
                 call take_step(sim, stat, errmsg)
                 if (stat /= SPH_OK) return
                 steps = steps + 1
-                call check_guards(sim, stat, errmsg)
+                call check_guards(sim, t_before, stat, errmsg)
                 if (stat /= SPH_OK) return
                 sim%resume_at = 1
                 if (part_due) then
@@ -269,8 +271,9 @@ contains
 
     !> Runtime guards: non-finite fields, density band, lost fraction, dt,
     !> energy growth.
-    subroutine check_guards(sim, stat, errmsg)
+    subroutine check_guards(sim, t_before, stat, errmsg)
         type(simulation_t), intent(inout) :: sim
+        real(wp), intent(in) :: t_before   !< the time the step started from
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         integer(ip) :: i, worst, nfluid, nbad
@@ -281,8 +284,8 @@ contains
                    abs(sim%time) <= huge(1.0_wp))) then
             ! a NaN rate reaches the time step before the fields
             write (buf, '(a,i0,a,es14.7,a,es11.3,a,es11.3,a,es11.3,a)') &
-                'guard "non-finite": step ', sim%itime, ', t = ', sim%time, &
-                ': the time step dt = ', sim%dt, ' (force criterion ', &
+                'guard "non-finite": step ', sim%itime, ' from t = ', t_before, &
+                ': the next time step dt = ', sim%dt, ' (force criterion ', &
                 sim%dt_1, ', sound and viscosity criterion ', sim%dt_2, &
                 ') is not a positive number: a rate became NaN or Inf'
             call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
