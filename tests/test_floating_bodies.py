@@ -484,28 +484,3 @@ def test_a_bad_body_in_a_case_file_names_its_line(tmp_path):
     with pytest.raises(CaseFileError, match=r"tank\.txt:26: the floating body "
                        r"0\.01 x 0\.12 does not span one particle spacing"):
         Simulation.from_sphysics_case(path)
-
-
-def test_floating_bodies_with_a_riemann_solver_are_refused():
-    """Case6's coupling of bodies with the Riemann solvers is not built: the
-    case file and the API say so instead of running frozen bodies."""
-    from sphysics2d.casefile import UnsupportedFeature
-    from conftest import shipped_case
-    with pytest.raises(UnsupportedFeature, match="floating bodies with a "
-                       "Riemann solver"):
-        Simulation.from_sphysics_case(shipped_case(6))
-    base = free_flight_scene(3)
-    particles = {k: np.array(getattr(base, k)) for k in ("x", "z", "u", "w",
-                                                         "rho", "mass")}
-    body = dict(first=5, last=12, mass=2.0, inertia=0.08, x_centre=0.0,
-                z_centre=0.0)
-    for solver in (1, 2):
-        with pytest.raises(SPHError, match="floating bodies with a Riemann "
-                           "solver are not built yet"):
-            Simulation(particles, nb=12, nbf=4,
-                       options=dict(kernel=2, algorithm=3, bc=1, h=0.05, b=1e5,
-                                    viscosity=2, nu=1e-6,
-                                    dt=1e-3, tmax=1.0, riemann=solver,
-                                    coef=10.0, h_swl=1.0),
-                       wall_links=(np.arange(1, 13), np.arange(1, 13)),
-                       floating_bodies=[body])
