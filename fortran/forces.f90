@@ -40,7 +40,8 @@ module forces
     use neighbours, only: cell_grid_t, grid_build, grid_ranges, MAX_RANGES
     use build_options, only: OPTIONAL_PHYSICS
     use riemann, only: riemann_t, RIEMANN_NONE, RIEMANN_VILA, &
-                       RIEMANN_PARSHIKOV, NSLOPE, vila_terms, parshikov_terms
+                       RIEMANN_PARSHIKOV, NSLOPE, VILA_SCRATCH, vila_terms, &
+                       parshikov_terms
     implicit none
     private
     public :: force_params_t, rates_t, sweep_work_t, wall_t, rates_alloc, &
@@ -144,6 +145,8 @@ module forces
         !    thermal energy (Parshikov), volume, volume rate, lagged and new
         !    gradients (TVD)
         real(wp), allocatable :: en(:), vol(:), av(:), sl(:, :), gs(:, :)
+        !> Vila's batch scratch (VILA_SCRATCH columns of the batch size)
+        real(wp), allocatable :: rbuf(:)
         !> kernel gradient correction: L = M^-1 of each sorted particle
         !> (l11, l12, l21, l22 in the columns)
         real(wp), allocatable :: lm(:, :)
@@ -304,6 +307,10 @@ contains
             if (fp%kgc) then
                 if (allocated(work%gxj)) deallocate (work%gxj, work%gzj)
                 allocate (work%gxj(cap), work%gzj(cap))
+            end if
+            if (fp%rs%solver == RIEMANN_VILA) then
+                if (allocated(work%rbuf)) deallocate (work%rbuf)
+                allocate (work%rbuf(VILA_SCRATCH * cap))
             end if
         end if
         if (fp%kgc) call kgc_matrices(work, fp)
@@ -660,7 +667,7 @@ contains
                             work%gs, work%ax, work%az, work%ar, work%av, &
                             work%ate, work%ux, work%wx, work%jb, work%dxb, &
                             work%dzb, work%rr2b, work%wb, work%gxi, work%gzi, &
-                            gxj, gzj, acc, acc_v, gs_i, visc_dt)
+                            gxj, gzj, acc, acc_v, gs_i, visc_dt, work%rbuf)
             work%av(s) = work%av(s) + acc_v
         else
             call parshikov_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &

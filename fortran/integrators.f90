@@ -217,7 +217,7 @@ contains
                 + nbytes(sim%vmz) + nbytes(sim%ven) + nbytes(sim%etot) &
                 + nbytes(sim%vol0) + nbytes(sim%vmass0) + nbytes(sim%vmx0) &
                 + nbytes(sim%vmz0) + nbytes(sim%ven0) + nbytes(r%av) &
-                + nbytes(w%en) + nbytes(w%vol) + nbytes(w%av)
+                + nbytes(w%en) + nbytes(w%vol) + nbytes(w%av) + nbytes(w%rbuf)
             if (allocated(sim%slopes_lag)) bytes(4) = bytes(4) + 8.0_wp &
                 * (size(sim%slopes_lag) + size(r%slopes))
             if (allocated(w%sl)) bytes(4) = bytes(4) + 8.0_wp &

@@ -31,8 +31,8 @@ module riemann
     implicit none
     private
     public :: riemann_t, RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV, &
-              NSLOPE, limit_slopes, hllc_state, vila_terms, parshikov_terms, &
-              cube_root
+              NSLOPE, VILA_SCRATCH, limit_slopes, hllc_state, vila_terms, &
+              parshikov_terms, cube_root
 
     integer(ip), parameter :: RIEMANN_NONE = 0
     integer(ip), parameter :: RIEMANN_VILA = 1
@@ -40,6 +40,8 @@ module riemann
     !> gradients per particle kept for the reconstruction: x and z of four
     !> fields (Vila: rho, rho u, rho w, E; Parshikov: u, w, rho, e)
     integer(ip), parameter :: NSLOPE = 8
+    !> columns of the batch scratch `vila_terms` takes
+    integer(ip), parameter :: VILA_SCRATCH = 14
 
     !> What the pair solver needs, fixed at initialisation.
     type :: riemann_t
@@ -188,10 +190,15 @@ contains
     !> sums; the laminar viscosity; with TVD the gradients gs of rho,
     !> rho u, rho w, E for the next evaluation's reconstruction, from the
     !> lagged ones sl.
+    !>
+    !> Three passes over the batch, each a SIMD loop: the left and right
+    !> states at the pair midpoints, the solver's state on each pair's ray
+    !> (the Tait EOS of water written out; other EOS, and the rare pairs far
+    !> from rho0, by the scalar `hllc_state`), and the sums.
     subroutine vila_terms(rs, nu, eta2, s, nbat, u, w, rho, en, vol, m, &
                           sl, gs, ax, az, ar, av, ae, ux, wx, jb, dxb, dzb, &
                           rr2b, wb, gxi, gzi, gxj, gzj, acc, acc_v, gs_i, &
-                          visc_dt)
+                          visc_dt, buf)
         type(riemann_t), intent(in) :: rs
         real(wp), intent(in) :: nu, eta2
         integer(ip), intent(in) :: s, nbat
@@ -205,108 +212,278 @@ contains
         real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), gxi(*), &
                                 gzi(*), gxj(*), gzj(*)
         real(wp), intent(inout) :: acc(6), acc_v, gs_i(NSLOPE), visc_dt
+        !> scratch of the batch (the caller's: an automatic array here is a
+        !> heap allocation per particle, 14 % of the time): the midpoint
+        !> states (left = s, right = j), then the solver's state
+        real(wp), intent(inout), target :: buf(nbat, VILA_SCRATCH)
+        real(wp), pointer, contiguous :: rl(:), rr(:), ulx(:), ulz(:), &
+            urx(:), urz(:), el(:), er(:), ra(:), uax(:), uaz(:), ea(:), pa(:), &
+            far(:)
         integer(ip) :: k, j
-        real(wp) :: ui, wi, rhoi, ei, vi, mi, ri_u, ri_w
-        real(wp) :: dux, duz, frx, frz, r_inv, cth, sth, rl, rr, uli, wli, &
-                    urj, wrj, el, er, u0, w0, s0, ra, una, wta, ea, ua, wa, &
-                    pa, tx, tz, sx, sz, fx1, fx2, fz1, fz2, d2i, d2j, d2v, &
-                    rhobar_inv, visc, mjw, miw, lr(2), lu(2), lw(2), le(2), &
-                    hx, hz, drho, dru, drw, de, fxj, fzj, visc_i, visc_j
+        real(wp) :: ui, wi, rhoi, ei, vi, mi, ri_u, ri_w, hx, hz, l1, l2, &
+                    l3, l4, l5, l6, l7, l8, r_inv, cth, sth, una, wta, &
+                    ra_k, ea_k
+        rl => buf(:, 1); rr => buf(:, 2); ulx => buf(:, 3); ulz => buf(:, 4)
+        urx => buf(:, 5); urz => buf(:, 6); el => buf(:, 7); er => buf(:, 8)
+        ra => buf(:, 9); uax => buf(:, 10); uaz => buf(:, 11)
+        ea => buf(:, 12); pa => buf(:, 13); far => buf(:, 14)
         ui = u(s); wi = w(s); rhoi = rho(s); ei = en(s); vi = vol(s); mi = m(s)
         ri_u = rhoi * ui; ri_w = rhoi * wi
-        do k = 1, nbat
-            j = jb(k)
-            dux = ui - u(j)
-            duz = wi - w(j)
-            frx = gxi(k); frz = gzi(k); fxj = gxj(k); fzj = gzj(k)
-            visc_dt = max(visc_dt, (dxb(k) * dux + dzb(k) * duz) &
-                          / (rr2b(k) + eta2))
-            drho = rhoi - rho(j)
-            dru = ri_u - rho(j) * u(j)
-            drw = ri_w - rho(j) * w(j)
-            de = ei - en(j)
-            ! left (i) and right (j) states at the midpoint
-            if (rs%tvd) then
+        ! ---- the states at the pair midpoints ----
+        if (rs%tvd) then
+            !$omp simd private(j, hx, hz, l1, l2, l3, l4, l5, l6, l7, l8)
+            do k = 1, nbat
+                j = jb(k)
                 hx = -0.5_wp * dxb(k); hz = -0.5_wp * dzb(k)
                 call limit_slopes(rs%beta, sl(1, s) * hx + sl(2, s) * hz, &
-                                  sl(1, j) * hx + sl(2, j) * hz, -drho, &
-                                  lr(1), lr(2))
+                                  sl(1, j) * hx + sl(2, j) * hz, &
+                                  rho(j) - rhoi, l1, l2)
                 call limit_slopes(rs%beta, sl(3, s) * hx + sl(4, s) * hz, &
-                                  sl(3, j) * hx + sl(4, j) * hz, -dru, &
-                                  lu(1), lu(2))
+                                  sl(3, j) * hx + sl(4, j) * hz, &
+                                  rho(j) * u(j) - ri_u, l3, l4)
                 call limit_slopes(rs%beta, sl(5, s) * hx + sl(6, s) * hz, &
-                                  sl(5, j) * hx + sl(6, j) * hz, -drw, &
-                                  lw(1), lw(2))
+                                  sl(5, j) * hx + sl(6, j) * hz, &
+                                  rho(j) * w(j) - ri_w, l5, l6)
                 call limit_slopes(rs%beta, sl(7, s) * hx + sl(8, s) * hz, &
-                                  sl(7, j) * hx + sl(8, j) * hz, -de, &
-                                  le(1), le(2))
-                rl = rhoi + lr(1)
-                rr = rho(j) - lr(2)
-                uli = ui + lu(1) / rl; wli = wi + lw(1) / rl
-                urj = u(j) - lu(2) / rr; wrj = w(j) - lw(2) / rr
-                el = ei + le(1)
-                er = en(j) - le(2)
-            else
-                rl = rhoi; rr = rho(j)
-                uli = ui; wli = wi; urj = u(j); wrj = w(j)
-                el = ei; er = en(j)
-            end if
+                                  sl(7, j) * hx + sl(8, j) * hz, &
+                                  en(j) - ei, l7, l8)
+                rl(k) = rhoi + l1
+                rr(k) = rho(j) - l2
+                ulx(k) = ui + l3 / rl(k); ulz(k) = wi + l5 / rl(k)
+                urx(k) = u(j) - l4 / rr(k); urz(k) = w(j) - l6 / rr(k)
+                el(k) = ei + l7
+                er(k) = en(j) - l8
+            end do
+        else
+            !$omp simd private(j)
+            do k = 1, nbat
+                j = jb(k)
+                rl(k) = rhoi; rr(k) = rho(j)
+                ulx(k) = ui; ulz(k) = wi; urx(k) = u(j); urz(k) = w(j)
+                el(k) = ei; er(k) = en(j)
+            end do
+        end if
+        ! ---- the solver's state on each pair's ray ----
+        if (rs%eos%kind == EOS_TAIT .and. rs%eos%i_gamma == 7) then
+            call tait_states(rs%eos, nbat, dxb, dzb, rr2b, rl, rr, ulx, ulz, &
+                             urx, urz, el, er, ra, uax, uaz, ea, pa, far)
+        else
+            far(1:nbat) = 1
+        end if
+        do k = 1, nbat
+            if (far(k) == 0) cycle
             ! the pair frame: normal from i to j
             r_inv = 1 / sqrt(rr2b(k))
             cth = -dxb(k) * r_inv
             sth = -dzb(k) * r_inv
-            u0 = 0.5_wp * (uli + urj)
-            w0 = 0.5_wp * (wli + wrj)
-            s0 = u0 * cth + w0 * sth
-            call hllc_state(rs%eos, rl, uli * cth + wli * sth, &
-                            -uli * sth + wli * cth, el, rr, &
-                            urj * cth + wrj * sth, -urj * sth + wrj * cth, &
-                            er, s0, ra, una, wta, ea)
-            ua = una * cth - wta * sth
-            wa = una * sth + wta * cth
-            pa = state_pressure(rs%eos, ra, ua, wa, ea)
+            call hllc_state(rs%eos, rl(k), ulx(k) * cth + ulz(k) * sth, &
+                            -ulx(k) * sth + ulz(k) * cth, el(k), rr(k), &
+                            urx(k) * cth + urz(k) * sth, &
+                            -urx(k) * sth + urz(k) * cth, er(k), &
+                            0.5_wp * ((ulx(k) + urx(k)) * cth &
+                                      + (ulz(k) + urz(k)) * sth), &
+                            ra_k, una, wta, ea_k)
+            ra(k) = ra_k; ea(k) = ea_k
+            uax(k) = una * cth - wta * sth
+            uaz(k) = una * sth + wta * cth
+            pa(k) = state_pressure(rs%eos, ra_k, uax(k), uaz(k), ea_k)
+        end do
+        call vila_sums(nu, eta2, s, nbat, u, w, rho, vol, m, ax, az, ar, av, &
+                       ae, ux, wx, jb, dxb, dzb, rr2b, wb, gxi, gzi, gxj, gzj, &
+                       ulx, ulz, urx, urz, ra, uax, uaz, ea, pa, acc, acc_v, &
+                       visc_dt)
+        if (rs%tvd) call vila_gradients(s, nbat, u, w, rho, en, vol, gs, jb, &
+                                        gxi, gzi, gxj, gzj, gs_i)
+    end subroutine vila_terms
+
+    !> The HLLC state on each pair's ray for the Tait EOS with gamma = 7,
+    !> as `hllc_state` computes it, without branches (a SIMD loop).  `far`
+    !> (1, else 0) marks the pairs whose star sound speed is not within 10 %
+    !> of c0,
+    !> which the caller gives to `hllc_state` (the cube root here is a
+    !> series about 1).
+    subroutine tait_states(e, nbat, dxb, dzb, rr2b, rl, rr, ulx, ulz, urx, &
+                           urz, el, er, ra, uax, uaz, ea, pa, far)
+        type(eos_t), intent(in) :: e
+        integer(ip), intent(in) :: nbat
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), rl(*), rr(*), &
+                                ulx(*), ulz(*), urx(*), urz(*), el(*), er(*)
+        real(wp), intent(out) :: ra(*), uax(*), uaz(*), ea(*), pa(*), far(*)
+        integer(ip) :: k
+        real(wp) :: r_inv, cth, sth, ul, wl, ur, wr, s0, xl, xr, cl, cr, pl, &
+                    pr, u_star, c_star, x, d, y, rho_star, p_star, ql, qr, &
+                    sl_, sr_, qsl, qsr, esl, esr, una, wta, x2
+        logical :: left, star_l, star_r
+        !$omp simd private(r_inv, cth, sth, ul, wl, ur, wr, s0, xl, xr, cl, &
+        !$omp& cr, pl, pr, u_star, c_star, x, d, y, rho_star, p_star, ql, qr, &
+        !$omp& sl_, sr_, qsl, qsr, esl, esr, una, wta, x2, left, star_l, &
+        !$omp& star_r)
+        do k = 1, nbat
+            r_inv = 1 / sqrt(rr2b(k))
+            cth = -dxb(k) * r_inv
+            sth = -dzb(k) * r_inv
+            ul = ulx(k) * cth + ulz(k) * sth
+            wl = -ulx(k) * sth + ulz(k) * cth
+            ur = urx(k) * cth + urz(k) * sth
+            wr = -urx(k) * sth + urz(k) * cth
+            s0 = 0.5_wp * ((ulx(k) + urx(k)) * cth + (ulz(k) + urz(k)) * sth)
+            xl = rl(k) / e%rho0; xr = rr(k) / e%rho0
+            cl = e%c0 * xl * xl * xl; cr = e%c0 * xr * xr * xr
+            x2 = xl * xl; pl = e%b * (x2 * x2 * x2 * xl - 1)
+            x2 = xr * xr; pr = e%b * (x2 * x2 * x2 * xr - 1)
+            u_star = 0.5_wp * (ul + ur) + (cl - cr) / (e%gamma - 1)
+            c_star = 0.5_wp * (cl + cr) + 0.25_wp * (e%gamma - 1) * (ul - ur)
+            ! (c_star / c0)^(1/3) as `cube_root` near 1
+            x = c_star / e%c0
+            d = x - 1
+            far(k) = merge(0.0_wp, 1.0_wp, abs(d) < 0.1_wp)
+            y = 1 + d * (-1.0_wp / 3 + d * (2.0_wp / 9 - d * 14.0_wp / 81))
+            y = y * (4 - x * y * y * y) * (1.0_wp / 3)
+            y = y * (4 - x * y * y * y) * (1.0_wp / 3)
+            rho_star = e%rho0 * (x * y * y)
+            x2 = rho_star / e%rho0
+            p_star = e%b * (x2 * x2 * x2 * x2 * x2 * x2 * x2 - 1)
+            ! shock factors (`shock_factor`)
+            ql = merge(sqrt((rho_star / rl(k)) * (p_star - pl) &
+                            / max(rl(k) - rho_star, tiny(1.0_wp))) / cl, &
+                       1.0_wp, p_star > pl .and. rl(k) - rho_star > 0)
+            qr = merge(sqrt((rho_star / rr(k)) * (p_star - pr) &
+                            / max(rr(k) - rho_star, tiny(1.0_wp))) / cr, &
+                       1.0_wp, p_star > pr .and. rr(k) - rho_star > 0)
+            sl_ = ul - cl * ql
+            sr_ = ur + cr * qr
+            qsl = rl(k) * (sl_ - ul) / (sl_ - u_star)
+            esl = qsl * (el(k) / rl(k) + (u_star - ul) &
+                         * (u_star + pl / (rl(k) * (sl_ - ul))))
+            qsr = rr(k) * (sr_ - ur) / (sr_ - u_star)
+            esr = qsr * (er(k) / rr(k) + (u_star - ur) &
+                         * (u_star + pr / (rr(k) * (sr_ - ur))))
+            left = sl_ > s0
+            star_l = .not. left .and. u_star >= s0
+            star_r = .not. (left .or. star_l) .and. sr_ >= s0
+            ra(k) = merge(rl(k), merge(qsl, merge(qsr, rr(k), star_r), star_l), &
+                          left)
+            una = merge(ul, merge(u_star, ur, star_l .or. star_r), left)
+            wta = merge(wl, wr, left .or. star_l)
+            ea(k) = merge(el(k), merge(esl, merge(esr, er(k), star_r), star_l), &
+                          left)
+            uax(k) = una * cth - wta * sth
+            uaz(k) = una * sth + wta * cth
+            x2 = ra(k) / e%rho0
+            pa(k) = e%b * (x2 * x2 * x2 * x2 * x2 * x2 * x2 - 1)
+        end do
+    end subroutine tait_states
+
+    !> The sums of Vila's form from the solver's states (a SIMD loop).
+    subroutine vila_sums(nu, eta2, s, nbat, u, w, rho, vol, m, ax, az, ar, &
+                         av, ae, ux, wx, jb, dxb, dzb, rr2b, wb, gxi, gzi, &
+                         gxj, gzj, ulx, ulz, urx, urz, ra, uax, uaz, ea, pa, &
+                         acc, acc_v, visc_dt)
+        real(wp), intent(in) :: nu, eta2
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), vol(*), m(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), av(*), ae(*), &
+                                   ux(*), wx(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), gxi(*), &
+                                gzi(*), gxj(*), gzj(*), ulx(*), ulz(*), &
+                                urx(*), urz(*), ra(*), uax(*), uaz(*), ea(*), &
+                                pa(*)
+        real(wp), intent(inout) :: acc(6), acc_v, visc_dt
+        integer(ip) :: k, j
+        real(wp) :: ui, wi, rhoi, vi, mi, axi, azi, ari, uxi, wxi, aei, avi, &
+                    vdt, dux, duz, u0, w0, fx1, fx2, fz1, fz2, tx, tz, sx, sz, &
+                    d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw
+        ui = u(s); wi = w(s); rhoi = rho(s); vi = vol(s); mi = m(s)
+        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; aei = 0; avi = 0
+        vdt = visc_dt
+        !$omp simd private(j, dux, duz, u0, w0, fx1, fx2, fz1, fz2, tx, tz, &
+        !$omp& sx, sz, d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw) &
+        !$omp& reduction(+:axi, azi, ari, uxi, wxi, aei, avi) &
+        !$omp& reduction(max:vdt)
+        do k = 1, nbat
+            j = jb(k)
+            dux = ui - u(j)
+            duz = wi - w(j)
+            vdt = max(vdt, (dxb(k) * dux + dzb(k) * duz) / (rr2b(k) + eta2))
             ! fluxes in the frame of the mean velocity
-            fx1 = ra * ua * (ua - u0) + pa
-            fx2 = ra * wa * (ua - u0)
-            fz1 = ra * ua * (wa - w0)
-            fz2 = ra * wa * (wa - w0) + pa
-            tx = 2 * vol(j) * frx; tz = 2 * vol(j) * frz
-            sx = 2 * vi * fxj; sz = 2 * vi * fzj
-            acc(1) = acc(1) - (fx1 * tx + fx2 * tz)
-            acc(2) = acc(2) - (fz1 * tx + fz2 * tz)
+            u0 = 0.5_wp * (ulx(k) + urx(k))
+            w0 = 0.5_wp * (ulz(k) + urz(k))
+            fx1 = ra(k) * uax(k) * (uax(k) - u0) + pa(k)
+            fx2 = ra(k) * uaz(k) * (uax(k) - u0)
+            fz1 = ra(k) * uax(k) * (uaz(k) - w0)
+            fz2 = ra(k) * uaz(k) * (uaz(k) - w0) + pa(k)
+            tx = 2 * vol(j) * gxi(k); tz = 2 * vol(j) * gzi(k)
+            sx = 2 * vi * gxj(k); sz = 2 * vi * gzj(k)
+            axi = axi - (fx1 * tx + fx2 * tz)
+            azi = azi - (fz1 * tx + fz2 * tz)
             ax(j) = ax(j) + (fx1 * sx + fx2 * sz)
             az(j) = az(j) + (fz1 * sx + fz2 * sz)
-            d2i = (ua - u0) * sx + (wa - w0) * sz
-            d2j = (ua - u0) * tx + (wa - w0) * tz
-            acc(3) = acc(3) - ra * d2j
-            ar(j) = ar(j) + ra * d2i
-            d2v = dux * frx + duz * frz
-            acc_v = acc_v - d2v * vol(j)
-            av(j) = av(j) - (dux * fxj + duz * fzj) * vi
-            acc(6) = acc(6) - (ea * d2j + pa * (ua * tx + wa * tz))
-            ae(j) = ae(j) + (ea * d2i + pa * (ua * sx + wa * sz))
+            d2i = (uax(k) - u0) * sx + (uaz(k) - w0) * sz
+            d2j = (uax(k) - u0) * tx + (uaz(k) - w0) * tz
+            ari = ari - ra(k) * d2j
+            ar(j) = ar(j) + ra(k) * d2i
+            avi = avi - (dux * gxi(k) + duz * gzi(k)) * vol(j)
+            av(j) = av(j) - (dux * gxj(k) + duz * gzj(k)) * vi
+            aei = aei - (ea(k) * d2j + pa(k) * (uax(k) * tx + uaz(k) * tz))
+            ae(j) = ae(j) + (ea(k) * d2i + pa(k) * (uax(k) * sx + uaz(k) * sz))
             rhobar_inv = 2 / (rhoi + rho(j))
             ! laminar viscosity, as a momentum rate per volume
             visc = 2 * nu * rhobar_inv / (rr2b(k) + eta2)
-            visc_i = visc * (dxb(k) * frx + dzb(k) * frz)
-            visc_j = visc * (dxb(k) * fxj + dzb(k) * fzj)
-            acc(1) = acc(1) + rhoi * m(j) * visc_i * dux
-            acc(2) = acc(2) + rhoi * m(j) * visc_i * duz
+            visc_i = visc * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
+            visc_j = visc * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
+            axi = axi + rhoi * m(j) * visc_i * dux
+            azi = azi + rhoi * m(j) * visc_i * duz
             ax(j) = ax(j) - rho(j) * mi * visc_j * dux
             az(j) = az(j) - rho(j) * mi * visc_j * duz
             mjw = m(j) * wb(k) * rhobar_inv
             miw = mi * wb(k) * rhobar_inv
-            acc(4) = acc(4) - dux * mjw
-            acc(5) = acc(5) - duz * mjw
+            uxi = uxi - dux * mjw
+            wxi = wxi - duz * mjw
             ux(j) = ux(j) + dux * miw
             wx(j) = wx(j) + duz * miw
-            if (rs%tvd) then
-                call add_gradients(gs_i, gs(:, j), drho, dru, drw, de, &
-                                   vol(j) * frx, vol(j) * frz, vi * fxj, &
-                                   vi * fzj)
-            end if
         end do
-    end subroutine vila_terms
+        acc = acc + [axi, azi, ari, uxi, wxi, aei]
+        acc_v = acc_v + avi
+        visc_dt = vdt
+    end subroutine vila_sums
+
+    !> The TVD gradients of rho, rho u, rho w, E of Vila's form (next
+    !> evaluation's), both sides of each pair (a SIMD loop).
+    subroutine vila_gradients(s, nbat, u, w, rho, en, vol, gs, jb, gxi, gzi, &
+                              gxj, gzj, gs_i)
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), en(*), vol(*)
+        real(wp), intent(inout) :: gs(NSLOPE, *)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
+        real(wp), intent(inout) :: gs_i(NSLOPE)
+        integer(ip) :: k, j
+        real(wp) :: g1, g2, g3, g4, g5, g6, g7, g8, d1, d2, d3, d4, vjx, vjz, &
+                    vix, viz, vi
+        vi = vol(s)
+        g1 = 0; g2 = 0; g3 = 0; g4 = 0; g5 = 0; g6 = 0; g7 = 0; g8 = 0
+        !$omp simd private(j, d1, d2, d3, d4, vjx, vjz, vix, viz) &
+        !$omp& reduction(+:g1, g2, g3, g4, g5, g6, g7, g8)
+        do k = 1, nbat
+            j = jb(k)
+            d1 = rho(s) - rho(j)
+            d2 = rho(s) * u(s) - rho(j) * u(j)
+            d3 = rho(s) * w(s) - rho(j) * w(j)
+            d4 = en(s) - en(j)
+            vjx = vol(j) * gxi(k); vjz = vol(j) * gzi(k)
+            vix = vi * gxj(k); viz = vi * gzj(k)
+            g1 = g1 - d1 * vjx; g2 = g2 - d1 * vjz
+            g3 = g3 - d2 * vjx; g4 = g4 - d2 * vjz
+            g5 = g5 - d3 * vjx; g6 = g6 - d3 * vjz
+            g7 = g7 - d4 * vjx; g8 = g8 - d4 * vjz
+            gs(1, j) = gs(1, j) - d1 * vix; gs(2, j) = gs(2, j) - d1 * viz
+            gs(3, j) = gs(3, j) - d2 * vix; gs(4, j) = gs(4, j) - d2 * viz
+            gs(5, j) = gs(5, j) - d3 * vix; gs(6, j) = gs(6, j) - d3 * viz
+            gs(7, j) = gs(7, j) - d4 * vix; gs(8, j) = gs(8, j) - d4 * viz
+        end do
+        gs_i = gs_i + [g1, g2, g3, g4, g5, g6, g7, g8]
+    end subroutine vila_gradients
 
     !> Non-conservative (Parshikov) pair terms of sorted particle s and its
     !> nbat fluid neighbours: accelerations (ax, az), density rates (ar),
