@@ -77,6 +77,11 @@ def test_runout_and_height_of_a_symmetric_deposit():
                              top_offset=DX / 2) == pytest.approx(0.03)
     with pytest.raises(ValueError, match="side"):
         ga.runout(x, z, side="up")
+    # the caller's mask is left as it was (deposit_height narrows its copy)
+    mask = np.ones(len(x), dtype=bool)
+    ga.deposit_height(x, z, mask, half_width=0.01)
+    ga.runout(x, z, mask, min_height=DX)
+    assert mask.all()
 
 
 def test_erosion_deposition_on_profiles():

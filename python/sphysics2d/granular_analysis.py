@@ -38,9 +38,11 @@ RUNOUT_LAWS = {
 
 
 def _mask(n: int, mask) -> np.ndarray:
+    """A boolean copy of ``mask`` (all True if None): the callers narrow it
+    in place, which must not change the caller's array."""
     if mask is None:
         return np.ones(n, dtype=bool)
-    mask = np.asarray(mask, dtype=bool)
+    mask = np.array(mask, dtype=bool)
     if mask.shape != (n,):
         raise ValueError(f"mask has shape {mask.shape}, expected ({n},)")
     return mask
