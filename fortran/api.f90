@@ -623,10 +623,12 @@ contains
 
     !> Clock and counters: time, dt, dt_1, dt_2, dt_new, itime, ngrab,
     !> ngrab_det, lost count, h, c0, B, zmax_ini, container xmin xmax zmin,
-    !> dt_visc, eta_peak, capped (granular scenes).
+    !> dt_visc, eta_peak, capped (granular scenes), and the iterations of
+    !> the last implicit viscous solve and the most of any (-1: one did not
+    !> converge).
     subroutine get_clock(handle, info, stat, errmsg)
         integer(c_int), intent(in) :: handle
-        real(c_double), intent(out) :: info(19)
+        real(c_double), intent(out) :: info(21)
         integer(c_int), intent(out) :: stat
         character(len=512), intent(out) :: errmsg
         errmsg = ''
@@ -643,6 +645,7 @@ contains
             info(16) = sim%domain%zmin
             info(17) = sim%dt_visc; info(18) = sim%eta_peak
             info(19) = real(sim%capped, wp)
+            info(20) = sim%cg_iters; info(21) = sim%cg_iters_max
         end associate
     end subroutine get_clock
 

@@ -288,6 +288,18 @@ contains
             end if
         case (91); call reals('body_xr', sim%bodies%xr)
         case (92); call reals('body_zr', sim%bodies%zr)
+        case (93)
+            ! granular_form 2: eta grad v^T / rho^2, lagged as tau
+            name = 'btr'
+            if (.not. allocated(sim%btr)) then
+                call absent()
+            else
+                tmp = reshape(sim%btr, [size(sim%btr)])
+                call values(tmp)
+                if (mode == CK_PUT .and. stat == SPH_OK) &
+                    sim%btr = reshape(tmp, shape(sim%btr))
+            end if
+        case (94); call reals('gamma_dot', sim%gam)
         case default
             n = CK_END
         end select
@@ -443,6 +455,7 @@ contains
             sim%udoto = 0; sim%wdoto = 0; sim%rdoto = 0
         end if
         if (allocated(sim%tau)) sim%tau = 0
+        if (allocated(sim%btr)) sim%btr = 0
         call riemann_reset(sim)
         sim%rates%ax = 0; sim%rates%az = 0; sim%rates%ar = 0
         sim%rates%ux = 0; sim%rates%wx = 0; sim%rates%ate = 0

@@ -77,6 +77,21 @@ module config
         ! -- mu(I) granular material (viscosity = 4) --
         type(granular_t) :: granular
         real(wp) :: c_nu = 0.125_wp            !< dt <= c_nu h^2 / nu_max
+        !> delta-SPH density diffusion coefficient (Molteni & Colagrossi
+        !> 2009, without its hydrostatic part as Fourtakas et al. 2019),
+        !> single-phase granular scenes; 0: off
+        real(wp) :: density_diffusion = 0
+        !> the granular viscous term: 1 the paper's (the laminar term with
+        !> the harmonic mean of the particle viscosities, eq. 17, which is
+        !> div(eta grad v)); 2 the divergence of the whole stress
+        !> eta (grad v + grad v^T): that plus div(eta grad v^T)
+        integer(ip) :: granular_form = 1
+        !> 1: the granular viscous term implicit in the velocity (conjugate
+        !> gradients each step), so that eta_max does not set the time
+        !> step; symplectic stepping, single-phase granular scenes
+        integer(ip) :: viscous_implicit = 0
+        real(wp) :: implicit_tol = 1.0e-8_wp   !< |r| / |b| of that solve
+        integer(ip) :: implicit_maxit = 2000   !< its iteration limit
         ! -- multi-phase scenes (phases set, nphase >= 1) --
         integer(ip) :: nphase = 0
         type(phase_t) :: phases(MAX_PHASES)
@@ -140,6 +155,9 @@ contains
         case ('owen'); c%owen = value
         case ('backpressure'); c%backpressure = value
         case ('noslip_walls'); c%noslip_walls = value
+        case ('viscous_implicit'); c%viscous_implicit = value
+        case ('granular_form'); c%granular_form = value
+        case ('implicit_maxit'); c%implicit_maxit = value
         case default
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'unknown integer option "'//name//'"')
@@ -175,6 +193,8 @@ contains
         case ('alpha_r'); c%granular%alpha_r = value
         case ('eta_max'); c%granular%eta_max = value
         case ('c_nu'); c%c_nu = value
+        case ('density_diffusion'); c%density_diffusion = value
+        case ('implicit_tol'); c%implicit_tol = value
         case ('interface_k'); c%interface_k = value
         case ('eps_xsph'); c%eps_xsph = value
         case ('cfl'); c%cfl = value
@@ -312,6 +332,47 @@ contains
                 end if
             end associate
         end if
+        if (.not. c%density_diffusion >= 0) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
+                           'density_diffusion must be >= 0')
+            return
+        end if
+        if (c%density_diffusion > 0 .and. (c%viscosity /= VISC_GRANULAR &
+                                           .or. c%nphase > 0)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'density_diffusion '// &
+                           'is for single-phase granular scenes (viscosity 4)')
+            return
+        end if
+        if (c%granular_form /= 1 .and. c%granular_form /= 2) then
+            write (buf, '(a,i0)') 'granular_form must be 1 (the paper''s '// &
+                'laminar term) or 2 (the whole stress); got ', c%granular_form
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%granular_form == 2 .and. (c%viscosity /= VISC_GRANULAR .or. &
+                                        c%nphase > 0)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'granular_form 2 '// &
+                           'is for single-phase granular scenes (viscosity 4)')
+            return
+        end if
+        if (c%viscous_implicit /= 0 .and. c%viscous_implicit /= 1) then
+            write (buf, '(a,i0)') 'viscous_implicit must be 0 or 1; got ', &
+                c%viscous_implicit
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%viscous_implicit == 1 .and. (c%viscosity /= VISC_GRANULAR &
+            .or. c%nphase > 0 .or. c%algorithm /= ALG_SYMPLECTIC)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'the implicit '// &
+                           'granular viscosity is for single-phase granular '// &
+                           'scenes (viscosity 4) with symplectic stepping')
+            return
+        end if
+        if (c%viscous_implicit == 1 .and. .not. (c%implicit_tol > 0 .and. &
+                                                 c%implicit_maxit > 0)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'the implicit '// &
+                           'viscosity needs implicit_tol > 0 and '// &
+                           'implicit_maxit > 0')
+            return
+        end if
         if (c%viscosity == VISC_SPS .and. .not. c%sps_dp > 0) then
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'SPS needs the particle spacing length sps_dp > 0')
@@ -398,6 +459,13 @@ contains
             c%noslip_walls = merge(1, 0, c%viscosity == VISC_GRANULAR)
         end if
         c%fp%wall_factor = merge(2.0_wp, 1.0_wp, c%noslip_walls == 1)
+        c%fp%delta_hc = c%density_diffusion * c%h
+        c%fp%rho0 = c%rho0
+        c%fp%gamma = c%gamma
+        c%fp%viscous_implicit = c%viscous_implicit == 1
+        c%fp%granular_full = c%viscosity == VISC_GRANULAR .and. &
+                             c%granular_form == 2
+        c%fp%material = c%granular
         c%fp%wall_visc = c%wall_visc
         c%fp%h_swl = c%h_swl
         c%fp%c0 = c%eos%c0

@@ -39,12 +39,13 @@ module forces
     use particles, only: particles_t
     use neighbours, only: cell_grid_t, grid_build, grid_ranges, MAX_RANGES
     use build_options, only: OPTIONAL_PHYSICS
+    use rheology, only: granular_t, granular_viscosity
     use riemann, only: riemann_t, RIEMANN_NONE, RIEMANN_VILA, &
                        RIEMANN_PARSHIKOV, NSLOPE, vila_terms, parshikov_terms
     implicit none
     private
     public :: force_params_t, rates_t, sweep_work_t, wall_t, rates_alloc, &
-              compute_rates, VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
+              compute_rates, implicit_viscous_step, VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
               VISC_GRANULAR, BC_REPULSIVE, BC_DYNAMIC
 
     integer(ip), parameter :: VISC_ARTIFICIAL = 1  !< Monaghan (1992)
@@ -75,6 +76,21 @@ module forces
         !> mirror the fluid velocity (no-slip, Morris et al. 1997); 1: the
         !> wall particles' own velocity (SPHysics)
         real(wp) :: wall_factor = 1
+        !> delta-SPH density diffusion, delta h (0: off; `diffusion_terms`)
+        real(wp) :: delta_hc = 0
+        real(wp) :: rho0 = 1000      !< reference density (Tait)
+        real(wp) :: gamma = 7        !< Tait exponent
+        !> mu(I): the granular viscous term implicit in the velocity
+        !> (`implicit_viscous_step`); the sweep then only collects its pair
+        !> coefficients (`granular_pairs`)
+        logical :: viscous_implicit = .false.
+        !> mu(I): also div(eta grad v^T), the part of the stress divergence
+        !> the laminar term leaves out (`transpose_terms`), from the
+        !> particles' eta grad v^T / rho^2 of the last evaluation
+        logical :: granular_full = .false.
+        !> single-phase mu(I) scenes: the material, for the basal friction
+        !> of wall pairs (`wall_viscosity`)
+        type(granular_t) :: material
         ! -- repulsive boundaries (SPHysics guide 2.4.2) --
         real(wp) :: wall_visc = 0    !< visc_wall
         real(wp) :: h_swl = 1        !< still water depth
@@ -138,6 +154,10 @@ module forces
         real(wp), allocatable :: txx(:), txz(:), tzz(:)
         real(wp), allocatable :: gxx(:), gxz(:), gzx(:), gzz(:)
         real(wp), allocatable :: eta(:)   !< granular apparent viscosity
+        !> single-phase granular: |gamma_dot| of the last evaluation
+        real(wp), allocatable :: gam(:)
+        !> granular_full: eta grad v^T / rho^2 (xx, xz, zx, zz) per particle
+        real(wp), allocatable :: bxx(:), bxz(:), bzx(:), bzz(:)
         real(wp), allocatable :: sw(:)    !< kernel correction sums
         real(wp), allocatable :: vt(:)    !< vorticity sums
         ! -- Riemann solvers: total energy per volume (Vila) or specific
@@ -160,6 +180,11 @@ module forces
         !> fluid-boundary pairs of a repulsive-boundary scene
         integer(ip), allocatable :: jw(:)
         real(wp), allocatable :: dxw(:), dzw(:)   !< r_s - r_j of those pairs
+        ! -- implicit granular viscosity: the pairs (sorted indices) of the
+        !    last sweep and their coefficients kappa (without dt)
+        integer(ip) :: npair = 0
+        integer(ip), allocatable :: vpi(:), vpj(:)
+        real(wp), allocatable :: vpk(:)
     end type sweep_work_t
 
 contains
@@ -188,7 +213,7 @@ contains
     !> `slopes` the gradients of the last evaluation (TVD).
     subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta, &
                              phase, rho_ref, sediment, nu_water, vorticity, &
-                             vol, energy, slopes)
+                             vol, energy, slopes, btr, gam)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
@@ -203,6 +228,11 @@ contains
         !> also the vorticity of fluid particles (SPHysics' i_vort)
         logical, intent(in), optional :: vorticity
         real(wp), intent(in), optional :: vol(:), energy(:), slopes(:, :)
+        !> granular_full: eta grad v^T / rho^2 of each particle (4, np)
+        real(wp), intent(in), optional :: btr(:, :)
+        !> single-phase granular: |gamma_dot| of each particle (last
+        !> evaluation), for the basal friction of wall pairs
+        real(wp), intent(in), optional :: gam(:)
         integer(ip) :: s, i, n, cap, k
         logical :: vort
         logical :: sps
@@ -231,6 +261,21 @@ contains
         if (fp%viscosity == VISC_GRANULAR) then
             do s = 1, n
                 work%eta(s) = eta(work%grid%order(s))
+            end do
+        end if
+        if (present(gam) .and. .not. fp%multiphase) then
+            if (.not. allocated(work%gam)) allocate (work%gam(pt%np))
+            do s = 1, n
+                work%gam(s) = gam(work%grid%order(s))
+            end do
+        end if
+        if (fp%granular_full) then
+            if (.not. allocated(work%bxx)) allocate (work%bxx(pt%np), &
+                work%bxz(pt%np), work%bzx(pt%np), work%bzz(pt%np))
+            do s = 1, n
+                i = work%grid%order(s)
+                work%bxx(s) = btr(1, i); work%bxz(s) = btr(2, i)
+                work%bzx(s) = btr(3, i); work%bzz(s) = btr(4, i)
             end do
         end if
         if (fp%floating .and. fp%bc /= BC_REPULSIVE) then
@@ -307,6 +352,7 @@ contains
             end if
         end if
         if (fp%kgc) call kgc_matrices(work, fp)
+        work%npair = 0
         do s = 1, n
             call sweep_particle(work, fp, s, r%visc_dt, vort, wall)
         end do
@@ -608,11 +654,13 @@ contains
                                   work%ate, work%cw, work%cd, work%jb, &
                                   work%dxb, work%dzb, work%rr2b, work%wb, &
                                   work%fb, acc)
+        else if (fp%viscosity == VISC_GRANULAR .and. fp%viscous_implicit) then
+            call granular_pairs(work, fp, s, nbat)
         else if (fp%viscosity == VISC_GRANULAR) then
-            call granular_terms(s, nbat, fp%eta2, fp%wall_factor, work%u, &
-                                work%w, work%rho, &
-                                work%m, work%fl, work%eta, work%ax, work%az, &
-                                work%ate, work%jb, work%rr2b, work%fb, acc)
+            call granular_terms(s, nbat, fp, work%u, work%w, work%rho, &
+                                work%m, work%fl, work%eta, work%p, work%gam, &
+                                work%ax, work%az, work%ate, work%jb, &
+                                work%rr2b, work%fb, acc)
         else if (fp%viscosity /= VISC_ARTIFICIAL .and. &
                  fp%rs%solver == RIEMANN_NONE) then
             call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
@@ -620,6 +668,19 @@ contains
                                work%ate, work%jb, work%dxb, work%dzb, &
                                work%rr2b, work%gxi, work%gzi, gxj, &
                                gzj, acc)
+        end if
+        if (fp%granular_full) then
+            call transpose_terms(s, nbat, work%u, work%w, work%m, work%fl, &
+                                 work%bxx, work%bxz, work%bzx, work%bzz, &
+                                 work%ax, work%az, work%ate, work%jb, &
+                                 work%gxi, work%gzi, acc)
+        end if
+        if (fp%delta_hc > 0) then
+            call diffusion_terms(s, nbat, fp%delta_hc * fp%c0, &
+                                 fp%gravity * fp%rho0 / fp%c0**2, fp%rho0, &
+                                 fp%gamma - 2, fp%eta2, work%rho, work%m, &
+                                 work%fl, work%ar, work%jb, work%dzb, &
+                                 work%rr2b, work%fb, acc)
         end if
         if (fp%viscosity == VISC_SPS) then
             call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
@@ -970,17 +1031,173 @@ contains
         cd(s) = cd(s) + cdi
     end subroutine multiphase_terms
 
+    !> The implicit form of `granular_terms`: for each pair of the batch the
+    !> coefficient kappa = -m_i m_j 2 eta_ij / (rho_i rho_j) r.gradW /
+    !> (r^2 + eta^2) f >= 0 (f the no-slip factor of wall pairs), appended
+    !> to the sweep's pair list for `implicit_viscous_step`.
+    subroutine granular_pairs(work, fp, s, nbat)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        integer(ip) :: k, j, n0
+        real(wp) :: ei, ej, eij, f
+        integer(ip), allocatable :: itmp(:)
+        real(wp), allocatable :: rtmp(:)
+        if (.not. allocated(work%vpi)) allocate (work%vpi(0), work%vpj(0), &
+                                                 work%vpk(0))
+        if (work%npair + nbat > size(work%vpi)) then
+            n0 = max(2 * size(work%vpi), work%npair + nbat, 1024)
+            allocate (itmp(n0)); itmp(1:work%npair) = work%vpi(1:work%npair)
+            call move_alloc(itmp, work%vpi)
+            allocate (itmp(n0)); itmp(1:work%npair) = work%vpj(1:work%npair)
+            call move_alloc(itmp, work%vpj)
+            allocate (rtmp(n0)); rtmp(1:work%npair) = work%vpk(1:work%npair)
+            call move_alloc(rtmp, work%vpk)
+        end if
+        associate (fl => work%fl, eta => work%eta, m => work%m, &
+                   rho => work%rho, n => work%npair)
+            do k = 1, nbat
+                j = work%jb(k)
+                ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
+                ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
+                eij = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
+                if (fl(s) * fl(j) < 0.5_wp) eij = wall_viscosity(fp, s, j, &
+                    fl, work%p, work%gam)
+                f = 1 + (fp%wall_factor - 1) * (1 - fl(s) * fl(j))
+                work%vpi(n + k) = s
+                work%vpj(n + k) = j
+                work%vpk(n + k) = -m(s) * m(j) * 2 * eij / (rho(s) * rho(j)) &
+                                  * work%fb(k) * work%rr2b(k) &
+                                  / (work%rr2b(k) + fp%eta2) * f
+            end do
+            n = n + nbat
+        end associate
+    end subroutine granular_pairs
+
+    !> The granular viscous term over a step dt, implicit in the velocity:
+    !> solves m_i u_i + dt sum_j kappa_ij (u_i - u_j) = m_i u*_i for the
+    !> fluid particles (u*: the velocity after the other forces), the
+    !> boundary particles' velocity given (mirrored for no-slip walls, as
+    !> the explicit term), by conjugate gradients with a Jacobi
+    !> preconditioner on the pairs of the last sweep (`granular_pairs`).
+    !> The matrix is symmetric positive definite (the masses plus a graph
+    !> Laplacian of kappa >= 0); u and w are solved together.  A capped
+    !> viscosity eta_max then costs iterations, not the explicit time step
+    !> c_nu h^2 / nu_max.  Converged when |r| <= tol |b| for both
+    !> components; `iters` the iterations taken (-1: not converged within
+    !> maxit).
+    subroutine implicit_viscous_step(work, u, w, iflag, dt, tol, maxit, iters)
+        type(sweep_work_t), intent(inout) :: work
+        real(wp), intent(inout) :: u(:), w(:)   !< original order, fluid: u*
+        integer(ip), intent(in) :: iflag(:)
+        real(wp), intent(in) :: dt, tol
+        integer(ip), intent(in) :: maxit
+        integer(ip), intent(out) :: iters
+        integer(ip) :: n, s, i, k, a, b, it
+        real(wp), allocatable :: d(:), x(:, :), rhs(:, :), r(:, :), zz(:, :), &
+                                 p(:, :), q(:, :), fl(:)
+        real(wp) :: rz(2), rz_new(2), pq(2), bnorm(2), rnorm(2), kap, alpha(2)
+        n = work%grid%n
+        allocate (d(n), x(n, 2), rhs(n, 2), r(n, 2), zz(n, 2), p(n, 2), &
+                  q(n, 2), fl(n))
+        do s = 1, n
+            i = work%grid%order(s)
+            fl(s) = work%fl(s)
+            if (fl(s) > 0.5_wp .and. iflag(i) /= 0) then
+                x(s, 1) = u(i); x(s, 2) = w(i)
+                d(s) = work%m(s)
+                rhs(s, :) = work%m(s) * x(s, :)
+            else
+                ! a boundary (or stopped) particle: its velocity is given
+                fl(s) = 0
+                x(s, 1) = work%u(s); x(s, 2) = work%w(s)
+                d(s) = 1
+                rhs(s, :) = 0
+            end if
+        end do
+        do k = 1, work%npair
+            a = work%vpi(k); b = work%vpj(k)
+            kap = dt * work%vpk(k)
+            if (fl(a) > 0.5_wp) then
+                d(a) = d(a) + kap
+                if (fl(b) < 0.5_wp) rhs(a, :) = rhs(a, :) + kap * x(b, :)
+            end if
+            if (fl(b) > 0.5_wp) then
+                d(b) = d(b) + kap
+                if (fl(a) < 0.5_wp) rhs(b, :) = rhs(b, :) + kap * x(a, :)
+            end if
+        end do
+        ! the unknowns are the fluid velocities; start from u*
+        do s = 1, n
+            if (fl(s) < 0.5_wp) x(s, :) = 0
+        end do
+        call apply(x, q)
+        r = rhs - q
+        bnorm = [sqrt(sum(rhs(:, 1)**2)), sqrt(sum(rhs(:, 2)**2))]
+        bnorm = max(bnorm, tiny(1.0_wp))
+        zz(:, 1) = r(:, 1) / d; zz(:, 2) = r(:, 2) / d
+        p = zz
+        rz = [sum(r(:, 1) * zz(:, 1)), sum(r(:, 2) * zz(:, 2))]
+        iters = -1
+        do it = 0, maxit
+            rnorm = [sqrt(sum(r(:, 1)**2)), sqrt(sum(r(:, 2)**2))]
+            if (all(rnorm <= tol * bnorm)) then
+                iters = it
+                exit
+            end if
+            if (it == maxit) exit
+            call apply(p, q)
+            pq = [sum(p(:, 1) * q(:, 1)), sum(p(:, 2) * q(:, 2))]
+            alpha = merge(rz / pq, 0.0_wp, pq > 0)
+            x(:, 1) = x(:, 1) + alpha(1) * p(:, 1)
+            x(:, 2) = x(:, 2) + alpha(2) * p(:, 2)
+            r(:, 1) = r(:, 1) - alpha(1) * q(:, 1)
+            r(:, 2) = r(:, 2) - alpha(2) * q(:, 2)
+            zz(:, 1) = r(:, 1) / d; zz(:, 2) = r(:, 2) / d
+            rz_new = [sum(r(:, 1) * zz(:, 1)), sum(r(:, 2) * zz(:, 2))]
+            p(:, 1) = zz(:, 1) + merge(rz_new(1) / rz(1), 0.0_wp, rz(1) > 0) &
+                      * p(:, 1)
+            p(:, 2) = zz(:, 2) + merge(rz_new(2) / rz(2), 0.0_wp, rz(2) > 0) &
+                      * p(:, 2)
+            rz = rz_new
+        end do
+        do s = 1, n
+            if (fl(s) < 0.5_wp) cycle
+            i = work%grid%order(s)
+            u(i) = x(s, 1); w(i) = x(s, 2)
+        end do
+    contains
+        !> y = A v over the fluid unknowns (boundary rows zero)
+        subroutine apply(v, y)
+            real(wp), intent(in) :: v(:, :)
+            real(wp), intent(out) :: y(:, :)
+            integer(ip) :: kk, aa, bb
+            real(wp) :: c
+            y(:, 1) = d * v(:, 1) * fl
+            y(:, 2) = d * v(:, 2) * fl
+            do kk = 1, work%npair
+                aa = work%vpi(kk); bb = work%vpj(kk)
+                c = dt * work%vpk(kk) * fl(aa) * fl(bb)
+                y(aa, 1) = y(aa, 1) - c * v(bb, 1)
+                y(aa, 2) = y(aa, 2) - c * v(bb, 2)
+                y(bb, 1) = y(bb, 1) - c * v(aa, 1)
+                y(bb, 2) = y(bb, 2) - c * v(aa, 2)
+            end do
+        end subroutine apply
+    end subroutine implicit_viscous_step
+
     !> Viscous term of a mu(I) granular fluid: the laminar term with the
     !> pair viscosity eta_ij = 2 eta_i eta_j / (eta_i + eta_j) (model.md
     !> eq. 17) in place of rho nu:
     !> sum_j m_j 2 eta_ij / (rho_i rho_j) r.gradW / (r^2 + eta^2) v_ij.
-    !> Against a boundary particle the granular particle's own viscosity
-    !> acts (a wall as rough as the material).
-    subroutine granular_terms(s, nbat, eta2, wall_factor, u, w, rho, m, fl, &
-                              eta, ax, az, ate, jb, rr2b, fb, acc)
+    !> Against a boundary particle the viscosity is `wall_viscosity` (a
+    !> wall as rough as the material, at the wall's normal stress).
+    subroutine granular_terms(s, nbat, fp, u, w, rho, m, fl, eta, p, gam, ax, &
+                              az, ate, jb, rr2b, fb, acc)
         integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: eta2, wall_factor
-        real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*), eta(*)
+        type(force_params_t), intent(in) :: fp
+        real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*), eta(*), &
+                                p(*), gam(*)
         real(wp), intent(inout) :: ax(*), az(*), ate(*)
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: rr2b(*), fb(*)
@@ -988,20 +1205,20 @@ contains
         integer(ip) :: k, j
         real(wp) :: axi, azi, atei, lam, dux, duz, e, ei, ej, eij, f
         axi = 0; azi = 0; atei = 0
-        !$omp simd private(j, lam, dux, duz, e, ei, ej, eij, f) &
-        !$omp& reduction(+:axi, azi, atei)
         do k = 1, nbat
             j = jb(k)
-            ! a boundary side takes the viscosity of the granular side
             ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
             ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
             eij = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
+            ! a wall pair: the basal friction of the wall's normal stress
+            if (fl(s) * fl(j) < 0.5_wp) eij = wall_viscosity(fp, s, j, fl, p, &
+                                                             gam)
             ! no-slip walls: the wall side mirrors the fluid velocity
-            f = 1 + (wall_factor - 1) * (1 - fl(s) * fl(j))
+            f = 1 + (fp%wall_factor - 1) * (1 - fl(s) * fl(j))
             dux = f * (u(s) - u(j))
             duz = f * (w(s) - w(j))
             lam = 2 * eij / (rho(s) * rho(j)) * fb(k) * rr2b(k) &
-                  / (rr2b(k) + eta2)
+                  / (rr2b(k) + fp%eta2)
             e = -0.5_wp * lam * (dux * dux + duz * duz)
             axi = axi + m(j) * lam * dux
             azi = azi + m(j) * lam * duz
@@ -1014,6 +1231,119 @@ contains
         acc(2) = acc(2) + azi
         acc(6) = acc(6) + atei
     end subroutine granular_terms
+
+    !> Viscosity of a granular-wall pair: mu(I) of the granular particle's
+    !> strain rate and pressure, that pressure taken at least half the
+    !> wall particle's (both clipped at zero).  A wall particle carries
+    !> the weight of what lies on it; a single layer of grains on it has
+    !> half that weight per area at its centre, but the SPH pressure of a
+    !> thin layer under a free surface falls to zero, and with it the
+    !> friction: the foot of a collapse then slid on the floor for ever.
+    !> Under a thick layer the granular particle's own pressure is the
+    !> larger and acts alone, as in the harmonic-mean term.
+    pure real(wp) function wall_viscosity(fp, s, j, fl, p, gam) result(eta_w)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, j
+        real(wp), intent(in) :: fl(*), p(*), gam(*)
+        integer(ip) :: a, b
+        a = merge(s, j, fl(s) > 0.5_wp)   ! the granular side
+        b = merge(j, s, fl(s) > 0.5_wp)   ! the wall side
+        eta_w = granular_viscosity(fp%material, gam(a), &
+                                   max(p(a), 0.5_wp * p(b), 0.0_wp))
+    end function wall_viscosity
+
+    !> The part of the granular stress divergence div(eta (grad v +
+    !> grad v^T)) that the laminar term div(eta grad v) leaves out:
+    !> div(eta grad v^T), component a: d_b (eta d_a v_b), as
+    !> sum_j m_j (B_i / rho_i^2 + B_j / rho_j^2)_ab d_b W_ij with
+    !> B_ab = eta d_a v_b of each particle (held as B / rho^2: xx, xz, zx,
+    !> zz) from the last evaluation.  With a uniform viscosity and a
+    !> divergence-free flow it vanishes; with the viscosity of mu(I), which
+    !> follows the pressure and the strain rate, it does not: without it a
+    !> spreading (extensional) flow feels half of its stress.  Against a
+    !> boundary particle the granular side's B acts on both sides (the
+    !> stress continues into the wall).  The laminar term keeps the
+    !> particle-scale (zig-zag) velocity modes damped, which a divergence
+    !> of SPH gradients alone does not see.
+    subroutine transpose_terms(s, nbat, u, w, m, fl, bxx, bxz, bzx, bzz, ax, &
+                               az, ate, jb, gxi, gzi, acc)
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), m(*), fl(*), bxx(*), bxz(*), &
+                                bzx(*), bzz(*)
+        real(wp), intent(inout) :: ax(*), az(*), ate(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*)
+        real(wp), intent(inout) :: acc(6)
+        integer(ip) :: k, j
+        real(wp) :: axi, azi, atei, cxx, cxz, czx, czz, fx, fz, dux, duz, &
+                    ws, wj
+        axi = 0; azi = 0; atei = 0
+        !$omp simd private(j, cxx, cxz, czx, czz, fx, fz, dux, duz, ws, wj) &
+        !$omp& reduction(+:axi, azi, atei)
+        do k = 1, nbat
+            j = jb(k)
+            ! weights of the two sides: 1 and 1 between granular particles,
+            ! 2 and 0 against a boundary particle
+            ws = fl(s) * (2 - fl(j))
+            wj = fl(j) * (2 - fl(s))
+            cxx = ws * bxx(s) + wj * bxx(j)
+            cxz = ws * bxz(s) + wj * bxz(j)
+            czx = ws * bzx(s) + wj * bzx(j)
+            czz = ws * bzz(s) + wj * bzz(j)
+            fx = cxx * gxi(k) + cxz * gzi(k)
+            fz = czx * gxi(k) + czz * gzi(k)
+            dux = u(s) - u(j)
+            duz = w(s) - w(j)
+            axi = axi + m(j) * fx
+            azi = azi + m(j) * fz
+            ax(j) = ax(j) - m(s) * fx
+            az(j) = az(j) - m(s) * fz
+            atei = atei - m(j) * 0.5_wp * (dux * fx + duz * fz)
+            ate(j) = ate(j) - m(s) * 0.5_wp * (dux * fx + duz * fz)
+        end do
+        acc(1) = acc(1) + axi
+        acc(2) = acc(2) + azi
+        acc(6) = acc(6) + atei
+    end subroutine transpose_terms
+
+    !> delta-SPH density diffusion between two fluid particles (Molteni &
+    !> Colagrossi 2009) without its hydrostatic part (Fourtakas et al.
+    !> 2019): d rho_i / dt += delta h c0 sum_j V_j psi_ij r_ij.grad_i W /
+    !> (r^2 + eta^2), psi_ij = 2 [(rho_i - rho_j) - (rho_i - rho_j)_H], the
+    !> hydrostatic difference of the -z gravity, (rho_i - rho_j)_H =
+    !> (z_j - z_i) g rho0 / c0^2 (rho0 / rho_ij)^(gamma - 2): the slope
+    !> d rho / dz = -rho g / c^2 of the Tait equation at the pair's mean
+    !> density (boundary pairs take no part).  It damps the
+    !> acoustic noise of the pressure and the noise of rows of particles
+    !> sliding over each other, which a mu(I) material feels directly (its
+    !> strength is mu p); a material at rest in hydrostatic balance sees
+    !> none of it.  `dhc`: delta h c0, `grc2`: g rho0 / c0^2, `gexp`:
+    !> gamma - 2.
+    subroutine diffusion_terms(s, nbat, dhc, grc2, rho0, gexp, eta2, rho, m, &
+                               fl, ar, jb, dzb, rr2b, fb, acc)
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: dhc, grc2, rho0, gexp, eta2
+        real(wp), intent(in) :: rho(*), m(*), fl(*)
+        real(wp), intent(inout) :: ar(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dzb(*), rr2b(*), fb(*)
+        real(wp), intent(inout) :: acc(6)
+        integer(ip) :: k, j
+        real(wp) :: ari, psi, c
+        ari = 0
+        !$omp simd private(j, psi, c) reduction(+:ari)
+        do k = 1, nbat
+            j = jb(k)
+            ! rho_s - rho_j less its hydrostatic part (z_j - z_s) g / c^2 rho
+            psi = (rho(s) - rho(j)) + dzb(k) * grc2 &
+                  * (2 * rho0 / (rho(s) + rho(j)))**gexp
+            c = 2 * dhc * fl(s) * fl(j) * psi * fb(k) * rr2b(k) &
+                / (rr2b(k) + eta2)
+            ari = ari + c * m(j) / rho(j)
+            ar(j) = ar(j) - c * m(s) / rho(s)
+        end do
+        acc(3) = acc(3) + ari
+    end subroutine diffusion_terms
 
     !> The SPS stress term: sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2).gradW,
     !> with tau/rho^2 as SPHysics holds it (tau over density of the previous

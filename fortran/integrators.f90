@@ -35,7 +35,7 @@ module integrators
     use eos, only: tait_pressure, tait_sound_speed, eos_pressure, &
                    eos_sound_speed, EOS_TAIT
     use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
-                      wall_t, VISC_SPS, VISC_GRANULAR
+                      wall_t, VISC_SPS, VISC_GRANULAR, implicit_viscous_step
     use rheology, only: granular_viscosity, strain_rate_magnitude
     use filters, only: density_filter
     use neighbours, only: cell_grid_t
@@ -72,6 +72,11 @@ module integrators
         real(wp), allocatable :: tau(:, :)
         !> granular scenes only: apparent dynamic viscosity of each particle
         real(wp), allocatable :: eta(:)
+        !> granular_form 2: eta grad v^T / rho^2 (xx, xz, zx, zz)
+        real(wp), allocatable :: btr(:, :)
+        !> single-phase granular scenes: |gamma_dot| of each particle from
+        !> the last evaluation (the basal friction of wall pairs)
+        real(wp), allocatable :: gam(:)
         !> multi-phase scenes only: phase of each particle (0 boundary),
         !> per phase its rho0, sediment flag and water viscosity, and the
         !> backpressure of each particle (if on)
@@ -107,6 +112,11 @@ module integrators
         !> mechanical energy above it
         real(wp) :: e_datum = 0, e_initial = 0
         integer(i8) :: capped = 0    !< particle-evaluations at eta_max
+        !> implicit granular viscosity: iterations of the last solve and the
+        !> most of any solve (-1 once a solve has not converged)
+        integer(ip) :: cg_iters = 0, cg_iters_max = 0
+        !> the evaluation in progress is the second of a symplectic step
+        logical :: half_step_eval = .false.
         integer(i8) :: itime = 0       !< steps taken
         integer(ip) :: ngrab = 0       !< PART files due so far
         integer(ip) :: ngrab_det = 0   !< DETPART files due so far
@@ -223,6 +233,12 @@ contains
             if (allocated(w%sl)) bytes(4) = bytes(4) + 8.0_wp &
                 * (size(w%sl) + size(w%gs))
             if (allocated(sim%tau)) bytes(4) = bytes(4) + 8.0_wp * size(sim%tau)
+            if (allocated(sim%btr)) bytes(4) = bytes(4) + 8.0_wp * size(sim%btr)
+            bytes(4) = bytes(4) + nbytes(sim%gam) + nbytes(w%gam)
+            bytes(4) = bytes(4) + nbytes(w%bxx) + nbytes(w%bxz) &
+                + nbytes(w%bzx) + nbytes(w%bzz) + nbytes(w%vpk)
+            if (allocated(w%vpi)) bytes(4) = bytes(4) + 4.0_wp &
+                * (size(w%vpi) + size(w%vpj))
             if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
                                                  * size(sim%phase)
             bytes(4) = bytes(4) + body_set_bytes(sim%bodies)
@@ -269,6 +285,9 @@ contains
         if (sim%cfg%viscosity == VISC_GRANULAR) then
             ! no strain rate yet: the material starts at rest, at eta_max
             allocate (sim%eta(np), source=0.0_wp)
+            if (sim%cfg%fp%granular_full) allocate (sim%btr(4, np), &
+                                                    source=0.0_wp)
+            if (sim%cfg%nphase == 0) allocate (sim%gam(np), source=0.0_wp)
             call update_granular_viscosity(sim, .false.)
         end if
         if (sim%cfg%riemann /= RIEMANN_NONE) call riemann_prepare(sim)
@@ -331,6 +350,7 @@ contains
             if (have_gradients) g = strain_rate_magnitude(sim%rates%dudx(i), &
                 sim%rates%dudz(i), sim%rates%dwdx(i), sim%rates%dwdz(i))
             if (.not. allocated(sim%phase)) then
+                sim%gam(i) = g
                 sim%eta(i) = granular_viscosity(sim%cfg%granular, g, &
                                                 sim%pt%p(i))
                 if (sim%eta(i) >= sim%cfg%granular%eta_max) &
@@ -351,6 +371,16 @@ contains
             end if
         end do
         sim%eta_peak = max(sim%eta_peak, maxval(sim%eta))
+        if (allocated(sim%btr) .and. have_gradients) then
+            ! eta grad v^T / rho^2: B_ab = eta d_a v_b
+            do i = sim%pt%nb + 1, sim%pt%np
+                g = sim%eta(i) / sim%pt%rho(i)**2
+                sim%btr(1, i) = g * sim%rates%dudx(i)
+                sim%btr(2, i) = g * sim%rates%dwdx(i)
+                sim%btr(3, i) = g * sim%rates%dudz(i)
+                sim%btr(4, i) = g * sim%rates%dwdz(i)
+            end do
+        end if
     end subroutine update_granular_viscosity
 
     !> SPS stress of the fluid from this evaluation's velocity gradients,
@@ -448,7 +478,8 @@ contains
                                sediment=sim%phase_sediment, &
                                nu_water=sim%phase_nu, vorticity=want_vort, &
                                vol=sim%vol, energy=sim%pt%te, &
-                               slopes=sim%slopes_lag)
+                               slopes=sim%slopes_lag, btr=sim%btr, &
+                               gam=sim%gam)
         end if
         if (stat /= SPH_OK) return
         if (allocated(sim%bodies%body)) call body_forces(sim%bodies, sim%pt, &
@@ -460,7 +491,11 @@ contains
             return
         end if
         if (allocated(sim%tau)) call update_sps_stress(sim)
-        if (allocated(sim%eta)) call update_granular_viscosity(sim, .true.)
+        ! (with the implicit viscosity only the evaluation at the start of a
+        ! step sets eta: the half-step velocities have not yet felt it)
+        if (allocated(sim%eta) .and. .not. (sim%half_step_eval .and. &
+                                            sim%cfg%fp%viscous_implicit)) &
+            call update_granular_viscosity(sim, .true.)
         g = sim%cfg%gravity
         do i = sim%pt%nb + 1, sim%pt%np
             sim%udot(i) = sim%rates%ax(i) + sim%cfg%body_force_x * sim%pt%iflag(i)
@@ -526,7 +561,9 @@ contains
             sim%dt_visc = sim%cfg%c_nu * h * h &
                           / maxval(sim%eta(sim%pt%nb + 1:) &
                                    / sim%pt%rho(sim%pt%nb + 1:))
-            sim%dt_new = min(sim%dt_new, sim%dt_visc)
+            ! (reported, but not binding when the viscosity is implicit)
+            if (.not. sim%cfg%fp%viscous_implicit) &
+                sim%dt_new = min(sim%dt_new, sim%dt_visc)
         end if
     end subroutine time_step_test
 
@@ -770,7 +807,9 @@ contains
         call store_positions(sim, nb1, np)
         call move_floating(sim, dt2)
         ! ---- second evaluation, at the half step ----
+        sim%half_step_eval = .true.
         call evaluate(sim, stat, errmsg)
+        sim%half_step_eval = .false.
         if (stat /= SPH_OK) return
         if (sim%cfg%algorithm == ALG_SYMPLECTIC) then
             call symplectic_finish(sim, dt, dt2, dbc_now)
@@ -1004,6 +1043,18 @@ contains
             end if
             pt%u(nb1:np) = sim%u0(nb1:np) + dt * sim%udot(nb1:np)
             pt%w(nb1:np) = sim%w0(nb1:np) + dt * sim%wdot(nb1:np)
+            if (sim%cfg%fp%viscous_implicit) then
+                ! the granular viscosity over the step, implicit in u
+                call implicit_viscous_step(sim%work, pt%u, pt%w, pt%iflag, &
+                                           dt, sim%cfg%implicit_tol, &
+                                           sim%cfg%implicit_maxit, &
+                                           sim%cg_iters)
+                if (sim%cg_iters < 0 .or. sim%cg_iters_max < 0) then
+                    sim%cg_iters_max = -1
+                else
+                    sim%cg_iters_max = max(sim%cg_iters_max, sim%cg_iters)
+                end if
+            end if
             pt%x(nb1:np) = sim%x0(nb1:np) + dt2 * (sim%u0(nb1:np) + pt%u(nb1:np))
             pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * (sim%w0(nb1:np) + pt%w(nb1:np))
         end associate

@@ -272,8 +272,8 @@ contains
         end associate
     end function mechanical_energy
 
-    !> Runtime guards: non-finite fields, density band, lost fraction, dt,
-    !> energy growth.
+    !> Runtime guards: a non-converged implicit viscous solve, non-finite
+    !> fields, density band, lost fraction, dt, energy growth.
     subroutine check_guards(sim, stat, errmsg)
         type(simulation_t), intent(inout) :: sim
         integer(ip), intent(out) :: stat
@@ -282,6 +282,14 @@ contains
         real(wp) :: lo, hi, dev, worst_dev, rref
         character(len=400) :: buf
         stat = SPH_OK
+        if (sim%cg_iters < 0) then
+            write (buf, '(a,i0,a,es14.7,a,i0,a,es9.2)') 'guard "implicit '// &
+                'viscosity": step ', sim%itime, ', t = ', sim%time, &
+                ': the conjugate gradients did not converge in ', &
+                sim%cfg%implicit_maxit, ' iterations to the relative '// &
+                'residual ', sim%cfg%implicit_tol
+            call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
+        end if
         associate (pt => sim%pt)
             nbad = 0
             worst = 0

@@ -30,7 +30,8 @@ CK_INTEGER, CK_RESIZABLE, CK_ABSENT, CK_END = 1, 2, -1, -2
 CLOCK_FIELDS = ("time", "dt", "dt_1", "dt_2", "dt_new", "itime", "ngrab",
                 "ngrab_det", "lost", "h", "c0", "B", "zmax_ini",
                 "xmin_container", "xmax_container", "zmin_container",
-                "dt_visc", "eta_peak", "eta_capped")
+                "dt_visc", "eta_peak", "eta_capped", "cg_iters",
+                "cg_iters_max")
 
 #: Columns of ``get_floating_bodies`` (fortran/floating_bodies.f90,
 #: body_state): the body and the rates of its last move.

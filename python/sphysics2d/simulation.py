@@ -26,14 +26,16 @@ INT_OPTIONS = ("kernel", "algorithm", "density_filter", "ndt_filter",
                "viscosity", "bc", "ndt_dbc", "variable_dt",
                "position_precision", "periodic_x", "owen", "backpressure",
                "noslip_walls", "ndt_verlet", "eos", "kernel_correction",
-               "vorticity", "riemann", "tvd")
+               "vorticity", "riemann", "tvd",
+               "viscous_implicit", "implicit_maxit", "granular_form")
 REAL_OPTIONS = ("h", "rho0", "gamma", "b", "alpha", "eps_xsph", "cfl", "dt",
                 "tmax", "out", "trec_ini", "dtrec_det", "t_sta_det",
                 "t_end_det", "gravity", "body_force_x", "rho_min_ratio",
                 "rho_max_ratio", "max_lost_fraction", "dt_min", "max_energy_growth", "nu",
                 "wall_visc", "h_swl", "coef", "sps_dp", "period_gap", "vnorm_mass",
                 "mu_s", "mu_2", "i0", "grain_d", "grain_rho", "alpha_r",
-                "eta_max", "c_nu", "interface_k", "beta_lim")
+                "eta_max", "c_nu", "interface_k", "beta_lim",
+                "density_diffusion", "implicit_tol")
 
 #: Options of one phase of a multi-phase scene ("granular" is 0 or 1).
 PHASE_OPTIONS = ("granular", "rho0", "b", "gamma", "nu", "mu_s", "mu_2", "i0",
