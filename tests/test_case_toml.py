@@ -229,7 +229,9 @@ def test_coarse_collapse_runs_through_the_chain(tmp_path):
                                   case.summary()))
     sim.run()
     sim.close()
-    assert 300 <= sim.itime <= 5000
+    # about 300 steps of 1e-4 s: the sound speed sets dt (the implicit
+    # viscous step); the explicit viscous limit of eta_max 50 took 750
+    assert 100 <= sim.itime <= 5000
     fluid = np.asarray(sim.kind) == 2
     x, z = np.asarray(sim.x)[fluid], np.asarray(sim.z)[fluid]
     assert np.isfinite(x).all() and np.isfinite(z).all()

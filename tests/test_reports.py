@@ -45,7 +45,9 @@ def test_stability_report(tmp_path):
     assert outcomes["fixed dt 10x the stable one"].startswith("stopped: ")
     assert outcomes["symplectic, CFL 2.0"].startswith("stopped: ")
     assert outcomes["predictor-corrector, CFL 0.4"] == "stable"
-    assert outcomes["eta_max = 1e5 Pa s, 3 s wall limit"] == "limit reached"
+    assert outcomes["explicit viscosity, eta_max = 1e5 Pa s, 3 s wall limit"] \
+        == "limit reached"
+    assert outcomes["implicit viscosity, eta_max = 1e5 Pa s"] == "stable"
     assert all(o.split(":")[0] in ("stable", "degraded", "stopped",
                                    "limit reached", "refused")
                for o in outcomes.values())

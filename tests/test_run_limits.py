@@ -1,6 +1,6 @@
-"""User limits on a run: a very stiff scene (a huge viscosity cap collapses
-the viscous time step) stops at the limit and says what finishing would
-cost, keeping its outputs."""
+"""User limits on a run: a very stiff scene (the explicit viscous step with
+a large viscosity cap collapses the viscous time step) stops at the limit
+and says what finishing would cost, keeping its outputs."""
 
 from pathlib import Path
 
@@ -15,7 +15,7 @@ COLLAPSE = CASES / "granular_collapse_lajeunesse_coarse.toml"
 
 
 def test_step_limit_reports_the_projected_cost():
-    sim = load_case(COLLAPSE).to_simulation(eta_max=5000.0)
+    sim = load_case(COLLAPSE).to_simulation(eta_max=5000.0, viscous_implicit=0)
     with pytest.raises(RunLimitReached) as err:
         sim.run(max_steps=300)
     msg = str(err.value)
@@ -28,7 +28,8 @@ def test_step_limit_reports_the_projected_cost():
 
 def test_cli_wall_limit_exit_status(tmp_path, capsys):
     rc = cli.main(["run", str(COLLAPSE), "-o", str(tmp_path / "o"), "-q",
-                   "--set", "eta_max=5000", "--max-wall", "0.5"])
+                   "--set", "eta_max=5000", "--set", "viscous_implicit=0",
+                   "--max-wall", "0.5"])
     assert rc == cli.EXIT_LIMIT
     err = capsys.readouterr().err
     assert "wall-time limit" in err and "more steps" in err

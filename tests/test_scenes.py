@@ -96,7 +96,9 @@ def test_material_mapping_changes_the_default():
     case = granular_column(0.1, 0.05, 0.01, material={"eta_max": 20.0})
     assert case.phases[0].eta_max == 20.0
     assert case.phases[0].mu_s == GLASS_BEADS_LAJEUNESSE.mu_s
-    assert GLASS_BEADS_LAJEUNESSE.eta_max == 50.0
+    # the beads' cap is 5000 Pa s (with the implicit viscous step it costs
+    # iterations, not time steps; 50 let the collapse's plateau creep)
+    assert GLASS_BEADS_LAJEUNESSE.eta_max == 5000.0
     with pytest.raises(ValueError, match="has kind 'water'; expected 'granular'"):
         granular_column(0.1, 0.05, 0.01, material=WATER)
 

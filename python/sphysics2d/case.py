@@ -221,6 +221,24 @@ class Numerics(_Table):
     rho_max_ratio: float = _key(2.0, float, _positive)
     max_lost_fraction: float = _key(0.1, float, _nonnegative)
     dt_min: float = _key(0.0, float, _nonnegative)
+    # -- a single granular phase (mu(I)); README "Two-phase model and
+    #    granular rheology" says why each is on by default --
+    #: delta-SPH density diffusion coefficient (default 0.1 in a
+    #: single-phase granular case; not available elsewhere)
+    density_diffusion: float | None = _key(None, float, _nonnegative,
+                                           optional=True)
+    #: the granular viscous term implicit in the velocity, so that eta_max
+    #: does not set the time step (default true in a single-phase granular
+    #: case with symplectic stepping; not available elsewhere)
+    implicit_viscosity: bool | None = _key(None, bool, optional=True)
+    #: relative residual of that solve
+    implicit_tol: float = _key(1.0e-8, float, _positive)
+    #: "full": the divergence of the whole stress eta (grad v + grad v^T)
+    #: (default in a single-phase granular case); "laminar": the paper's
+    #: laminar term with the harmonic-mean viscosity (eq. 17) alone, which
+    #: leaves out div(eta grad v^T)
+    granular_stress: str | None = _key(None, str, choices=("full", "laminar"),
+                                       optional=True)
 
     @property
     def smoothing_length(self) -> float:
@@ -611,6 +629,19 @@ class Case:
         if self.numerics.h is None and self.numerics.h_factor < 1.0:
             raise self._err("[numerics]", f"key 'h_factor' = "
                             f"{self.numerics.h_factor!r}: must be >= 1")
+        single_granular = (len(self.phases) == 1
+                           and self.phases[0].kind == "granular")
+        n = self.numerics
+        for key in ("density_diffusion", "implicit_viscosity",
+                    "granular_stress"):
+            value = getattr(n, key)
+            if value is not None and value is not False and value != 0 \
+                    and not single_granular:
+                raise self._err("[numerics]", f"key {key!r} = {value!r}: "
+                                "is for a case with a single granular phase")
+        if n.implicit_viscosity and self.run.stepping != "symplectic":
+            raise self._err("[numerics]", "key 'implicit_viscosity' = true: "
+                            "needs stepping = 'symplectic' in [run]")
 
     def _boundary_rects(self) -> list[tuple[float, float, float, float]]:
         b = self.boundary
@@ -754,6 +785,8 @@ class Case:
         }
         if not self.is_two_phase:
             opts.update(self._material_options(self.phases[0]))
+            if self.phases[0].kind == "granular":
+                opts.update(self.granular_numerics())
             return opts, {}
         ref = self.reference_phase
         opts.update(rho0=ref.rho0, gamma=ref.gamma, b=self.tait_b(ref),
@@ -774,6 +807,21 @@ class Case:
                           alpha_r=ph.alpha_r, eta_max=ph.eta_max)
             phase_options[ph.label] = po
         return opts, phase_options
+
+    def granular_numerics(self) -> dict:
+        """Core options of a single-phase granular case: delta-SPH density
+        diffusion (0.1), the implicit viscous step (with symplectic
+        stepping) and the whole stress divergence, unless [numerics] says
+        otherwise."""
+        n = self.numerics
+        delta = 0.1 if n.density_diffusion is None else n.density_diffusion
+        implicit = (self.run.stepping == "symplectic"
+                    if n.implicit_viscosity is None else n.implicit_viscosity)
+        stress = "full" if n.granular_stress is None else n.granular_stress
+        return {"density_diffusion": delta,
+                "viscous_implicit": int(implicit),
+                "implicit_tol": n.implicit_tol,
+                "granular_form": 2 if stress == "full" else 1}
 
     def _material_options(self, ph: Phase) -> dict:
         out: dict[str, float | int] = {"rho0": ph.rho0, "gamma": ph.gamma,

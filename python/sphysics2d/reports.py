@@ -438,12 +438,18 @@ def run_stability(progress=None) -> list[StabilityRow]:
     fast = parse_case_text(text, "gate_40ms.txt")
     add(_run_scene("wet-bed dam break, gate", "gate lifted at 40 m/s > c0",
                    lambda: Simulation.from_sphysics_case(fast, tmax=0.05)))
-    # mu(I): a very large viscosity cap collapses the viscous time step
+    # mu(I): with the explicit viscous step a very large viscosity cap
+    # collapses the time step; the implicit step (the case's) takes it
     collapse = BUNDLED / "granular_collapse_lajeunesse_coarse.toml"
-    add(_run_scene("granular collapse (coarse)", "eta_max = 1e5 Pa s, 3 s wall limit",
-                   lambda: load_case(collapse).to_simulation(eta_max=1e5),
-                   max_wall=3.0))
-    add(_run_scene("granular collapse (coarse)", "eta_max = 50 Pa s",
+    add(_run_scene("granular collapse (coarse)",
+                   "explicit viscosity, eta_max = 1e5 Pa s, 3 s wall limit",
+                   lambda: load_case(collapse).to_simulation(
+                       eta_max=1e5, viscous_implicit=0), max_wall=3.0))
+    add(_run_scene("granular collapse (coarse)",
+                   "implicit viscosity, eta_max = 1e5 Pa s",
+                   lambda: load_case(collapse).to_simulation(eta_max=1e5,
+                                                             tmax=0.3)))
+    add(_run_scene("granular collapse (coarse)", "the case (eta_max = 5000 Pa s)",
                    lambda: load_case(collapse).to_simulation(tmax=0.3)))
     # density ratio across the water-sediment interface
     bed = BUNDLED / "dambreak_movable_bed_spinewine_coarse.toml"

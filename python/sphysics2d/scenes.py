@@ -4,6 +4,8 @@
   floor (Lajeunesse et al. 2004 collapse), released on both sides or on one.
 * :func:`sediment_bed_dam_break`: a saturated sediment bed along a flume under
   a water reservoir held by a gate (Spinewine & Zech 2007).
+* :func:`inclined_layer`: a granular layer on a periodic incline, whose steady
+  state is Bagnold's profile of mu(I) theory (:func:`bagnold_velocity`).
 
 Each returns a validated :class:`~sphysics2d.case.Case`; ``case.to_toml()``
 writes it as a case file and ``case.to_simulation()`` runs it.  The initial
@@ -24,11 +26,15 @@ from .case import (Analysis, Block, Boundary, Case, Gate, Interface, Numerics,
 #: Glass beads of Lajeunesse et al. (2004): d = 1.15 mm, rho_s = 2500 kg/m^3,
 #: mu_s = tan 20.9 deg, mu_2 = tan 32.76 deg, I0 = 0.279.  The bulk density
 #: takes a solid fraction of 0.62 (random close packing; the paper's phi).
+#: eta_max = 5000 Pa s: below yield the material creeps at about mu_s p /
+#: eta_max, 0.03 1/s under the 4 cm column (50 Pa s let the plateau of the
+#: collapse sink by a quarter); with the implicit viscous step it costs
+#: iterations, not time steps.
 GLASS_BEADS_LAJEUNESSE = Phase(
     name="glass_beads", kind="granular", rho0=0.62 * 2500.0,
     sound_speed_coefficient=10.0, mu_s=math.tan(math.radians(20.9)),
     mu_2=math.tan(math.radians(32.76)), i0=0.279, grain_d=1.15e-3,
-    grain_rho=2500.0, solid_fraction=0.62)
+    grain_rho=2500.0, solid_fraction=0.62, eta_max=5000.0)
 
 #: Saturated sand of Spinewine & Zech (2007): d = 1.82 mm, rho_s = 2683
 #: kg/m^3, porosity 0.47 so a bulk density of 1892 kg/m^3, mu_s = tan 30.5
@@ -236,3 +242,92 @@ def sediment_bed_dam_break(bed_length: float = 6.0, bed_height: float = 0.12,
     return Case(run=run_t, numerics=num, phases=[wat, sed], blocks=blocks,
                 boundary=boundary, gates=gates,
                 interface=interface or Interface(), analysis=analysis)
+
+
+def bagnold_velocity(z, H: float, theta_deg: float, material: Phase,
+                     g: float = 9.81):
+    """Steady velocity of a uniform granular layer of depth H on an incline
+    (mu(I) theory, GDR MiDi 2004): the stress ratio is tan(theta) at every
+    depth, so I = I0 (tan theta - mu_s) / (mu_2 - tan theta) is uniform and
+    du/dz = (I / d) sqrt(rho g cos(theta) (H - z) / rho_s), whence
+    u(z) = (2/3) (I / d) sqrt(rho g cos(theta) / rho_s) (H^1.5 - (H - z)^1.5),
+    rho the bulk density (rho0), z from the bed.  Zero for tan theta <= mu_s
+    (the layer stays at rest); no steady state for tan theta >= mu_2."""
+    import numpy as np
+
+    t = math.tan(math.radians(theta_deg))
+    if t >= material.mu_2:
+        raise ValueError(f"tan({theta_deg} deg) = {t:.4f} >= mu_2 = "
+                         f"{material.mu_2:.4f}: no steady flow")
+    z = np.asarray(z, dtype=float)
+    if t <= material.mu_s:
+        return np.zeros_like(z)
+    inertial = material.i0 * (t - material.mu_s) / (material.mu_2 - t)
+    scale = (2.0 / 3.0) * inertial / material.grain_d * math.sqrt(
+        material.rho0 * g * math.cos(math.radians(theta_deg))
+        / material.grain_rho)
+    depth = np.clip(H - z, 0.0, None)
+    return scale * (H ** 1.5 - depth ** 1.5)
+
+
+def inclined_layer(theta_deg: float, H: float, dx: float, *, nx: int = 20,
+                   material: Phase | Mapping[str, Any] | None = None,
+                   c0: float | None = None, layers: int = 3, tmax: float = 1.5,
+                   numerics: Mapping[str, Any] | None = None, **options):
+    """A granular layer of depth H on a plane inclined at theta, periodic
+    along the slope over nx spacings: the Bagnold verification of mu(I).
+
+    The frame is the incline's: x down the slope, z normal to the bed,
+    gravity g cos(theta) along -z and g sin(theta) along x (a body force).
+    The bed is ``layers`` rows of dynamic boundary particles (no-slip for
+    the viscous terms); the layer starts at rest with its hydrostatic
+    density.  Returns the :class:`~sphysics2d.simulation.Simulation`; the
+    case it was made from is ``sim.case`` (``material``: the granular
+    phase, default :data:`GLASS_BEADS_LAJEUNESSE`; ``numerics``: keys of
+    ``[numerics]``; ``options``: core options that override the case's).
+
+    ``c0``: the sound speed, by default 50 times the Bagnold surface speed
+    (at least 10 sqrt(g H)): the steady profile of a weakly compressible
+    layer is slower the larger the Mach number (H = 1 cm, dx = 1 mm: L2
+    0.093 at c0 = 10 m/s, 0.103 at 5 m/s, 0.129 at 3 m/s).
+    """
+    if not (H > 0 and dx > 0 and nx >= 5):
+        raise ValueError(f"need H, dx > 0 and nx >= 5; got {H}, {dx}, {nx}")
+    mat = _material(material, GLASS_BEADS_LAJEUNESSE, "granular")
+    th = math.radians(theta_deg)
+    g = 9.81
+    length = nx * dx
+    if c0 is None:
+        surface = float(bagnold_velocity(H, H, theta_deg, mat, g))
+        c0 = max(50.0 * surface, 10.0 * math.sqrt(g * H))
+    mat = dataclasses.replace(mat, c0=float(c0), sound_speed_coefficient=None)
+    run_t = RunSettings(name="inclined_layer", tmax=tmax, out=tmax,
+                        gravity=g * math.cos(th), cfl=0.2, kernel="wendland",
+                        stepping="symplectic")
+    num = _settings(Numerics, dict(dx=dx, h_factor=1.3, eps_xsph=0.0),
+                    numerics)
+    case = Case(run=run_t, numerics=num, phases=[mat],
+                blocks=[Block(phase=mat.name, x0=0.0, x1=length, z0=0.0,
+                              z1=H)],
+                boundary=Boundary(x0=0.0, x1=length, z0=0.0,
+                                  side_walls="none", layers=layers))
+    overrides = {"body_force_x": g * math.sin(th), "periodic_x": 1,
+                 "period_gap": dx}
+    overrides.update(options)
+    sim = case.to_simulation(**overrides)
+    sim.incline = {"theta_deg": theta_deg, "H": H, "dx": dx, "g": g}
+    return sim
+
+
+def bagnold_error(sim) -> float:
+    """L2 error of the fluid velocities of an :func:`inclined_layer` run
+    against :func:`bagnold_velocity` at their heights,
+    sqrt(mean((u - u_B)^2) / mean(u_B^2))."""
+    import numpy as np
+
+    inc = sim.incline
+    fluid = np.asarray(sim.kind) == 2
+    z, u = np.asarray(sim.z)[fluid], np.asarray(sim.u)[fluid]
+    exact = bagnold_velocity(z, inc["H"], inc["theta_deg"], sim.case.phases[0],
+                             inc["g"])
+    return math.sqrt(np.mean((u - exact) ** 2) / np.mean(exact ** 2))
