@@ -300,6 +300,17 @@ contains
                     sim%btr = reshape(tmp, shape(sim%btr))
             end if
         case (94); call reals('gamma_dot', sim%gam)
+        case (95)
+            ! the implicit viscous solve's last corrections (its first guess)
+            name = 'viscous_correction'
+            if (.not. allocated(sim%vcorr)) then
+                call absent()
+            else
+                tmp = reshape(sim%vcorr, [size(sim%vcorr)])
+                call values(tmp)
+                if (mode == CK_PUT .and. stat == SPH_OK) &
+                    sim%vcorr = reshape(tmp, shape(sim%vcorr))
+            end if
         case default
             n = CK_END
         end select
@@ -456,6 +467,7 @@ contains
         end if
         if (allocated(sim%tau)) sim%tau = 0
         if (allocated(sim%btr)) sim%btr = 0
+        if (allocated(sim%vcorr)) sim%vcorr = 0
         call riemann_reset(sim)
         sim%rates%ax = 0; sim%rates%az = 0; sim%rates%ar = 0
         sim%rates%ux = 0; sim%rates%wx = 0; sim%rates%ate = 0

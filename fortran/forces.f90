@@ -1083,88 +1083,95 @@ contains
     !> The matrix is symmetric positive definite (the masses plus a graph
     !> Laplacian of kappa >= 0); u and w are solved together.  A capped
     !> viscosity eta_max then costs iterations, not the explicit time step
-    !> c_nu h^2 / nu_max.  Converged when |r| <= tol |b| for both
-    !> components; `iters` the iterations taken (-1: not converged within
-    !> maxit).
-    subroutine implicit_viscous_step(work, u, w, iflag, dt, tol, maxit, iters)
+    !> c_nu h^2 / nu_max.  The iterations start from u* + corr, corr (2, np)
+    !> the change the last solve made (it varies slowly), and corr is set to
+    !> this solve's.  Converged when |r| <= tol |b| for both components;
+    !> `iters` the iterations taken (-1: not converged within maxit).
+    subroutine implicit_viscous_step(work, u, w, iflag, corr, dt, tol, maxit, &
+                                     iters)
         type(sweep_work_t), intent(inout) :: work
         real(wp), intent(inout) :: u(:), w(:)   !< original order, fluid: u*
         integer(ip), intent(in) :: iflag(:)
+        real(wp), intent(inout) :: corr(:, :)
         real(wp), intent(in) :: dt, tol
         integer(ip), intent(in) :: maxit
         integer(ip), intent(out) :: iters
         integer(ip) :: n, s, i, k, a, b, it
         real(wp), allocatable :: d(:), x(:, :), rhs(:, :), r(:, :), zz(:, :), &
-                                 p(:, :), q(:, :), fl(:)
-        real(wp) :: rz(2), rz_new(2), pq(2), bnorm(2), rnorm(2), kap, alpha(2)
+                                 p(:, :), q(:, :), fl(:), kap(:)
+        real(wp) :: rz(2), rz_new(2), pq(2), bnorm(2), rnorm(2), alpha(2), &
+                    beta(2)
         n = work%grid%n
-        allocate (d(n), x(n, 2), rhs(n, 2), r(n, 2), zz(n, 2), p(n, 2), &
-                  q(n, 2), fl(n))
+        allocate (d(n), x(2, n), rhs(2, n), r(2, n), zz(2, n), p(2, n), &
+                  q(2, n), fl(n), kap(work%npair))
         do s = 1, n
             i = work%grid%order(s)
             fl(s) = work%fl(s)
             if (fl(s) > 0.5_wp .and. iflag(i) /= 0) then
-                x(s, 1) = u(i); x(s, 2) = w(i)
+                rhs(:, s) = work%m(s) * [u(i), w(i)]
+                x(:, s) = [u(i), w(i)] + corr(:, i)
                 d(s) = work%m(s)
-                rhs(s, :) = work%m(s) * x(s, :)
             else
                 ! a boundary (or stopped) particle: its velocity is given
                 fl(s) = 0
-                x(s, 1) = work%u(s); x(s, 2) = work%w(s)
+                x(:, s) = [work%u(s), work%w(s)]
                 d(s) = 1
-                rhs(s, :) = 0
+                rhs(:, s) = 0
             end if
         end do
         do k = 1, work%npair
             a = work%vpi(k); b = work%vpj(k)
-            kap = dt * work%vpk(k)
+            kap(k) = dt * work%vpk(k)
             if (fl(a) > 0.5_wp) then
-                d(a) = d(a) + kap
-                if (fl(b) < 0.5_wp) rhs(a, :) = rhs(a, :) + kap * x(b, :)
+                d(a) = d(a) + kap(k)
+                if (fl(b) < 0.5_wp) rhs(:, a) = rhs(:, a) + kap(k) * x(:, b)
             end if
             if (fl(b) > 0.5_wp) then
-                d(b) = d(b) + kap
-                if (fl(a) < 0.5_wp) rhs(b, :) = rhs(b, :) + kap * x(a, :)
+                d(b) = d(b) + kap(k)
+                if (fl(a) < 0.5_wp) rhs(:, b) = rhs(:, b) + kap(k) * x(:, a)
             end if
+            ! the off-diagonal coupling only between two unknowns
+            kap(k) = kap(k) * fl(a) * fl(b)
         end do
-        ! the unknowns are the fluid velocities; start from u*
         do s = 1, n
-            if (fl(s) < 0.5_wp) x(s, :) = 0
+            if (fl(s) < 0.5_wp) x(:, s) = 0
         end do
         call apply(x, q)
         r = rhs - q
-        bnorm = [sqrt(sum(rhs(:, 1)**2)), sqrt(sum(rhs(:, 2)**2))]
-        bnorm = max(bnorm, tiny(1.0_wp))
-        zz(:, 1) = r(:, 1) / d; zz(:, 2) = r(:, 2) / d
+        bnorm = max(sqrt(sum(rhs**2, dim=2)), tiny(1.0_wp))
+        do s = 1, n
+            zz(:, s) = r(:, s) / d(s)
+        end do
         p = zz
-        rz = [sum(r(:, 1) * zz(:, 1)), sum(r(:, 2) * zz(:, 2))]
+        rz = sum(r * zz, dim=2)
         iters = -1
         do it = 0, maxit
-            rnorm = [sqrt(sum(r(:, 1)**2)), sqrt(sum(r(:, 2)**2))]
+            rnorm = sqrt(sum(r**2, dim=2))
             if (all(rnorm <= tol * bnorm)) then
                 iters = it
                 exit
             end if
             if (it == maxit) exit
             call apply(p, q)
-            pq = [sum(p(:, 1) * q(:, 1)), sum(p(:, 2) * q(:, 2))]
+            pq = sum(p * q, dim=2)
             alpha = merge(rz / pq, 0.0_wp, pq > 0)
-            x(:, 1) = x(:, 1) + alpha(1) * p(:, 1)
-            x(:, 2) = x(:, 2) + alpha(2) * p(:, 2)
-            r(:, 1) = r(:, 1) - alpha(1) * q(:, 1)
-            r(:, 2) = r(:, 2) - alpha(2) * q(:, 2)
-            zz(:, 1) = r(:, 1) / d; zz(:, 2) = r(:, 2) / d
-            rz_new = [sum(r(:, 1) * zz(:, 1)), sum(r(:, 2) * zz(:, 2))]
-            p(:, 1) = zz(:, 1) + merge(rz_new(1) / rz(1), 0.0_wp, rz(1) > 0) &
-                      * p(:, 1)
-            p(:, 2) = zz(:, 2) + merge(rz_new(2) / rz(2), 0.0_wp, rz(2) > 0) &
-                      * p(:, 2)
+            do s = 1, n
+                x(:, s) = x(:, s) + alpha * p(:, s)
+                r(:, s) = r(:, s) - alpha * q(:, s)
+                zz(:, s) = r(:, s) / d(s)
+            end do
+            rz_new = sum(r * zz, dim=2)
+            beta = merge(rz_new / rz, 0.0_wp, rz > 0)
+            do s = 1, n
+                p(:, s) = zz(:, s) + beta * p(:, s)
+            end do
             rz = rz_new
         end do
         do s = 1, n
             if (fl(s) < 0.5_wp) cycle
             i = work%grid%order(s)
-            u(i) = x(s, 1); w(i) = x(s, 2)
+            corr(:, i) = x(:, s) - [u(i), w(i)]
+            u(i) = x(1, s); w(i) = x(2, s)
         end do
     contains
         !> y = A v over the fluid unknowns (boundary rows zero)
@@ -1172,16 +1179,13 @@ contains
             real(wp), intent(in) :: v(:, :)
             real(wp), intent(out) :: y(:, :)
             integer(ip) :: kk, aa, bb
-            real(wp) :: c
-            y(:, 1) = d * v(:, 1) * fl
-            y(:, 2) = d * v(:, 2) * fl
+            do aa = 1, n
+                y(:, aa) = d(aa) * fl(aa) * v(:, aa)
+            end do
             do kk = 1, work%npair
                 aa = work%vpi(kk); bb = work%vpj(kk)
-                c = dt * work%vpk(kk) * fl(aa) * fl(bb)
-                y(aa, 1) = y(aa, 1) - c * v(bb, 1)
-                y(aa, 2) = y(aa, 2) - c * v(bb, 2)
-                y(bb, 1) = y(bb, 1) - c * v(aa, 1)
-                y(bb, 2) = y(bb, 2) - c * v(aa, 2)
+                y(:, aa) = y(:, aa) - kap(kk) * v(:, bb)
+                y(:, bb) = y(:, bb) - kap(kk) * v(:, aa)
             end do
         end subroutine apply
     end subroutine implicit_viscous_step

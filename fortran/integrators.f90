@@ -77,6 +77,9 @@ module integrators
         !> single-phase granular scenes: |gamma_dot| of each particle from
         !> the last evaluation (the basal friction of wall pairs)
         real(wp), allocatable :: gam(:)
+        !> implicit granular viscosity: the velocity change of each
+        !> particle's last solve (its next first guess)
+        real(wp), allocatable :: vcorr(:, :)
         !> multi-phase scenes only: phase of each particle (0 boundary),
         !> per phase its rho0, sediment flag and water viscosity, and the
         !> backpressure of each particle (if on)
@@ -235,6 +238,8 @@ contains
             if (allocated(sim%tau)) bytes(4) = bytes(4) + 8.0_wp * size(sim%tau)
             if (allocated(sim%btr)) bytes(4) = bytes(4) + 8.0_wp * size(sim%btr)
             bytes(4) = bytes(4) + nbytes(sim%gam) + nbytes(w%gam)
+            if (allocated(sim%vcorr)) bytes(4) = bytes(4) + 8.0_wp &
+                * size(sim%vcorr)
             bytes(4) = bytes(4) + nbytes(w%bxx) + nbytes(w%bxz) &
                 + nbytes(w%bzx) + nbytes(w%bzz) + nbytes(w%vpk)
             if (allocated(w%vpi)) bytes(4) = bytes(4) + 4.0_wp &
@@ -288,6 +293,8 @@ contains
             if (sim%cfg%fp%granular_full) allocate (sim%btr(4, np), &
                                                     source=0.0_wp)
             if (sim%cfg%nphase == 0) allocate (sim%gam(np), source=0.0_wp)
+            if (sim%cfg%fp%viscous_implicit) allocate (sim%vcorr(2, np), &
+                                                       source=0.0_wp)
             call update_granular_viscosity(sim, .false.)
         end if
         if (sim%cfg%riemann /= RIEMANN_NONE) call riemann_prepare(sim)
@@ -1046,7 +1053,7 @@ contains
             if (sim%cfg%fp%viscous_implicit) then
                 ! the granular viscosity over the step, implicit in u
                 call implicit_viscous_step(sim%work, pt%u, pt%w, pt%iflag, &
-                                           dt, sim%cfg%implicit_tol, &
+                                           sim%vcorr, dt, sim%cfg%implicit_tol, &
                                            sim%cfg%implicit_maxit, &
                                            sim%cg_iters)
                 if (sim%cg_iters < 0 .or. sim%cg_iters_max < 0) then
