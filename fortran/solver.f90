@@ -269,8 +269,8 @@ contains
         end associate
     end function mechanical_energy
 
-    !> Runtime guards: non-finite fields, density band, lost fraction, dt,
-    !> energy growth.
+    !> Runtime guards: a non-converged implicit viscous solve, non-finite
+    !> time step and fields, density band, lost fraction, dt, energy growth.
     subroutine check_guards(sim, t_before, stat, errmsg)
         type(simulation_t), intent(inout) :: sim
         real(wp), intent(in) :: t_before   !< the time the step started from
@@ -280,6 +280,14 @@ contains
         real(wp) :: lo, hi, dev, worst_dev, rref
         character(len=400) :: buf
         stat = SPH_OK
+        if (sim%cg_iters < 0) then
+            write (buf, '(a,i0,a,es14.7,a,i0,a,es9.2)') 'guard "implicit '// &
+                'viscosity": step ', sim%itime, ', t = ', sim%time, &
+                ': the conjugate gradients did not converge in ', &
+                sim%cfg%implicit_maxit, ' iterations to the relative '// &
+                'residual ', sim%cfg%implicit_tol
+            call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
+        end if
         if (.not. (sim%dt > 0 .and. sim%dt <= huge(1.0_wp) .and. &
                    abs(sim%time) <= huge(1.0_wp))) then
             ! a NaN rate reaches the time step before the fields
