@@ -143,6 +143,17 @@ contains
         allocate (sim%gates(0), sim%paddles(0), sim%wedges(0))
     end subroutine sim_allocate
 
+    !> The end-of-step moves of all boundaries that move: the prescribed
+    !> ones (`move_objects`, positions stored at the run's precision), then
+    !> the floating bodies over dt_move.
+    subroutine move_boundaries(sim, dt_move)
+        type(simulation_t), intent(inout) :: sim
+        real(wp), intent(in) :: dt_move
+        call move_objects(sim)
+        call store_positions(sim, sim%pt%nbf + 1, sim%pt%np)
+        call move_floating(sim, dt_move)
+    end subroutine move_boundaries
+
     !> Move every object with prescribed motion to time t (the full-step
     !> move of SPHysics' movingObjects), then refresh the wall normals of
     !> the moving boundary particles.
@@ -733,9 +744,7 @@ contains
                                                        + pt%u(nb1:np))
                 pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * (sim%w0(nb1:np) &
                                                        + pt%w(nb1:np))
-                call move_objects(sim)
-                call store_positions(sim, sim%pt%nbf + 1, np)
-                call move_floating(sim, dt2)
+                call move_boundaries(sim, dt2)
                 if (sim%cfg%variable_dt == 1) then
                     call vila_time_step(sim)
                     sim%dt = min(ddt_p, sim%dt_new)
@@ -754,9 +763,7 @@ contains
                 pt%x(nb1:np) = 2 * pt%x(nb1:np) - sim%x0(nb1:np)
                 pt%z(nb1:np) = 2 * pt%z(nb1:np) - sim%z0(nb1:np)
                 call vila_primitives(sim)
-                call move_objects(sim)
-                call store_positions(sim, sim%pt%nbf + 1, np)
-                call move_floating(sim, dt2)
+                call move_boundaries(sim, dt2)
             end if
         end associate
         sim%itime = sim%itime + 1
@@ -837,9 +844,7 @@ contains
         if (stat /= SPH_OK) return
         if (sim%cfg%algorithm == ALG_SYMPLECTIC) then
             call symplectic_finish(sim, dt, dt2, dbc_now)
-            call move_objects(sim)
-            call store_positions(sim, sim%pt%nbf + 1, np)
-            call move_floating(sim, dt2)
+            call move_boundaries(sim, dt2)
             if (sim%cfg%variable_dt == 1) then
                 call time_step_test(sim)
                 sim%dt = min(ddt_p, sim%dt_new)
@@ -850,9 +855,7 @@ contains
                 sim%dt = min(ddt_p, sim%dt_new)
             end if
             call corrector_finish(sim, dt2, dbc_now)
-            call move_objects(sim)
-            call store_positions(sim, sim%pt%nbf + 1, np)
-            call move_floating(sim, dt2)
+            call move_boundaries(sim, dt2)
         end if
         sim%itime = sim%itime + 1
         sim%time = sim%time + sim%dt
@@ -913,9 +916,7 @@ contains
         end associate
         call update_eos(sim, i0, np)
         call store_positions(sim, nb1, np)
-        call move_objects(sim)
-        call store_positions(sim, sim%pt%nbf + 1, np)
-        call move_floating(sim, dt)
+        call move_boundaries(sim, dt)
         sim%itime = sim%itime + 1
         sim%time = sim%time + sim%dt
     end subroutine verlet_step
@@ -999,9 +1000,7 @@ contains
             end if
         end associate
         call store_positions(sim, nb1, np)
-        call move_objects(sim)
-        call store_positions(sim, sim%pt%nbf + 1, np)
-        call move_floating(sim, dt)
+        call move_boundaries(sim, dt)
         ! the next step's dt: the smaller of the two tests
         if (sim%cfg%variable_dt == 1) sim%dt = min(ddt_p, sim%dt_new)
         sim%itime = sim%itime + 1
