@@ -1207,18 +1207,34 @@ contains
         real(wp), intent(in) :: rr2b(*), fb(*)
         real(wp), intent(inout) :: acc(6)
         integer(ip) :: k, j
-        real(wp) :: axi, azi, atei, lam, dux, duz, e, ei, ej, eij, f
+        real(wp) :: axi, azi, atei, lam, dux, duz, e, eij, f, both
         axi = 0; azi = 0; atei = 0
+        ! pass 1 (vectorised): the pairs of two granular particles, with the
+        ! harmonic mean; pass 2: the few wall pairs, with `wall_viscosity`
+        !$omp simd private(j, lam, dux, duz, e, eij, both) &
+        !$omp& reduction(+:axi, azi, atei)
         do k = 1, nbat
             j = jb(k)
-            ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
-            ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
-            eij = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
-            ! a wall pair: the basal friction of the wall's normal stress
-            if (fl(s) * fl(j) < 0.5_wp) eij = wall_viscosity(fp, s, j, fl, p, &
-                                                             gam)
+            both = fl(s) * fl(j)
+            eij = both * 2 * eta(s) * eta(j) / (eta(s) + eta(j) + tiny(1.0_wp))
+            dux = u(s) - u(j)
+            duz = w(s) - w(j)
+            lam = 2 * eij / (rho(s) * rho(j)) * fb(k) * rr2b(k) &
+                  / (rr2b(k) + fp%eta2)
+            e = -0.5_wp * lam * (dux * dux + duz * duz)
+            axi = axi + m(j) * lam * dux
+            azi = azi + m(j) * lam * duz
+            ax(j) = ax(j) - m(s) * lam * dux
+            az(j) = az(j) - m(s) * lam * duz
+            atei = atei + m(j) * e
+            ate(j) = ate(j) + m(s) * e
+        end do
+        do k = 1, nbat
+            j = jb(k)
+            if (fl(s) * fl(j) > 0.5_wp) cycle
+            eij = wall_viscosity(fp, s, j, fl, p, gam)
             ! no-slip walls: the wall side mirrors the fluid velocity
-            f = 1 + (fp%wall_factor - 1) * (1 - fl(s) * fl(j))
+            f = fp%wall_factor
             dux = f * (u(s) - u(j))
             duz = f * (w(s) - w(j))
             lam = 2 * eij / (rho(s) * rho(j)) * fb(k) * rr2b(k) &

@@ -237,12 +237,13 @@ contains
                 * (size(w%sl) + size(w%gs))
             if (allocated(sim%tau)) bytes(4) = bytes(4) + 8.0_wp * size(sim%tau)
             if (allocated(sim%btr)) bytes(4) = bytes(4) + 8.0_wp * size(sim%btr)
-            bytes(4) = bytes(4) + nbytes(sim%gam) + nbytes(w%gam)
+            bytes(4) = bytes(4) + nbytes(sim%gam)
+            bytes(3) = bytes(3) + nbytes(w%gam)
             if (allocated(sim%vcorr)) bytes(4) = bytes(4) + 8.0_wp &
                 * size(sim%vcorr)
-            bytes(4) = bytes(4) + nbytes(w%bxx) + nbytes(w%bxz) &
+            bytes(3) = bytes(3) + nbytes(w%bxx) + nbytes(w%bxz) &
                 + nbytes(w%bzx) + nbytes(w%bzz) + nbytes(w%vpk)
-            if (allocated(w%vpi)) bytes(4) = bytes(4) + 4.0_wp &
+            if (allocated(w%vpi)) bytes(3) = bytes(3) + 4.0_wp &
                 * (size(w%vpi) + size(w%vpj))
             if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
                                                  * size(sim%phase)

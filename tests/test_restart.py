@@ -502,11 +502,13 @@ def test_checkpointing_run_is_continued_when_launched_again(tmp_path, capsys):
     ("dambreak_movable_bed_spinewine_coarse",
      ["run.out=0.001", "run.tmax=0.008"]),
     ("granular_collapse_lajeunesse_coarse",
-     ["run.out=0.0004", "run.tmax=0.0025"]),
+     ["run.out=0.001", "run.tmax=0.006"]),
 ])
 def test_toml_case_exact_restart(tmp_path, capsys, name, sets):
-    """Our TOML cases (granular viscosity lagged one evaluation; the movable
-    bed: two phases, backpressure, the concentration lagged, a gate)."""
+    """Our TOML cases (granular viscosity lagged one evaluation, and the
+    collapse's implicit viscous step: its first guesses, the strain rates and
+    the lagged eta grad v^T, about 60 steps of 1e-4 s; the movable bed: two
+    phases, backpressure, the concentration lagged, a gate)."""
     path = CASES / f"{name}.toml"
     args = [a for s in sets for a in ("--set", s)]
     a, b = tmp_path / "a", tmp_path / "b"

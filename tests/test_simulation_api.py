@@ -98,7 +98,8 @@ def test_a_water_scene_allocates_nothing_it_does_not_use():
     mw, ms, mg = water.memory(), sps.memory(), granular.memory()
     assert mw["optional physics"] == 0
     assert ms["optional physics"] == 3 * 8 * water.np          # the SPS stress
-    assert mg["optional physics"] == 8 * water.np              # the viscosities
+    # the viscosities and the strain rates (the wall pairs' basal friction)
+    assert mg["optional physics"] == 2 * 8 * water.np
     assert ms["rates"] > mw["rates"] and ms["sweep"] > mw["sweep"]   # gradients
     with pytest.raises(SPHError, match="does not compute"):
         water.field("eta")
