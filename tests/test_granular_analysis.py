@@ -70,6 +70,14 @@ def test_runout_and_height_of_a_symmetric_deposit():
     assert ga.runout(x2, z2, side="right") == pytest.approx(0.3)
     assert ga.runout(x2, z2, side="right", min_height=DX) < 0.2
     assert ga.runout(x2, z2, side="left") == pytest.approx(0.195)
+    # grains thrown ahead, detached by more than max_gap, do not count
+    x3, z3 = np.r_[x, 0.25, 0.26], np.r_[z, 2 * DX, 2 * DX]
+    assert ga.runout(x3, z3, side="right") == pytest.approx(0.26)
+    assert ga.runout(x3, z3, side="right", max_gap=3 * DX) == pytest.approx(0.195)
+    assert ga.runout(x3, z3, max_gap=0.1) == pytest.approx(0.26)
+    assert ga.runout_sides(x3, z3, max_gap=3 * DX) == pytest.approx((0.195, 0.195))
+    assert np.isnan(ga.runout(x[x < 0], z[x < 0], side="right"))
+    assert ga.runout(x[x < 0], z[x < 0]) == pytest.approx(0.195)
     # shifted centre and floor
     assert ga.runout(x + 1.0, z + 0.5, x_centre=1.0, z_floor=0.5) == pytest.approx(0.195)
     assert ga.deposit_height(x, z, top_offset=DX / 2) == pytest.approx(0.05)

@@ -7,7 +7,7 @@ part of the delta-SPH diffusion).
 Numbers measured when these tests were written (README, "Two-phase model and
 granular rheology"): Bagnold H = 1 cm, dx = 1 mm, 25 deg: L2 0.093 at 1.5 s,
 steady to 0.7 % over the last 0.25 s; collapse dx = 2.5 mm at 0.6 s: final
-height 0.979 H0, runout 0.1227 m.
+height 0.979 H0, runout 0.123 m.
 """
 
 from __future__ import annotations
@@ -167,8 +167,8 @@ def test_coarse_collapse_keeps_its_plateau():
     """a = 0.56 at dx = 2.5 mm (CI): the centre stays at H0 within 3 %, the
     deposit stops, both sides alike, mass conserved; the runout within the
     range of the scaling laws (0.118 m Lube, 0.142 m Lajeunesse, 0.157 m
-    mu(I) continuum).  Measured: 0.979 H0, 0.1227 m (-14 % of 0.142 m at
-    this resolution; 0.130 m, -8.5 %, at dx = 1.41 mm; README)."""
+    mu(I) continuum).  Measured: 0.979 H0, 0.123 m (-13 % of 0.142 m at
+    this resolution; 0.129 m, -9.5 %, at dx = 1.41 mm; README)."""
     L0, H0, dx = 0.0705, round(0.56 * 0.0705, 6), 0.0025
     sim = granular_column(L0, H0, dx, tmax=0.6, out=0.6).to_simulation()
     mass0 = float(np.sum(sim.mass))
@@ -177,7 +177,7 @@ def test_coarse_collapse_keeps_its_plateau():
     x, z = np.asarray(sim.x), np.asarray(sim.z)
     height = deposit_height(x, z, f, half_width=0.25 * L0, top_offset=0.5 * dx)
     assert abs(height - H0) < 0.03 * H0
-    left, right = runout_sides(x, z, f, min_height=0.5 * dx)
+    left, right = runout_sides(x, z, f, min_height=0.5 * dx, max_gap=3 * dx)
     assert abs(left - right) < 2 * dx
     assert 0.118 - dx < max(left, right) < 0.157
     speed = np.hypot(np.asarray(sim.u), np.asarray(sim.w))[f]

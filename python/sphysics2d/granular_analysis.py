@@ -117,27 +117,40 @@ def surface_profile(x, z, mask=None, *, edges=None, width: float | None = None,
 
 
 def runout(x, z, mask=None, *, x_centre: float = 0.0, z_floor: float = 0.0,
-           min_height: float = 0.0, side: str = "both") -> float:
+           min_height: float = 0.0, side: str = "both",
+           max_gap: float | None = None) -> float:
     """Largest distance |x - x_centre| of the selected particles that lie
     more than ``min_height`` above the floor.
 
     ``min_height`` (a fraction of a spacing up to one spacing) leaves out
-    single grains rolling ahead on the floor.  ``side`` = "right" or "left"
-    measures one side only; "both" gives the larger (a symmetric release
-    should give both the same: see :func:`runout_sides`).
+    single grains rolling ahead on the floor.  ``max_gap``: the deposit ends
+    at the first gap along |x - x_centre| wider than this (a few grains
+    thrown ahead of the front, detached from it, do not count); None: no
+    such cut.  ``side`` = "right" or "left" measures one side only; "both"
+    gives the larger (a symmetric release should give both the same: see
+    :func:`runout_sides`).
     """
     x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
     sel = _mask(len(x), mask) & (z - z_floor > min_height)
     d = x[sel] - x_centre
+    if side == "both":
+        both = [runout(x, z, mask, x_centre=x_centre, z_floor=z_floor,
+                       min_height=min_height, side=s, max_gap=max_gap)
+                for s in ("left", "right")]
+        return float("nan") if np.isnan(both).all() else float(np.nanmax(both))
     if side == "right":
         d = d[d >= 0]
     elif side == "left":
         d = -d[d <= 0]
-    elif side == "both":
-        d = np.abs(d)
     else:
         raise ValueError(f"side must be 'both', 'left' or 'right'; got {side!r}")
-    return float(d.max()) if len(d) else float("nan")
+    if not len(d):
+        return float("nan")
+    if max_gap is None:
+        return float(d.max())
+    d = np.sort(d)
+    gaps = np.nonzero(np.diff(d) > max_gap)[0]
+    return float(d[gaps[0]] if len(gaps) else d[-1])
 
 
 def runout_sides(x, z, mask=None, **kw) -> tuple[float, float]:

@@ -221,7 +221,9 @@ def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8
     wall = _timed(sim)
     fluid = np.asarray(sim.kind) == FLUID
     x, z = np.asarray(sim.x), np.asarray(sim.z)
-    got = runout(x, z, fluid, min_height=0.5 * dx)
+    # the front of the deposit: grains thrown ahead of it, detached by more
+    # than three spacings, do not count
+    got = runout(x, z, fluid, min_height=0.5 * dx, max_gap=3 * dx)
     want = collapse_runout_scaling(l0, h0)
     height = deposit_height(x, z, fluid, half_width=0.25 * l0, top_offset=0.5 * dx)
     tag = f"a = {aspect:g}"
