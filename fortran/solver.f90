@@ -111,11 +111,6 @@ contains
                            'are not built for granular or multi-phase scenes')
             return
         end if
-        if (sim%cfg%riemann /= RIEMANN_NONE) then
-            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'floating bodies '// &
-                           'with a Riemann solver are not built yet')
-            return
-        end if
         if (.not. (sim%cfg%vnorm_mass > 0)) then
             write (buf, '(a,es11.4)') 'vnorm_mass must be positive; got ', &
                 sim%cfg%vnorm_mass
@@ -191,6 +186,7 @@ contains
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         integer(i8) :: steps
+        real(wp) :: t_before
         logical :: part_due
         stat = SPH_OK
         event = 0
@@ -210,10 +206,11 @@ contains
                 part_due = (sim%time - sim%cfg%trec_ini) &
                            - sim%cfg%out * sim%ngrab >= sim%cfg%out
                 sim%output_step = part_due
+                t_before = sim%time
                 call take_step(sim, stat, errmsg)
                 if (stat /= SPH_OK) return
                 steps = steps + 1
-                call check_guards(sim, stat, errmsg)
+                call check_guards(sim, t_before, stat, errmsg)
                 if (stat /= SPH_OK) return
                 sim%resume_at = 1
                 if (part_due) then
@@ -273,9 +270,10 @@ contains
     end function mechanical_energy
 
     !> Runtime guards: a non-converged implicit viscous solve, non-finite
-    !> fields, density band, lost fraction, dt, energy growth.
-    subroutine check_guards(sim, stat, errmsg)
+    !> time step and fields, density band, lost fraction, dt, energy growth.
+    subroutine check_guards(sim, t_before, stat, errmsg)
         type(simulation_t), intent(inout) :: sim
+        real(wp), intent(in) :: t_before   !< the time the step started from
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         integer(ip) :: i, worst, nfluid, nbad
@@ -288,6 +286,16 @@ contains
                 ': the conjugate gradients did not converge in ', &
                 sim%cfg%implicit_maxit, ' iterations to the relative '// &
                 'residual ', sim%cfg%implicit_tol
+            call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
+        end if
+        if (.not. (sim%dt > 0 .and. sim%dt <= huge(1.0_wp) .and. &
+                   abs(sim%time) <= huge(1.0_wp))) then
+            ! a NaN rate reaches the time step before the fields
+            write (buf, '(a,i0,a,es14.7,a,es11.3,a,es11.3,a,es11.3,a)') &
+                'guard "non-finite": step ', sim%itime, ' from t = ', t_before, &
+                ': the next time step dt = ', sim%dt, ' (force criterion ', &
+                sim%dt_1, ', sound and viscosity criterion ', sim%dt_2, &
+                ') is not a positive number: a rate became NaN or Inf'
             call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
         end if
         associate (pt => sim%pt)
