@@ -352,6 +352,12 @@ contains
                 else
                     stat = SPH_VALUE_ERROR
                 end if
+            case ('p_back')
+                if (allocated(sim%p_back)) then
+                    out = sim%p_back
+                else
+                    stat = SPH_VALUE_ERROR
+                end if
             case ('conc')
                 if (size(sim%rates%conc) == np) then
                     out = sim%rates%conc

@@ -9,7 +9,7 @@ module config
     use kernels, only: kernel_t, kernel_init, kernel_valid
     use eos, only: eos_t
     use forces, only: force_params_t, VISC_ARTIFICIAL, VISC_LAMINAR, &
-                      VISC_SPS, VISC_GRANULAR, BC_REPULSIVE
+                      VISC_SPS, VISC_GRANULAR, BC_REPULSIVE, FP_MAX_PHASES
     use rheology, only: granular_t
     use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
     use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV
@@ -28,7 +28,7 @@ module config
     integer(ip), parameter :: ALG_BEEMAN = 4
     integer(ip), parameter :: BC_DALRYMPLE = 2   !< dynamic boundaries
 
-    integer(ip), parameter :: MAX_PHASES = 4
+    integer(ip), parameter :: MAX_PHASES = FP_MAX_PHASES
 
     !> One fluid phase of a multi-phase scene (model.md 2-3): its own
     !> equation of state and constitutive model.
@@ -97,7 +97,10 @@ module config
         type(phase_t) :: phases(MAX_PHASES)
         real(wp) :: interface_k = 0.05_wp      !< Grenier K (model.md eq. 10)
         integer(ip) :: owen = 1                !< Owen mixture viscosity
-        integer(ip) :: backpressure = 0        !< P_back in the sediment EOS
+        !> P_back in the sediment EOS: 0 off, 1 the initial water column's
+        !> (held fixed, as the paper), 2 the water column above it now
+        !> (module pore_pressure)
+        integer(ip) :: backpressure = 0
         !> no-slip walls for viscous terms (mirrored velocity); default on
         !> for granular and multi-phase scenes, off (as SPHysics) otherwise
         integer(ip) :: noslip_walls = -1
@@ -283,6 +286,7 @@ contains
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         character(len=200) :: buf
+        integer(ip) :: k
         stat = SPH_OK
         if (.not. kernel_valid(c%kernel)) then
             write (buf, '(a,i0)') 'kernel must be 1, 2, 3 or 5; got ', c%kernel
@@ -337,10 +341,10 @@ contains
                            'density_diffusion must be >= 0')
             return
         end if
-        if (c%density_diffusion > 0 .and. (c%viscosity /= VISC_GRANULAR &
-                                           .or. c%nphase > 0)) then
+        if (c%density_diffusion > 0 .and. c%viscosity /= VISC_GRANULAR) then
             call set_error(stat, errmsg, SPH_VALUE_ERROR, 'density_diffusion '// &
-                           'is for single-phase granular scenes (viscosity 4)')
+                           'is for granular and multi-phase scenes '// &
+                           '(viscosity 4)')
             return
         end if
         if (c%granular_form /= 1 .and. c%granular_form /= 2) then
@@ -360,10 +364,11 @@ contains
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
         if (c%viscous_implicit == 1 .and. (c%viscosity /= VISC_GRANULAR &
-            .or. c%nphase > 0 .or. c%algorithm /= ALG_SYMPLECTIC)) then
+            .or. c%algorithm /= ALG_SYMPLECTIC)) then
             call set_error(stat, errmsg, SPH_VALUE_ERROR, 'the implicit '// &
-                           'granular viscosity is for single-phase granular '// &
-                           'scenes (viscosity 4) with symplectic stepping')
+                           'granular viscosity is for granular and '// &
+                           'multi-phase scenes (viscosity 4) with '// &
+                           'symplectic stepping')
             return
         end if
         if (c%viscous_implicit == 1 .and. .not. (c%implicit_tol > 0 .and. &
@@ -460,6 +465,16 @@ contains
         end if
         c%fp%wall_factor = merge(2.0_wp, 1.0_wp, c%noslip_walls == 1)
         c%fp%delta_hc = c%density_diffusion * c%h
+        do k = 1, c%nphase
+            associate (ph => c%phases(k))
+                c%fp%ph_dhc(k) = c%fp%delta_hc * ph%eos%c0
+                c%fp%ph_rho0(k) = ph%eos%rho0
+                c%fp%ph_gexp(k) = ph%eos%gamma - 2
+                c%fp%ph_grc2(k) = c%gravity * (ph%eos%rho0 - merge( &
+                    pore_water_density(c), 0.0_wp, ph%granular .and. &
+                    c%backpressure > 0)) / ph%eos%c0**2
+            end associate
+        end do
         c%fp%rho0 = c%rho0
         c%fp%gamma = c%gamma
         c%fp%viscous_implicit = c%viscous_implicit == 1
@@ -529,6 +544,20 @@ contains
         call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
     end subroutine check_riemann
 
+    !> Density of the pore water of a multi-phase scene: its first
+    !> Newtonian (water) phase's rho0 (0 if it has none).
+    pure real(wp) function pore_water_density(c) result(rho_w)
+        type(config_t), intent(in) :: c
+        integer(ip) :: k
+        rho_w = 0
+        do k = 1, c%nphase
+            if (.not. c%phases(k)%granular) then
+                rho_w = c%phases(k)%eos%rho0
+                return
+            end if
+        end do
+    end function pore_water_density
+
     !> Multi-phase scenes: each phase's sound speed, and the checks.
     subroutine finalise_phases(c, stat, errmsg)
         type(config_t), intent(inout) :: c
@@ -560,6 +589,17 @@ contains
         if (.not. (c%interface_k >= 0)) then
             call set_error(stat, errmsg, SPH_VALUE_ERROR, &
                            'interface_k must be >= 0')
+            return
+        end if
+        if (c%backpressure < 0 .or. c%backpressure > 2) then
+            write (buf, '(a,i0)') 'backpressure must be 0 (off), 1 (the '// &
+                'initial water column) or 2 (the water column now); got ', &
+                c%backpressure
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%backpressure == 2 .and. all(c%phases(1:c%nphase)%granular)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'backpressure 2 '// &
+                           '(the water column) needs a water phase')
             return
         end if
     end subroutine finalise_phases

@@ -47,8 +47,9 @@ module forces
     private
     public :: force_params_t, rates_t, sweep_work_t, wall_t, rates_alloc, &
               compute_rates, implicit_viscous_step, VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
-              VISC_GRANULAR, BC_REPULSIVE, BC_DYNAMIC
+              VISC_GRANULAR, BC_REPULSIVE, BC_DYNAMIC, FP_MAX_PHASES
 
+    integer(ip), parameter :: FP_MAX_PHASES = 4    !< phases of a scene
     integer(ip), parameter :: VISC_ARTIFICIAL = 1  !< Monaghan (1992)
     integer(ip), parameter :: VISC_LAMINAR = 2     !< Lo & Shao (2002)
     integer(ip), parameter :: VISC_SPS = 3         !< laminar + SPS
@@ -81,6 +82,12 @@ module forces
         real(wp) :: delta_hc = 0
         real(wp) :: rho0 = 1000      !< reference density (Tait)
         real(wp) :: gamma = 7        !< Tait exponent
+        !> multi-phase density diffusion (`phase_diffusion_terms`), per
+        !> phase: delta h c0, the hydrostatic density slope g rho' / c0^2
+        !> (rho' the weight its own EOS carries: less the pore water's where
+        !> the backpressure carries that), rho0 and gamma - 2
+        real(wp) :: ph_dhc(FP_MAX_PHASES) = 0, ph_grc2(FP_MAX_PHASES) = 0, &
+                    ph_rho0(FP_MAX_PHASES) = 1, ph_gexp(FP_MAX_PHASES) = 5
         !> mu(I): the granular viscous term implicit in the velocity
         !> (`implicit_viscous_step`); the sweep then only collects its pair
         !> coefficients (`granular_pairs`)
@@ -660,7 +667,8 @@ contains
                                   work%conc, work%ax, work%az, work%ar, &
                                   work%ate, work%cw, work%cd, work%jb, &
                                   work%dxb, work%dzb, work%rr2b, work%wb, &
-                                  work%fb, acc)
+                                  work%fb, work%tb, acc)
+            if (fp%viscous_implicit) call multiphase_pairs(work, s, nbat)
         else if (fp%viscosity == VISC_GRANULAR .and. fp%viscous_implicit) then
             call granular_pairs(work, fp, s, nbat)
         else if (fp%viscosity == VISC_GRANULAR) then
@@ -682,7 +690,11 @@ contains
                                  work%ax, work%az, work%ate, work%jb, &
                                  work%gxi, work%gzi, acc)
         end if
-        if (fp%delta_hc > 0) then
+        if (fp%delta_hc > 0 .and. fp%multiphase) then
+            call phase_diffusion_terms(fp, s, nbat, work%rho, work%m, &
+                                       work%fl, work%ph, work%ar, work%jb, &
+                                       work%dzb, work%rr2b, work%fb, acc)
+        else if (fp%delta_hc > 0) then
             call diffusion_terms(s, nbat, fp%delta_hc * fp%c0, &
                                  fp%gravity * fp%rho0 / fp%c0**2, fp%rho0, &
                                  fp%gamma - 2, fp%eta2, work%rho, work%m, &
@@ -959,7 +971,7 @@ contains
     !>   sum_j W_ij over fluid neighbours (eq. 19), for the next evaluation.
     subroutine multiphase_terms(fp, s, nbat, u, w, rho, p, m, fl, ph, rref, &
                                 sed, nuw, eta, conc, ax, az, ar, ate, cw, cd, &
-                                jb, dxb, dzb, rr2b, wb, fb, acc)
+                                jb, dxb, dzb, rr2b, wb, fb, lamb, acc)
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(in) :: u(*), w(*), rho(*), p(*), m(*), fl(*), &
@@ -967,14 +979,19 @@ contains
         real(wp), intent(inout) :: ax(*), az(*), ar(*), ate(*), cw(*), cd(*)
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*)
+        !> each pair's viscous factor (lam: m_j lam v_ij is the pair's
+        !> viscous acceleration), for the implicit step
+        real(wp), intent(out) :: lamb(*)
         real(wp), intent(inout) :: acc(6)
         integer(ip) :: k, j
         real(wp) :: axi, azi, ari, atei, cwi, cdi, dux, duz, frx, frz, dfu, &
                     diff, rfac, ei, ej, harm, visc_geom, lam_h, ows, nuw_ij, &
-                    rs, rw, cbar, lam_o, lam, e, kk, eta2
+                    rs, rw, cbar, lam_o, lam, e, kk, eta2, vexp
         kk = fp%interface_k
         eta2 = fp%eta2
         ows = merge(1.0_wp, 0.0_wp, fp%owen)
+        ! 0: the viscous term is left to `implicit_viscous_step`
+        vexp = merge(0.0_wp, 1.0_wp, fp%viscous_implicit)
         axi = 0; azi = 0; ari = 0; atei = 0; cwi = 0; cdi = 0
         !$omp simd private(j, dux, duz, frx, frz, dfu, diff, rfac, ei, ej, &
         !$omp& harm, visc_geom, lam_h, nuw_ij, rs, rw, cbar, lam_o, lam, e) &
@@ -1016,7 +1033,8 @@ contains
             cbar = 0.5_wp * (conc(s) + conc(j))
             lam_o = 4 * nuw_ij / (1 + cbar * rs / max(rw, 1.0e-30_wp)) &
                     / (rho(s) + rho(j)) * visc_geom
-            lam = diff * ows * lam_o + (1 - diff * ows) * lam_h
+            lamb(k) = diff * ows * lam_o + (1 - diff * ows) * lam_h
+            lam = vexp * lamb(k)
             e = -0.5_wp * lam * (dux * dux + duz * duz) &
                 + 0.5_wp * rfac * dfu
             axi = axi + m(j) * lam * dux
@@ -1038,6 +1056,43 @@ contains
         cd(s) = cd(s) + cdi
     end subroutine multiphase_terms
 
+    !> Room in the implicit step's pair list for `nbat` more pairs.
+    subroutine reserve_pairs(work, nbat)
+        type(sweep_work_t), intent(inout) :: work
+        integer(ip), intent(in) :: nbat
+        integer(ip) :: n0
+        integer(ip), allocatable :: itmp(:)
+        real(wp), allocatable :: rtmp(:)
+        if (.not. allocated(work%vpi)) allocate (work%vpi(0), work%vpj(0), &
+                                                 work%vpk(0))
+        if (work%npair + nbat <= size(work%vpi)) return
+        n0 = max(2 * size(work%vpi), work%npair + nbat, 1024)
+        allocate (itmp(n0)); itmp(1:work%npair) = work%vpi(1:work%npair)
+        call move_alloc(itmp, work%vpi)
+        allocate (itmp(n0)); itmp(1:work%npair) = work%vpj(1:work%npair)
+        call move_alloc(itmp, work%vpj)
+        allocate (rtmp(n0)); rtmp(1:work%npair) = work%vpk(1:work%npair)
+        call move_alloc(rtmp, work%vpk)
+    end subroutine reserve_pairs
+
+    !> The implicit form of the viscous part of `multiphase_terms` (the
+    !> harmonic-mean and Owen viscosities, no-slip walls included): its
+    !> pair factors lam (in work%tb) as coefficients kappa = -m_i m_j lam
+    !> >= 0 for `implicit_viscous_step`.
+    subroutine multiphase_pairs(work, s, nbat)
+        type(sweep_work_t), intent(inout) :: work
+        integer(ip), intent(in) :: s, nbat
+        integer(ip) :: k, n
+        call reserve_pairs(work, nbat)
+        n = work%npair
+        do k = 1, nbat
+            work%vpi(n + k) = s
+            work%vpj(n + k) = work%jb(k)
+            work%vpk(n + k) = -work%m(s) * work%m(work%jb(k)) * work%tb(k)
+        end do
+        work%npair = n + nbat
+    end subroutine multiphase_pairs
+
     !> The implicit form of `granular_terms`: for each pair of the batch the
     !> coefficient kappa = -m_i m_j 2 eta_ij / (rho_i rho_j) r.gradW /
     !> (r^2 + eta^2) f >= 0 (f the no-slip factor of wall pairs), appended
@@ -1046,21 +1101,9 @@ contains
         type(sweep_work_t), intent(inout) :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
-        integer(ip) :: k, j, n0
+        integer(ip) :: k, j
         real(wp) :: ei, ej, eij, f
-        integer(ip), allocatable :: itmp(:)
-        real(wp), allocatable :: rtmp(:)
-        if (.not. allocated(work%vpi)) allocate (work%vpi(0), work%vpj(0), &
-                                                 work%vpk(0))
-        if (work%npair + nbat > size(work%vpi)) then
-            n0 = max(2 * size(work%vpi), work%npair + nbat, 1024)
-            allocate (itmp(n0)); itmp(1:work%npair) = work%vpi(1:work%npair)
-            call move_alloc(itmp, work%vpi)
-            allocate (itmp(n0)); itmp(1:work%npair) = work%vpj(1:work%npair)
-            call move_alloc(itmp, work%vpj)
-            allocate (rtmp(n0)); rtmp(1:work%npair) = work%vpk(1:work%npair)
-            call move_alloc(rtmp, work%vpk)
-        end if
+        call reserve_pairs(work, nbat)
         associate (fl => work%fl, eta => work%eta, m => work%m, &
                    rho => work%rho, n => work%npair)
             do k = 1, nbat
@@ -1371,6 +1414,41 @@ contains
         end do
         acc(3) = acc(3) + ari
     end subroutine diffusion_terms
+
+    !> `diffusion_terms` for a multi-phase scene: between two particles of
+    !> the same phase only (the density jump at an interface is real), with
+    !> that phase's constants (`force_params_t` ph_*).  It keeps the
+    !> sediment's pressure, and so its mu(I) strength, free of the acoustic
+    !> noise of the water (README "Two-phase model").
+    subroutine phase_diffusion_terms(fp, s, nbat, rho, m, fl, ph, ar, jb, &
+                                     dzb, rr2b, fb, acc)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: rho(*), m(*), fl(*), ph(*)
+        real(wp), intent(inout) :: ar(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dzb(*), rr2b(*), fb(*)
+        real(wp), intent(inout) :: acc(6)
+        integer(ip) :: k, j, kp
+        real(wp) :: ari, psi, c, dhc, grc2, rho0, gexp, eta2
+        if (fl(s) < 0.5_wp) return
+        kp = nint(ph(s))
+        dhc = fp%ph_dhc(kp); grc2 = fp%ph_grc2(kp)
+        rho0 = fp%ph_rho0(kp); gexp = fp%ph_gexp(kp)
+        eta2 = fp%eta2
+        ari = 0
+        !$omp simd private(j, psi, c) reduction(+:ari)
+        do k = 1, nbat
+            j = jb(k)
+            psi = (rho(s) - rho(j)) + dzb(k) * grc2 &
+                  * (2 * rho0 / (rho(s) + rho(j)))**gexp
+            c = 2 * dhc * fl(j) * merge(1.0_wp, 0.0_wp, ph(j) == ph(s)) &
+                * psi * fb(k) * rr2b(k) / (rr2b(k) + eta2)
+            ari = ari + c * m(j) / rho(j)
+            ar(j) = ar(j) - c * m(s) / rho(s)
+        end do
+        acc(3) = acc(3) + ari
+    end subroutine phase_diffusion_terms
 
     !> The SPS stress term: sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2).gradW,
     !> with tau/rho^2 as SPHysics holds it (tau over density of the previous

@@ -37,6 +37,7 @@ module integrators
     use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
                       wall_t, VISC_SPS, VISC_GRANULAR, implicit_viscous_step
     use rheology, only: granular_viscosity, strain_rate_magnitude
+    use pore_pressure, only: column_pore_pressure
     use filters, only: density_filter
     use neighbours, only: cell_grid_t
     use bodies, only: gate_t, move_gates, paddle_t, move_paddle, wedge_t, &
@@ -49,7 +50,8 @@ module integrators
     implicit none
     private
     public :: simulation_t, sim_allocate, take_step, apply_density_filter, &
-              update_eos, sim_prepare, sim_memory, riemann_reset
+              update_eos, sim_prepare, sim_memory, riemann_reset, &
+              refresh_pore_pressure
 
     !> Everything one run owns.
     type :: simulation_t
@@ -464,6 +466,44 @@ contains
                                                      + sim%p_back(lo:hi)
     end subroutine update_eos
 
+    !> backpressure = 2: the pore pressure of the sediment from the water
+    !> column above it now (module pore_pressure), and its pressure with it
+    !> (p = Tait + P_back: the Tait part, mu(I)'s effective pressure, is
+    !> unchanged).  The column width is the lattice spacing of the
+    !> particles' reference volumes m / rho0 (their mean; fixed over a run,
+    !> so that a restart bins alike); the averaging radius the kernel's 2h.
+    subroutine refresh_pore_pressure(sim)
+        type(simulation_t), intent(inout) :: sim
+        logical, allocatable :: counts(:), sediment(:)
+        integer(ip) :: i, k, nb
+        real(wp) :: rho_w, dx
+        nb = sim%pt%nb
+        allocate (counts(sim%pt%np), sediment(sim%pt%np))
+        counts = .false.; sediment = .false.
+        rho_w = 0; dx = 0
+        do i = nb + 1, sim%pt%np
+            k = sim%phase(i)
+            if (k < 1) cycle
+            dx = dx + sim%pt%mass(i) / sim%cfg%phases(k)%eos%rho0
+            counts(i) = sim%pt%iflag(i) /= 0
+            sediment(i) = counts(i) .and. sim%cfg%phases(k)%granular
+        end do
+        dx = sqrt(dx / max(1, sim%pt%np - nb))
+        do k = 1, sim%cfg%nphase
+            if (.not. sim%cfg%phases(k)%granular) then
+                rho_w = sim%cfg%phases(k)%eos%rho0
+                exit
+            end if
+        end do
+        call column_pore_pressure(sim%pt%x, sim%pt%z, sim%pt%mass / sim%pt%rho, &
+                                  counts, sediment, dx, 2 * sim%cfg%h, rho_w, &
+                                  sim%cfg%gravity, sim%p_back)
+        ! the pressure anew from the density (not p + the change of P_back,
+        ! whose round-off a restart, which starts from the density, would
+        ! not repeat)
+        call update_eos(sim, nb + 1, sim%pt%np)
+    end subroutine refresh_pore_pressure
+
     !> Rates at the current state: the pair sweep, then gravity and XSPH.
     subroutine evaluate(sim, stat, errmsg)
         type(simulation_t), intent(inout) :: sim
@@ -475,6 +515,7 @@ contains
         want_vort = sim%output_step .and. sim%cfg%vorticity == 1
         call check_limits(sim%pt, sim%domain, sim%time, sim%x0, sim%z0, &
                           sim%u0, sim%w0, sim%lost)
+        if (sim%cfg%backpressure == 2) call refresh_pore_pressure(sim)
         if (sim%cfg%riemann == RIEMANN_PARSHIKOV) then
             sim%vol = sim%pt%mass / sim%pt%rho
         else if (sim%cfg%riemann == RIEMANN_VILA) then

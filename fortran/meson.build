@@ -12,6 +12,7 @@ core_sources = [build_options_src] + files(
   'eos.f90',
   'riemann.f90',
   'rheology.f90',
+  'pore_pressure.f90',
   'particles.f90',
   'neighbours.f90',
   'forces.f90',

@@ -11,6 +11,7 @@ module solver
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_BLOWUP, set_error
     use integrators, only: simulation_t, take_step, apply_density_filter, &
+                           refresh_pore_pressure, &
                            update_eos, sim_prepare
     use boundaries, only: domain_init
     use config, only: config_finalise, BC_REPULSIVE
@@ -65,6 +66,11 @@ contains
         end if
         if (sim%cfg%backpressure == 0 .and. allocated(sim%p_back)) &
             deallocate (sim%p_back)
+        if (sim%cfg%backpressure == 2) then
+            if (.not. allocated(sim%p_back)) allocate (sim%p_back(sim%pt%np), &
+                                                       source=0.0_wp)
+            call refresh_pore_pressure(sim)
+        end if
         if (allocated(sim%bodies%body)) then
             call prepare_bodies(sim, stat, errmsg)
             if (stat /= SPH_OK) return

@@ -162,7 +162,15 @@ def test_two_phase_options_and_labels():
     # the core's multi-phase mode: per-phase models, the water's EOS global
     assert opts["viscosity"] == 4 and opts["rho0"] == 1000.0
     assert opts["interface_k"] == 0.05
-    assert opts["backpressure"] == 1 and opts["owen"] == 1
+    # the pore pressure of the water column above now (2); "initial" holds
+    # the start's fixed (1)
+    assert opts["backpressure"] == 2 and opts["owen"] == 1
+    assert opts["density_diffusion"] == 0.1 and opts["viscous_implicit"] == 1
+    assert "granular_form" not in opts
+    initial = case.with_overrides({"interface.pore_pressure": "initial"})
+    assert initial.core_options()[0]["backpressure"] == 1
+    off = case.with_overrides({"interface.backpressure": False})
+    assert off.core_options()[0]["backpressure"] == 0
     water, sand = per_phase[PHASE_WATER], per_phase[PHASE_SEDIMENT]
     assert water == {"granular": 0, "rho0": 1000.0, "gamma": 7.0, "nu": 1e-6,
                      "b": pytest.approx(1000.0 * 40.0**2 / 7.0)}

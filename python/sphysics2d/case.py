@@ -223,13 +223,14 @@ class Numerics(_Table):
     dt_min: float = _key(0.0, float, _nonnegative)
     # -- a single granular phase (mu(I)); README "Two-phase model and
     #    granular rheology" says why each is on by default --
-    #: delta-SPH density diffusion coefficient (default 0.1 in a
-    #: single-phase granular case; not available elsewhere)
+    #: delta-SPH density diffusion coefficient (default 0.1 in a granular
+    #: or two-phase case, between particles of one phase; not available
+    #: in a water-only case)
     density_diffusion: float | None = _key(None, float, _nonnegative,
                                            optional=True)
     #: the granular viscous term implicit in the velocity, so that eta_max
-    #: does not set the time step (default true in a single-phase granular
-    #: case with symplectic stepping; not available elsewhere)
+    #: does not set the time step (default true in a granular or two-phase
+    #: case with symplectic stepping; not available in a water-only case)
     implicit_viscosity: bool | None = _key(None, bool, optional=True)
     #: relative residual of that solve
     implicit_tol: float = _key(1.0e-8, float, _positive)
@@ -436,6 +437,10 @@ class Interface(_Table):
     owen: bool = _key(True, bool)
     #: water-column backpressure in the sediment equation of state
     backpressure: bool = _key(True, bool)
+    #: which water column: "current" (the water above each sediment particle
+    #: now, updated at every force evaluation) or "initial" (taken once at
+    #: the start and held fixed, the paper's reading)
+    pore_pressure: str = _key("current", str, choices=("current", "initial"))
 
 
 @dataclass(kw_only=True)
@@ -632,13 +637,18 @@ class Case:
         single_granular = (len(self.phases) == 1
                            and self.phases[0].kind == "granular")
         n = self.numerics
-        for key in ("density_diffusion", "implicit_viscosity",
-                    "granular_stress"):
+        for key, allowed, where in (
+                ("density_diffusion", single_granular or self.is_two_phase,
+                 "a granular or a two-phase case"),
+                ("implicit_viscosity", single_granular or self.is_two_phase,
+                 "a granular or a two-phase case"),
+                ("granular_stress", single_granular,
+                 "a case with a single granular phase")):
             value = getattr(n, key)
             if value is not None and value is not False and value != 0 \
-                    and not single_granular:
+                    and not allowed:
                 raise self._err("[numerics]", f"key {key!r} = {value!r}: "
-                                "is for a case with a single granular phase")
+                                f"is for {where}")
         if n.implicit_viscosity and self.run.stepping != "symplectic":
             raise self._err("[numerics]", "key 'implicit_viscosity' = true: "
                             "needs stepping = 'symplectic' in [run]")
@@ -667,6 +677,14 @@ class Case:
         """The phase of the global core options (and of the boundaries)."""
         water = [p for p in self.phases if p.kind == "water"]
         return water[0] if water else self.phases[0]
+
+    @property
+    def backpressure_mode(self) -> int:
+        """The core's ``backpressure`` option: 0 off, 1 the initial water
+        column held fixed, 2 the water column now."""
+        if not self.interface.backpressure:
+            return 0
+        return 2 if self.interface.pore_pressure == "current" else 1
 
     @property
     def is_two_phase(self) -> bool:
@@ -793,7 +811,8 @@ class Case:
                     viscosity=VISCOSITY_GRANULAR, alpha=0.0,
                     interface_k=self.interface.k,
                     owen=int(self.interface.owen),
-                    backpressure=int(self.interface.backpressure))
+                    backpressure=self.backpressure_mode)
+        opts.update(self.granular_numerics())
         phase_options = {}
         for ph in self.phases:
             po: dict[str, float | int] = {
@@ -809,19 +828,21 @@ class Case:
         return opts, phase_options
 
     def granular_numerics(self) -> dict:
-        """Core options of a single-phase granular case: delta-SPH density
-        diffusion (0.1), the implicit viscous step (with symplectic
-        stepping) and the whole stress divergence, unless [numerics] says
-        otherwise."""
+        """Core options of a case with a granular phase: delta-SPH density
+        diffusion (0.1; in a two-phase case between particles of one phase),
+        the implicit viscous step (with symplectic stepping) and, with a
+        single granular phase, the whole stress divergence, unless
+        [numerics] says otherwise."""
         n = self.numerics
         delta = 0.1 if n.density_diffusion is None else n.density_diffusion
         implicit = (self.run.stepping == "symplectic"
                     if n.implicit_viscosity is None else n.implicit_viscosity)
-        stress = "full" if n.granular_stress is None else n.granular_stress
-        return {"density_diffusion": delta,
-                "viscous_implicit": int(implicit),
-                "implicit_tol": n.implicit_tol,
-                "granular_form": 2 if stress == "full" else 1}
+        out = {"density_diffusion": delta, "viscous_implicit": int(implicit),
+               "implicit_tol": n.implicit_tol}
+        if not self.is_two_phase:
+            stress = "full" if n.granular_stress is None else n.granular_stress
+            out["granular_form"] = 2 if stress == "full" else 1
+        return out
 
     def _material_options(self, ph: Phase) -> dict:
         out: dict[str, float | int] = {"rho0": ph.rho0, "gamma": ph.gamma,

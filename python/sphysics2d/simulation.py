@@ -109,7 +109,10 @@ class Simulation:
         moving boundary particles.
     backpressure : float array, optional
         With the option ``backpressure=1``: the pressure added to each
-        particle's EOS (the pore water pressure of a saturated bed).
+        particle's EOS (the pore water pressure of a saturated bed), held
+        fixed.  With ``backpressure=2`` the core recomputes it for the
+        sediment from the water column above at every force evaluation
+        (this array, if given, is replaced at the start).
     wall_links : (prev, next), optional
         For repulsive boundaries: for each boundary particle the 1-based
         index of the previous and the next particle along its wall (a
