@@ -1146,14 +1146,15 @@ contains
         real(wp), intent(in) :: dt, tol
         integer(ip), intent(in) :: maxit
         integer(ip), intent(out) :: iters
-        integer(ip) :: n, s, i, k, a, b, it
+        integer(ip) :: n, s, i, k, a, b, it, nnz
         real(wp), allocatable :: d(:), x(:, :), rhs(:, :), r(:, :), zz(:, :), &
-                                 p(:, :), q(:, :), fl(:), kap(:)
+                                 p(:, :), q(:, :), fl(:), val(:)
+        integer(ip), allocatable :: row(:), col(:), fill(:)
         real(wp) :: rz(2), rz_new(2), pq(2), bnorm(2), rnorm(2), alpha(2), &
-                    beta(2)
+                    beta(2), kap
         n = work%grid%n
         allocate (d(n), x(2, n), rhs(2, n), r(2, n), zz(2, n), p(2, n), &
-                  q(2, n), fl(n), kap(work%npair))
+                  q(2, n), fl(n), row(n + 1), fill(n))
         do s = 1, n
             i = work%grid%order(s)
             fl(s) = work%fl(s)
@@ -1169,19 +1170,40 @@ contains
                 rhs(:, s) = 0
             end if
         end do
+        ! the diagonal, the given velocities' share of the right-hand side,
+        ! and the off-diagonal couplings between two unknowns as a
+        ! row-compressed matrix (both directions of each pair): the
+        ! product then gathers along each row, with no scatter
+        fill = 0
         do k = 1, work%npair
             a = work%vpi(k); b = work%vpj(k)
-            kap(k) = dt * work%vpk(k)
+            kap = dt * work%vpk(k)
             if (fl(a) > 0.5_wp) then
-                d(a) = d(a) + kap(k)
-                if (fl(b) < 0.5_wp) rhs(:, a) = rhs(:, a) + kap(k) * x(:, b)
+                d(a) = d(a) + kap
+                if (fl(b) < 0.5_wp) rhs(:, a) = rhs(:, a) + kap * x(:, b)
             end if
             if (fl(b) > 0.5_wp) then
-                d(b) = d(b) + kap(k)
-                if (fl(a) < 0.5_wp) rhs(:, b) = rhs(:, b) + kap(k) * x(:, a)
+                d(b) = d(b) + kap
+                if (fl(a) < 0.5_wp) rhs(:, b) = rhs(:, b) + kap * x(:, a)
             end if
-            ! the off-diagonal coupling only between two unknowns
-            kap(k) = kap(k) * fl(a) * fl(b)
+            if (fl(a) > 0.5_wp .and. fl(b) > 0.5_wp) then
+                fill(a) = fill(a) + 1
+                fill(b) = fill(b) + 1
+            end if
+        end do
+        row(1) = 1
+        do s = 1, n
+            row(s + 1) = row(s) + fill(s)
+        end do
+        nnz = row(n + 1) - 1
+        allocate (col(nnz), val(nnz))
+        fill = row(1:n)
+        do k = 1, work%npair
+            a = work%vpi(k); b = work%vpj(k)
+            if (fl(a) < 0.5_wp .or. fl(b) < 0.5_wp) cycle
+            kap = dt * work%vpk(k)
+            col(fill(a)) = b; val(fill(a)) = kap; fill(a) = fill(a) + 1
+            col(fill(b)) = a; val(fill(b)) = kap; fill(b) = fill(b) + 1
         end do
         do s = 1, n
             if (fl(s) < 0.5_wp) x(:, s) = 0
@@ -1194,9 +1216,9 @@ contains
         end do
         p = zz
         rz = sum(r * zz, dim=2)
+        rnorm = sqrt(sum(r**2, dim=2))
         iters = -1
         do it = 0, maxit
-            rnorm = sqrt(sum(r**2, dim=2))
             if (all(rnorm <= tol * bnorm)) then
                 iters = it
                 exit
@@ -1205,12 +1227,16 @@ contains
             call apply(p, q)
             pq = sum(p * q, dim=2)
             alpha = merge(rz / pq, 0.0_wp, pq > 0)
+            rz_new = 0
+            rnorm = 0
             do s = 1, n
                 x(:, s) = x(:, s) + alpha * p(:, s)
                 r(:, s) = r(:, s) - alpha * q(:, s)
                 zz(:, s) = r(:, s) / d(s)
+                rz_new = rz_new + r(:, s) * zz(:, s)
+                rnorm = rnorm + r(:, s)**2
             end do
-            rz_new = sum(r * zz, dim=2)
+            rnorm = sqrt(rnorm)
             beta = merge(rz_new / rz, 0.0_wp, rz > 0)
             do s = 1, n
                 p(:, s) = zz(:, s) + beta * p(:, s)
@@ -1228,14 +1254,17 @@ contains
         subroutine apply(v, y)
             real(wp), intent(in) :: v(:, :)
             real(wp), intent(out) :: y(:, :)
-            integer(ip) :: kk, aa, bb
+            integer(ip) :: aa, kk
+            real(wp) :: yu, yw
             do aa = 1, n
-                y(:, aa) = d(aa) * fl(aa) * v(:, aa)
-            end do
-            do kk = 1, work%npair
-                aa = work%vpi(kk); bb = work%vpj(kk)
-                y(:, aa) = y(:, aa) - kap(kk) * v(:, bb)
-                y(:, bb) = y(:, bb) - kap(kk) * v(:, aa)
+                yu = d(aa) * fl(aa) * v(1, aa)
+                yw = d(aa) * fl(aa) * v(2, aa)
+                do kk = row(aa), row(aa + 1) - 1
+                    yu = yu - val(kk) * v(1, col(kk))
+                    yw = yw - val(kk) * v(2, col(kk))
+                end do
+                y(1, aa) = yu
+                y(2, aa) = yw
             end do
         end subroutine apply
     end subroutine implicit_viscous_step
