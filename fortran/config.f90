@@ -469,7 +469,7 @@ contains
             associate (ph => c%phases(k))
                 c%fp%ph_dhc(k) = c%fp%delta_hc * ph%eos%c0
                 c%fp%ph_rho0(k) = ph%eos%rho0
-                c%fp%ph_gexp(k) = ph%eos%gamma - 2
+                c%fp%ph_gexp(k) = ph%eos%i_gamma - 2
                 c%fp%ph_grc2(k) = c%gravity * (ph%eos%rho0 - merge( &
                     pore_water_density(c), 0.0_wp, ph%granular .and. &
                     c%backpressure > 0)) / ph%eos%c0**2

@@ -87,7 +87,8 @@ module forces
         !> (rho' the weight its own EOS carries: less the pore water's where
         !> the backpressure carries that), rho0 and gamma - 2
         real(wp) :: ph_dhc(FP_MAX_PHASES) = 0, ph_grc2(FP_MAX_PHASES) = 0, &
-                    ph_rho0(FP_MAX_PHASES) = 1, ph_gexp(FP_MAX_PHASES) = 5
+                    ph_rho0(FP_MAX_PHASES) = 1
+        integer(ip) :: ph_gexp(FP_MAX_PHASES) = 5
         !> mu(I): the granular viscous term implicit in the velocity
         !> (`implicit_viscous_step`); the sweep then only collects its pair
         !> coefficients (`granular_pairs`)
@@ -697,7 +698,7 @@ contains
         else if (fp%delta_hc > 0) then
             call diffusion_terms(s, nbat, fp%delta_hc * fp%c0, &
                                  fp%gravity * fp%rho0 / fp%c0**2, fp%rho0, &
-                                 fp%gamma - 2, fp%eta2, work%rho, work%m, &
+                                 nint(fp%gamma) - 2, fp%eta2, work%rho, work%m, &
                                  work%fl, work%ar, work%jb, work%dzb, &
                                  work%rr2b, work%fb, acc)
         end if
@@ -1124,19 +1125,31 @@ contains
         end associate
     end subroutine granular_pairs
 
-    !> The granular viscous term over a step dt, implicit in the velocity:
-    !> solves m_i u_i + dt sum_j kappa_ij (u_i - u_j) = m_i u*_i for the
-    !> fluid particles (u*: the velocity after the other forces), the
-    !> boundary particles' velocity given (mirrored for no-slip walls, as
-    !> the explicit term), by conjugate gradients with a Jacobi
-    !> preconditioner on the pairs of the last sweep (`granular_pairs`).
-    !> The matrix is symmetric positive definite (the masses plus a graph
-    !> Laplacian of kappa >= 0); u and w are solved together.  A capped
-    !> viscosity eta_max then costs iterations, not the explicit time step
-    !> c_nu h^2 / nu_max.  The iterations start from u* + corr, corr (2, np)
-    !> the change the last solve made (it varies slowly), and corr is set to
-    !> this solve's.  Converged when |r| <= tol |b| for both components;
-    !> `iters` the iterations taken (-1: not converged within maxit).
+    !> The granular viscous term over a step dt, implicit in the velocity
+    !> where it is stiff: solves m_i u_i + dt sum_j kappa_ij (u_i - u_j) =
+    !> m_i u*_i (u*: the velocity after the other forces) by conjugate
+    !> gradients with a Jacobi preconditioner on the pairs of the last
+    !> sweep (`granular_pairs`, `multiphase_pairs`).  The matrix is
+    !> symmetric positive definite (the masses plus a graph Laplacian of
+    !> kappa >= 0); u and w are solved together.  A capped viscosity
+    !> eta_max then costs iterations, not the explicit time step
+    !> c_nu h^2 / nu_max.
+    !>
+    !> Only the stiff particles, sigma_i = dt sum_j kappa_ij / m_i > 1/4,
+    !> are unknowns.  The others (the water of a two-phase scene, flowing
+    !> grains) take the term explicitly, which is stable there (forward
+    !> Euler needs sigma below about 1): a pair of two of them from u*, a
+    !> pair with a stiff particle from that particle's new velocity, which
+    !> enters the stiff row as a given velocity as a boundary particle's
+    !> does; each pair's momentum exchange stays equal and opposite.  On
+    !> the movable bed the system shrinks to the sand at rest (the matrix
+    !> is streamed from memory at every iteration, so its size is the
+    !> cost).
+    !>
+    !> The iterations start from u* + corr, corr (2, np) the change the
+    !> last step made (it varies slowly), and corr is set to this step's.
+    !> Converged when |r| <= tol |b| for both components; `iters` the
+    !> iterations taken (-1: not converged within maxit).
     subroutine implicit_viscous_step(work, u, w, iflag, corr, dt, tol, maxit, &
                                      iters)
         type(sweep_work_t), intent(inout) :: work
@@ -1146,122 +1159,164 @@ contains
         real(wp), intent(in) :: dt, tol
         integer(ip), intent(in) :: maxit
         integer(ip), intent(out) :: iters
-        integer(ip) :: n, s, i, k, a, b, it, nnz
-        real(wp), allocatable :: d(:), x(:, :), rhs(:, :), r(:, :), zz(:, :), &
-                                 p(:, :), q(:, :), fl(:), val(:)
-        integer(ip), allocatable :: row(:), col(:), fill(:)
+        real(wp), parameter :: SIGMA_STIFF = 0.25_wp
+        integer(ip) :: n, nu, s, i, k, a, b, it, nnz, ka, kb
+        real(wp), allocatable :: d(:), v0(:, :), dv(:, :), x(:, :), rhs(:, :), &
+                                 r(:, :), zz(:, :), p(:, :), q(:, :), val(:)
+        integer(ip), allocatable :: row(:), col(:), fill(:), idx(:), node(:)
+        logical, allocatable :: fluid(:)
         real(wp) :: rz(2), rz_new(2), pq(2), bnorm(2), rnorm(2), alpha(2), &
                     beta(2), kap
         n = work%grid%n
-        allocate (d(n), x(2, n), rhs(2, n), r(2, n), zz(2, n), p(2, n), &
-                  q(2, n), fl(n), row(n + 1), fill(n))
+        allocate (d(n), v0(2, n), dv(2, n), fluid(n), idx(n))
+        ! v0: u* of the fluid, the given velocity of the others
         do s = 1, n
             i = work%grid%order(s)
-            fl(s) = work%fl(s)
-            if (fl(s) > 0.5_wp .and. iflag(i) /= 0) then
-                rhs(:, s) = work%m(s) * [u(i), w(i)]
-                x(:, s) = [u(i), w(i)] + corr(:, i)
-                d(s) = work%m(s)
+            fluid(s) = work%fl(s) > 0.5_wp .and. iflag(i) /= 0
+            if (fluid(s)) then
+                v0(:, s) = [u(i), w(i)]
             else
-                ! a boundary (or stopped) particle: its velocity is given
-                fl(s) = 0
-                x(:, s) = [work%u(s), work%w(s)]
-                d(s) = 1
-                rhs(:, s) = 0
+                v0(:, s) = [work%u(s), work%w(s)]
             end if
         end do
-        ! the diagonal, the given velocities' share of the right-hand side,
-        ! and the off-diagonal couplings between two unknowns as a
-        ! row-compressed matrix (both directions of each pair): the
-        ! product then gathers along each row, with no scatter
+        ! sigma_i m_i: each particle's sum of dt kappa
+        d = 0
+        do k = 1, work%npair
+            kap = dt * work%vpk(k)
+            d(work%vpi(k)) = d(work%vpi(k)) + kap
+            d(work%vpj(k)) = d(work%vpj(k)) + kap
+        end do
+        nu = 0
+        idx = 0
+        do s = 1, n
+            if (fluid(s) .and. d(s) > SIGMA_STIFF * work%m(s)) then
+                nu = nu + 1
+                idx(s) = nu
+            end if
+        end do
+        allocate (node(nu), x(2, nu), rhs(2, nu), r(2, nu), zz(2, nu), &
+                  p(2, nu), q(2, nu), row(nu + 1), fill(nu))
+        do s = 1, n
+            if (idx(s) > 0) node(idx(s)) = s
+        end do
+        do k = 1, nu
+            s = node(k)
+            i = work%grid%order(s)
+            rhs(:, k) = work%m(s) * v0(:, s)
+            x(:, k) = v0(:, s) + corr(:, i)
+            d(k) = work%m(s) + d(s)
+        end do
+        ! the stiff rows: their couplings to each other as a row-compressed
+        ! matrix (both directions of each pair: the product gathers along
+        ! a row, with no scatter); a given velocity goes to the right-hand
+        ! side.  The explicit pairs' changes gather in dv.
         fill = 0
+        dv = 0
         do k = 1, work%npair
             a = work%vpi(k); b = work%vpj(k)
+            ka = idx(a); kb = idx(b)
             kap = dt * work%vpk(k)
-            if (fl(a) > 0.5_wp) then
-                d(a) = d(a) + kap
-                if (fl(b) < 0.5_wp) rhs(:, a) = rhs(:, a) + kap * x(:, b)
-            end if
-            if (fl(b) > 0.5_wp) then
-                d(b) = d(b) + kap
-                if (fl(a) < 0.5_wp) rhs(:, b) = rhs(:, b) + kap * x(:, a)
-            end if
-            if (fl(a) > 0.5_wp .and. fl(b) > 0.5_wp) then
-                fill(a) = fill(a) + 1
-                fill(b) = fill(b) + 1
+            if (ka > 0 .and. kb > 0) then
+                fill(ka) = fill(ka) + 1
+                fill(kb) = fill(kb) + 1
+            else if (ka > 0) then
+                rhs(:, ka) = rhs(:, ka) + kap * v0(:, b)
+            else if (kb > 0) then
+                rhs(:, kb) = rhs(:, kb) + kap * v0(:, a)
+            else
+                if (fluid(a)) dv(:, a) = dv(:, a) - kap * (v0(:, a) - v0(:, b))
+                if (fluid(b)) dv(:, b) = dv(:, b) + kap * (v0(:, a) - v0(:, b))
             end if
         end do
         row(1) = 1
-        do s = 1, n
-            row(s + 1) = row(s) + fill(s)
+        do k = 1, nu
+            row(k + 1) = row(k) + fill(k)
         end do
-        nnz = row(n + 1) - 1
+        nnz = row(nu + 1) - 1
         allocate (col(nnz), val(nnz))
-        fill = row(1:n)
+        fill = row(1:nu)
+        do k = 1, work%npair
+            ka = idx(work%vpi(k)); kb = idx(work%vpj(k))
+            if (ka == 0 .or. kb == 0) cycle
+            kap = dt * work%vpk(k)
+            col(fill(ka)) = kb; val(fill(ka)) = kap; fill(ka) = fill(ka) + 1
+            col(fill(kb)) = ka; val(fill(kb)) = kap; fill(kb) = fill(kb) + 1
+        end do
+        iters = 0
+        if (nu > 0) then
+            call apply(x, q)
+            r = rhs - q
+            bnorm = max(sqrt(sum(rhs**2, dim=2)), tiny(1.0_wp))
+            do k = 1, nu
+                zz(:, k) = r(:, k) / d(k)
+            end do
+            p = zz
+            rz = sum(r * zz, dim=2)
+            rnorm = sqrt(sum(r**2, dim=2))
+            iters = -1
+            do it = 0, maxit
+                if (all(rnorm <= tol * bnorm)) then
+                    iters = it
+                    exit
+                end if
+                if (it == maxit) exit
+                call apply(p, q)
+                pq = sum(p * q, dim=2)
+                alpha = merge(rz / pq, 0.0_wp, pq > 0)
+                rz_new = 0
+                rnorm = 0
+                do k = 1, nu
+                    x(:, k) = x(:, k) + alpha * p(:, k)
+                    r(:, k) = r(:, k) - alpha * q(:, k)
+                    zz(:, k) = r(:, k) / d(k)
+                    rz_new = rz_new + r(:, k) * zz(:, k)
+                    rnorm = rnorm + r(:, k)**2
+                end do
+                rnorm = sqrt(rnorm)
+                beta = merge(rz_new / rz, 0.0_wp, rz > 0)
+                do k = 1, nu
+                    p(:, k) = zz(:, k) + beta * p(:, k)
+                end do
+                rz = rz_new
+            end do
+        end if
+        ! an explicit particle's pairs with stiff ones, from their new
+        ! velocity (the momentum the stiff row gave up)
         do k = 1, work%npair
             a = work%vpi(k); b = work%vpj(k)
-            if (fl(a) < 0.5_wp .or. fl(b) < 0.5_wp) cycle
+            ka = idx(a); kb = idx(b)
+            if ((ka > 0) .eqv. (kb > 0)) cycle
             kap = dt * work%vpk(k)
-            col(fill(a)) = b; val(fill(a)) = kap; fill(a) = fill(a) + 1
-            col(fill(b)) = a; val(fill(b)) = kap; fill(b) = fill(b) + 1
-        end do
-        do s = 1, n
-            if (fl(s) < 0.5_wp) x(:, s) = 0
-        end do
-        call apply(x, q)
-        r = rhs - q
-        bnorm = max(sqrt(sum(rhs**2, dim=2)), tiny(1.0_wp))
-        do s = 1, n
-            zz(:, s) = r(:, s) / d(s)
-        end do
-        p = zz
-        rz = sum(r * zz, dim=2)
-        rnorm = sqrt(sum(r**2, dim=2))
-        iters = -1
-        do it = 0, maxit
-            if (all(rnorm <= tol * bnorm)) then
-                iters = it
-                exit
+            if (ka > 0 .and. fluid(b)) then
+                dv(:, b) = dv(:, b) + kap * (x(:, ka) - v0(:, b))
+            else if (kb > 0 .and. fluid(a)) then
+                dv(:, a) = dv(:, a) + kap * (x(:, kb) - v0(:, a))
             end if
-            if (it == maxit) exit
-            call apply(p, q)
-            pq = sum(p * q, dim=2)
-            alpha = merge(rz / pq, 0.0_wp, pq > 0)
-            rz_new = 0
-            rnorm = 0
-            do s = 1, n
-                x(:, s) = x(:, s) + alpha * p(:, s)
-                r(:, s) = r(:, s) - alpha * q(:, s)
-                zz(:, s) = r(:, s) / d(s)
-                rz_new = rz_new + r(:, s) * zz(:, s)
-                rnorm = rnorm + r(:, s)**2
-            end do
-            rnorm = sqrt(rnorm)
-            beta = merge(rz_new / rz, 0.0_wp, rz > 0)
-            do s = 1, n
-                p(:, s) = zz(:, s) + beta * p(:, s)
-            end do
-            rz = rz_new
         end do
         do s = 1, n
-            if (fl(s) < 0.5_wp) cycle
+            if (.not. fluid(s)) cycle
             i = work%grid%order(s)
-            corr(:, i) = x(:, s) - [u(i), w(i)]
-            u(i) = x(1, s); w(i) = x(2, s)
+            if (idx(s) > 0) then
+                u(i) = x(1, idx(s)); w(i) = x(2, idx(s))
+            else
+                u(i) = v0(1, s) + dv(1, s) / work%m(s)
+                w(i) = v0(2, s) + dv(2, s) / work%m(s)
+            end if
+            corr(:, i) = [u(i), w(i)] - v0(:, s)
         end do
     contains
-        !> y = A v over the fluid unknowns (boundary rows zero)
-        subroutine apply(v, y)
-            real(wp), intent(in) :: v(:, :)
+        !> y = A v over the stiff unknowns
+        subroutine apply(vv, y)
+            real(wp), intent(in) :: vv(:, :)
             real(wp), intent(out) :: y(:, :)
             integer(ip) :: aa, kk
             real(wp) :: yu, yw
-            do aa = 1, n
-                yu = d(aa) * fl(aa) * v(1, aa)
-                yw = d(aa) * fl(aa) * v(2, aa)
+            do aa = 1, nu
+                yu = d(aa) * vv(1, aa)
+                yw = d(aa) * vv(2, aa)
                 do kk = row(aa), row(aa + 1) - 1
-                    yu = yu - val(kk) * v(1, col(kk))
-                    yw = yw - val(kk) * v(2, col(kk))
+                    yu = yu - val(kk) * vv(1, col(kk))
+                    yw = yw - val(kk) * vv(2, col(kk))
                 end do
                 y(1, aa) = yu
                 y(2, aa) = yw
@@ -1421,7 +1476,11 @@ contains
     subroutine diffusion_terms(s, nbat, dhc, grc2, rho0, gexp, eta2, rho, m, &
                                fl, ar, jb, dzb, rr2b, fb, acc)
         integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: dhc, grc2, rho0, gexp, eta2
+        real(wp), intent(in) :: dhc, grc2, rho0, eta2
+        !> the nearest integer: a real power per pair cost a tenth of the
+        !> sweep; the factor is within 1 % of 1 (|rho / rho0 - 1| < 1e-2)
+        !> and the exponent's rounding moves it by less than 0.5 % of that
+        integer(ip), intent(in) :: gexp
         real(wp), intent(in) :: rho(*), m(*), fl(*)
         real(wp), intent(inout) :: ar(*)
         integer(ip), intent(in) :: jb(*)
@@ -1459,7 +1518,8 @@ contains
         real(wp), intent(in) :: dzb(*), rr2b(*), fb(*)
         real(wp), intent(inout) :: acc(6)
         integer(ip) :: k, j, kp
-        real(wp) :: ari, psi, c, dhc, grc2, rho0, gexp, eta2
+        real(wp) :: ari, psi, c, dhc, grc2, rho0, eta2
+        integer(ip) :: gexp
         if (fl(s) < 0.5_wp) return
         kp = nint(ph(s))
         dhc = fp%ph_dhc(kp); grc2 = fp%ph_grc2(kp)
