@@ -1135,10 +1135,12 @@ contains
     !> eta_max then costs iterations, not the explicit time step
     !> c_nu h^2 / nu_max.
     !>
-    !> Only the stiff particles, sigma_i = dt sum_j kappa_ij / m_i > 1/4,
-    !> are unknowns.  The others (the water of a two-phase scene, flowing
-    !> grains) take the term explicitly, which is stable there (forward
-    !> Euler needs sigma below about 1): a pair of two of them from u*, a
+    !> Only the stiff particles, sigma_i = dt sum_j kappa_ij / m_i > 0.01,
+    !> are unknowns.  The others (the water of a two-phase scene: sigma
+    !> about 1e-6) take the term explicitly, which is stable and as
+    !> accurate there (forward Euler's damping 1 - sigma against backward
+    !> Euler's 1 / (1 + sigma): they differ by sigma^2; a threshold of 1/4
+    !> moved the collapse's runout by 2 %): a pair of two of them from u*, a
     !> pair with a stiff particle from that particle's new velocity, which
     !> enters the stiff row as a given velocity as a boundary particle's
     !> does; each pair's momentum exchange stays equal and opposite.  On
@@ -1159,7 +1161,7 @@ contains
         real(wp), intent(in) :: dt, tol
         integer(ip), intent(in) :: maxit
         integer(ip), intent(out) :: iters
-        real(wp), parameter :: SIGMA_STIFF = 0.25_wp
+        real(wp), parameter :: SIGMA_STIFF = 0.01_wp
         integer(ip) :: n, nu, s, i, k, a, b, it, nnz, ka, kb
         real(wp), allocatable :: d(:), v0(:, :), dv(:, :), x(:, :), rhs(:, :), &
                                  r(:, :), zz(:, :), p(:, :), q(:, :), val(:)
