@@ -115,6 +115,17 @@ def test_front_position_ignores_droplets_ahead():
     assert np.isnan(ga.front_position(x, x_start=2.0, bin_width=0.05))
 
 
+def test_front_position_bridges_short_gaps():
+    # a film broken at 0.5-0.6 m (two empty bins of 0.05 m), a drop at 1.5 m
+    x = np.r_[np.arange(0.0, 0.5, 0.02), np.arange(0.61, 0.9, 0.02), 1.5]
+    assert ga.front_position(x, bin_width=0.05) == pytest.approx(0.48)
+    assert ga.front_position(x, bin_width=0.05, gap_bins=1) == pytest.approx(0.48)
+    assert ga.front_position(x, bin_width=0.05, gap_bins=2) == pytest.approx(0.89)
+    assert ga.front_position(x, bin_width=0.05, gap_bins=3) == pytest.approx(0.89)
+    with pytest.raises(ValueError, match="gap_bins"):
+        ga.front_position(x, bin_width=0.05, gap_bins=-1)
+
+
 def test_negative_wave_on_the_ritter_profile():
     h0, t = 0.35, 0.5
     xc = np.linspace(-2.0, 2.0, 801)

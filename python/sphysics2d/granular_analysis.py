@@ -197,12 +197,14 @@ def erosion_deposition(edges, bed_initial, bed_now) -> tuple[float, float]:
 
 
 def front_position(x, mask=None, *, x_start: float = 0.0, bin_width: float,
-                   direction: int = 1) -> float:
+                   direction: int = 1, gap_bins: int = 0) -> float:
     """Position of a surge front: walk bins of ``bin_width`` from ``x_start``
     in ``direction`` (+1 downstream, -1 upstream) while they hold selected
     particles; the front is the farthest particle of the last such bin.
 
-    Droplets thrown ahead of the front, beyond an empty bin, do not count.
+    Droplets thrown ahead of the front, beyond more than ``gap_bins``
+    consecutive empty bins, do not count (``gap_bins`` > 0 for a surge a
+    particle or two thick over a rough bed, which grains break through).
     NaN if the bin at ``x_start`` is empty.
     """
     if direction not in (1, -1):
@@ -218,7 +220,16 @@ def front_position(x, mask=None, *, x_start: float = 0.0, bin_width: float,
     occupied[k] = True
     if not occupied[0]:
         return float("nan")
-    last = int(np.argmin(occupied)) - 1      # the first empty bin, less one
+    if gap_bins < 0:
+        raise ValueError(f"gap_bins must be >= 0; got {gap_bins!r}")
+    last, empty = 0, 0
+    for b in range(1, len(occupied)):
+        if occupied[b]:
+            last, empty = b, 0
+        else:
+            empty += 1
+            if empty > gap_bins:
+                break
     return float(x_start + direction * d[k == last].max())
 
 
