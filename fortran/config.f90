@@ -18,6 +18,7 @@ module config
     private
     public :: config_t, phase_t, config_set_int, config_set_real, &
               config_finalise, phase_set_real, phase_set_int, MAX_PHASES, &
+              pore_water_density, &
               ALG_PREDICTOR_CORRECTOR, ALG_SYMPLECTIC, ALG_VERLET, ALG_BEEMAN, &
               BC_DALRYMPLE, &
               BC_REPULSIVE

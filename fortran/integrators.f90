@@ -30,7 +30,8 @@ module integrators
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK
     use particles, only: particles_t, particles_alloc
-    use config, only: config_t, ALG_SYMPLECTIC, ALG_VERLET, ALG_BEEMAN, &
+    use config, only: config_t, pore_water_density, ALG_SYMPLECTIC, &
+                      ALG_VERLET, ALG_BEEMAN, &
                       BC_DALRYMPLE, BC_REPULSIVE
     use eos, only: tait_pressure, tait_sound_speed, eos_pressure, &
                    eos_sound_speed, EOS_TAIT
@@ -480,7 +481,7 @@ contains
         nb = sim%pt%nb
         allocate (counts(sim%pt%np), sediment(sim%pt%np))
         counts = .false.; sediment = .false.
-        rho_w = 0; dx = 0
+        dx = 0
         do i = nb + 1, sim%pt%np
             k = sim%phase(i)
             if (k < 1) cycle
@@ -489,12 +490,7 @@ contains
             sediment(i) = counts(i) .and. sim%cfg%phases(k)%granular
         end do
         dx = sqrt(dx / max(1, sim%pt%np - nb))
-        do k = 1, sim%cfg%nphase
-            if (.not. sim%cfg%phases(k)%granular) then
-                rho_w = sim%cfg%phases(k)%eos%rho0
-                exit
-            end if
-        end do
+        rho_w = pore_water_density(sim%cfg)
         call column_pore_pressure(sim%pt%x, sim%pt%z, sim%pt%mass / sim%pt%rho, &
                                   counts, sediment, dx, 2 * sim%cfg%h, rho_w, &
                                   sim%cfg%gravity, sim%p_back)

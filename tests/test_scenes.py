@@ -174,6 +174,7 @@ def test_builders_match_bundled_files():
     assert np.allclose(a.x, b.x) and np.allclose(a.z, b.z)
     assert np.allclose(a.rho, b.rho) and (a.phase == b.phase).all()
     assert bundled.phases[1].rho0 == SAND_SPINEWINE.rho0 == 1892.0
+    assert built.core_options() == bundled.core_options()
     coll = load_case(cases / "granular_collapse_lajeunesse.toml")
     fluid = coll.particles().kind == KIND_FLUID
     assert fluid.sum() == 178 * 50

@@ -221,8 +221,8 @@ class Numerics(_Table):
     rho_max_ratio: float = _key(2.0, float, _positive)
     max_lost_fraction: float = _key(0.1, float, _nonnegative)
     dt_min: float = _key(0.0, float, _nonnegative)
-    # -- a single granular phase (mu(I)); README "Two-phase model and
-    #    granular rheology" says why each is on by default --
+    # -- a granular phase, alone or with water (mu(I)); README "Two-phase
+    #    model and granular rheology" says why each is on by default --
     #: delta-SPH density diffusion coefficient (default 0.1 in a granular
     #: or two-phase case, between particles of one phase; not available
     #: in a water-only case)

@@ -39,10 +39,13 @@ GLASS_BEADS_LAJEUNESSE = Phase(
 #: Saturated sand of Spinewine & Zech (2007): d = 1.82 mm, rho_s = 2683
 #: kg/m^3, porosity 0.47 so a bulk density of 1892 kg/m^3, mu_s = tan 30.5
 #: deg, mu_2 = tan 51.3 deg, I0 = 0.279 (the seed paper's values).
+#: eta_max = 5000 Pa s: with 50 the bed below yield crept under the
+#: reservoir's stress differences and flowed to the floor within 0.5 s.
 SAND_SPINEWINE = Phase(
     name="sand", kind="granular", rho0=1892.0, c0=40.0,
     mu_s=math.tan(math.radians(30.5)), mu_2=math.tan(math.radians(51.3)),
-    i0=0.279, grain_d=1.82e-3, grain_rho=2683.0, solid_fraction=0.53)
+    i0=0.279, grain_d=1.82e-3, grain_rho=2683.0, solid_fraction=0.53,
+    eta_max=5000.0)
 
 #: Water with its laminar viscosity; c0 of 40 m/s is > 10 times the
 #: fixed-bed Ritter front speed 2 sqrt(g 0.35 m) = 3.7 m/s.
