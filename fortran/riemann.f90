@@ -41,7 +41,7 @@ module riemann
     !> fields (Vila: rho, rho u, rho w, E; Parshikov: u, w, rho, e)
     integer(ip), parameter :: NSLOPE = 8
     !> columns of the batch scratch `vila_terms` takes
-    integer(ip), parameter :: VILA_SCRATCH = 14
+    integer(ip), parameter :: VILA_SCRATCH = 26
 
     !> What the pair solver needs, fixed at initialisation.
     type :: riemann_t
@@ -61,18 +61,41 @@ contains
     elemental subroutine limit_slopes(beta, a, b, d, li, lj)
         real(wp), intent(in) :: beta, a, b, d
         real(wp), intent(out) :: li, lj
-        real(wp) :: s, up, dn
-        logical :: rising, over, to_i
-        ! (merges, no branches: this runs four times for every pair)
-        up = max(0.0_wp, min(beta * a, b), min(a, beta * b))
-        dn = min(0.0_wp, max(beta * a, b), max(a, beta * b))
-        rising = b > 0
-        s = merge(up, dn, rising)
-        over = merge(s > d, s < d, rising) .and. abs(s) > 0
-        to_i = merge(a > b, a < b, rising)
-        li = merge(merge(0.5_wp * d, 0.0_wp, to_i), s, over)
-        lj = merge(merge(0.0_wp, 0.5_wp * d, to_i), s, over)
+        real(wp) :: ab(1), bb(1)
+        ab(1) = a; bb(1) = b
+        call limit_batch(beta, 1_ip, ab, bb, [d])
+        li = ab(1); lj = bb(1)
     end subroutine limit_slopes
+
+    !> `limit_slopes` over n entries (a SIMD loop): a, b become the limited
+    !> increments li, lj.  (Vila's pair loop calls this over its batch:
+    !> `limit_slopes` called per pair and field stayed a call, the public
+    !> procedures of a shared library being interposable, which kept that
+    !> loop scalar, 15 % of Case7.)
+    pure subroutine limit_batch(beta, n, a, b, d)
+        real(wp), intent(in) :: beta
+        integer(ip), intent(in) :: n
+        real(wp), intent(inout) :: a(n), b(n)
+        real(wp), intent(in) :: d(n)
+        integer(ip) :: k
+        real(wp) :: s, up, dn, ak, bk, dk, over, to_i, lk
+        ! (merges of plain operands and no logicals, no branches: this
+        ! runs four times for every pair; over > 0 where the limited slope
+        ! would overshoot d, to_i > 0 where a is the steeper)
+        !$omp simd private(s, up, dn, ak, bk, dk, over, to_i, lk)
+        do k = 1, n
+            ak = a(k); bk = b(k); dk = d(k)
+            up = max(0.0_wp, min(beta * ak, bk), min(ak, beta * bk))
+            dn = min(0.0_wp, max(beta * ak, bk), max(ak, beta * bk))
+            s = merge(up, dn, bk > 0)
+            over = min(merge(s - dk, dk - s, bk > 0), abs(s))
+            to_i = merge(ak - bk, bk - ak, bk > 0)
+            lk = merge(0.5_wp * dk, 0.0_wp, to_i > 0)
+            a(k) = merge(lk, s, over > 0)
+            lk = merge(0.0_wp, 0.5_wp * dk, to_i > 0)
+            b(k) = merge(lk, s, over > 0)
+        end do
+    end subroutine limit_batch
 
     !> HLLC state on the ray x/t = s0 of the Riemann problem between the
     !> left and right states (density, normal and tangential velocity, total
@@ -219,40 +242,53 @@ contains
         real(wp), pointer, contiguous :: rl(:), rr(:), ulx(:), ulz(:), &
             urx(:), urz(:), el(:), er(:), ra(:), uax(:), uaz(:), ea(:), pa(:), &
             far(:)
+        !> TVD: each field's increments and differences, then the limited
+        !> increments (columns: rho, rho u, rho w, E)
+        real(wp), pointer, contiguous :: ta(:, :), tb(:, :), td(:, :)
         integer(ip) :: k, j
-        real(wp) :: ui, wi, rhoi, ei, vi, mi, ri_u, ri_w, hx, hz, l1, l2, &
-                    l3, l4, l5, l6, l7, l8, r_inv, cth, sth, una, wta, &
-                    ra_k, ea_k
+        real(wp) :: ui, wi, rhoi, ei, vi, mi, ri_u, ri_w, hx, hz, r_inv, &
+                    cth, sth, una, wta, ra_k, ea_k
         rl => buf(:, 1); rr => buf(:, 2); ulx => buf(:, 3); ulz => buf(:, 4)
         urx => buf(:, 5); urz => buf(:, 6); el => buf(:, 7); er => buf(:, 8)
         ra => buf(:, 9); uax => buf(:, 10); uaz => buf(:, 11)
         ea => buf(:, 12); pa => buf(:, 13); far => buf(:, 14)
+        ta => buf(:, 15:18); tb => buf(:, 19:22); td => buf(:, 23:26)
         ui = u(s); wi = w(s); rhoi = rho(s); ei = en(s); vi = vol(s); mi = m(s)
         ri_u = rhoi * ui; ri_w = rhoi * wi
         ! ---- the states at the pair midpoints ----
         if (rs%tvd) then
-            !$omp simd private(j, hx, hz, l1, l2, l3, l4, l5, l6, l7, l8)
+            ! three SIMD passes: each field's increments a (of s), b (of
+            ! j) and difference d; the limiter over the four fields at
+            ! once (its body written once, inlined: called per field it
+            ! stayed a call and kept the loop scalar); the midpoint states
+            !$omp simd private(j, hx, hz)
             do k = 1, nbat
                 j = jb(k)
                 hx = -0.5_wp * dxb(k); hz = -0.5_wp * dzb(k)
-                call limit_slopes(rs%beta, sl(1, s) * hx + sl(2, s) * hz, &
-                                  sl(1, j) * hx + sl(2, j) * hz, &
-                                  rho(j) - rhoi, l1, l2)
-                call limit_slopes(rs%beta, sl(3, s) * hx + sl(4, s) * hz, &
-                                  sl(3, j) * hx + sl(4, j) * hz, &
-                                  rho(j) * u(j) - ri_u, l3, l4)
-                call limit_slopes(rs%beta, sl(5, s) * hx + sl(6, s) * hz, &
-                                  sl(5, j) * hx + sl(6, j) * hz, &
-                                  rho(j) * w(j) - ri_w, l5, l6)
-                call limit_slopes(rs%beta, sl(7, s) * hx + sl(8, s) * hz, &
-                                  sl(7, j) * hx + sl(8, j) * hz, &
-                                  en(j) - ei, l7, l8)
-                rl(k) = rhoi + l1
-                rr(k) = rho(j) - l2
-                ulx(k) = ui + l3 / rl(k); ulz(k) = wi + l5 / rl(k)
-                urx(k) = u(j) - l4 / rr(k); urz(k) = w(j) - l6 / rr(k)
-                el(k) = ei + l7
-                er(k) = en(j) - l8
+                ta(k, 1) = sl(1, s) * hx + sl(2, s) * hz
+                tb(k, 1) = sl(1, j) * hx + sl(2, j) * hz
+                td(k, 1) = rho(j) - rhoi
+                ta(k, 2) = sl(3, s) * hx + sl(4, s) * hz
+                tb(k, 2) = sl(3, j) * hx + sl(4, j) * hz
+                td(k, 2) = rho(j) * u(j) - ri_u
+                ta(k, 3) = sl(5, s) * hx + sl(6, s) * hz
+                tb(k, 3) = sl(5, j) * hx + sl(6, j) * hz
+                td(k, 3) = rho(j) * w(j) - ri_w
+                ta(k, 4) = sl(7, s) * hx + sl(8, s) * hz
+                tb(k, 4) = sl(7, j) * hx + sl(8, j) * hz
+                td(k, 4) = en(j) - ei
+            end do
+            call limit_batch(rs%beta, 4 * nbat, ta, tb, td)
+            !$omp simd private(j)
+            do k = 1, nbat
+                j = jb(k)
+                rl(k) = rhoi + ta(k, 1)
+                rr(k) = rho(j) - tb(k, 1)
+                ulx(k) = ui + ta(k, 2) / rl(k); ulz(k) = wi + ta(k, 3) / rl(k)
+                urx(k) = u(j) - tb(k, 2) / rr(k)
+                urz(k) = w(j) - tb(k, 3) / rr(k)
+                el(k) = ei + ta(k, 4)
+                er(k) = en(j) - tb(k, 4)
             end do
         else
             !$omp simd private(j)
