@@ -348,12 +348,19 @@ contains
         integer(ip) :: k
         real(wp) :: r_inv, cth, sth, ul, wl, ur, wr, s0, xl, xr, cl, cr, pl, &
                     pr, u_star, c_star, x, d, y, rho_star, p_star, ql, qr, &
-                    sl_, sr_, qsl, qsr, esl, esr, una, wta, x2
-        logical :: left, star_l, star_r
+                    sl_, sr_, una, wta, x2, rk, uk, ek, pk, sk, qs, es, &
+                    inv_rho0, inv_c0, inv_gm1
+        real(wp) :: left, star, use_l
+        ! (divisions by the constants as products with their inverses, and
+        ! the star state of only the side the ray sees: 5 divisions per
+        ! pair instead of 16, the same values to round-off)
+        inv_rho0 = 1 / e%rho0
+        inv_c0 = 1 / e%c0
+        inv_gm1 = 1 / (e%gamma - 1)
         !$omp simd private(r_inv, cth, sth, ul, wl, ur, wr, s0, xl, xr, cl, &
         !$omp& cr, pl, pr, u_star, c_star, x, d, y, rho_star, p_star, ql, qr, &
-        !$omp& sl_, sr_, qsl, qsr, esl, esr, una, wta, x2, left, star_l, &
-        !$omp& star_r)
+        !$omp& sl_, sr_, una, wta, x2, rk, uk, ek, pk, sk, qs, es, left, &
+        !$omp& star, use_l)
         do k = 1, nbat
             r_inv = 1 / sqrt(rr2b(k))
             cth = -dxb(k) * r_inv
@@ -363,49 +370,53 @@ contains
             ur = urx(k) * cth + urz(k) * sth
             wr = -urx(k) * sth + urz(k) * cth
             s0 = 0.5_wp * ((ulx(k) + urx(k)) * cth + (ulz(k) + urz(k)) * sth)
-            xl = rl(k) / e%rho0; xr = rr(k) / e%rho0
+            xl = rl(k) * inv_rho0; xr = rr(k) * inv_rho0
             cl = e%c0 * xl * xl * xl; cr = e%c0 * xr * xr * xr
             x2 = xl * xl; pl = e%b * (x2 * x2 * x2 * xl - 1)
             x2 = xr * xr; pr = e%b * (x2 * x2 * x2 * xr - 1)
-            u_star = 0.5_wp * (ul + ur) + (cl - cr) / (e%gamma - 1)
+            u_star = 0.5_wp * (ul + ur) + (cl - cr) * inv_gm1
             c_star = 0.5_wp * (cl + cr) + 0.25_wp * (e%gamma - 1) * (ul - ur)
             ! (c_star / c0)^(1/3) as `cube_root` near 1
-            x = c_star / e%c0
+            x = c_star * inv_c0
             d = x - 1
             far(k) = merge(0.0_wp, 1.0_wp, abs(d) < 0.1_wp)
             y = 1 + d * (-1.0_wp / 3 + d * (2.0_wp / 9 - d * 14.0_wp / 81))
             y = y * (4 - x * y * y * y) * (1.0_wp / 3)
             y = y * (4 - x * y * y * y) * (1.0_wp / 3)
-            rho_star = e%rho0 * (x * y * y)
-            x2 = rho_star / e%rho0
+            x2 = x * y * y
+            rho_star = e%rho0 * x2
             p_star = e%b * (x2 * x2 * x2 * x2 * x2 * x2 * x2 - 1)
             ! shock factors (`shock_factor`)
-            ql = merge(sqrt((rho_star / rl(k)) * (p_star - pl) &
-                            / max(rl(k) - rho_star, tiny(1.0_wp))) / cl, &
+            ql = merge(sqrt(rho_star * (p_star - pl) &
+                            / (rl(k) * max(rl(k) - rho_star, tiny(1.0_wp)) &
+                               * cl * cl)), &
                        1.0_wp, p_star > pl .and. rl(k) - rho_star > 0)
-            qr = merge(sqrt((rho_star / rr(k)) * (p_star - pr) &
-                            / max(rr(k) - rho_star, tiny(1.0_wp))) / cr, &
+            qr = merge(sqrt(rho_star * (p_star - pr) &
+                            / (rr(k) * max(rr(k) - rho_star, tiny(1.0_wp)) &
+                               * cr * cr)), &
                        1.0_wp, p_star > pr .and. rr(k) - rho_star > 0)
             sl_ = ul - cl * ql
             sr_ = ur + cr * qr
-            qsl = rl(k) * (sl_ - ul) / (sl_ - u_star)
-            esl = qsl * (el(k) / rl(k) + (u_star - ul) &
-                         * (u_star + pl / (rl(k) * (sl_ - ul))))
-            qsr = rr(k) * (sr_ - ur) / (sr_ - u_star)
-            esr = qsr * (er(k) / rr(k) + (u_star - ur) &
-                         * (u_star + pr / (rr(k) * (sr_ - ur))))
-            left = sl_ > s0
-            star_l = .not. left .and. u_star >= s0
-            star_r = .not. (left .or. star_l) .and. sr_ >= s0
-            ra(k) = merge(rl(k), merge(qsl, merge(qsr, rr(k), star_r), star_l), &
-                          left)
-            una = merge(ul, merge(u_star, ur, star_l .or. star_r), left)
-            wta = merge(wl, wr, left .or. star_l)
-            ea(k) = merge(el(k), merge(esl, merge(esr, er(k), star_r), star_l), &
-                          left)
+            ! 1 or 0 (logicals here kept gcc from vectorising the loop):
+            ! the ray sees the left side, and its star state
+            left = merge(1.0_wp, 0.0_wp, sl_ > s0)
+            use_l = max(left, merge(1.0_wp, 0.0_wp, u_star >= s0))
+            star = (1 - left) * max(use_l, merge(1.0_wp, 0.0_wp, sr_ >= s0))
+            rk = merge(rl(k), rr(k), use_l > 0)
+            uk = merge(ul, ur, use_l > 0)
+            ek = merge(el(k), er(k), use_l > 0)
+            pk = merge(pl, pr, use_l > 0)
+            sk = merge(sl_, sr_, use_l > 0)
+            qs = rk * (sk - uk) / (sk - u_star)
+            es = qs * (ek * (sk - uk) + (u_star - uk) &
+                       * (u_star * rk * (sk - uk) + pk)) / (rk * (sk - uk))
+            ra(k) = merge(qs, rk, star > 0)
+            ea(k) = merge(es, ek, star > 0)
+            una = merge(u_star, uk, star > 0)
+            wta = merge(wl, wr, use_l > 0)
             uax(k) = una * cth - wta * sth
             uaz(k) = una * sth + wta * cth
-            x2 = ra(k) / e%rho0
+            x2 = ra(k) * inv_rho0
             pa(k) = e%b * (x2 * x2 * x2 * x2 * x2 * x2 * x2 - 1)
         end do
     end subroutine tait_states
