@@ -147,6 +147,9 @@ module forces
         real(wp), allocatable :: x(:), z(:), u(:), w(:), rho(:), pr(:), &
                                  p(:), m(:), cs(:)
         real(wp), allocatable :: fl(:)   !< 1 for fluid, 0 for boundary
+        !> `viscous_pair_terms`: each particle's tensile coefficient R
+        !> (Monaghan 2000; 0 for kernels without the correction)
+        real(wp), allocatable :: rt(:)
         !> floating bodies, dynamic boundaries: 0 for fixed boundary
         !> particles, 1 for the others (which pair with every particle)
         real(wp), allocatable :: el(:)
@@ -261,6 +264,17 @@ contains
             work%cs(s) = pt%cs(i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
+        if (OPTIONAL_PHYSICS .and. fused_viscous(fp)) then
+            if (.not. allocated(work%rt)) allocate (work%rt(pt%np))
+            if (fp%kernel%tensile) then
+                do s = 1, n
+                    work%rt(s) = merge(0.01_wp * work%pr(s), &
+                                       0.2_wp * abs(work%pr(s)), work%p(s) > 0)
+                end do
+            else
+                work%rt(1:n) = 0
+            end if
+        end if
         if (fp%viscosity == VISC_GRANULAR) then
             do s = 1, n
                 work%eta(s) = eta(work%grid%order(s))
@@ -544,6 +558,23 @@ contains
             ! the solver adds its own sums; acc takes the optional terms'
             acc = 0
             call riemann_pairs(work, fp, s, nbat, gxj, gzj, visc_dt)
+        else if (OPTIONAL_PHYSICS .and. fused_viscous(fp) .and. &
+                 fp%viscosity == VISC_SPS) then
+            call sps_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+                                work%pr, work%rt, work%m, work%fl, work%txx, &
+                                work%txz, work%tzz, work%ax, work%az, &
+                                work%ar, work%ux, work%wx, work%ate, &
+                                work%gxx, work%gxz, work%gzx, work%gzz, &
+                                work%jb, work%dxb, work%dzb, work%rr2b, &
+                                work%wb, work%gxi, work%gzi, gxj, gzj, acc, &
+                                visc_dt)
+        else if (OPTIONAL_PHYSICS .and. fused_viscous(fp)) then
+            call laminar_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+                                    work%pr, work%rt, work%m, work%ax, &
+                                    work%az, work%ar, work%ux, work%wx, &
+                                    work%ate, work%jb, work%dxb, work%dzb, &
+                                    work%rr2b, work%wb, work%gxi, work%gzi, &
+                                    gxj, gzj, acc, visc_dt)
         else
             call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                             work%p, work%m, work%cs, work%ax, work%az, &
@@ -669,7 +700,7 @@ contains
                                 work%ax, work%az, work%ate, work%jb, &
                                 work%rr2b, work%fb, acc)
         else if (fp%viscosity /= VISC_ARTIFICIAL .and. &
-                 fp%rs%solver == RIEMANN_NONE) then
+                 fp%rs%solver == RIEMANN_NONE .and. .not. fused_viscous(fp)) then
             call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
                                work%rho, work%m, work%ax, work%az, &
                                work%ate, work%jb, work%dxb, work%dzb, &
@@ -689,7 +720,7 @@ contains
                                  work%fl, work%ar, work%jb, work%dzb, &
                                  work%rr2b, work%fb, acc)
         end if
-        if (fp%viscosity == VISC_SPS) then
+        if (fp%viscosity == VISC_SPS .and. .not. fused_viscous(fp)) then
             call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
                            work%txz, work%tzz, work%ax, work%az, work%ate, &
                            work%jb, work%gxi, work%gzi, gxj, &
@@ -704,7 +735,8 @@ contains
             call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
                                   work%jb, work%wb)
         end if
-        if (fp%gradients) then
+        if (fp%gradients .and. .not. (fused_viscous(fp) .and. &
+                                      fp%viscosity == VISC_SPS)) then
             call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
                                 work%rho, work%m, work%fl, work%gxx, &
                                 work%gxz, work%gzx, work%gzz, work%jb, &
@@ -895,6 +927,186 @@ contains
         acc = [axi, azi, ari, uxi, wxi, atei]
         visc_dt = vdt
     end subroutine pair_terms
+
+    !> Whether `viscous_pair_terms` takes the viscous scene's pair terms:
+    !> laminar or SPS viscosity of a single-phase scene without a Riemann
+    !> solver.
+    pure logical function fused_viscous(fp)
+        type(force_params_t), intent(in) :: fp
+        fused_viscous = (fp%viscosity == VISC_LAMINAR .or. &
+                         fp%viscosity == VISC_SPS) .and. &
+                        .not. fp%multiphase .and. fp%rs%solver == RIEMANN_NONE
+    end function fused_viscous
+
+    !> `pair_terms` and `laminar_terms` in one loop over the batch, for
+    !> sorted particle s: the same sums (to round-off), the terms of each
+    !> side added together before they go to the neighbour.  With about 9
+    !> neighbours per particle (h / dx = 0.92) the loops' set-up and tails
+    !> and their scattered updates per pair cost more than the arithmetic.
+    !> rt: each particle's tensile coefficient (`sweep_work_t`).
+    subroutine laminar_pair_terms(fp, s, nbat, u, w, rho, pr, rt, m, ax, az, &
+                                  ar, ux, wx, ate, jb, dxb, dzb, rr2b, wb, &
+                                  gxi, gzi, gxj, gzj, acc, visc_dt)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), rt(*), m(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
+        real(wp), intent(inout) :: acc(6), visc_dt
+        integer(ip) :: k, j
+        real(wp) :: ui, wi, rhoi, pri, mi, rti, axi, azi, ari, uxi, wxi, &
+                    atei, vdt, dux, duz, dot, inv_r2, rhobar_inv, fab, coef, &
+                    dfu, dfu_j, lc, lam, lam_j, q, mjw, miw, inv_wdp, two_nu
+        ui = u(s); wi = w(s); rhoi = rho(s); pri = pr(s); mi = m(s)
+        rti = rt(s)
+        inv_wdp = fp%kernel%one_over_wdp
+        two_nu = 2 * fp%nu
+        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
+        vdt = visc_dt
+        !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, fab, &
+        !$omp& coef, dfu, dfu_j, lc, lam, lam_j, q, mjw, miw) &
+        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
+        !$omp& reduction(max:vdt)
+        do k = 1, nbat
+            j = jb(k)
+            dux = ui - u(j)
+            duz = wi - w(j)
+            dot = dxb(k) * dux + dzb(k) * duz
+            inv_r2 = 1 / (rr2b(k) + fp%eta2)
+            vdt = max(vdt, dot * inv_r2)
+            rhobar_inv = 2 / (rhoi + rho(j))
+            fab = wb(k) * inv_wdp
+            fab = fab * fab
+            fab = fab * fab
+            coef = pri + pr(j) + (rti + rt(j)) * fab
+            dfu = gxi(k) * dux + gzi(k) * duz
+            dfu_j = gxj(k) * dux + gzj(k) * duz
+            ! laminar: 4 nu / ((rho_i + rho_j)(r^2 + eta^2)) r.gradW
+            lc = two_nu * rhobar_inv * inv_r2
+            lam = lc * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
+            lam_j = lc * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
+            q = -0.5_wp * (dux * dux + duz * duz)
+            axi = axi + m(j) * (lam * dux - coef * gxi(k))
+            azi = azi + m(j) * (lam * duz - coef * gzi(k))
+            ax(j) = ax(j) + mi * (coef * gxj(k) - lam_j * dux)
+            az(j) = az(j) + mi * (coef * gzj(k) - lam_j * duz)
+            ari = ari + m(j) * dfu
+            ar(j) = ar(j) + mi * dfu_j
+            atei = atei + m(j) * (0.5_wp * coef * dfu + lam * q)
+            ate(j) = ate(j) + mi * (0.5_wp * coef * dfu_j + lam_j * q)
+            mjw = m(j) * wb(k) * rhobar_inv
+            miw = mi * wb(k) * rhobar_inv
+            uxi = uxi - dux * mjw
+            wxi = wxi - duz * mjw
+            ux(j) = ux(j) + dux * miw
+            wx(j) = wx(j) + duz * miw
+        end do
+        acc = [axi, azi, ari, uxi, wxi, atei]
+        visc_dt = vdt
+    end subroutine laminar_pair_terms
+
+    !> `laminar_pair_terms` with `sps_terms` and `gradient_terms` in the
+    !> same loop (10 scattered updates per pair instead of 16).
+    subroutine sps_pair_terms(fp, s, nbat, u, w, rho, pr, rt, m, fl, txx, &
+                              txz, tzz, ax, az, ar, ux, wx, ate, gxx, gxz, &
+                              gzx, gzz, jb, dxb, dzb, rr2b, wb, gxi, gzi, &
+                              gxj, gzj, acc, visc_dt)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), rt(*), m(*), fl(*)
+        real(wp), intent(in) :: txx(*), txz(*), tzz(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
+        real(wp), intent(inout) :: gxx(*), gxz(*), gzx(*), gzz(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
+        real(wp), intent(inout) :: acc(6), visc_dt
+        integer(ip) :: k, j
+        real(wp) :: ui, wi, rhoi, pri, mi, rti, vi, axi, azi, ari, uxi, wxi, &
+                    atei, vdt, sxx, sxz, szx, szz, dux, duz, dot, inv_r2, &
+                    rhobar_inv, fab, coef, dfu, dfu_j, lc, lam, lam_j, q, &
+                    cxx, cxz, czz, fx, fz, fxj, fzj, vj, f, fux, fuz, mjw, &
+                    miw, inv_wdp, two_nu, wf1
+        ui = u(s); wi = w(s); rhoi = rho(s); pri = pr(s); mi = m(s)
+        rti = rt(s)
+        inv_wdp = fp%kernel%one_over_wdp
+        two_nu = 2 * fp%nu
+        wf1 = fp%wall_factor - 1
+        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
+        vdt = visc_dt
+        vi = mi / rhoi
+        sxx = 0; sxz = 0; szx = 0; szz = 0
+        !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, fab, &
+        !$omp& coef, dfu, dfu_j, lc, lam, lam_j, q, cxx, cxz, czz, fx, fz, &
+        !$omp& fxj, fzj, vj, f, fux, fuz, mjw, miw) &
+        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, &
+        !$omp& szz) reduction(max:vdt)
+        do k = 1, nbat
+            j = jb(k)
+            dux = ui - u(j)
+            duz = wi - w(j)
+            dot = dxb(k) * dux + dzb(k) * duz
+            inv_r2 = 1 / (rr2b(k) + fp%eta2)
+            vdt = max(vdt, dot * inv_r2)
+            rhobar_inv = 2 / (rhoi + rho(j))
+            fab = wb(k) * inv_wdp
+            fab = fab * fab
+            fab = fab * fab
+            coef = pri + pr(j) + (rti + rt(j)) * fab
+            dfu = gxi(k) * dux + gzi(k) * duz
+            dfu_j = gxj(k) * dux + gzj(k) * duz
+            lc = two_nu * rhobar_inv * inv_r2
+            lam = lc * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
+            lam_j = lc * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
+            q = -0.5_wp * (dux * dux + duz * duz)
+            ! SPS stress: (tau_i/rho_i^2 + tau_j/rho_j^2).gradW
+            cxx = txx(s) + txx(j)
+            cxz = txz(s) + txz(j)
+            czz = tzz(s) + tzz(j)
+            fx = cxx * gxi(k) + cxz * gzi(k)
+            fz = cxz * gxi(k) + czz * gzi(k)
+            fxj = cxx * gxj(k) + cxz * gzj(k)
+            fzj = cxz * gxj(k) + czz * gzj(k)
+            axi = axi + m(j) * (lam * dux - coef * gxi(k) + fx)
+            azi = azi + m(j) * (lam * duz - coef * gzi(k) + fz)
+            ax(j) = ax(j) + mi * (coef * gxj(k) - lam_j * dux - fxj)
+            az(j) = az(j) + mi * (coef * gzj(k) - lam_j * duz - fzj)
+            ari = ari + m(j) * dfu
+            ar(j) = ar(j) + mi * dfu_j
+            atei = atei + m(j) * (0.5_wp * (coef * dfu - dux * fx &
+                                            - duz * fz) + lam * q)
+            ate(j) = ate(j) + mi * (0.5_wp * (coef * dfu_j - dux * fxj &
+                                              - duz * fzj) + lam_j * q)
+            mjw = m(j) * wb(k) * rhobar_inv
+            miw = mi * wb(k) * rhobar_inv
+            uxi = uxi - dux * mjw
+            wxi = wxi - duz * mjw
+            ux(j) = ux(j) + dux * miw
+            wx(j) = wx(j) + duz * miw
+            ! velocity gradients (no-slip walls: the wall side mirrors
+            ! the fluid velocity)
+            vj = m(j) / rho(j)
+            f = 1 + wf1 * (1 - fl(s) * fl(j))
+            fux = f * dux
+            fuz = f * duz
+            sxx = sxx - fux * vj * gxi(k)
+            sxz = sxz - fux * vj * gzi(k)
+            szx = szx - fuz * vj * gxi(k)
+            szz = szz - fuz * vj * gzi(k)
+            gxx(j) = gxx(j) - fux * vi * gxj(k)
+            gxz(j) = gxz(j) - fux * vi * gzj(k)
+            gzx(j) = gzx(j) - fuz * vi * gxj(k)
+            gzz(j) = gzz(j) - fuz * vi * gzj(k)
+        end do
+        gxx(s) = gxx(s) + sxx
+        gxz(s) = gxz(s) + sxz
+        gzx(s) = gzx(s) + szx
+        gzz(s) = gzz(s) + szz
+        acc = [axi, azi, ari, uxi, wxi, atei]
+        visc_dt = vdt
+    end subroutine sps_pair_terms
 
     !> Laminar viscosity (Lo & Shao 2002, model.md eq. 4):
     !> sum_j m_j 4 nu r.gradW / ((rho_i + rho_j)(r^2 + eta^2)) v_ij, with
