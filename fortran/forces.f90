@@ -525,11 +525,13 @@ contains
         nwall = 0
         if (fp%bc == BC_REPULSIVE) then
             do t = 1, nr
-                if (hi(t) >= lo(t)) call gather_split(fp%kernel%four_h2, &
+                if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
                     work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat, &
-                    work%jw, work%dxw, work%dzw, nwall)
+                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
             end do
+            call split_walls(s, work%fl, work%jb, work%dxb, work%dzb, &
+                             work%rr2b, nbat, work%jw, work%dxw, work%dzw, &
+                             nwall)
             if (nwall > 0) call repulsive_terms(work, fp, s, nwall, wall, &
                                                 visc_dt)
         else if (fp%floating) then
@@ -809,38 +811,39 @@ contains
         end do
     end subroutine gather_neighbours
 
-    !> As `gather_neighbours`, with fluid-fluid pairs in the batch and
-    !> fluid-boundary pairs in the wall list jw (for repulsive boundaries).
-    pure subroutine gather_split(four_h2, xi, s, lo, hi, x, z, fl, jb, dxb, &
-                                 dzb, rr2b, nbat, jw, dxw, dzw, nwall)
-        real(wp), intent(in) :: four_h2, xi
-        integer(ip), intent(in) :: s, lo, hi
-        real(wp), intent(in) :: x(*), z(*), fl(*)
+    !> Move the fluid-boundary pairs of the batch to the wall list jw (for
+    !> repulsive boundaries), keeping the order of the fluid-fluid pairs.
+    !> (One compaction of the candidates and this pass over the few
+    !> neighbours: the candidates' loop stored both lists, 7 stores per
+    !> candidate, for 0.7 wall pairs per particle.)
+    pure subroutine split_walls(s, fl, jb, dxb, dzb, rr2b, nbat, jw, dxw, &
+                                dzw, nwall)
+        integer(ip), intent(in) :: s
+        real(wp), intent(in) :: fl(*)
         integer(ip), intent(inout) :: jb(*), jw(*)
         real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*), dxw(*), dzw(*)
         integer(ip), intent(inout) :: nbat, nwall
-        integer(ip) :: j, near, both
-        real(wp) :: zi, fi, drx, drz, rr2
-        zi = z(s); fi = fl(s)
-        do j = lo, hi
-            drx = xi - x(j)
-            drz = zi - z(j)
-            rr2 = drx * drx + drz * drz
-            jb(nbat + 1) = j
-            dxb(nbat + 1) = drx
-            dzb(nbat + 1) = drz
-            rr2b(nbat + 1) = rr2
-            jw(nwall + 1) = j
-            dxw(nwall + 1) = drx
-            dzw(nwall + 1) = drz
-            near = merge(1_ip, 0_ip, rr2 < four_h2) &
-                   * merge(1_ip, 0_ip, rr2 > 1.0e-18_wp)
-            both = merge(1_ip, 0_ip, fi + fl(j) > 1.5_wp)
-            nbat = nbat + near * both
-            nwall = nwall + near * (1 - both) &
-                    * merge(1_ip, 0_ip, fi + fl(j) > 0.5_wp)
+        integer(ip) :: k, j, n
+        real(wp) :: fi
+        fi = fl(s)
+        n = 0
+        do k = 1, nbat
+            j = jb(k)
+            if (fi + fl(j) > 1.5_wp) then
+                n = n + 1
+                jb(n) = j
+                dxb(n) = dxb(k)
+                dzb(n) = dzb(k)
+                rr2b(n) = rr2b(k)
+            else
+                nwall = nwall + 1
+                jw(nwall) = j
+                dxw(nwall) = dxb(k)
+                dzw(nwall) = dzb(k)
+            end if
         end do
-    end subroutine gather_split
+        nbat = n
+    end subroutine split_walls
 
     !> Pressure, continuity, XSPH, thermal energy and Monaghan's artificial
     !> viscosity for sorted particle s and the nbat neighbours of its batch.
