@@ -247,7 +247,7 @@ contains
         real(wp), pointer, contiguous :: ta(:, :), tb(:, :), td(:, :)
         integer(ip) :: k, j
         real(wp) :: ui, wi, rhoi, ei, vi, mi, ri_u, ri_w, hx, hz, r_inv, &
-                    cth, sth, una, wta, ra_k, ea_k
+                    cth, sth, una, wta, ra_k, ea_k, inv_l, inv_r
         rl => buf(:, 1); rr => buf(:, 2); ulx => buf(:, 3); ulz => buf(:, 4)
         urx => buf(:, 5); urz => buf(:, 6); el => buf(:, 7); er => buf(:, 8)
         ra => buf(:, 9); uax => buf(:, 10); uaz => buf(:, 11)
@@ -279,14 +279,15 @@ contains
                 td(k, 4) = en(j) - ei
             end do
             call limit_batch(rs%beta, 4 * nbat, ta, tb, td)
-            !$omp simd private(j)
+            !$omp simd private(j, inv_l, inv_r)
             do k = 1, nbat
                 j = jb(k)
                 rl(k) = rhoi + ta(k, 1)
                 rr(k) = rho(j) - tb(k, 1)
-                ulx(k) = ui + ta(k, 2) / rl(k); ulz(k) = wi + ta(k, 3) / rl(k)
-                urx(k) = u(j) - tb(k, 2) / rr(k)
-                urz(k) = w(j) - tb(k, 3) / rr(k)
+                inv_l = 1 / rl(k); inv_r = 1 / rr(k)
+                ulx(k) = ui + ta(k, 2) * inv_l; ulz(k) = wi + ta(k, 3) * inv_l
+                urx(k) = u(j) - tb(k, 2) * inv_r
+                urz(k) = w(j) - tb(k, 3) * inv_r
                 el(k) = ei + ta(k, 4)
                 er(k) = en(j) - tb(k, 4)
             end do
@@ -440,19 +441,22 @@ contains
         integer(ip) :: k, j
         real(wp) :: ui, wi, rhoi, vi, mi, axi, azi, ari, uxi, wxi, aei, avi, &
                     vdt, dux, duz, u0, w0, fx1, fx2, fz1, fz2, tx, tz, sx, sz, &
-                    d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw
+                    d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw, &
+                    inv_r2
         ui = u(s); wi = w(s); rhoi = rho(s); vi = vol(s); mi = m(s)
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; aei = 0; avi = 0
         vdt = visc_dt
         !$omp simd private(j, dux, duz, u0, w0, fx1, fx2, fz1, fz2, tx, tz, &
-        !$omp& sx, sz, d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw) &
+        !$omp& sx, sz, d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw, &
+        !$omp& inv_r2) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, aei, avi) &
         !$omp& reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             dux = ui - u(j)
             duz = wi - w(j)
-            vdt = max(vdt, (dxb(k) * dux + dzb(k) * duz) / (rr2b(k) + eta2))
+            inv_r2 = 1 / (rr2b(k) + eta2)
+            vdt = max(vdt, (dxb(k) * dux + dzb(k) * duz) * inv_r2)
             ! fluxes in the frame of the mean velocity
             u0 = 0.5_wp * (ulx(k) + urx(k))
             w0 = 0.5_wp * (ulz(k) + urz(k))
@@ -476,7 +480,7 @@ contains
             ae(j) = ae(j) + (ea(k) * d2i + pa(k) * (uax(k) * sx + uaz(k) * sz))
             rhobar_inv = 2 / (rhoi + rho(j))
             ! laminar viscosity, as a momentum rate per volume
-            visc = 2 * nu * rhobar_inv / (rr2b(k) + eta2)
+            visc = 2 * nu * rhobar_inv * inv_r2
             visc_i = visc * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
             visc_j = visc * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
             axi = axi + rhoi * m(j) * visc_i * dux
