@@ -377,7 +377,11 @@ contains
         do s = 1, n
             call sweep_particle(work, fp, s, r%visc_dt, vort, wall)
         end do
-        r%ax = 0; r%az = 0; r%ar = 0; r%ux = 0; r%wx = 0; r%ate = 0
+        ! (a particle out of the sweep has zero rates; when all are in it,
+        ! the scatter writes every entry)
+        if (n < pt%np) then
+            r%ax = 0; r%az = 0; r%ar = 0; r%ux = 0; r%wx = 0; r%ate = 0
+        end if
         do s = 1, n
             i = work%grid%order(s)
             r%ax(i) = work%ax(s)
@@ -412,7 +416,9 @@ contains
             end do
         end if
         if (fp%gradients) then
-            r%dudx = 0; r%dudz = 0; r%dwdx = 0; r%dwdz = 0
+            if (n < pt%np) then
+                r%dudx = 0; r%dudz = 0; r%dwdx = 0; r%dwdz = 0
+            end if
             do s = 1, n
                 i = work%grid%order(s)
                 r%dudx(i) = work%gxx(s)
@@ -475,13 +481,13 @@ contains
         type(rates_t), intent(inout) :: r
         integer(ip) :: s
         if (fp%rs%solver == RIEMANN_VILA) then
-            r%av = 0
+            if (work%grid%n < size(r%av)) r%av = 0
             do s = 1, work%grid%n
                 r%av(work%grid%order(s)) = work%av(s)
             end do
         end if
         if (fp%rs%tvd) then
-            r%slopes = 0
+            if (work%grid%n < size(r%slopes, 2)) r%slopes = 0
             do s = 1, work%grid%n
                 r%slopes(:, work%grid%order(s)) = work%gs(:, s)
             end do
