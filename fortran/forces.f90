@@ -56,6 +56,9 @@ module forces
     integer(ip), parameter :: VISC_GRANULAR = 4
     integer(ip), parameter :: BC_REPULSIVE = 1     !< Monaghan & Kos
     integer(ip), parameter :: BC_DYNAMIC = 2       !< Dalrymple
+    !> skin of the pair list kept between a step's two evaluations, as a
+    !> fraction of 2h (`compute_rates`)
+    real(wp), parameter :: LIST_SKIN = 0.05_wp
 
     !> What the sweep computes, fixed at initialisation.
     type :: force_params_t
@@ -186,6 +189,17 @@ module forces
         !> fluid-boundary pairs of a repulsive-boundary scene
         integer(ip), allocatable :: jw(:)
         real(wp), allocatable :: dxw(:), dzw(:)   !< r_s - r_j of those pairs
+        ! -- the pair list kept from a step's first evaluation for its
+        !    second (`compute_rates`): for each sorted particle s the
+        !    candidates j within 2h + skin of it (kinds that pair) are
+        !    pl_j(pl_start(s) : pl_start(s + 1) - 1); xl, zl the positions
+        !    the list was made at, nl the particles in the sweep then
+        logical :: list_ok = .false.
+        integer(ip) :: nl = 0
+        real(wp) :: list_r2 = 0     !< (2h + skin)^2
+        real(wp) :: list_move2 = 0  !< (skin / 2)^2
+        integer(ip), allocatable :: pl_start(:), pl_j(:)
+        real(wp), allocatable :: xl(:), zl(:)
         ! -- implicit granular viscosity: the pairs (sorted indices) of the
         !    last sweep and their coefficients kappa (without dt)
         integer(ip) :: npair = 0
@@ -219,7 +233,7 @@ contains
     !> `slopes` the gradients of the last evaluation (TVD).
     subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta, &
                              phase, rho_ref, sediment, nu_water, vorticity, &
-                             vol, energy, slopes, btr, gam)
+                             vol, energy, slopes, btr, gam, reuse_pairs)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
@@ -239,15 +253,40 @@ contains
         !> single-phase granular: |gamma_dot| of each particle (last
         !> evaluation), for the basal friction of wall pairs
         real(wp), intent(in), optional :: gam(:)
+        !> the second evaluation of a step: the pairs may come from the list
+        !> of the first (see below)
+        logical, intent(in), optional :: reuse_pairs
         integer(ip) :: s, i, n, cap, k
+        integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list
         logical :: vort
         logical :: sps
         sps = fp%viscosity == VISC_SPS
         vort = .false.
         if (present(vorticity)) vort = vorticity
-        call grid_build(work%grid, pt%x, pt%z, pt%iflag, 2 * fp%kernel%h, &
-                        stat, errmsg)
-        if (stat /= SPH_OK) return
+        stat = SPH_OK
+        ! The second evaluation of a step takes its pairs from the list the
+        ! first made of the candidates within 2h + skin, in the first's
+        ! cell order, when no particle has moved by skin / 2 since (then
+        ! every pair now within 2h is in it; the sweep tests 2h as
+        ! always): the same pairs, with no grid to build and no cells to
+        ! search.  Not with floating bodies, whose own search reads the
+        ! grid, the kernel gradient correction (its own search) or a
+        ! periodic grid.
+        list_mode = 0
+        if (.not. (fp%floating .or. fp%kgc .or. work%grid%periodic_x)) then
+            list_mode = 1
+            if (present(reuse_pairs)) then
+                if (reuse_pairs .and. work%list_ok) then
+                    if (list_still_valid(work, pt)) list_mode = 2
+                end if
+            end if
+        end if
+        work%list_ok = .false.
+        if (list_mode /= 2) then
+            call grid_build(work%grid, pt%x, pt%z, pt%iflag, 2 * fp%kernel%h, &
+                            stat, errmsg)
+            if (stat /= SPH_OK) return
+        end if
         n = work%grid%n
         call ensure_work(work, pt%np, sps, fp%gradients, &
                          fp%viscosity == VISC_GRANULAR)
@@ -374,9 +413,16 @@ contains
         end if
         if (fp%kgc) call kgc_matrices(work, fp)
         work%npair = 0
+        if (list_mode == 1) call list_begin(work, fp)
         do s = 1, n
-            call sweep_particle(work, fp, s, r%visc_dt, vort, wall)
+            call sweep_particle(work, fp, s, r%visc_dt, vort, list_mode, wall)
         end do
+        if (list_mode == 1) then
+            work%xl(1:n) = work%x(1:n)
+            work%zl(1:n) = work%z(1:n)
+            work%nl = n
+            work%list_ok = .true.
+        end if
         ! (a particle out of the sweep has zero rates; when all are in it,
         ! the scatter writes every entry)
         if (n < pt%np) then
@@ -514,45 +560,62 @@ contains
     end subroutine ensure_work
 
     !> All pair terms between sorted particle s and its forward candidates.
-    subroutine sweep_particle(work, fp, s, visc_dt, vort, wall)
+    subroutine sweep_particle(work, fp, s, visc_dt, vort, list_mode, wall)
         type(sweep_work_t), intent(inout), target :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s
         real(wp), intent(inout) :: visc_dt
         logical, intent(in) :: vort
+        !> 0: the grid's candidates; 1: those, and the list made of them;
+        !> 2: the list's (`compute_rates`)
+        integer(ip), intent(in) :: list_mode
         type(wall_t), intent(in), optional :: wall
-        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall
+        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall, nl
         real(wp) :: acc(6), shift(MAX_RANGES)
         !> the j side's kernel gradients: the i side's unless corrected (one
         !> call site per term keeps them inlined, which was 8 % on Case3)
         real(wp), pointer, contiguous :: gxj(:), gzj(:)
-        call grid_ranges(work%grid, s, lo, hi, shift, nr)
         nbat = 0
         nwall = 0
+        if (list_mode == 2) then
+            call gather_list(fp%kernel%four_h2, s, work%pl_start(s), &
+                             work%pl_start(s + 1) - 1, work%pl_j, work%x, &
+                             work%z, work%jb, work%dxb, work%dzb, work%rr2b, &
+                             nbat)
+        else
+            call grid_ranges(work%grid, s, lo, hi, shift, nr)
+            if (list_mode == 1) then
+                call list_reserve(work, s, sum(max(hi(1:nr) - lo(1:nr) + 1, 0)))
+                nl = work%pl_start(s) - 1
+                do t = 1, nr
+                    if (hi(t) >= lo(t)) call gather_and_list(fp%kernel%four_h2, &
+                        work%list_r2, work%x(s), s, lo(t), hi(t), work%x, &
+                        work%z, work%fl, work%jb, work%dxb, work%dzb, &
+                        work%rr2b, nbat, work%pl_j, nl)
+                end do
+                work%pl_start(s + 1) = nl + 1
+            else if (fp%floating .and. fp%bc /= BC_REPULSIVE) then
+                ! (dynamic boundaries with floating bodies: work%el in place
+                ! of work%fl, moving boundary pairs too)
+                do t = 1, nr
+                    if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
+                        work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
+                        work%el, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+                end do
+            else
+                do t = 1, nr
+                    if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
+                        work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
+                        work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+                end do
+            end if
+        end if
         if (fp%bc == BC_REPULSIVE) then
-            do t = 1, nr
-                if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
-                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
-            end do
             call split_walls(s, work%fl, work%jb, work%dxb, work%dzb, &
                              work%rr2b, nbat, work%jw, work%dxw, work%dzw, &
                              nwall)
             if (nwall > 0) call repulsive_terms(work, fp, s, nwall, wall, &
                                                 visc_dt)
-        else if (fp%floating) then
-            ! (work%el in place of work%fl: moving boundary pairs too)
-            do t = 1, nr
-                if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
-                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                    work%el, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
-            end do
-        else
-            do t = 1, nr
-                if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
-                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
-            end do
         end if
         if (nbat == 0) return
         call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
@@ -787,6 +850,112 @@ contains
         if (fp%rs%tvd) work%gs(:, s) = work%gs(:, s) + gs_i
     end subroutine riemann_pairs
 
+    !> Whether the pair list of the last evaluation still holds every pair
+    !> within 2h: the same particles in the sweep, none moved by half the
+    !> skin since it was made.
+    logical function list_still_valid(work, pt) result(ok)
+        type(sweep_work_t), intent(in) :: work
+        type(particles_t), intent(in) :: pt
+        integer(ip) :: s, i, n
+        real(wp) :: d2, dx, dz
+        ok = .false.
+        n = work%grid%n
+        if (work%nl /= n .or. count(pt%iflag /= 0) /= n) return
+        d2 = 0
+        do s = 1, n
+            i = work%grid%order(s)
+            dx = pt%x(i) - work%xl(s)
+            dz = pt%z(i) - work%zl(s)
+            d2 = max(d2, dx * dx + dz * dz)
+        end do
+        ok = d2 < work%list_move2
+    end function list_still_valid
+
+    !> Start a pair list for the n sorted particles of this sweep.
+    subroutine list_begin(work, fp)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        real(wp) :: skin
+        if (.not. allocated(work%pl_start)) then
+            allocate (work%pl_start(size(work%x) + 1), work%xl(size(work%x)), &
+                      work%zl(size(work%x)), work%pl_j(16 * size(work%x)))
+        end if
+        skin = LIST_SKIN * 2 * fp%kernel%h
+        work%list_r2 = (2 * fp%kernel%h + skin)**2
+        work%list_move2 = (0.5_wp * skin)**2
+        work%pl_start(1) = 1
+    end subroutine list_begin
+
+    !> Room in the pair list for m more entries after those before s.
+    subroutine list_reserve(work, s, m)
+        type(sweep_work_t), intent(inout) :: work
+        integer(ip), intent(in) :: s, m
+        integer(ip), allocatable :: tmp(:)
+        integer(ip) :: used
+        used = work%pl_start(s) - 1
+        if (used + m <= size(work%pl_j)) return
+        allocate (tmp(max(2 * size(work%pl_j), used + m)))
+        tmp(1:used) = work%pl_j(1:used)
+        call move_alloc(tmp, work%pl_j)
+    end subroutine list_reserve
+
+    !> `gather_neighbours` (no periodic shift) that also appends to the pair
+    !> list pl_j (nl entries so far) the candidates within sqrt(list_r2).
+    pure subroutine gather_and_list(four_h2, list_r2, xi, s, lo, hi, x, z, &
+                                    fl, jb, dxb, dzb, rr2b, nbat, pl_j, nl)
+        real(wp), intent(in) :: four_h2, list_r2, xi
+        integer(ip), intent(in) :: s, lo, hi
+        real(wp), intent(in) :: x(*), z(*), fl(*)
+        integer(ip), intent(inout) :: jb(*), pl_j(*)
+        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*)
+        integer(ip), intent(inout) :: nbat, nl
+        integer(ip) :: j, pairs
+        real(wp) :: zi, fi, drx, drz, rr2
+        zi = z(s); fi = fl(s)
+        do j = lo, hi
+            drx = xi - x(j)
+            drz = zi - z(j)
+            rr2 = drx * drx + drz * drz
+            jb(nbat + 1) = j
+            dxb(nbat + 1) = drx
+            dzb(nbat + 1) = drz
+            rr2b(nbat + 1) = rr2
+            pl_j(nl + 1) = j
+            pairs = merge(1_ip, 0_ip, fi + fl(j) > 0)
+            nbat = nbat + merge(1_ip, 0_ip, rr2 < four_h2) &
+                   * merge(1_ip, 0_ip, rr2 > 1.0e-18_wp) * pairs
+            nl = nl + merge(1_ip, 0_ip, rr2 < list_r2) * pairs
+        end do
+    end subroutine gather_and_list
+
+    !> The batch of sorted particle s from its pair-list entries a..b:
+    !> those within 2h and not coincident (the list holds only kinds that
+    !> pair).
+    pure subroutine gather_list(four_h2, s, a, b, pl_j, x, z, jb, dxb, dzb, &
+                                rr2b, nbat)
+        real(wp), intent(in) :: four_h2
+        integer(ip), intent(in) :: s, a, b
+        integer(ip), intent(in) :: pl_j(*)
+        real(wp), intent(in) :: x(*), z(*)
+        integer(ip), intent(inout) :: jb(*)
+        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*)
+        integer(ip), intent(inout) :: nbat
+        integer(ip) :: k, j
+        real(wp) :: xi, zi, drx, drz, rr2
+        xi = x(s); zi = z(s)
+        do k = a, b
+            j = pl_j(k)
+            drx = xi - x(j)
+            drz = zi - z(j)
+            rr2 = drx * drx + drz * drz
+            jb(nbat + 1) = j
+            dxb(nbat + 1) = drx
+            dzb(nbat + 1) = drz
+            rr2b(nbat + 1) = rr2
+            nbat = nbat + merge(1_ip, 0_ip, rr2 < four_h2) &
+                   * merge(1_ip, 0_ip, rr2 > 1.0e-18_wp)
+        end do
+    end subroutine gather_list
     !> Append the neighbours of sorted particle s among candidates lo..hi
     !> to the batch: within 2h, not coincident, not boundary-boundary.
     !> (xi: the x of particle s, less the shift of the range.)

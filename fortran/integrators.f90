@@ -118,7 +118,9 @@ module integrators
         !> implicit granular viscosity: iterations of the last solve and the
         !> most of any solve (-1 once a solve has not converged)
         integer(ip) :: cg_iters = 0, cg_iters_max = 0
-        !> the evaluation in progress is the second of a symplectic step
+        !> the evaluation in progress is the second of a two-stage step
+        !> (predictor-corrector, symplectic, Vila's): the sweep may take the
+        !> pairs of the first (`compute_rates`)
         logical :: half_step_eval = .false.
         integer(i8) :: itime = 0       !< steps taken
         integer(ip) :: ngrab = 0       !< PART files due so far
@@ -489,7 +491,8 @@ contains
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, wall=sim%wall, vorticity=want_vort, &
                                vol=sim%vol, energy=sim%etot, &
-                               slopes=sim%slopes_lag)
+                               slopes=sim%slopes_lag, &
+                               reuse_pairs=sim%half_step_eval)
         else
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, tau=sim%tau, wall=sim%wall, eta=sim%eta, &
@@ -498,7 +501,7 @@ contains
                                nu_water=sim%phase_nu, vorticity=want_vort, &
                                vol=sim%vol, energy=sim%pt%te, &
                                slopes=sim%slopes_lag, btr=sim%btr, &
-                               gam=sim%gam)
+                               gam=sim%gam, reuse_pairs=sim%half_step_eval)
         end if
         if (stat /= SPH_OK) return
         if (allocated(sim%bodies%body)) call body_forces(sim%bodies, sim%pt, &
@@ -727,7 +730,9 @@ contains
         call vila_primitives(sim)
         call store_positions(sim, nb1, np)
         call move_floating(sim, dt2)
+        sim%half_step_eval = .true.
         call evaluate(sim, stat, errmsg)
+        sim%half_step_eval = .false.
         if (stat /= SPH_OK) return
         associate (r => sim%rates, pt => sim%pt)
             if (sim%cfg%algorithm == ALG_SYMPLECTIC) then
