@@ -856,19 +856,20 @@ contains
     logical function list_still_valid(work, pt) result(ok)
         type(sweep_work_t), intent(in) :: work
         type(particles_t), intent(in) :: pt
-        integer(ip) :: s, i, n
-        real(wp) :: d2, dx, dz
+        integer(ip) :: s, i, n, far
+        real(wp) :: dx, dz
         ok = .false.
         n = work%grid%n
         if (work%nl /= n .or. count(pt%iflag /= 0) /= n) return
-        d2 = 0
+        ! (a NaN position counts as moved: the grid then reports it)
+        far = 0
         do s = 1, n
             i = work%grid%order(s)
             dx = pt%x(i) - work%xl(s)
             dz = pt%z(i) - work%zl(s)
-            d2 = max(d2, dx * dx + dz * dz)
+            far = far + merge(0_ip, 1_ip, dx * dx + dz * dz < work%list_move2)
         end do
-        ok = d2 < work%list_move2
+        ok = far == 0
     end function list_still_valid
 
     !> Start a pair list for the n sorted particles of this sweep.
