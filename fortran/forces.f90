@@ -57,6 +57,9 @@ module forces
     integer(ip), parameter :: VISC_GRANULAR = 4
     integer(ip), parameter :: BC_REPULSIVE = 1     !< Monaghan & Kos
     integer(ip), parameter :: BC_DYNAMIC = 2       !< Dalrymple
+    !> skin of the pair list kept between a step's two evaluations, as a
+    !> fraction of 2h (`compute_rates`)
+    real(wp), parameter :: LIST_SKIN = 0.05_wp
 
     !> What the sweep computes, fixed at initialisation.
     type :: force_params_t
@@ -155,6 +158,9 @@ module forces
         real(wp), allocatable :: x(:), z(:), u(:), w(:), rho(:), pr(:), &
                                  p(:), m(:), cs(:)
         real(wp), allocatable :: fl(:)   !< 1 for fluid, 0 for boundary
+        !> `viscous_pair_terms`: each particle's tensile coefficient R
+        !> (Monaghan 2000; 0 for kernels without the correction)
+        real(wp), allocatable :: rt(:)
         !> floating bodies, dynamic boundaries: 0 for fixed boundary
         !> particles, 1 for the others (which pair with every particle)
         real(wp), allocatable :: el(:)
@@ -191,6 +197,17 @@ module forces
         !> fluid-boundary pairs of a repulsive-boundary scene
         integer(ip), allocatable :: jw(:)
         real(wp), allocatable :: dxw(:), dzw(:)   !< r_s - r_j of those pairs
+        ! -- the pair list kept from a step's first evaluation for its
+        !    second (`compute_rates`): for each sorted particle s the
+        !    candidates j within 2h + skin of it (kinds that pair) are
+        !    pl_j(pl_start(s) : pl_start(s + 1) - 1); xl, zl the positions
+        !    the list was made at, nl the particles in the sweep then
+        logical :: list_ok = .false.
+        integer(ip) :: nl = 0
+        real(wp) :: list_r2 = 0     !< (2h + skin)^2
+        real(wp) :: list_move2 = 0  !< (skin / 2)^2
+        integer(ip), allocatable :: pl_start(:), pl_j(:)
+        real(wp), allocatable :: xl(:), zl(:)
         ! -- implicit granular viscosity: the pairs (sorted indices) of the
         !    last sweep and their coefficients kappa (without dt)
         integer(ip) :: npair = 0
@@ -224,7 +241,7 @@ contains
     !> `slopes` the gradients of the last evaluation (TVD).
     subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta, &
                              phase, rho_ref, sediment, nu_water, vorticity, &
-                             vol, energy, slopes, btr, gam)
+                             vol, energy, slopes, btr, gam, reuse_pairs)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
@@ -244,15 +261,40 @@ contains
         !> single-phase granular: |gamma_dot| of each particle (last
         !> evaluation), for the basal friction of wall pairs
         real(wp), intent(in), optional :: gam(:)
+        !> the second evaluation of a step: the pairs may come from the list
+        !> of the first (see below)
+        logical, intent(in), optional :: reuse_pairs
         integer(ip) :: s, i, n, cap, k
+        integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list
         logical :: vort
         logical :: sps
         sps = fp%viscosity == VISC_SPS
         vort = .false.
         if (present(vorticity)) vort = vorticity
-        call grid_build(work%grid, pt%x, pt%z, pt%iflag, 2 * fp%kernel%h, &
-                        stat, errmsg)
-        if (stat /= SPH_OK) return
+        stat = SPH_OK
+        ! The second evaluation of a step takes its pairs from the list the
+        ! first made of the candidates within 2h + skin, in the first's
+        ! cell order, when no particle has moved by skin / 2 since (then
+        ! every pair now within 2h is in it; the sweep tests 2h as
+        ! always): the same pairs, with no grid to build and no cells to
+        ! search.  Not with floating bodies, whose own search reads the
+        ! grid, the kernel gradient correction (its own search) or a
+        ! periodic grid.
+        list_mode = 0
+        if (.not. (fp%floating .or. fp%kgc .or. work%grid%periodic_x)) then
+            list_mode = 1
+            if (present(reuse_pairs)) then
+                if (reuse_pairs .and. work%list_ok) then
+                    if (list_still_valid(work, pt)) list_mode = 2
+                end if
+            end if
+        end if
+        work%list_ok = .false.
+        if (list_mode /= 2) then
+            call grid_build(work%grid, pt%x, pt%z, pt%iflag, 2 * fp%kernel%h, &
+                            stat, errmsg)
+            if (stat /= SPH_OK) return
+        end if
         n = work%grid%n
         call ensure_work(work, pt%np, sps, fp%gradients, &
                          fp%viscosity == VISC_GRANULAR)
@@ -269,6 +311,17 @@ contains
             work%cs(s) = pt%cs(i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
+        if (OPTIONAL_PHYSICS .and. fused_viscous(fp)) then
+            if (.not. allocated(work%rt)) allocate (work%rt(pt%np))
+            if (fp%kernel%tensile) then
+                do s = 1, n
+                    work%rt(s) = merge(0.01_wp * work%pr(s), &
+                                       0.2_wp * abs(work%pr(s)), work%p(s) > 0)
+                end do
+            else
+                work%rt(1:n) = 0
+            end if
+        end if
         if (fp%viscosity == VISC_GRANULAR) then
             do s = 1, n
                 work%eta(s) = eta(work%grid%order(s))
@@ -368,10 +421,21 @@ contains
         end if
         if (fp%kgc) call kgc_matrices(work, fp)
         work%npair = 0
+        if (list_mode == 1) call list_begin(work, fp)
         do s = 1, n
-            call sweep_particle(work, fp, s, r%visc_dt, vort, wall)
+            call sweep_particle(work, fp, s, r%visc_dt, vort, list_mode, wall)
         end do
-        r%ax = 0; r%az = 0; r%ar = 0; r%ux = 0; r%wx = 0; r%ate = 0
+        if (list_mode == 1) then
+            work%xl(1:n) = work%x(1:n)
+            work%zl(1:n) = work%z(1:n)
+            work%nl = n
+            work%list_ok = .true.
+        end if
+        ! (a particle out of the sweep has zero rates; when all are in it,
+        ! the scatter writes every entry)
+        if (n < pt%np) then
+            r%ax = 0; r%az = 0; r%ar = 0; r%ux = 0; r%wx = 0; r%ate = 0
+        end if
         do s = 1, n
             i = work%grid%order(s)
             r%ax(i) = work%ax(s)
@@ -406,7 +470,9 @@ contains
             end do
         end if
         if (fp%gradients) then
-            r%dudx = 0; r%dudz = 0; r%dwdx = 0; r%dwdz = 0
+            if (n < pt%np) then
+                r%dudx = 0; r%dudz = 0; r%dwdx = 0; r%dwdz = 0
+            end if
             do s = 1, n
                 i = work%grid%order(s)
                 r%dudx(i) = work%gxx(s)
@@ -469,13 +535,13 @@ contains
         type(rates_t), intent(inout) :: r
         integer(ip) :: s
         if (fp%rs%solver == RIEMANN_VILA) then
-            r%av = 0
+            if (work%grid%n < size(r%av)) r%av = 0
             do s = 1, work%grid%n
                 r%av(work%grid%order(s)) = work%av(s)
             end do
         end if
         if (fp%rs%tvd) then
-            r%slopes = 0
+            if (work%grid%n < size(r%slopes, 2)) r%slopes = 0
             do s = 1, work%grid%n
                 r%slopes(:, work%grid%order(s)) = work%gs(:, s)
             end do
@@ -502,43 +568,62 @@ contains
     end subroutine ensure_work
 
     !> All pair terms between sorted particle s and its forward candidates.
-    subroutine sweep_particle(work, fp, s, visc_dt, vort, wall)
+    subroutine sweep_particle(work, fp, s, visc_dt, vort, list_mode, wall)
         type(sweep_work_t), intent(inout), target :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s
         real(wp), intent(inout) :: visc_dt
         logical, intent(in) :: vort
+        !> 0: the grid's candidates; 1: those, and the list made of them;
+        !> 2: the list's (`compute_rates`)
+        integer(ip), intent(in) :: list_mode
         type(wall_t), intent(in), optional :: wall
-        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall
+        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall, nl
         real(wp) :: acc(6), shift(MAX_RANGES)
         !> the j side's kernel gradients: the i side's unless corrected (one
         !> call site per term keeps them inlined, which was 8 % on Case3)
         real(wp), pointer, contiguous :: gxj(:), gzj(:)
-        call grid_ranges(work%grid, s, lo, hi, shift, nr)
         nbat = 0
         nwall = 0
+        if (list_mode == 2) then
+            call gather_list(fp%kernel%four_h2, s, work%pl_start(s), &
+                             work%pl_start(s + 1) - 1, work%pl_j, work%x, &
+                             work%z, work%jb, work%dxb, work%dzb, work%rr2b, &
+                             nbat)
+        else
+            call grid_ranges(work%grid, s, lo, hi, shift, nr)
+            if (list_mode == 1) then
+                call list_reserve(work, s, sum(max(hi(1:nr) - lo(1:nr) + 1, 0)))
+                nl = work%pl_start(s) - 1
+                do t = 1, nr
+                    if (hi(t) >= lo(t)) call gather_and_list(fp%kernel%four_h2, &
+                        work%list_r2, work%x(s), s, lo(t), hi(t), work%x, &
+                        work%z, work%fl, work%jb, work%dxb, work%dzb, &
+                        work%rr2b, nbat, work%pl_j, nl)
+                end do
+                work%pl_start(s + 1) = nl + 1
+            else if (fp%floating .and. fp%bc /= BC_REPULSIVE) then
+                ! (dynamic boundaries with floating bodies: work%el in place
+                ! of work%fl, moving boundary pairs too)
+                do t = 1, nr
+                    if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
+                        work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
+                        work%el, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+                end do
+            else
+                do t = 1, nr
+                    if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
+                        work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
+                        work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+                end do
+            end if
+        end if
         if (fp%bc == BC_REPULSIVE) then
-            do t = 1, nr
-                if (hi(t) >= lo(t)) call gather_split(fp%kernel%four_h2, &
-                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat, &
-                    work%jw, work%dxw, work%dzw, nwall)
-            end do
+            call split_walls(s, work%fl, work%jb, work%dxb, work%dzb, &
+                             work%rr2b, nbat, work%jw, work%dxw, work%dzw, &
+                             nwall)
             if (nwall > 0) call repulsive_terms(work, fp, s, nwall, wall, &
                                                 visc_dt)
-        else if (fp%floating) then
-            ! (work%el in place of work%fl: moving boundary pairs too)
-            do t = 1, nr
-                if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
-                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                    work%el, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
-            end do
-        else
-            do t = 1, nr
-                if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
-                    work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
-            end do
         end if
         if (nbat == 0) return
         call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
@@ -552,6 +637,23 @@ contains
             ! the solver adds its own sums; acc takes the optional terms'
             acc = 0
             call riemann_pairs(work, fp, s, nbat, gxj, gzj, visc_dt)
+        else if (OPTIONAL_PHYSICS .and. fused_viscous(fp) .and. &
+                 fp%viscosity == VISC_SPS) then
+            call sps_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+                                work%pr, work%rt, work%m, work%fl, work%txx, &
+                                work%txz, work%tzz, work%ax, work%az, &
+                                work%ar, work%ux, work%wx, work%ate, &
+                                work%gxx, work%gxz, work%gzx, work%gzz, &
+                                work%jb, work%dxb, work%dzb, work%rr2b, &
+                                work%wb, work%gxi, work%gzi, gxj, gzj, acc, &
+                                visc_dt)
+        else if (OPTIONAL_PHYSICS .and. fused_viscous(fp)) then
+            call laminar_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+                                    work%pr, work%rt, work%m, work%ax, &
+                                    work%az, work%ar, work%ux, work%wx, &
+                                    work%ate, work%jb, work%dxb, work%dzb, &
+                                    work%rr2b, work%wb, work%gxi, work%gzi, &
+                                    gxj, gzj, acc, visc_dt)
         else
             call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                             work%p, work%m, work%cs, work%ax, work%az, &
@@ -678,7 +780,7 @@ contains
                                 work%ax, work%az, work%ate, work%jb, &
                                 work%rr2b, work%fb, acc)
         else if (fp%viscosity /= VISC_ARTIFICIAL .and. &
-                 fp%rs%solver == RIEMANN_NONE) then
+                 fp%rs%solver == RIEMANN_NONE .and. .not. fused_viscous(fp)) then
             call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
                                work%rho, work%m, work%ax, work%az, &
                                work%ate, work%jb, work%dxb, work%dzb, &
@@ -702,7 +804,7 @@ contains
                                  work%fl, work%ar, work%jb, work%dzb, &
                                  work%rr2b, work%fb, acc)
         end if
-        if (fp%viscosity == VISC_SPS) then
+        if (fp%viscosity == VISC_SPS .and. .not. fused_viscous(fp)) then
             call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
                            work%txz, work%tzz, work%ax, work%az, work%ate, &
                            work%jb, work%gxi, work%gzi, gxj, &
@@ -717,7 +819,8 @@ contains
             call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
                                   work%jb, work%wb)
         end if
-        if (fp%gradients) then
+        if (fp%gradients .and. .not. (fused_viscous(fp) .and. &
+                                      fp%viscosity == VISC_SPS)) then
             call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
                                 work%rho, work%m, work%fl, work%gxx, &
                                 work%gxz, work%gzx, work%gzz, work%jb, &
@@ -760,6 +863,113 @@ contains
         if (fp%rs%tvd) work%gs(:, s) = work%gs(:, s) + gs_i
     end subroutine riemann_pairs
 
+    !> Whether the pair list of the last evaluation still holds every pair
+    !> within 2h: the same particles in the sweep, none moved by half the
+    !> skin since it was made.
+    logical function list_still_valid(work, pt) result(ok)
+        type(sweep_work_t), intent(in) :: work
+        type(particles_t), intent(in) :: pt
+        integer(ip) :: s, i, n, far
+        real(wp) :: dx, dz
+        ok = .false.
+        n = work%grid%n
+        if (work%nl /= n .or. count(pt%iflag /= 0) /= n) return
+        ! (a NaN position counts as moved: the grid then reports it)
+        far = 0
+        do s = 1, n
+            i = work%grid%order(s)
+            dx = pt%x(i) - work%xl(s)
+            dz = pt%z(i) - work%zl(s)
+            far = far + merge(0_ip, 1_ip, dx * dx + dz * dz < work%list_move2)
+        end do
+        ok = far == 0
+    end function list_still_valid
+
+    !> Start a pair list for the n sorted particles of this sweep.
+    subroutine list_begin(work, fp)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        real(wp) :: skin
+        if (.not. allocated(work%pl_start)) then
+            allocate (work%pl_start(size(work%x) + 1), work%xl(size(work%x)), &
+                      work%zl(size(work%x)), work%pl_j(16 * size(work%x)))
+        end if
+        skin = LIST_SKIN * 2 * fp%kernel%h
+        work%list_r2 = (2 * fp%kernel%h + skin)**2
+        work%list_move2 = (0.5_wp * skin)**2
+        work%pl_start(1) = 1
+    end subroutine list_begin
+
+    !> Room in the pair list for m more entries after those before s.
+    subroutine list_reserve(work, s, m)
+        type(sweep_work_t), intent(inout) :: work
+        integer(ip), intent(in) :: s, m
+        integer(ip), allocatable :: tmp(:)
+        integer(ip) :: used
+        used = work%pl_start(s) - 1
+        if (used + m <= size(work%pl_j)) return
+        allocate (tmp(max(2 * size(work%pl_j), used + m)))
+        tmp(1:used) = work%pl_j(1:used)
+        call move_alloc(tmp, work%pl_j)
+    end subroutine list_reserve
+
+    !> `gather_neighbours` (no periodic shift) that also appends to the pair
+    !> list pl_j (nl entries so far) the candidates within sqrt(list_r2).
+    pure subroutine gather_and_list(four_h2, list_r2, xi, s, lo, hi, x, z, &
+                                    fl, jb, dxb, dzb, rr2b, nbat, pl_j, nl)
+        real(wp), intent(in) :: four_h2, list_r2, xi
+        integer(ip), intent(in) :: s, lo, hi
+        real(wp), intent(in) :: x(*), z(*), fl(*)
+        integer(ip), intent(inout) :: jb(*), pl_j(*)
+        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*)
+        integer(ip), intent(inout) :: nbat, nl
+        integer(ip) :: j, pairs
+        real(wp) :: zi, fi, drx, drz, rr2
+        zi = z(s); fi = fl(s)
+        do j = lo, hi
+            drx = xi - x(j)
+            drz = zi - z(j)
+            rr2 = drx * drx + drz * drz
+            jb(nbat + 1) = j
+            dxb(nbat + 1) = drx
+            dzb(nbat + 1) = drz
+            rr2b(nbat + 1) = rr2
+            pl_j(nl + 1) = j
+            pairs = merge(1_ip, 0_ip, fi + fl(j) > 0)
+            nbat = nbat + merge(1_ip, 0_ip, rr2 < four_h2) &
+                   * merge(1_ip, 0_ip, rr2 > 1.0e-18_wp) * pairs
+            nl = nl + merge(1_ip, 0_ip, rr2 < list_r2) * pairs
+        end do
+    end subroutine gather_and_list
+
+    !> The batch of sorted particle s from its pair-list entries a..b:
+    !> those within 2h and not coincident (the list holds only kinds that
+    !> pair).
+    pure subroutine gather_list(four_h2, s, a, b, pl_j, x, z, jb, dxb, dzb, &
+                                rr2b, nbat)
+        real(wp), intent(in) :: four_h2
+        integer(ip), intent(in) :: s, a, b
+        integer(ip), intent(in) :: pl_j(*)
+        real(wp), intent(in) :: x(*), z(*)
+        integer(ip), intent(inout) :: jb(*)
+        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*)
+        integer(ip), intent(inout) :: nbat
+        integer(ip) :: k, j
+        real(wp) :: xi, zi, drx, drz, rr2
+        xi = x(s); zi = z(s)
+        do k = a, b
+            j = pl_j(k)
+            drx = xi - x(j)
+            drz = zi - z(j)
+            rr2 = drx * drx + drz * drz
+            jb(nbat + 1) = j
+            dxb(nbat + 1) = drx
+            dzb(nbat + 1) = drz
+            rr2b(nbat + 1) = rr2
+            nbat = nbat + merge(1_ip, 0_ip, rr2 < four_h2) &
+                   * merge(1_ip, 0_ip, rr2 > 1.0e-18_wp)
+        end do
+    end subroutine gather_list
     !> Append the neighbours of sorted particle s among candidates lo..hi
     !> to the batch: within 2h, not coincident, not boundary-boundary.
     !> (xi: the x of particle s, less the shift of the range.)
@@ -790,38 +1000,39 @@ contains
         end do
     end subroutine gather_neighbours
 
-    !> As `gather_neighbours`, with fluid-fluid pairs in the batch and
-    !> fluid-boundary pairs in the wall list jw (for repulsive boundaries).
-    pure subroutine gather_split(four_h2, xi, s, lo, hi, x, z, fl, jb, dxb, &
-                                 dzb, rr2b, nbat, jw, dxw, dzw, nwall)
-        real(wp), intent(in) :: four_h2, xi
-        integer(ip), intent(in) :: s, lo, hi
-        real(wp), intent(in) :: x(*), z(*), fl(*)
+    !> Move the fluid-boundary pairs of the batch to the wall list jw (for
+    !> repulsive boundaries), keeping the order of the fluid-fluid pairs.
+    !> (One compaction of the candidates and this pass over the few
+    !> neighbours: the candidates' loop stored both lists, 7 stores per
+    !> candidate, for 0.7 wall pairs per particle.)
+    pure subroutine split_walls(s, fl, jb, dxb, dzb, rr2b, nbat, jw, dxw, &
+                                dzw, nwall)
+        integer(ip), intent(in) :: s
+        real(wp), intent(in) :: fl(*)
         integer(ip), intent(inout) :: jb(*), jw(*)
         real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*), dxw(*), dzw(*)
         integer(ip), intent(inout) :: nbat, nwall
-        integer(ip) :: j, near, both
-        real(wp) :: zi, fi, drx, drz, rr2
-        zi = z(s); fi = fl(s)
-        do j = lo, hi
-            drx = xi - x(j)
-            drz = zi - z(j)
-            rr2 = drx * drx + drz * drz
-            jb(nbat + 1) = j
-            dxb(nbat + 1) = drx
-            dzb(nbat + 1) = drz
-            rr2b(nbat + 1) = rr2
-            jw(nwall + 1) = j
-            dxw(nwall + 1) = drx
-            dzw(nwall + 1) = drz
-            near = merge(1_ip, 0_ip, rr2 < four_h2) &
-                   * merge(1_ip, 0_ip, rr2 > 1.0e-18_wp)
-            both = merge(1_ip, 0_ip, fi + fl(j) > 1.5_wp)
-            nbat = nbat + near * both
-            nwall = nwall + near * (1 - both) &
-                    * merge(1_ip, 0_ip, fi + fl(j) > 0.5_wp)
+        integer(ip) :: k, j, n
+        real(wp) :: fi
+        fi = fl(s)
+        n = 0
+        do k = 1, nbat
+            j = jb(k)
+            if (fi + fl(j) > 1.5_wp) then
+                n = n + 1
+                jb(n) = j
+                dxb(n) = dxb(k)
+                dzb(n) = dzb(k)
+                rr2b(n) = rr2b(k)
+            else
+                nwall = nwall + 1
+                jw(nwall) = j
+                dxw(nwall) = dxb(k)
+                dzw(nwall) = dzb(k)
+            end if
         end do
-    end subroutine gather_split
+        nbat = n
+    end subroutine split_walls
 
     !> Pressure, continuity, XSPH, thermal energy and Monaghan's artificial
     !> viscosity for sorted particle s and the nbat neighbours of its batch.
@@ -908,6 +1119,186 @@ contains
         acc = [axi, azi, ari, uxi, wxi, atei]
         visc_dt = vdt
     end subroutine pair_terms
+
+    !> Whether `viscous_pair_terms` takes the viscous scene's pair terms:
+    !> laminar or SPS viscosity of a single-phase scene without a Riemann
+    !> solver.
+    pure logical function fused_viscous(fp)
+        type(force_params_t), intent(in) :: fp
+        fused_viscous = (fp%viscosity == VISC_LAMINAR .or. &
+                         fp%viscosity == VISC_SPS) .and. &
+                        .not. fp%multiphase .and. fp%rs%solver == RIEMANN_NONE
+    end function fused_viscous
+
+    !> `pair_terms` and `laminar_terms` in one loop over the batch, for
+    !> sorted particle s: the same sums (to round-off), the terms of each
+    !> side added together before they go to the neighbour.  With about 9
+    !> neighbours per particle (h / dx = 0.92) the loops' set-up and tails
+    !> and their scattered updates per pair cost more than the arithmetic.
+    !> rt: each particle's tensile coefficient (`sweep_work_t`).
+    subroutine laminar_pair_terms(fp, s, nbat, u, w, rho, pr, rt, m, ax, az, &
+                                  ar, ux, wx, ate, jb, dxb, dzb, rr2b, wb, &
+                                  gxi, gzi, gxj, gzj, acc, visc_dt)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), rt(*), m(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
+        real(wp), intent(inout) :: acc(6), visc_dt
+        integer(ip) :: k, j
+        real(wp) :: ui, wi, rhoi, pri, mi, rti, axi, azi, ari, uxi, wxi, &
+                    atei, vdt, dux, duz, dot, inv_r2, rhobar_inv, fab, coef, &
+                    dfu, dfu_j, lc, lam, lam_j, q, mjw, miw, inv_wdp, two_nu
+        ui = u(s); wi = w(s); rhoi = rho(s); pri = pr(s); mi = m(s)
+        rti = rt(s)
+        inv_wdp = fp%kernel%one_over_wdp
+        two_nu = 2 * fp%nu
+        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
+        vdt = visc_dt
+        !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, fab, &
+        !$omp& coef, dfu, dfu_j, lc, lam, lam_j, q, mjw, miw) &
+        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
+        !$omp& reduction(max:vdt)
+        do k = 1, nbat
+            j = jb(k)
+            dux = ui - u(j)
+            duz = wi - w(j)
+            dot = dxb(k) * dux + dzb(k) * duz
+            inv_r2 = 1 / (rr2b(k) + fp%eta2)
+            vdt = max(vdt, dot * inv_r2)
+            rhobar_inv = 2 / (rhoi + rho(j))
+            fab = wb(k) * inv_wdp
+            fab = fab * fab
+            fab = fab * fab
+            coef = pri + pr(j) + (rti + rt(j)) * fab
+            dfu = gxi(k) * dux + gzi(k) * duz
+            dfu_j = gxj(k) * dux + gzj(k) * duz
+            ! laminar: 4 nu / ((rho_i + rho_j)(r^2 + eta^2)) r.gradW
+            lc = two_nu * rhobar_inv * inv_r2
+            lam = lc * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
+            lam_j = lc * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
+            q = -0.5_wp * (dux * dux + duz * duz)
+            axi = axi + m(j) * (lam * dux - coef * gxi(k))
+            azi = azi + m(j) * (lam * duz - coef * gzi(k))
+            ax(j) = ax(j) + mi * (coef * gxj(k) - lam_j * dux)
+            az(j) = az(j) + mi * (coef * gzj(k) - lam_j * duz)
+            ari = ari + m(j) * dfu
+            ar(j) = ar(j) + mi * dfu_j
+            atei = atei + m(j) * (0.5_wp * coef * dfu + lam * q)
+            ate(j) = ate(j) + mi * (0.5_wp * coef * dfu_j + lam_j * q)
+            mjw = m(j) * wb(k) * rhobar_inv
+            miw = mi * wb(k) * rhobar_inv
+            uxi = uxi - dux * mjw
+            wxi = wxi - duz * mjw
+            ux(j) = ux(j) + dux * miw
+            wx(j) = wx(j) + duz * miw
+        end do
+        acc = [axi, azi, ari, uxi, wxi, atei]
+        visc_dt = vdt
+    end subroutine laminar_pair_terms
+
+    !> `laminar_pair_terms` with `sps_terms` and `gradient_terms` in the
+    !> same loop (10 scattered updates per pair instead of 16).
+    subroutine sps_pair_terms(fp, s, nbat, u, w, rho, pr, rt, m, fl, txx, &
+                              txz, tzz, ax, az, ar, ux, wx, ate, gxx, gxz, &
+                              gzx, gzz, jb, dxb, dzb, rr2b, wb, gxi, gzi, &
+                              gxj, gzj, acc, visc_dt)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), rt(*), m(*), fl(*)
+        real(wp), intent(in) :: txx(*), txz(*), tzz(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
+        real(wp), intent(inout) :: gxx(*), gxz(*), gzx(*), gzz(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*)
+        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
+        real(wp), intent(inout) :: acc(6), visc_dt
+        integer(ip) :: k, j
+        real(wp) :: ui, wi, rhoi, pri, mi, rti, vi, axi, azi, ari, uxi, wxi, &
+                    atei, vdt, sxx, sxz, szx, szz, dux, duz, dot, inv_r2, &
+                    rhobar_inv, fab, coef, dfu, dfu_j, lc, lam, lam_j, q, &
+                    cxx, cxz, czz, fx, fz, fxj, fzj, vj, f, fux, fuz, mjw, &
+                    miw, inv_wdp, two_nu, wf1
+        ui = u(s); wi = w(s); rhoi = rho(s); pri = pr(s); mi = m(s)
+        rti = rt(s)
+        inv_wdp = fp%kernel%one_over_wdp
+        two_nu = 2 * fp%nu
+        wf1 = fp%wall_factor - 1
+        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
+        vdt = visc_dt
+        vi = mi / rhoi
+        sxx = 0; sxz = 0; szx = 0; szz = 0
+        !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, fab, &
+        !$omp& coef, dfu, dfu_j, lc, lam, lam_j, q, cxx, cxz, czz, fx, fz, &
+        !$omp& fxj, fzj, vj, f, fux, fuz, mjw, miw) &
+        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, &
+        !$omp& szz) reduction(max:vdt)
+        do k = 1, nbat
+            j = jb(k)
+            dux = ui - u(j)
+            duz = wi - w(j)
+            dot = dxb(k) * dux + dzb(k) * duz
+            inv_r2 = 1 / (rr2b(k) + fp%eta2)
+            vdt = max(vdt, dot * inv_r2)
+            rhobar_inv = 2 / (rhoi + rho(j))
+            fab = wb(k) * inv_wdp
+            fab = fab * fab
+            fab = fab * fab
+            coef = pri + pr(j) + (rti + rt(j)) * fab
+            dfu = gxi(k) * dux + gzi(k) * duz
+            dfu_j = gxj(k) * dux + gzj(k) * duz
+            lc = two_nu * rhobar_inv * inv_r2
+            lam = lc * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
+            lam_j = lc * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
+            q = -0.5_wp * (dux * dux + duz * duz)
+            ! SPS stress: (tau_i/rho_i^2 + tau_j/rho_j^2).gradW
+            cxx = txx(s) + txx(j)
+            cxz = txz(s) + txz(j)
+            czz = tzz(s) + tzz(j)
+            fx = cxx * gxi(k) + cxz * gzi(k)
+            fz = cxz * gxi(k) + czz * gzi(k)
+            fxj = cxx * gxj(k) + cxz * gzj(k)
+            fzj = cxz * gxj(k) + czz * gzj(k)
+            axi = axi + m(j) * (lam * dux - coef * gxi(k) + fx)
+            azi = azi + m(j) * (lam * duz - coef * gzi(k) + fz)
+            ax(j) = ax(j) + mi * (coef * gxj(k) - lam_j * dux - fxj)
+            az(j) = az(j) + mi * (coef * gzj(k) - lam_j * duz - fzj)
+            ari = ari + m(j) * dfu
+            ar(j) = ar(j) + mi * dfu_j
+            atei = atei + m(j) * (0.5_wp * (coef * dfu - dux * fx &
+                                            - duz * fz) + lam * q)
+            ate(j) = ate(j) + mi * (0.5_wp * (coef * dfu_j - dux * fxj &
+                                              - duz * fzj) + lam_j * q)
+            mjw = m(j) * wb(k) * rhobar_inv
+            miw = mi * wb(k) * rhobar_inv
+            uxi = uxi - dux * mjw
+            wxi = wxi - duz * mjw
+            ux(j) = ux(j) + dux * miw
+            wx(j) = wx(j) + duz * miw
+            ! velocity gradients (no-slip walls: the wall side mirrors
+            ! the fluid velocity)
+            vj = m(j) / rho(j)
+            f = 1 + wf1 * (1 - fl(s) * fl(j))
+            fux = f * dux
+            fuz = f * duz
+            sxx = sxx - fux * vj * gxi(k)
+            sxz = sxz - fux * vj * gzi(k)
+            szx = szx - fuz * vj * gxi(k)
+            szz = szz - fuz * vj * gzi(k)
+            gxx(j) = gxx(j) - fux * vi * gxj(k)
+            gxz(j) = gxz(j) - fux * vi * gzj(k)
+            gzx(j) = gzx(j) - fuz * vi * gxj(k)
+            gzz(j) = gzz(j) - fuz * vi * gzj(k)
+        end do
+        gxx(s) = gxx(s) + sxx
+        gxz(s) = gxz(s) + sxz
+        gzx(s) = gzx(s) + szx
+        gzz(s) = gzz(s) + szz
+        acc = [axi, azi, ari, uxi, wxi, atei]
+        visc_dt = vdt
+    end subroutine sps_pair_terms
 
     !> Laminar viscosity (Lo & Shao 2002, model.md eq. 4):
     !> sum_j m_j 4 nu r.gradW / ((rho_i + rho_j)(r^2 + eta^2)) v_ij, with

@@ -41,7 +41,7 @@ module riemann
     !> fields (Vila: rho, rho u, rho w, E; Parshikov: u, w, rho, e)
     integer(ip), parameter :: NSLOPE = 8
     !> columns of the batch scratch `vila_terms` takes
-    integer(ip), parameter :: VILA_SCRATCH = 14
+    integer(ip), parameter :: VILA_SCRATCH = 26
 
     !> What the pair solver needs, fixed at initialisation.
     type :: riemann_t
@@ -61,18 +61,41 @@ contains
     elemental subroutine limit_slopes(beta, a, b, d, li, lj)
         real(wp), intent(in) :: beta, a, b, d
         real(wp), intent(out) :: li, lj
-        real(wp) :: s, up, dn
-        logical :: rising, over, to_i
-        ! (merges, no branches: this runs four times for every pair)
-        up = max(0.0_wp, min(beta * a, b), min(a, beta * b))
-        dn = min(0.0_wp, max(beta * a, b), max(a, beta * b))
-        rising = b > 0
-        s = merge(up, dn, rising)
-        over = merge(s > d, s < d, rising) .and. abs(s) > 0
-        to_i = merge(a > b, a < b, rising)
-        li = merge(merge(0.5_wp * d, 0.0_wp, to_i), s, over)
-        lj = merge(merge(0.0_wp, 0.5_wp * d, to_i), s, over)
+        real(wp) :: ab(1), bb(1)
+        ab(1) = a; bb(1) = b
+        call limit_batch(beta, 1_ip, ab, bb, [d])
+        li = ab(1); lj = bb(1)
     end subroutine limit_slopes
+
+    !> `limit_slopes` over n entries (a SIMD loop): a, b become the limited
+    !> increments li, lj.  (Vila's pair loop calls this over its batch:
+    !> `limit_slopes` called per pair and field stayed a call, the public
+    !> procedures of a shared library being interposable, which kept that
+    !> loop scalar, 15 % of Case7.)
+    pure subroutine limit_batch(beta, n, a, b, d)
+        real(wp), intent(in) :: beta
+        integer(ip), intent(in) :: n
+        real(wp), intent(inout) :: a(n), b(n)
+        real(wp), intent(in) :: d(n)
+        integer(ip) :: k
+        real(wp) :: s, up, dn, ak, bk, dk, over, to_i, lk
+        ! (merges of plain operands and no logicals, no branches: this
+        ! runs four times for every pair; over > 0 where the limited slope
+        ! would overshoot d, to_i > 0 where a is the steeper)
+        !$omp simd private(s, up, dn, ak, bk, dk, over, to_i, lk)
+        do k = 1, n
+            ak = a(k); bk = b(k); dk = d(k)
+            up = max(0.0_wp, min(beta * ak, bk), min(ak, beta * bk))
+            dn = min(0.0_wp, max(beta * ak, bk), max(ak, beta * bk))
+            s = merge(up, dn, bk > 0)
+            over = min(merge(s - dk, dk - s, bk > 0), abs(s))
+            to_i = merge(ak - bk, bk - ak, bk > 0)
+            lk = merge(0.5_wp * dk, 0.0_wp, to_i > 0)
+            a(k) = merge(lk, s, over > 0)
+            lk = merge(0.0_wp, 0.5_wp * dk, to_i > 0)
+            b(k) = merge(lk, s, over > 0)
+        end do
+    end subroutine limit_batch
 
     !> HLLC state on the ray x/t = s0 of the Riemann problem between the
     !> left and right states (density, normal and tangential velocity, total
@@ -219,40 +242,54 @@ contains
         real(wp), pointer, contiguous :: rl(:), rr(:), ulx(:), ulz(:), &
             urx(:), urz(:), el(:), er(:), ra(:), uax(:), uaz(:), ea(:), pa(:), &
             far(:)
+        !> TVD: each field's increments and differences, then the limited
+        !> increments (columns: rho, rho u, rho w, E)
+        real(wp), pointer, contiguous :: ta(:, :), tb(:, :), td(:, :)
         integer(ip) :: k, j
-        real(wp) :: ui, wi, rhoi, ei, vi, mi, ri_u, ri_w, hx, hz, l1, l2, &
-                    l3, l4, l5, l6, l7, l8, r_inv, cth, sth, una, wta, &
-                    ra_k, ea_k
+        real(wp) :: ui, wi, rhoi, ei, vi, mi, ri_u, ri_w, hx, hz, r_inv, &
+                    cth, sth, una, wta, ra_k, ea_k, inv_l, inv_r
         rl => buf(:, 1); rr => buf(:, 2); ulx => buf(:, 3); ulz => buf(:, 4)
         urx => buf(:, 5); urz => buf(:, 6); el => buf(:, 7); er => buf(:, 8)
         ra => buf(:, 9); uax => buf(:, 10); uaz => buf(:, 11)
         ea => buf(:, 12); pa => buf(:, 13); far => buf(:, 14)
+        ta => buf(:, 15:18); tb => buf(:, 19:22); td => buf(:, 23:26)
         ui = u(s); wi = w(s); rhoi = rho(s); ei = en(s); vi = vol(s); mi = m(s)
         ri_u = rhoi * ui; ri_w = rhoi * wi
         ! ---- the states at the pair midpoints ----
         if (rs%tvd) then
-            !$omp simd private(j, hx, hz, l1, l2, l3, l4, l5, l6, l7, l8)
+            ! three SIMD passes: each field's increments a (of s), b (of
+            ! j) and difference d; the limiter over the four fields at
+            ! once (its body written once, inlined: called per field it
+            ! stayed a call and kept the loop scalar); the midpoint states
+            !$omp simd private(j, hx, hz)
             do k = 1, nbat
                 j = jb(k)
                 hx = -0.5_wp * dxb(k); hz = -0.5_wp * dzb(k)
-                call limit_slopes(rs%beta, sl(1, s) * hx + sl(2, s) * hz, &
-                                  sl(1, j) * hx + sl(2, j) * hz, &
-                                  rho(j) - rhoi, l1, l2)
-                call limit_slopes(rs%beta, sl(3, s) * hx + sl(4, s) * hz, &
-                                  sl(3, j) * hx + sl(4, j) * hz, &
-                                  rho(j) * u(j) - ri_u, l3, l4)
-                call limit_slopes(rs%beta, sl(5, s) * hx + sl(6, s) * hz, &
-                                  sl(5, j) * hx + sl(6, j) * hz, &
-                                  rho(j) * w(j) - ri_w, l5, l6)
-                call limit_slopes(rs%beta, sl(7, s) * hx + sl(8, s) * hz, &
-                                  sl(7, j) * hx + sl(8, j) * hz, &
-                                  en(j) - ei, l7, l8)
-                rl(k) = rhoi + l1
-                rr(k) = rho(j) - l2
-                ulx(k) = ui + l3 / rl(k); ulz(k) = wi + l5 / rl(k)
-                urx(k) = u(j) - l4 / rr(k); urz(k) = w(j) - l6 / rr(k)
-                el(k) = ei + l7
-                er(k) = en(j) - l8
+                ta(k, 1) = sl(1, s) * hx + sl(2, s) * hz
+                tb(k, 1) = sl(1, j) * hx + sl(2, j) * hz
+                td(k, 1) = rho(j) - rhoi
+                ta(k, 2) = sl(3, s) * hx + sl(4, s) * hz
+                tb(k, 2) = sl(3, j) * hx + sl(4, j) * hz
+                td(k, 2) = rho(j) * u(j) - ri_u
+                ta(k, 3) = sl(5, s) * hx + sl(6, s) * hz
+                tb(k, 3) = sl(5, j) * hx + sl(6, j) * hz
+                td(k, 3) = rho(j) * w(j) - ri_w
+                ta(k, 4) = sl(7, s) * hx + sl(8, s) * hz
+                tb(k, 4) = sl(7, j) * hx + sl(8, j) * hz
+                td(k, 4) = en(j) - ei
+            end do
+            call limit_batch(rs%beta, 4 * nbat, ta, tb, td)
+            !$omp simd private(j, inv_l, inv_r)
+            do k = 1, nbat
+                j = jb(k)
+                rl(k) = rhoi + ta(k, 1)
+                rr(k) = rho(j) - tb(k, 1)
+                inv_l = 1 / rl(k); inv_r = 1 / rr(k)
+                ulx(k) = ui + ta(k, 2) * inv_l; ulz(k) = wi + ta(k, 3) * inv_l
+                urx(k) = u(j) - tb(k, 2) * inv_r
+                urz(k) = w(j) - tb(k, 3) * inv_r
+                el(k) = ei + ta(k, 4)
+                er(k) = en(j) - tb(k, 4)
             end do
         else
             !$omp simd private(j)
@@ -312,12 +349,19 @@ contains
         integer(ip) :: k
         real(wp) :: r_inv, cth, sth, ul, wl, ur, wr, s0, xl, xr, cl, cr, pl, &
                     pr, u_star, c_star, x, d, y, rho_star, p_star, ql, qr, &
-                    sl_, sr_, qsl, qsr, esl, esr, una, wta, x2
-        logical :: left, star_l, star_r
+                    sl_, sr_, una, wta, x2, rk, uk, ek, pk, sk, qs, es, &
+                    inv_rho0, inv_c0, inv_gm1
+        real(wp) :: left, star, use_l
+        ! (divisions by the constants as products with their inverses, and
+        ! the star state of only the side the ray sees: 5 divisions per
+        ! pair instead of 16, the same values to round-off)
+        inv_rho0 = 1 / e%rho0
+        inv_c0 = 1 / e%c0
+        inv_gm1 = 1 / (e%gamma - 1)
         !$omp simd private(r_inv, cth, sth, ul, wl, ur, wr, s0, xl, xr, cl, &
         !$omp& cr, pl, pr, u_star, c_star, x, d, y, rho_star, p_star, ql, qr, &
-        !$omp& sl_, sr_, qsl, qsr, esl, esr, una, wta, x2, left, star_l, &
-        !$omp& star_r)
+        !$omp& sl_, sr_, una, wta, x2, rk, uk, ek, pk, sk, qs, es, left, &
+        !$omp& star, use_l)
         do k = 1, nbat
             r_inv = 1 / sqrt(rr2b(k))
             cth = -dxb(k) * r_inv
@@ -327,49 +371,53 @@ contains
             ur = urx(k) * cth + urz(k) * sth
             wr = -urx(k) * sth + urz(k) * cth
             s0 = 0.5_wp * ((ulx(k) + urx(k)) * cth + (ulz(k) + urz(k)) * sth)
-            xl = rl(k) / e%rho0; xr = rr(k) / e%rho0
+            xl = rl(k) * inv_rho0; xr = rr(k) * inv_rho0
             cl = e%c0 * xl * xl * xl; cr = e%c0 * xr * xr * xr
             x2 = xl * xl; pl = e%b * (x2 * x2 * x2 * xl - 1)
             x2 = xr * xr; pr = e%b * (x2 * x2 * x2 * xr - 1)
-            u_star = 0.5_wp * (ul + ur) + (cl - cr) / (e%gamma - 1)
+            u_star = 0.5_wp * (ul + ur) + (cl - cr) * inv_gm1
             c_star = 0.5_wp * (cl + cr) + 0.25_wp * (e%gamma - 1) * (ul - ur)
             ! (c_star / c0)^(1/3) as `cube_root` near 1
-            x = c_star / e%c0
+            x = c_star * inv_c0
             d = x - 1
             far(k) = merge(0.0_wp, 1.0_wp, abs(d) < 0.1_wp)
             y = 1 + d * (-1.0_wp / 3 + d * (2.0_wp / 9 - d * 14.0_wp / 81))
             y = y * (4 - x * y * y * y) * (1.0_wp / 3)
             y = y * (4 - x * y * y * y) * (1.0_wp / 3)
-            rho_star = e%rho0 * (x * y * y)
-            x2 = rho_star / e%rho0
+            x2 = x * y * y
+            rho_star = e%rho0 * x2
             p_star = e%b * (x2 * x2 * x2 * x2 * x2 * x2 * x2 - 1)
             ! shock factors (`shock_factor`)
-            ql = merge(sqrt((rho_star / rl(k)) * (p_star - pl) &
-                            / max(rl(k) - rho_star, tiny(1.0_wp))) / cl, &
+            ql = merge(sqrt(rho_star * (p_star - pl) &
+                            / (rl(k) * max(rl(k) - rho_star, tiny(1.0_wp)) &
+                               * cl * cl)), &
                        1.0_wp, p_star > pl .and. rl(k) - rho_star > 0)
-            qr = merge(sqrt((rho_star / rr(k)) * (p_star - pr) &
-                            / max(rr(k) - rho_star, tiny(1.0_wp))) / cr, &
+            qr = merge(sqrt(rho_star * (p_star - pr) &
+                            / (rr(k) * max(rr(k) - rho_star, tiny(1.0_wp)) &
+                               * cr * cr)), &
                        1.0_wp, p_star > pr .and. rr(k) - rho_star > 0)
             sl_ = ul - cl * ql
             sr_ = ur + cr * qr
-            qsl = rl(k) * (sl_ - ul) / (sl_ - u_star)
-            esl = qsl * (el(k) / rl(k) + (u_star - ul) &
-                         * (u_star + pl / (rl(k) * (sl_ - ul))))
-            qsr = rr(k) * (sr_ - ur) / (sr_ - u_star)
-            esr = qsr * (er(k) / rr(k) + (u_star - ur) &
-                         * (u_star + pr / (rr(k) * (sr_ - ur))))
-            left = sl_ > s0
-            star_l = .not. left .and. u_star >= s0
-            star_r = .not. (left .or. star_l) .and. sr_ >= s0
-            ra(k) = merge(rl(k), merge(qsl, merge(qsr, rr(k), star_r), star_l), &
-                          left)
-            una = merge(ul, merge(u_star, ur, star_l .or. star_r), left)
-            wta = merge(wl, wr, left .or. star_l)
-            ea(k) = merge(el(k), merge(esl, merge(esr, er(k), star_r), star_l), &
-                          left)
+            ! 1 or 0 (logicals here kept gcc from vectorising the loop):
+            ! the ray sees the left side, and its star state
+            left = merge(1.0_wp, 0.0_wp, sl_ > s0)
+            use_l = max(left, merge(1.0_wp, 0.0_wp, u_star >= s0))
+            star = (1 - left) * max(use_l, merge(1.0_wp, 0.0_wp, sr_ >= s0))
+            rk = merge(rl(k), rr(k), use_l > 0)
+            uk = merge(ul, ur, use_l > 0)
+            ek = merge(el(k), er(k), use_l > 0)
+            pk = merge(pl, pr, use_l > 0)
+            sk = merge(sl_, sr_, use_l > 0)
+            qs = rk * (sk - uk) / (sk - u_star)
+            es = qs * (ek * (sk - uk) + (u_star - uk) &
+                       * (u_star * rk * (sk - uk) + pk)) / (rk * (sk - uk))
+            ra(k) = merge(qs, rk, star > 0)
+            ea(k) = merge(es, ek, star > 0)
+            una = merge(u_star, uk, star > 0)
+            wta = merge(wl, wr, use_l > 0)
             uax(k) = una * cth - wta * sth
             uaz(k) = una * sth + wta * cth
-            x2 = ra(k) / e%rho0
+            x2 = ra(k) * inv_rho0
             pa(k) = e%b * (x2 * x2 * x2 * x2 * x2 * x2 * x2 - 1)
         end do
     end subroutine tait_states
@@ -393,19 +441,22 @@ contains
         integer(ip) :: k, j
         real(wp) :: ui, wi, rhoi, vi, mi, axi, azi, ari, uxi, wxi, aei, avi, &
                     vdt, dux, duz, u0, w0, fx1, fx2, fz1, fz2, tx, tz, sx, sz, &
-                    d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw
+                    d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw, &
+                    inv_r2
         ui = u(s); wi = w(s); rhoi = rho(s); vi = vol(s); mi = m(s)
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; aei = 0; avi = 0
         vdt = visc_dt
         !$omp simd private(j, dux, duz, u0, w0, fx1, fx2, fz1, fz2, tx, tz, &
-        !$omp& sx, sz, d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw) &
+        !$omp& sx, sz, d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw, &
+        !$omp& inv_r2) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, aei, avi) &
         !$omp& reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             dux = ui - u(j)
             duz = wi - w(j)
-            vdt = max(vdt, (dxb(k) * dux + dzb(k) * duz) / (rr2b(k) + eta2))
+            inv_r2 = 1 / (rr2b(k) + eta2)
+            vdt = max(vdt, (dxb(k) * dux + dzb(k) * duz) * inv_r2)
             ! fluxes in the frame of the mean velocity
             u0 = 0.5_wp * (ulx(k) + urx(k))
             w0 = 0.5_wp * (ulz(k) + urz(k))
@@ -429,7 +480,7 @@ contains
             ae(j) = ae(j) + (ea(k) * d2i + pa(k) * (uax(k) * sx + uaz(k) * sz))
             rhobar_inv = 2 / (rhoi + rho(j))
             ! laminar viscosity, as a momentum rate per volume
-            visc = 2 * nu * rhobar_inv / (rr2b(k) + eta2)
+            visc = 2 * nu * rhobar_inv * inv_r2
             visc_i = visc * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
             visc_j = visc * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
             axi = axi + rhoi * m(j) * visc_i * dux
