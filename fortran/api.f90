@@ -13,7 +13,8 @@ module api
     use config, only: config_set_int, config_set_real, phase_set_real, &
                       phase_set_int
     use bodies, only: gate_t, paddle_t, wedge_t
-    use floating_bodies, only: floating_body_t, body_state, N_BODY_STATE
+    use floating_bodies, only: floating_body_t, body_state, body_restart, &
+                               N_BODY_STATE
     use solver, only: sim_initialise, advance_sim => advance, energy_record
     use kernels, only: kernel_t, kernel_init, kernel_w, kernel_f, kernel_valid
     use rheology, only: granular_t, inertial_number, friction_coefficient, &
@@ -31,7 +32,7 @@ module api
               granular_values, get_field, add_paddle, add_wedge, memory_bytes, &
               riemann_values, checkpoint_query, checkpoint_get, &
               checkpoint_put, restart_from_output, add_floating_body, &
-              get_floating_bodies
+              get_floating_bodies, set_floating_body
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -521,6 +522,46 @@ contains
             state = st
         end associate
     end subroutine get_floating_bodies
+
+    !> Restart floating body k (1-based) with centre (xc, zc), velocity
+    !> (u, w) and rotation rate omega, its particles where the state now
+    !> puts them (see `floating_bodies::body_restart`).  After initialise
+    !> and set_state.
+    subroutine set_floating_body(handle, k, xc, zc, u, w, omega, stat, errmsg)
+        integer(c_int), intent(in) :: handle, k
+        real(c_double), intent(in) :: xc, zc, u, w, omega
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        integer :: n
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (.not. sim%initialised) then
+                call set_error(stat, errmsg, SPH_STATE_ERROR, 'initialise '// &
+                               'must be called before a floating body is set')
+                return
+            end if
+            n = 0
+            if (allocated(sim%bodies%body)) n = size(sim%bodies%body)
+            if (k < 1 .or. k > n) then
+                write (errmsg, '(a,i0,a,i0,a)') 'floating body ', k, &
+                    ': the run has ', n, ' bodies'
+                stat = SPH_VALUE_ERROR
+                return
+            end if
+            if (.not. (abs(xc) < huge(xc) .and. abs(zc) < huge(zc) .and. &
+                       abs(u) < huge(u) .and. abs(w) < huge(w) .and. &
+                       abs(omega) < huge(omega))) then
+                write (errmsg, '(a,i0,a)') 'floating body ', k, &
+                    ': the centre, velocity and rotation rate must be finite'
+                stat = SPH_VALUE_ERROR
+                return
+            end if
+            call body_restart(sim%bodies, sim%pt, sim%domain, int(k, ip), &
+                              real(xc, wp), real(zc, wp), real(u, wp), &
+                              real(w, wp), real(omega, wp))
+        end associate
+    end subroutine set_floating_body
 
     !> Bytes the core has allocated for this simulation: particles and
     !> integrator, rates, sweep work, optional physics.

@@ -53,7 +53,7 @@ module floating_bodies
     private
     public :: floating_body_t, body_set_t, body_set_prepare, body_forces, &
               body_time_step, move_bodies, body_state, body_set_bytes, &
-              N_BODY_STATE
+              body_restart, N_BODY_STATE
 
     real(wp), parameter :: pi = 3.141592653589793238_wp
     !> Columns of `body_state`.
@@ -437,8 +437,7 @@ contains
         type(wall_t), intent(inout) :: wall
         real(wp), intent(in) :: h
         integer(ip) :: k, i
-        real(wp) :: fx, fz, torque, half
-        half = 0.5_wp * domain%length_x
+        real(wp) :: fx, fz, torque
         do k = 1, size(bs%body)
             associate (b => bs%body(k))
                 fx = 0; fz = 0; torque = 0
@@ -479,19 +478,7 @@ contains
                 do i = b%first, b%last
                     pt%x(i) = store(bs, pt%x(i) + dt_move * pt%u(i))
                     pt%z(i) = store(bs, pt%z(i) + dt_move * pt%w(i))
-                    bs%xr(i) = store(bs, pt%x(i) - b%xc)
-                    bs%zr(i) = store(bs, pt%z(i) - b%zc)
-                    ! the particle and the centre on either side of the
-                    ! period: the offset across it
-                    if (domain%periodic_x) then
-                        if (bs%xr(i) > half) then
-                            bs%xr(i) = store(bs, -((domain%xmax - pt%x(i)) &
-                                                   + (b%xc - domain%xmin)))
-                        else if (-bs%xr(i) > half) then
-                            bs%xr(i) = store(bs, (pt%x(i) - domain%xmin) &
-                                             + (domain%xmax - b%xc))
-                        end if
-                    end if
+                    call set_offset(bs, pt, b%xc, b%zc, domain, i)
                     pt%u(i) = b%u + b%omega * bs%zr(i)
                     pt%w(i) = b%w - b%omega * bs%xr(i)
                 end do
@@ -500,4 +487,53 @@ contains
         if (allocated(wall%xn)) call update_normals(pt, links, h, wall, &
                                                     bs%lo, bs%hi)
     end subroutine move_bodies
+
+    !> The offset of particle i from its body's centre (xc, zc), as the
+    !> run holds positions; the particle and the centre on either side of
+    !> a period in x: the offset across it.
+    subroutine set_offset(bs, pt, xc, zc, domain, i)
+        type(body_set_t), intent(inout) :: bs
+        type(particles_t), intent(in) :: pt
+        real(wp), intent(in) :: xc, zc
+        type(domain_t), intent(in) :: domain
+        integer(ip), intent(in) :: i
+        real(wp) :: half
+        bs%xr(i) = store(bs, pt%x(i) - xc)
+        bs%zr(i) = store(bs, pt%z(i) - zc)
+        if (domain%periodic_x) then
+            half = 0.5_wp * domain%length_x
+            if (bs%xr(i) > half) then
+                bs%xr(i) = store(bs, -((domain%xmax - pt%x(i)) &
+                                       + (xc - domain%xmin)))
+            else if (-bs%xr(i) > half) then
+                bs%xr(i) = store(bs, (pt%x(i) - domain%xmin) &
+                                 + (domain%xmax - xc))
+            end if
+        end if
+    end subroutine set_offset
+
+    !> Body k restarted from a run's output files (Floating_Bodies.RESTART
+    !> and the PART file, already in pt): its centre, velocity and rotation
+    !> rate, the offsets of its particles from the centre taken from their
+    !> positions (across the period as in a move), and, as the original's
+    !> reader, the rates and the contact-friction state of the last move
+    !> zero (the files do not hold them).
+    subroutine body_restart(bs, pt, domain, k, xc, zc, u, w, omega)
+        type(body_set_t), intent(inout) :: bs
+        type(particles_t), intent(in) :: pt
+        type(domain_t), intent(in) :: domain
+        integer(ip), intent(in) :: k
+        real(wp), intent(in) :: xc, zc, u, w, omega
+        integer(ip) :: i
+        associate (b => bs%body(k))
+            b%xc = store(bs, xc); b%zc = store(bs, zc)
+            b%u = u; b%w = w; b%omega = omega
+            b%udot = 0; b%wdot = 0; b%omegadot = 0
+            b%fx_friction = 0; b%fz_friction = 0; b%n_friction = 0
+            b%fx_rest = 0; b%fz_rest = 0
+            do i = b%first, b%last
+                call set_offset(bs, pt, b%xc, b%zc, domain, i)
+            end do
+        end associate
+    end subroutine body_restart
 end module floating_bodies

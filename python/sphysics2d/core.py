@@ -133,6 +133,15 @@ class CoreHandle:
             get("friction"), float(body["x_centre"]), float(body["z_centre"]),
             get("u"), get("w"), get("omega")))
 
+    def set_floating_body(self, k: int, body: dict) -> None:
+        """Restart body ``k`` (0-based) at ``x_centre z_centre`` with
+        ``u w omega``, its particles where the state now puts them (after
+        :meth:`initialise` and :meth:`set_state`)."""
+        check(*_api.set_floating_body(
+            self.handle, int(k) + 1, float(body["x_centre"]),
+            float(body["z_centre"]), float(body["u"]), float(body["w"]),
+            float(body["omega"])))
+
     def floating_bodies(self, cap: int = 64) -> list[dict]:
         """The bodies' current state: one dict of :data:`BODY_FIELDS` each."""
         state, n, stat, errmsg = _api.get_floating_bodies(self.handle, cap)
