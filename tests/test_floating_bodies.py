@@ -142,6 +142,69 @@ def test_floating_bodies_output_files(tmp_path):
         "           0\n           0\n"
 
 
+#: The records of one body in Floating_Bodies.RESTART that do not change
+#: during a run (number, mass, inertia, dimensions, density, specific
+#: weight, friction; the centre and velocity lines 7, 8; the last particle)
+CONSTANT_RECORDS = (0, 1, 2, 3, 4, 5, 6, 9)
+
+
+@pytest.mark.parametrize("name", ["Case6_early", "Case8_early"])
+def test_floating_bodies_restart_file_as_the_original(tmp_path, name):
+    """Our full run's Floating_Bodies.RESTART against the original's: the
+    layout of its full run (Case6: three bodies, REAL(8) centres; Case8:
+    two, REAL(4)) line by line, the constant records as text; and its early
+    run's, whose last PART file is EPART (so that the original's file at
+    EPART and ours at the last PART hold the same time), the values too:
+    centres within 2e-7 m (a REAL(4) rounding at 1 m; seen 6e-8), velocities
+    within 5e-6 m/s, rotation rates within 1e-5 rad/s (seen 1.3e-6, 3.0e-6:
+    the early runs agree to 1e-4 of the fluid's velocity scale)."""
+    folder = reference(name)
+    sim = Simulation.from_sphysics_case(next(folder.glob("Case*.txt")))
+    sim.writers.append(SphysicsWriter(tmp_path))
+    sim.run()
+    double = name.startswith("Case6")
+    path = tmp_path / "Floating_Bodies.RESTART"
+    ours = path.read_text().splitlines()
+    for ref_folder in (reference(name.split("_")[0]), folder):
+        ref = (ref_folder / "Floating_Bodies.RESTART").read_text().splitlines()
+        assert len(ours) == len(ref) == 2 + 10 * len(sim.bodies), ref_folder
+        assert [len(l) for l in ours] == [len(l) for l in ref], ref_folder
+        assert [len(l.split()) for l in ours] == [len(l.split()) for l in ref]
+        assert ours[:2] == ref[:2]
+        for k in range(len(sim.bodies)):
+            for r in CONSTANT_RECORDS:
+                line = 2 + 10 * k + r
+                assert ours[line] == ref[line], (ref_folder, line + 1)
+    _, mine = read_floating_bodies(path, double_centre=double)
+    _, theirs = read_floating_bodies(folder / "Floating_Bodies.RESTART",
+                                     double_centre=double)
+    for k, (a, b) in enumerate(zip(mine, theirs)):
+        for key, tol in (("x_centre", 2e-7), ("z_centre", 2e-7), ("u", 5e-6),
+                         ("w", 5e-6), ("omega", 1e-5)):
+            assert a[key] == pytest.approx(b[key], abs=tol), (k, key)
+    # the run's bodies, as printed
+    assert path.read_text() == floating_bodies_restart_text(
+        sim.nbfm, sim.bodies, double)
+
+
+def test_floating_bodies_restart_file_goes_with_restart(tmp_path):
+    """Floating_Bodies.RESTART is replaced with RESTART at each PART file,
+    not at EPART (the original also writes it at EPART and DETPART files,
+    so that its RESTART and Floating_Bodies.RESTART then describe
+    different times)."""
+    folder = reference("Case8_early")
+    case_file = next(folder.glob("Case*.txt"))
+    sim = Simulation.from_sphysics_case(case_file, tmax=0.003, out=0.002)
+    sim.writers.append(SphysicsWriter(tmp_path))
+    at_part = []
+    sim.run(callback=lambda s, event: at_part.append(s.bodies)
+            if event == "part" else None)
+    assert len(at_part) == 1 and sim.time > 0.0029
+    text = (tmp_path / "Floating_Bodies.RESTART").read_text()
+    assert text == floating_bodies_restart_text(1054, at_part[0], False)
+    assert text != floating_bodies_restart_text(1054, sim.bodies, False)
+
+
 def test_a_scene_without_bodies_pays_nothing_for_them():
     """The same Case8 particles without the bodies hold no body array and no
     boundary-pair flag; with them, only those."""

@@ -110,11 +110,6 @@ class SphysicsWriter(Writer):
         self._write(name, format_e16_8(sim.state_array()))
         self._dt.append(_dt_line(sim.clock))
         self._write("DT", "".join(self._dt))
-        # the bodies' state at every particle file, as the original's poute
-        # (the record "0, 0" in a scene without bodies)
-        double = int(sim.options.get("position_precision", 2)) == 2
-        self._write("Floating_Bodies.RESTART",
-                    floating_bodies_restart_text(sim.nbfm, sim.bodies, double))
 
     def part(self, sim, index):
         self._particles(sim, f"PART_{index:04d}")
@@ -123,6 +118,14 @@ class SphysicsWriter(Writer):
             vort = sim.field("vort")
             vort[:sim.nb] = 0.0
             self._write(f"VORT_{index:04d}", format_e16_8(vort.reshape(-1, 1)))
+        # the bodies' state (the record "0, 0" in a scene without bodies)
+        # with RESTART, so that the two describe the same PART file.  (The
+        # original's poute writes it at every particle file: after a
+        # finished run or a DETPART it pairs the last PART file with bodies
+        # of a later time.)
+        double = int(sim.options.get("position_precision", 2)) == 2
+        self._write("Floating_Bodies.RESTART",
+                    floating_bodies_restart_text(sim.nbfm, sim.bodies, double))
         c = sim.clock
         self._write("RESTART", f"{int(c['itime']):8d}"
                     + format_e16_8(np.array([[c["time"]]])).rstrip("\n")
