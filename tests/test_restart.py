@@ -528,11 +528,9 @@ def test_toml_case_exact_restart(tmp_path, capsys, name, sets):
     assert_same_files(a, c)
 
 
-def test_original_restart_of_vila_and_of_floating_bodies(tmp_path):
+def test_original_restart_of_vila(tmp_path):
     """Case7 (Vila: the PART files' mass column is V rho, which evolves)
-    restarts from its PART file and runs on close to the uninterrupted run;
-    Case8's bodies are not read back from Floating_Bodies.RESTART, so that
-    restart is refused with the way out instead of leaving them behind."""
+    restarts from its PART file and runs on close to the uninterrupted run."""
     from conftest import shipped_case
 
     c7 = read_case_file(shipped_case(7))
@@ -548,10 +546,191 @@ def test_original_restart_of_vila_and_of_floating_bodies(tmp_path):
     # evaluation after the restart is first order; seen 4.6e-3 of max |u|)
     scale = np.abs(np.asarray(a.u)).max()
     assert np.abs(np.asarray(b.u) - np.asarray(a.u)).max() < 1e-2 * scale
+
+
+#: Largest difference of each PART column (x z u w rho p) from the
+#: uninterrupted run, relative to its largest value, after a restart from
+#: PART files: Case8's, as the dam break's of
+#: test_cli_original_restart_after_max_steps (seen: 1.7e-7, 1.5e-7, 3.2e-5,
+#: 4.1e-5, 1.0e-7, 3.9e-5); Case6's fluid as Case7's, Vila's TVD gradients
+#: restarting from zero (seen 9e-8, 4e-6, 2.5e-3, 2.0e-2 where the waves
+#: have hardly started, 4.3e-6, 1.0e-3).
+BODY_CASE_LIMITS = {8: [2e-6, 2e-6, 1e-4, 1e-4, 2e-6, 2e-4],
+                    6: [2e-6, 2e-5, 1e-2, 5e-2, 2e-5, 5e-3]}
+#: ... and of the bodies' velocities and rotation rates, relative to their
+#: largest speed (seen: Case8 3.2e-5; Case6 2.6e-4, its bodies in that fluid)
+BODY_SPEED_LIMITS = {8: 1e-4, 6: 1e-3}
+
+
+def body_restart_runs(tmp_path, number, tmax=0.012, stop=0.007):
+    """Case ``number`` run to ``tmax`` without a break (in ``a``), and run
+    to ``stop`` (a finished run: its EPART after its last PART file) then
+    restarted from its PART, RESTART and Floating_Bodies.RESTART files and
+    run on to ``tmax`` (in ``b``)."""
+    from conftest import shipped_case
+
+    c = read_case_file(shipped_case(number))
+    a = uninterrupted(c, tmp_path / "a", tmax=tmax, out=0.002)
+    first = uninterrupted(c, tmp_path / "b", tmax=stop, out=0.002)
+    b = Simulation.from_sphysics_case(c, tmax=tmax, out=0.002)
+    assert b.resume_from_output(tmp_path / "b")
+    assert 0 < b.itime < first.itime and b.time < stop
+    ngrab = b.clock["ngrab"]
+    b.writers.append(SphysicsWriter(tmp_path / "b"))
+    b.run()
+    return a, b, ngrab
+
+
+def body_file_differences(dir_a: Path, dir_b: Path, ngrab: int,
+                          skip: int = 0) -> np.ndarray:
+    """The largest relative difference of each PART column over the files
+    written after the restart (index above ``ngrab``) and EPART, the first
+    ``skip`` particles left out."""
+    names = sorted(n for n in os.listdir(dir_a) if n.startswith("PART_"))
+    assert names == sorted(n for n in os.listdir(dir_b)
+                           if n.startswith("PART_"))
+    after = [n for n in names if int(n[5:]) > ngrab] + ["EPART"]
+    assert len(after) >= 3
+    worst = np.zeros(6)
+    for name in after:
+        pa = read_part_file(dir_a / name)[skip:, :6]
+        pb = read_part_file(dir_b / name)[skip:, :6]
+        worst = np.maximum(worst, np.abs(pa - pb).max(axis=0)
+                           / np.abs(pa).max(axis=0))
+    return worst
+
+
+@pytest.mark.parametrize("number", [8, 6], ids=["case8", "case6"])
+def test_original_restart_with_floating_bodies(tmp_path, number):
+    """i_restartRun with floating bodies: Case8 (two bodies, dynamic walls,
+    periodic, predictor-corrector, single-precision positions) and Case6
+    (three bodies, repulsive walls, symplectic, Vila, double precision)
+    restarted from a finished run's last PART file and its
+    Floating_Bodies.RESTART give the PART files of the uninterrupted run to
+    about their printed digits (BODY_CASE_LIMITS), the bodies' particles
+    included, and bodies within 1e-6 m and BODY_SPEED_LIMITS of their
+    speeds."""
+    a, b, ngrab = body_restart_runs(tmp_path, number)
+    worst = body_file_differences(tmp_path / "a", tmp_path / "b", ngrab)
+    assert np.all(worst <= BODY_CASE_LIMITS[number]), worst
+    # the body particles alone, against the bodies' own velocity scale
+    nbfm, nb = a.nbfm, a.nb
+    pa = read_part_file(tmp_path / "a" / "EPART")[nbfm:nb]
+    pb = read_part_file(tmp_path / "b" / "EPART")[nbfm:nb]
+    assert np.abs(pa[:, :2] - pb[:, :2]).max() <= 1e-6
+    vscale = np.abs(pa[:, 2:4]).max()
+    assert np.abs(pa[:, 2:4] - pb[:, 2:4]).max() <= \
+        BODY_SPEED_LIMITS[number] * vscale
+    for ba, bb in zip(a.bodies, b.bodies):
+        assert bb["x_centre"] == pytest.approx(ba["x_centre"], abs=1e-6)
+        assert bb["z_centre"] == pytest.approx(ba["z_centre"], abs=1e-6)
+        r = np.hypot(ba["x_size"], ba["z_size"])
+        speed = max(abs(ba["u"]), abs(ba["w"]), abs(ba["omega"]) * r)
+        for key, length in (("u", 1), ("w", 1), ("omega", r)):
+            assert abs(bb[key] - ba[key]) * length <= \
+                BODY_SPEED_LIMITS[number] * speed, key
+    text_a = (tmp_path / "a" / "Floating_Bodies.RESTART").read_text()
+    text_b = (tmp_path / "b" / "Floating_Bodies.RESTART").read_text()
+    assert [len(l) for l in text_a.splitlines()] == \
+        [len(l) for l in text_b.splitlines()]
+
+
+def test_original_restart_needs_the_bodies_state(tmp_path, monkeypatch):
+    """Left at their start (the state of Floating_Bodies.RESTART not set),
+    Case8's bodies end far from the uninterrupted run's: the comparison of
+    test_original_restart_with_floating_bodies fails without it."""
+    from sphysics2d import core
+
+    monkeypatch.setattr(core.CoreHandle, "set_floating_body",
+                        lambda self, k, body: None)
+    a, b, ngrab = body_restart_runs(tmp_path, 8)
+    worst = body_file_differences(tmp_path / "a", tmp_path / "b", ngrab,
+                                  skip=a.nbf)
+    # (seen: z 1.5e-4, u 0.12, w 0.22 of their largest values)
+    assert np.all(worst[1:4] > 50 * np.array(BODY_CASE_LIMITS[8][1:4])), worst
+    assert abs(b.bodies[1]["z_centre"] - a.bodies[1]["z_centre"]) > 1e-4
+
+
+def _copy_reference_run(folder: Path, to: Path, names) -> Path:
+    to.mkdir()
+    for src, dst in names:
+        (to / dst).write_bytes((folder / src).read_bytes())
+    return next(folder.glob("Case*.txt"))
+
+
+def test_original_restart_from_the_originals_files(tmp_path):
+    """The original's own files: its Case8 run's final state (EPART, with
+    Floating_Bodies.RESTART of the same time) restarts and runs on from
+    the bodies it records; a PART file of t = 2.8 s with that
+    Floating_Bodies.RESTART (t = 3.0 s: the original's last RESTART names
+    PART_0149, at 2.98 s, not kept here) is refused, the line and the way
+    out named."""
+    from conftest import reference_folder
+
+    folder = reference_folder("Case8")
+    case_file = _copy_reference_run(folder, tmp_path / "end", [
+        ("EPART.gz", "PART_0150.gz"),
+        ("Floating_Bodies.RESTART", "Floating_Bodies.RESTART")])
+    # (step and dt of EPART from the original's sph.out and DT)
+    (tmp_path / "end" / "RESTART").write_text(
+        "   35698  0.30000586E+01     150  0.85871863E-04\n")
+    sim = Simulation.from_sphysics_case(case_file, tmax=3.0015)
+    assert sim.resume_from_output(tmp_path / "end")
+    from sphysics2d.sphysics_io import read_floating_bodies
+    _, ref = read_floating_bodies(folder / "Floating_Bodies.RESTART")
+    for ours, theirs in zip(sim.bodies, ref):
+        for key in ("x_centre", "z_centre", "u", "w", "omega"):
+            assert ours[key] == theirs[key], key
+    t0 = sim.time
+    sim.run()
+    assert sim.itime > 35698 + 10
+    for ours, theirs in zip(sim.bodies, ref):
+        dt = sim.time - t0
+        assert ours["z_centre"] == pytest.approx(
+            theirs["z_centre"] + theirs["w"] * dt, abs=0.1 * abs(theirs["w"]) * dt
+            + 1e-6)
+    _copy_reference_run(folder, tmp_path / "last", [
+        ("PART_0140.gz", "PART_0140.gz"),
+        ("Floating_Bodies.RESTART", "Floating_Bodies.RESTART")])
+    (tmp_path / "last" / "RESTART").write_text(
+        "   33370  0.28000972E+01     140  0.86256587E-04\n")
+    again = Simulation.from_sphysics_case(case_file, tmax=3.0015)
+    with pytest.raises(CheckpointError, match=r"Floating_Bodies.RESTART:1[01]: "
+                       r"body 1 .* written at another time .* --restart"):
+        again.resume_from_output(tmp_path / "last")
+
+
+def test_original_restart_refuses_bad_body_files(tmp_path):
+    """A missing Floating_Bodies.RESTART, another case's bodies and an
+    unreadable value are named with the file and line."""
+    from conftest import shipped_case
+
     c8 = read_case_file(shipped_case(8))
-    run8 = Simulation.from_sphysics_case(c8, tmax=0.0041, out=0.002)
-    run8.writers.append(SphysicsWriter(tmp_path / "c"))
-    run8.run()
-    again = Simulation.from_sphysics_case(c8, tmax=0.006, out=0.002)
-    with pytest.raises(CheckpointError, match="floating bodies .* --restart"):
-        again.resume_from_output(tmp_path / "c")
+    run = tmp_path / "run"
+    uninterrupted(c8, run, tmax=0.0041, out=0.002)
+    path = run / "Floating_Bodies.RESTART"
+    good = path.read_text()
+    lines = good.splitlines(keepends=True)
+
+    def again():
+        return Simulation.from_sphysics_case(c8, tmax=0.006, out=0.002)
+
+    path.unlink()
+    with pytest.raises(FileNotFoundError,
+                       match=r"Floating_Bodies.RESTART: no such file.*PART_0002"):
+        again().resume_from_output(run)
+    # body 2's mass (line 2 + 10 + 2)
+    path.write_text("".join(lines[:13] + ["   50.0000000    \n"] + lines[14:]))
+    with pytest.raises(CheckpointError, match=r"RESTART:14: body 2 has mass 50,"
+                       r" the case gives 62.5"):
+        again().resume_from_output(run)
+    # a third body the case does not have
+    extra = lines[12:22]
+    extra[0] = "           3\n"
+    path.write_text("".join(lines[:21] + ["        1126\n"]) + "".join(extra))
+    with pytest.raises(CheckpointError, match=r"RESTART:2: 3 bodies after "
+                       r"particle 1054; this case has 2 after particle 1054"):
+        again().resume_from_output(run)
+    path.write_text(good.replace("1090", "10x0"))
+    with pytest.raises(ValueError, match=r"RESTART:12: body 1: last particle"):
+        again().resume_from_output(run)

@@ -29,7 +29,11 @@ Two ways to continue a run, which differ in what they promise:
   the restart (the original starts ``ENERGY`` over, and ``DT`` too with
   ``i_restartRun = 2``), the ``DETPART`` numbering, the density filter due
   at the restart step (the original skips it), and the paddle's and wedge's
-  initial positions (the original takes those of the PART file).
+  initial positions (the original takes those of the PART file).  Floating
+  bodies are read back from ``Floating_Bodies.RESTART`` as the original
+  does (centre, velocity and rotation rate; the offsets of their particles
+  from the PART file; the friction state of the last move zero), checked
+  to be the case's bodies at the PART file's time.
 """
 
 from __future__ import annotations
@@ -400,13 +404,6 @@ def resume_from_sphysics_output(sim, folder: str | Path) -> bool:
     rec = read_restart_file(rpath)
     if rec.itime == 0:
         return False
-    if getattr(sim, "_has_bodies", False):
-        # the original reads the bodies back from Floating_Bodies.RESTART;
-        # not built here, and bodies left at their start would be wrong
-        raise CheckpointError(f"{rpath}: restarting a run with floating bodies "
-                              "from its PART and Floating_Bodies.RESTART files "
-                              "is not built; restart it from its exact "
-                              "checkpoint (sphysics2d run --restart)")
     part = folder / f"PART_{rec.ngrab:04d}"
     if not part.is_file() and part.with_name(part.name + ".gz").is_file():
         part = part.with_name(part.name + ".gz")
@@ -434,6 +431,9 @@ def resume_from_sphysics_output(sim, folder: str | Path) -> bool:
         raise CheckpointError(f"{part}: particle {i + 1} has mass "
                               f"{table[i, 6]:.8g}, the case gives "
                               f"{mass0[i]:.8g}: another case's run?")
+    bodies = (_read_bodies_restart(sim, folder / "Floating_Bodies.RESTART",
+                                   part, table, real8)
+              if getattr(sim, "_has_bodies", False) else [])
     state, iflag = core.new_state(sim.np)
     for col, key in enumerate(("x", "z", "u", "w", "rho", "p", "mass")):
         state[:, core.FIELDS.index(key)] = table[:, col]
@@ -443,6 +443,8 @@ def resume_from_sphysics_output(sim, folder: str | Path) -> bool:
     sim._core.set_state(state, iflag)
     sim._core.restart_from_output(rec.itime, rec.time, rec.ngrab, rec.dt,
                                   ngrab_det)
+    for k, body in enumerate(bodies):
+        sim._core.set_floating_body(k, body)
     sim._sync()
     n_energy = _energy_lines_before(folder / "ENERGY", rec.time)
     sim._n_energy = n_energy
@@ -454,6 +456,81 @@ def resume_from_sphysics_output(sim, folder: str | Path) -> bool:
                     f"step {rec.itime}, t = {rec.time:.8g} s, dt = "
                     f"{rec.dt:.8g} s (8 printed digits, history reset)")}
     return True
+
+
+def _read_bodies_restart(sim, path: Path, part: Path, table: np.ndarray,
+                         real8: bool) -> list[dict]:
+    """The floating bodies of ``sim``'s case as ``path``
+    (Floating_Bodies.RESTART) gives them, checked against the case and
+    against the particles of ``part`` (``table``, as read): the same bodies
+    (particle ranges, masses, inertias, friction), and a state of the same
+    time as the PART file (each body particle's velocity U + Omega x r from
+    the centre, to the printed digits; its distance from the centre the
+    initial one, within 0.1 h)."""
+    from .sphysics_io import read_floating_bodies
+
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"{path}: no such file; restarting a run with floating bodies "
+            f"(i_restartRun = 1 or 3) reads their state at {part.name} from "
+            "it (or restart from the exact checkpoint: sphysics2d run "
+            "--restart)")
+    lines: dict = {}
+    nbfm, bodies = read_floating_bodies(path, nbf=sim.nbf, nb=sim.nb,
+                                        double_centre=real8, lines_of=lines)
+    case = sim.bodies
+    if nbfm != sim.nbfm or len(bodies) != len(case):
+        raise CheckpointError(
+            f"{path}:{lines.get('nbfm', 1)}: {len(bodies)} bodies after "
+            f"particle {nbfm}; this case has {len(case)} after particle "
+            f"{sim.nbfm}: another case's run?")
+    for k, (ours, theirs) in enumerate(zip(case, bodies)):
+        for key in ("last", "mass", "inertia", "friction"):
+            if not math.isclose(theirs[key], ours[key], rel_tol=1e-6,
+                                abs_tol=1e-12):
+                raise CheckpointError(
+                    f"{path}:{lines[k, key]}: body {k + 1} has {key} "
+                    f"{theirs[key]:.9g}, the case gives {ours[key]:.9g}: "
+                    "another case's run?")
+    c = sim.clock
+    length = c["xmax_container"] - c["xmin_container"]
+    periodic = int(sim.options.get("periodic_x", 0)) == 1
+    x0, z0 = np.asarray(sim.x), np.asarray(sim.z)
+    h = float(c["h"])
+    for k, (ours, b) in enumerate(zip(case, bodies)):
+        s = slice(b["first"] - 1, b["last"])
+        xr = table[s, 0] - b["x_centre"]
+        zr = table[s, 1] - b["z_centre"]
+        xr0 = x0[s] - ours["x_centre"]
+        if periodic:
+            xr = xr - length * np.round(xr / length)
+            xr0 = xr0 - length * np.round(xr0 / length)
+        # the velocity of a rigid body's particle, as the run sets it
+        du = np.hypot(table[s, 2] - (b["u"] + b["omega"] * zr),
+                      table[s, 3] - (b["w"] - b["omega"] * xr))
+        scale = max(float(np.abs(table[s, 2:4]).max()), abs(b["u"]),
+                    abs(b["w"]), abs(b["omega"]) * float(np.hypot(xr, zr).max()))
+        if not du.max() <= 1e-5 * scale + 1e-9:
+            i = int(np.argmax(du))
+            raise CheckpointError(
+                f"{path}:{lines[k, 'u']}: body {k + 1} moving at (u, w, omega) "
+                f"= ({b['u']:.9g}, {b['w']:.9g}, {b['omega']:.9g}) gives its "
+                f"particle {b['first'] + i} a velocity {du[i]:.3g} m/s away "
+                f"from the one in {part}: the bodies were written at another "
+                "time than the particles (the original writes them at every "
+                "particle file, EPART and DETPART included); restart from the "
+                "exact checkpoint (sphysics2d run --restart)")
+        r = np.hypot(xr, zr)
+        r0 = np.hypot(xr0, z0[s] - ours["z_centre"])
+        if not np.abs(r - r0).max() <= 0.1 * h:
+            i = int(np.argmax(np.abs(r - r0)))
+            raise CheckpointError(
+                f"{path}:{lines[k, 'x_centre']}: body {k + 1} centred at "
+                f"({b['x_centre']:.9g}, {b['z_centre']:.9g}) puts its particle "
+                f"{b['first'] + i} of {part} {r[i]:.6g} m from the centre; "
+                f"it started {r0[i]:.6g} m from it: the bodies were written "
+                "at another time than the particles, or by another case")
+    return bodies
 
 
 def restart_record_step(folder: str | Path) -> int | None:

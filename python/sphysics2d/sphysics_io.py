@@ -628,7 +628,8 @@ _BODY_RECORDS = (("number", ("number",)), ("mass", ("mass",)),
 
 def read_floating_bodies(source: str | Path, text: str | None = None, *,
                          nbf: int | None = None, nb: int | None = None,
-                         double_centre: bool = False) -> tuple[int, list[dict]]:
+                         double_centre: bool = False,
+                         lines_of: dict | None = None) -> tuple[int, list[dict]]:
     """Read Floating_Bodies.txt (or .RESTART) as the original solver does.
 
     Returns ``(nbfm, bodies)``: the particles before the first body and, per
@@ -637,7 +638,9 @@ def read_floating_bodies(source: str | Path, text: str | None = None, *,
     last``.  Reals are the REAL(4) values the original reads, the centre a
     REAL(8) of the printed decimal when ``double_centre`` (the original's
     double-precision positions).  ``nbf`` and ``nb`` (the fixed and all
-    boundary particles) are checked against when given.
+    boundary particles) are checked against when given.  ``lines_of``, a
+    dict, receives the line of each value: ``lines_of["nbfm"]`` and
+    ``lines_of[k, name]`` for body ``k`` (0-based) and a key above.
 
     Raises
     ------
@@ -679,6 +682,8 @@ def read_floating_bodies(source: str | Path, text: str | None = None, *,
     if iopt != 1:
         return 0, []
     (nbfm,), line = record("nbfm (particles before the first body)", 1, int)
+    if lines_of is not None:
+        lines_of["nbfm"] = line
     if nbfm < 0 or (nbf is not None and nbfm < nbf) or (nb is not None
                                                         and nbfm >= nb):
         raise CaseFileError(
@@ -693,34 +698,36 @@ def read_floating_bodies(source: str | Path, text: str | None = None, *,
         if pos >= len(lines):
             break
         body: dict[str, Any] = {}
-        lines_of: dict[str, int] = {}
+        line_of: dict[str, int] = {}
         for what, names in _BODY_RECORDS:
             kind = int if what in ("number", "last particle") else float
             values, line = record(f"body {len(bodies) + 1}: {what}", len(names),
                                   kind)
             for name, value in zip(names, values):
                 body[name] = value
-                lines_of[name] = line
+                line_of[name] = line
+                if lines_of is not None:
+                    lines_of[len(bodies), name] = line
         k = len(bodies) + 1
         if body["number"] != k:
             raise CaseFileError(f"body number {body['number']}: body {k} "
                                 "expected (bodies are numbered in order)",
-                                source, lines_of["number"])
+                                source, line_of["number"])
         last = body["last"]
         top = nb if nb is not None else last
         if not first < last <= top:
             raise CaseFileError(
                 f"body {k} ends at particle {last}: its particles must be "
                 f"{first}..{last} with at least two of them, within the "
-                f"boundary particles (nb = {nb})", source, lines_of["last"])
+                f"boundary particles (nb = {nb})", source, line_of["last"])
         for name in ("mass", "inertia"):
             if not body[name] > 0:
                 raise CaseFileError(f"body {k}: the {name} must be positive; "
-                                    f"got {body[name]!r}", source, lines_of[name])
+                                    f"got {body[name]!r}", source, line_of[name])
         if not body["friction"] >= 0:
             raise CaseFileError(f"body {k}: the friction coefficient must be "
                                 f">= 0; got {body['friction']!r}", source,
-                                lines_of["friction"])
+                                line_of["friction"])
         for name in ("mass", "inertia", "x_size", "z_size", "density",
                      "specific_weight", "friction", "u", "w", "omega"):
             body[name] = float(np.float32(body[name]))
