@@ -701,8 +701,9 @@ def test_original_restart_from_the_originals_files(tmp_path):
 
 
 def test_original_restart_refuses_bad_body_files(tmp_path):
-    """A missing Floating_Bodies.RESTART, another case's bodies and an
-    unreadable value are named with the file and line."""
+    """A missing Floating_Bodies.RESTART, another case's bodies, a body
+    away from its particles and an unreadable value are named with the file
+    and line."""
     from conftest import shipped_case
 
     c8 = read_case_file(shipped_case(8))
@@ -730,6 +731,14 @@ def test_original_restart_refuses_bad_body_files(tmp_path):
     path.write_text("".join(lines[:21] + ["        1126\n"]) + "".join(extra))
     with pytest.raises(CheckpointError, match=r"RESTART:2: 3 bodies after "
                        r"particle 1054; this case has 2 after particle 1054"):
+        again().resume_from_output(run)
+    # body 1 (falling, not turning) 1 cm above where its particles are
+    from sphysics2d.sphysics_io import format_list_directed_real4 as r4
+    x1, z1 = (float(v) for v in lines[9].split())
+    path.write_text("".join(lines[:9] + [r4(x1) + r4(z1 + 0.01) + "\n"]
+                            + lines[10:]))
+    with pytest.raises(CheckpointError, match=r"RESTART:10: body 1 centred at "
+                       r"\(3.625, 0.63.*\) puts its particle .* from the centre"):
         again().resume_from_output(run)
     path.write_text(good.replace("1090", "10x0"))
     with pytest.raises(ValueError, match=r"RESTART:12: body 1: last particle"):
