@@ -74,14 +74,15 @@ def run_child(opts, until, env=None):
 def lean_package(cache: Path) -> Path:
     """A folder holding the sphysics2d package with the water-only core."""
     build, pkg = cache / "build", cache / "pkg" / "sphysics2d"
-    so = sorted(build.glob("_core*.so")) if build.exists() else []
-    if not so:
+    if not (build / "build.ninja").exists():
         subprocess.run(["meson", "setup", str(build), str(ROOT),
                         "-Doptional_physics=false", "--buildtype=release"],
                        check=True, capture_output=True)
-        subprocess.run(["ninja", "-C", str(build)], check=True,
-                       capture_output=True)
-        so = sorted(build.glob("_core*.so"))
+    # always: ninja rebuilds what the sources changed (a cached core older
+    # than the Python files beside it would not match their API)
+    subprocess.run(["ninja", "-C", str(build)], check=True,
+                   capture_output=True)
+    so = sorted(build.glob("_core*.so"))
     if pkg.exists():
         shutil.rmtree(pkg)
     pkg.mkdir(parents=True)
