@@ -801,8 +801,8 @@ contains
             call diffusion_terms(s, nbat, fp%delta_hc * fp%c0, &
                                  fp%gravity * fp%rho0 / fp%c0**2, fp%rho0, &
                                  nint(fp%gamma) - 2, fp%eta2, work%rho, work%m, &
-                                 work%fl, work%ar, work%jb, work%dzb, &
-                                 work%rr2b, work%fb, acc)
+                                 work%fl, work%fl, work%ar, work%jb, &
+                                 work%dzb, work%rr2b, work%fb, acc)
         end if
         if (fp%viscosity == VISC_SPS .and. .not. fused_viscous(fp)) then
             call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
@@ -1867,14 +1867,16 @@ contains
     !> none of it.  `dhc`: delta h c0, `grc2`: g rho0 / c0^2, `gexp`:
     !> gamma - 2.
     subroutine diffusion_terms(s, nbat, dhc, grc2, rho0, gexp, eta2, rho, m, &
-                               fl, ar, jb, dzb, rr2b, fb, acc)
+                               fl, ph, ar, jb, dzb, rr2b, fb, acc)
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(in) :: dhc, grc2, rho0, eta2
         !> the nearest integer: a real power per pair cost a tenth of the
         !> sweep; the factor is within 1 % of 1 (|rho / rho0 - 1| < 1e-2)
         !> and the exponent's rounding moves it by less than 0.5 % of that
         integer(ip), intent(in) :: gexp
-        real(wp), intent(in) :: rho(*), m(*), fl(*)
+        !> ph: each particle's phase label; only pairs of one phase take part
+        !> (a single-phase scene passes fl, all its fluid one label)
+        real(wp), intent(in) :: rho(*), m(*), fl(*), ph(*)
         real(wp), intent(inout) :: ar(*)
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: dzb(*), rr2b(*), fb(*)
@@ -1888,8 +1890,8 @@ contains
             ! rho_s - rho_j less its hydrostatic part (z_j - z_s) g / c^2 rho
             psi = (rho(s) - rho(j)) + dzb(k) * grc2 &
                   * (2 * rho0 / (rho(s) + rho(j)))**gexp
-            c = 2 * dhc * fl(s) * fl(j) * psi * fb(k) * rr2b(k) &
-                / (rr2b(k) + eta2)
+            c = 2 * dhc * fl(s) * fl(j) * merge(1.0_wp, 0.0_wp, ph(j) == ph(s)) &
+                * psi * fb(k) * rr2b(k) / (rr2b(k) + eta2)
             ari = ari + c * m(j) / rho(j)
             ar(j) = ar(j) - c * m(s) / rho(s)
         end do
@@ -1910,26 +1912,12 @@ contains
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: dzb(*), rr2b(*), fb(*)
         real(wp), intent(inout) :: acc(6)
-        integer(ip) :: k, j, kp
-        real(wp) :: ari, psi, c, dhc, grc2, rho0, eta2
-        integer(ip) :: gexp
+        integer(ip) :: kp
         if (fl(s) < 0.5_wp) return
         kp = nint(ph(s))
-        dhc = fp%ph_dhc(kp); grc2 = fp%ph_grc2(kp)
-        rho0 = fp%ph_rho0(kp); gexp = fp%ph_gexp(kp)
-        eta2 = fp%eta2
-        ari = 0
-        !$omp simd private(j, psi, c) reduction(+:ari)
-        do k = 1, nbat
-            j = jb(k)
-            psi = (rho(s) - rho(j)) + dzb(k) * grc2 &
-                  * (2 * rho0 / (rho(s) + rho(j)))**gexp
-            c = 2 * dhc * fl(j) * merge(1.0_wp, 0.0_wp, ph(j) == ph(s)) &
-                * psi * fb(k) * rr2b(k) / (rr2b(k) + eta2)
-            ari = ari + c * m(j) / rho(j)
-            ar(j) = ar(j) - c * m(s) / rho(s)
-        end do
-        acc(3) = acc(3) + ari
+        call diffusion_terms(s, nbat, fp%ph_dhc(kp), fp%ph_grc2(kp), &
+                             fp%ph_rho0(kp), fp%ph_gexp(kp), fp%eta2, rho, m, &
+                             fl, ph, ar, jb, dzb, rr2b, fb, acc)
     end subroutine phase_diffusion_terms
 
     !> The SPS stress term: sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2).gradW,
