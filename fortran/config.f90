@@ -91,8 +91,10 @@ module config
         !> gradients each step), so that eta_max does not set the time
         !> step; symplectic stepping, single-phase granular scenes
         integer(ip) :: viscous_implicit = 0
-        real(wp) :: implicit_tol = 1.0e-8_wp   !< |r| / |b| of that solve
+        real(wp) :: implicit_tol = 1.0e-9_wp   !< |r| / |b| of that solve, in M^-1 norm
         integer(ip) :: implicit_maxit = 2000   !< its iteration limit
+        !> relaxation factor of that solve's SSOR preconditioner
+        real(wp) :: implicit_omega = 1.7_wp
         ! -- multi-phase scenes (phases set, nphase >= 1) --
         integer(ip) :: nphase = 0
         type(phase_t) :: phases(MAX_PHASES)
@@ -199,6 +201,7 @@ contains
         case ('c_nu'); c%c_nu = value
         case ('density_diffusion'); c%density_diffusion = value
         case ('implicit_tol'); c%implicit_tol = value
+        case ('implicit_omega'); c%implicit_omega = value
         case ('interface_k'); c%interface_k = value
         case ('eps_xsph'); c%eps_xsph = value
         case ('cfl'); c%cfl = value
@@ -377,6 +380,13 @@ contains
             call set_error(stat, errmsg, SPH_VALUE_ERROR, 'the implicit '// &
                            'viscosity needs implicit_tol > 0 and '// &
                            'implicit_maxit > 0')
+            return
+        end if
+        if (c%viscous_implicit == 1 .and. .not. (c%implicit_omega > 0 .and. &
+                                                 c%implicit_omega < 2)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'the implicit '// &
+                           'viscosity''s SSOR factor implicit_omega must be '// &
+                           'in (0, 2)')
             return
         end if
         if (c%viscosity == VISC_SPS .and. .not. c%sps_dp > 0) then

@@ -1539,27 +1539,34 @@ contains
     !> is streamed from memory at every iteration, so its size is the
     !> cost).
     !>
-    !> The iterations start from u* + corr, corr (2, np) the change the
-    !> last step made (it varies slowly), and corr is set to this step's.
-    !> Converged when |r| <= tol |b| for both components; `iters` the
-    !> iterations taken (-1: not converged within maxit).
+    !> The iterations start from u* + 2 c1 - c2, corr = (c1, c2) (4, np)
+    !> the changes the last two steps made (they vary slowly: the linear
+    !> extrapolation took a fifth fewer iterations than c1 alone), and
+    !> corr becomes (this step's, c1).  The preconditioner is SSOR with the
+    !> factor omega (1.7: on the collapse at dx 0.79 mm 28 iterations
+    !> against the diagonal's 108 for the same accuracy, 23 with the
+    !> extrapolation; the first 300 steps).  Converged when |r|_M^-1 <= tol |b|_M^-1 for both
+    !> components; `iters` the iterations taken (-1: not converged within
+    !> maxit).
     subroutine implicit_viscous_step(work, u, w, iflag, corr, dt, tol, maxit, &
-                                     iters)
+                                     omega, iters)
         type(sweep_work_t), intent(inout) :: work
         real(wp), intent(inout) :: u(:), w(:)   !< original order, fluid: u*
         integer(ip), intent(in) :: iflag(:)
         real(wp), intent(inout) :: corr(:, :)
         real(wp), intent(in) :: dt, tol
         integer(ip), intent(in) :: maxit
+        real(wp), intent(in) :: omega   !< SSOR factor, in (0, 2)
         integer(ip), intent(out) :: iters
         real(wp), parameter :: SIGMA_STIFF = 0.01_wp
         integer(ip) :: n, nu, s, i, k, a, b, it, nnz, ka, kb
         real(wp), allocatable :: d(:), v0(:, :), dv(:, :), x(:, :), rhs(:, :), &
-                                 r(:, :), zz(:, :), p(:, :), q(:, :), val(:)
-        integer(ip), allocatable :: row(:), col(:), fill(:), idx(:), node(:)
+                                 r(:, :), zz(:, :), p(:, :), q(:, :), t(:, :), &
+                                 val(:), wd(:), dtl(:), kd(:)
+        integer(ip), allocatable :: row(:), mid(:), col(:), fill(:), &
+                                    fill_up(:), idx(:), node(:)
         logical, allocatable :: fluid(:)
-        real(wp) :: rz(2), rz_new(2), pq(2), bnorm(2), rnorm(2), alpha(2), &
-                    beta(2), kap
+        real(wp) :: rz(2), rz_new(2), bnorm(2), alpha(2), beta(2), kap, s1, s2
         n = work%grid%n
         allocate (d(n), v0(2, n), dv(2, n), fluid(n), idx(n))
         ! v0: u* of the fluid, the given velocity of the others
@@ -1588,7 +1595,9 @@ contains
             end if
         end do
         allocate (node(nu), x(2, nu), rhs(2, nu), r(2, nu), zz(2, nu), &
-                  p(2, nu), q(2, nu), row(nu + 1), fill(nu))
+                  p(2, nu), q(2, nu), t(2, nu), wd(nu), dtl(nu), kd(nu), &
+                  row(nu + 1), &
+                  mid(nu), fill(nu), fill_up(nu))
         do s = 1, n
             if (idx(s) > 0) node(idx(s)) = s
         end do
@@ -1596,22 +1605,30 @@ contains
             s = node(k)
             i = work%grid%order(s)
             rhs(:, k) = work%m(s) * v0(:, s)
-            x(:, k) = v0(:, s) + corr(:, i)
+            x(:, k) = v0(:, s) + 2 * corr(1:2, i) - corr(3:4, i)
             d(k) = work%m(s) + d(s)
         end do
         ! the stiff rows: their couplings to each other as a row-compressed
         ! matrix (both directions of each pair: the product gathers along
-        ! a row, with no scatter); a given velocity goes to the right-hand
+        ! a row, with no scatter), each row's entries below the diagonal
+        ! first (row(k):mid(k)-1), then those above, for the preconditioner's
+        ! two triangular sweeps; a given velocity goes to the right-hand
         ! side.  The explicit pairs' changes gather in dv.
         fill = 0
+        fill_up = 0
         dv = 0
         do k = 1, work%npair
             a = work%vpi(k); b = work%vpj(k)
             ka = idx(a); kb = idx(b)
             kap = dt * work%vpk(k)
             if (ka > 0 .and. kb > 0) then
-                fill(ka) = fill(ka) + 1
-                fill(kb) = fill(kb) + 1
+                if (kb < ka) then
+                    fill(ka) = fill(ka) + 1
+                    fill_up(kb) = fill_up(kb) + 1
+                else
+                    fill(kb) = fill(kb) + 1
+                    fill_up(ka) = fill_up(ka) + 1
+                end if
             else if (ka > 0) then
                 rhs(:, ka) = rhs(:, ka) + kap * v0(:, b)
             else if (kb > 0) then
@@ -1623,52 +1640,89 @@ contains
         end do
         row(1) = 1
         do k = 1, nu
-            row(k + 1) = row(k) + fill(k)
+            mid(k) = row(k) + fill(k)
+            row(k + 1) = mid(k) + fill_up(k)
         end do
         nnz = row(nu + 1) - 1
         allocate (col(nnz), val(nnz))
         fill = row(1:nu)
+        fill_up = mid
         do k = 1, work%npair
             ka = idx(work%vpi(k)); kb = idx(work%vpj(k))
             if (ka == 0 .or. kb == 0) cycle
             kap = dt * work%vpk(k)
-            col(fill(ka)) = kb; val(fill(ka)) = kap; fill(ka) = fill(ka) + 1
-            col(fill(kb)) = ka; val(fill(kb)) = kap; fill(kb) = fill(kb) + 1
+            call put(max(ka, kb), min(ka, kb), fill)      ! below the diagonal
+            call put(min(ka, kb), max(ka, kb), fill_up)   ! above it
         end do
         iters = 0
         if (nu > 0) then
+            ! conjugate gradients preconditioned by SSOR, in Eisenstat's
+            ! form: with D~ = D / omega, M = (D~ - L) D~^-1 (D~ - U) up to a
+            ! factor, and CG runs on A^ = (D~ - L)^-1 A (D~ - U)^-1 with the
+            ! preconditioner D~.  Splitting A = (D~ - L) + (D~ - U) + K,
+            ! K = D - 2 D~, gives A^ p = t + (D~ - L)^-1 (p + K t) with
+            ! t = (D~ - U)^-1 p: one backward and one forward sweep per
+            ! iteration and no product with A, and x gathers alpha t.  The
+            ! residual is measured in the M^-1 norm, r^T M^-1 r = r^T D~ r^.
+            ! (wd = D~^-1, dt_ = D~; the sums in scalars: an array
+            ! accumulator went through memory on every row)
+            do k = 1, nu
+                wd(k) = omega / d(k)
+                dtl(k) = d(k) / omega
+                kd(k) = (1 - 2 / omega) * d(k)
+            end do
+            zz = rhs
+            call forward_sweep(zz)
+            bnorm = 0
+            do k = 1, nu
+                bnorm = bnorm + zz(:, k)**2 * dtl(k)
+            end do
+            bnorm = max(bnorm, tiny(1.0_wp))
             call apply(x, q)
             r = rhs - q
-            bnorm = max(sqrt(sum(rhs**2, dim=2)), tiny(1.0_wp))
+            call forward_sweep(r)
+            rz = 0
             do k = 1, nu
-                zz(:, k) = r(:, k) / d(k)
+                zz(:, k) = r(:, k) * dtl(k)
+                rz = rz + r(:, k) * zz(:, k)
             end do
             p = zz
-            rz = sum(r * zz, dim=2)
-            rnorm = sqrt(sum(r**2, dim=2))
             iters = -1
             do it = 0, maxit
-                if (all(rnorm <= tol * bnorm)) then
+                if (all(rz <= tol**2 * bnorm)) then
                     iters = it
                     exit
                 end if
                 if (it == maxit) exit
-                call apply(p, q)
-                pq = sum(p * q, dim=2)
-                alpha = merge(rz / pq, 0.0_wp, pq > 0)
-                rz_new = 0
-                rnorm = 0
+                t = p
+                call backward_sweep(t)
                 do k = 1, nu
-                    x(:, k) = x(:, k) + alpha * p(:, k)
-                    r(:, k) = r(:, k) - alpha * q(:, k)
-                    zz(:, k) = r(:, k) / d(k)
-                    rz_new = rz_new + r(:, k) * zz(:, k)
-                    rnorm = rnorm + r(:, k)**2
+                    q(:, k) = p(:, k) + kd(k) * t(:, k)
                 end do
-                rnorm = sqrt(rnorm)
+                call forward_sweep(q)
+                s1 = 0; s2 = 0
+                do k = 1, nu
+                    q(1, k) = q(1, k) + t(1, k)
+                    q(2, k) = q(2, k) + t(2, k)
+                    s1 = s1 + p(1, k) * q(1, k)
+                    s2 = s2 + p(2, k) * q(2, k)
+                end do
+                alpha(1) = merge(rz(1) / s1, 0.0_wp, s1 > 0)
+                alpha(2) = merge(rz(2) / s2, 0.0_wp, s2 > 0)
+                s1 = 0; s2 = 0
+                do k = 1, nu
+                    x(1, k) = x(1, k) + alpha(1) * t(1, k)
+                    x(2, k) = x(2, k) + alpha(2) * t(2, k)
+                    r(1, k) = r(1, k) - alpha(1) * q(1, k)
+                    r(2, k) = r(2, k) - alpha(2) * q(2, k)
+                    s1 = s1 + r(1, k)**2 * dtl(k)
+                    s2 = s2 + r(2, k)**2 * dtl(k)
+                end do
+                rz_new = [s1, s2]
                 beta = merge(rz_new / rz, 0.0_wp, rz > 0)
                 do k = 1, nu
-                    p(:, k) = zz(:, k) + beta * p(:, k)
+                    p(1, k) = r(1, k) * dtl(k) + beta(1) * p(1, k)
+                    p(2, k) = r(2, k) * dtl(k) + beta(2) * p(2, k)
                 end do
                 rz = rz_new
             end do
@@ -1695,9 +1749,48 @@ contains
                 u(i) = v0(1, s) + dv(1, s) / work%m(s)
                 w(i) = v0(2, s) + dv(2, s) / work%m(s)
             end if
-            corr(:, i) = [u(i), w(i)] - v0(:, s)
+            corr(3:4, i) = corr(1:2, i)
+            corr(1:2, i) = [u(i), w(i)] - v0(:, s)
         end do
     contains
+        subroutine put(ka_, kb_, at)
+            integer(ip), intent(in) :: ka_, kb_
+            integer(ip), intent(inout) :: at(:)
+            col(at(ka_)) = kb_; val(at(ka_)) = kap; at(ka_) = at(ka_) + 1
+        end subroutine put
+
+        !> y <- (D~ - L)^-1 y, in place (row aa reads the rows before it,
+        !> already solved)
+        subroutine forward_sweep(y)
+            real(wp), intent(inout) :: y(:, :)
+            integer(ip) :: aa
+            do aa = 1, nu
+                y(:, aa) = wd(aa) * (y(:, aa) + row_sum(y, row(aa), mid(aa) - 1))
+            end do
+        end subroutine forward_sweep
+
+        !> y <- (D~ - U)^-1 y, in place, from the last row up
+        subroutine backward_sweep(y)
+            real(wp), intent(inout) :: y(:, :)
+            integer(ip) :: aa
+            do aa = nu, 1, -1
+                y(:, aa) = wd(aa) * (y(:, aa) + row_sum(y, mid(aa), row(aa + 1) - 1))
+            end do
+        end subroutine backward_sweep
+
+        !> The sum of val(kk) y(:, col(kk)) over kk = k0..k1: a row's
+        !> entries below or above the diagonal
+        pure function row_sum(y, k0, k1) result(acc)
+            real(wp), intent(in) :: y(:, :)
+            integer(ip), intent(in) :: k0, k1
+            real(wp) :: acc(2)
+            integer(ip) :: kk
+            acc = 0
+            do kk = k0, k1
+                acc = acc + val(kk) * y(:, col(kk))
+            end do
+        end function row_sum
+
         !> y = A v over the stiff unknowns
         subroutine apply(vv, y)
             real(wp), intent(in) :: vv(:, :)

@@ -80,8 +80,8 @@ module integrators
         !> single-phase granular scenes: |gamma_dot| of each particle from
         !> the last evaluation (the basal friction of wall pairs)
         real(wp), allocatable :: gam(:)
-        !> implicit granular viscosity: the velocity change of each
-        !> particle's last solve (its next first guess)
+        !> implicit granular viscosity: the velocity changes of each
+        !> particle's last two solves (its next first guess)
         real(wp), allocatable :: vcorr(:, :)
         !> multi-phase scenes only: phase of each particle (0 boundary),
         !> per phase its rho0, sediment flag and water viscosity, and the
@@ -310,7 +310,7 @@ contains
             if (sim%cfg%fp%granular_full) allocate (sim%btr(4, np), &
                                                     source=0.0_wp)
             if (sim%cfg%nphase == 0) allocate (sim%gam(np), source=0.0_wp)
-            if (sim%cfg%fp%viscous_implicit) allocate (sim%vcorr(2, np), &
+            if (sim%cfg%fp%viscous_implicit) allocate (sim%vcorr(4, np), &
                                                        source=0.0_wp)
             call update_granular_viscosity(sim, .false.)
         end if
@@ -1114,6 +1114,7 @@ contains
                 call implicit_viscous_step(sim%work, pt%u, pt%w, pt%iflag, &
                                            sim%vcorr, dt, sim%cfg%implicit_tol, &
                                            sim%cfg%implicit_maxit, &
+                                           sim%cfg%implicit_omega, &
                                            sim%cg_iters)
                 if (sim%cg_iters < 0 .or. sim%cg_iters_max < 0) then
                     sim%cg_iters_max = -1

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from sphysics2d.builder import lattice
+from sphysics2d.core import SPHError
 from sphysics2d.granular_analysis import deposit_height, runout_sides
 from sphysics2d.scenes import (GLASS_BEADS_LAJEUNESSE, bagnold_error,
                                bagnold_velocity, granular_column,
@@ -99,6 +100,26 @@ def test_implicit_viscous_step_matches_the_explicit_one():
     explicit, implicit = profiles
     assert np.sqrt(np.mean((implicit - explicit) ** 2)) < 0.02 * np.sqrt(
         np.mean(explicit ** 2))
+
+
+def test_implicit_solve_does_not_depend_on_its_preconditioner():
+    """The SSOR factor changes how fast the conjugate gradients converge,
+    not what they converge to; outside (0, 2) SSOR is not a preconditioner
+    and the scene is refused."""
+    fields, iters = [], []
+    for omega in (0.6, 1.0, 1.7):
+        sim = inclined_layer(25.0, 0.01, 0.001, tmax=0.02,
+                             implicit_omega=omega)
+        sim.run()
+        fields.append(sim.state_array()[:, :4])
+        iters.append(sim.clock["cg_iters_max"])
+    assert min(iters) > 0
+    speed = np.abs(fields[0][:, 2:4]).max()
+    assert speed > 1e-3
+    for other in fields[1:]:
+        assert np.abs(other[:, 2:4] - fields[0][:, 2:4]).max() < 1e-6 * speed
+    with pytest.raises(SPHError, match="implicit_omega"):
+        inclined_layer(25.0, 0.01, 0.001, tmax=0.02, implicit_omega=2.0)
 
 
 def _extension_scene(form: int):

@@ -75,6 +75,10 @@ def _positive(v) -> str | None:
     return None if v > 0 else "must be > 0"
 
 
+def _ssor_factor(v) -> str | None:
+    return None if 0 < v < 2 else "must be in (0, 2)"
+
+
 def _nonnegative(v) -> str | None:
     return None if v >= 0 else "must be >= 0"
 
@@ -232,8 +236,11 @@ class Numerics(_Table):
     #: does not set the time step (default true in a granular or two-phase
     #: case with symplectic stepping; not available in a water-only case)
     implicit_viscosity: bool | None = _key(None, bool, optional=True)
-    #: relative residual of that solve
-    implicit_tol: float = _key(1.0e-8, float, _positive)
+    #: relative residual of that solve, in the norm of its preconditioner
+    #: (1e-9 gives the velocities of a 2-norm residual of 1e-8)
+    implicit_tol: float = _key(1.0e-9, float, _positive)
+    #: relaxation factor of its SSOR preconditioner, in (0, 2)
+    implicit_omega: float = _key(1.7, float, _ssor_factor)
     #: "full": the divergence of the whole stress eta (grad v + grad v^T)
     #: (default in a single-phase granular case); "laminar": the paper's
     #: laminar term with the harmonic-mean viscosity (eq. 17) alone, which
@@ -838,7 +845,8 @@ class Case:
         implicit = (self.run.stepping == "symplectic"
                     if n.implicit_viscosity is None else n.implicit_viscosity)
         out = {"density_diffusion": delta, "viscous_implicit": int(implicit),
-               "implicit_tol": n.implicit_tol}
+               "implicit_tol": n.implicit_tol,
+               "implicit_omega": n.implicit_omega}
         if not self.is_two_phase:
             stress = "full" if n.granular_stress is None else n.granular_stress
             out["granular_form"] = 2 if stress == "full" else 1

@@ -35,7 +35,7 @@ REAL_OPTIONS = ("h", "rho0", "gamma", "b", "alpha", "eps_xsph", "cfl", "dt",
                 "wall_visc", "h_swl", "coef", "sps_dp", "period_gap", "vnorm_mass",
                 "mu_s", "mu_2", "i0", "grain_d", "grain_rho", "alpha_r",
                 "eta_max", "c_nu", "interface_k", "beta_lim",
-                "density_diffusion", "implicit_tol")
+                "density_diffusion", "implicit_tol", "implicit_omega")
 
 #: Options of one phase of a multi-phase scene ("granular" is 0 or 1).
 PHASE_OPTIONS = ("granular", "rho0", "b", "gamma", "nu", "mu_s", "mu_2", "i0",
