@@ -1574,9 +1574,9 @@ contains
             i = work%grid%order(s)
             fluid(s) = work%fl(s) > 0.5_wp .and. iflag(i) /= 0
             if (fluid(s)) then
-                v0(:, s) = [u(i), w(i)]
+                v0(1, s) = u(i); v0(2, s) = w(i)
             else
-                v0(:, s) = [work%u(s), work%w(s)]
+                v0(1, s) = work%u(s); v0(2, s) = work%w(s)
             end if
         end do
         ! sigma_i m_i: each particle's sum of dt kappa
@@ -1718,7 +1718,7 @@ contains
                     s1 = s1 + r(1, k)**2 * dtl(k)
                     s2 = s2 + r(2, k)**2 * dtl(k)
                 end do
-                rz_new = [s1, s2]
+                rz_new(1) = s1; rz_new(2) = s2
                 beta = merge(rz_new / rz, 0.0_wp, rz > 0)
                 do k = 1, nu
                     p(1, k) = r(1, k) * dtl(k) + beta(1) * p(1, k)
@@ -1750,7 +1750,7 @@ contains
                 w(i) = v0(2, s) + dv(2, s) / work%m(s)
             end if
             corr(3:4, i) = corr(1:2, i)
-            corr(1:2, i) = [u(i), w(i)] - v0(:, s)
+            corr(1, i) = u(i) - v0(1, s); corr(2, i) = w(i) - v0(2, s)
         end do
     contains
         subroutine put(ka_, kb_, at)
@@ -1765,31 +1765,37 @@ contains
             real(wp), intent(inout) :: y(:, :)
             integer(ip) :: aa
             do aa = 1, nu
-                y(:, aa) = wd(aa) * (y(:, aa) + row_sum(y, row(aa), mid(aa) - 1))
+                call row_solve(y, aa, row(aa), mid(aa) - 1, 1)
             end do
         end subroutine forward_sweep
 
-        !> y <- (D~ - U)^-1 y, in place, from the last row up
+        !> y <- (D~ - U)^-1 y, in place, from the last row up.  A row's
+        !> entries are summed from its far end: they are filled in
+        !> ascending order, so the row just solved (the nearest) comes last
+        !> and the others' sum need not wait for it (this halved the sweep)
         subroutine backward_sweep(y)
             real(wp), intent(inout) :: y(:, :)
             integer(ip) :: aa
             do aa = nu, 1, -1
-                y(:, aa) = wd(aa) * (y(:, aa) + row_sum(y, mid(aa), row(aa + 1) - 1))
+                call row_solve(y, aa, row(aa + 1) - 1, mid(aa), -1)
             end do
         end subroutine backward_sweep
 
-        !> The sum of val(kk) y(:, col(kk)) over kk = k0..k1: a row's
-        !> entries below or above the diagonal
-        pure function row_sum(y, k0, k1) result(acc)
-            real(wp), intent(in) :: y(:, :)
-            integer(ip), intent(in) :: k0, k1
-            real(wp) :: acc(2)
+        !> y(:, aa) <- D~_aa^-1 (y(:, aa) + sum of val y(:, col) over the
+        !> entries k0..k1 (by dk) of row aa), in scalars (an array result
+        !> here was a heap temporary per row)
+        subroutine row_solve(y, aa, k0, k1, dk)
+            real(wp), intent(inout) :: y(:, :)
+            integer(ip), intent(in) :: aa, k0, k1, dk
             integer(ip) :: kk
-            acc = 0
-            do kk = k0, k1
-                acc = acc + val(kk) * y(:, col(kk))
+            real(wp) :: su, sw
+            su = y(1, aa); sw = y(2, aa)
+            do kk = k0, k1, dk
+                su = su + val(kk) * y(1, col(kk))
+                sw = sw + val(kk) * y(2, col(kk))
             end do
-        end function row_sum
+            y(1, aa) = wd(aa) * su; y(2, aa) = wd(aa) * sw
+        end subroutine row_solve
 
         !> y = A v over the stiff unknowns
         subroutine apply(vv, y)
