@@ -1493,33 +1493,55 @@ contains
         type(sweep_work_t), intent(inout) :: work
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
-        integer(ip) :: k, j
-        real(wp) :: ei, ej, eij, f
         call reserve_pairs(work, nbat)
-        associate (fl => work%fl, eta => work%eta, m => work%m, &
-                   rho => work%rho, n => work%npair)
-            do k = 1, nbat
-                j = work%jb(k)
-                ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
-                ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
-                eij = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
-                if (fl(s) * fl(j) < 0.5_wp) eij = wall_viscosity(fp, s, j, &
-                    fl, work%p, work%gam)
-                f = 1 + (fp%wall_factor - 1) * (1 - fl(s) * fl(j))
-                work%vpi(n + k) = s
-                work%vpj(n + k) = j
-                work%vpk(n + k) = -m(s) * m(j) * 2 * eij / (rho(s) * rho(j)) &
-                                  * work%fb(k) * work%rr2b(k) &
-                                  / (work%rr2b(k) + fp%eta2) * f
-            end do
-            n = n + nbat
-        end associate
+        call granular_pair_coefficients(fp, s, nbat, work%jb, work%fl, &
+                                        work%eta, work%m, work%rho, work%p, &
+                                        work%gam, work%fb, work%rr2b, &
+                                        work%vpi(work%npair + 1:), &
+                                        work%vpj(work%npair + 1:), &
+                                        work%vpk(work%npair + 1:))
+        work%npair = work%npair + nbat
     end subroutine granular_pairs
+
+    !> The coefficients of `granular_pairs` for one batch: a vectorised pass
+    !> with the harmonic mean, then the few wall pairs again with
+    !> `wall_viscosity` (as `granular_terms`).
+    subroutine granular_pair_coefficients(fp, s, nbat, jb, fl, eta, m, rho, &
+                                          p, gam, fb, rr2b, vpi, vpj, vpk)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat, jb(*)
+        real(wp), intent(in) :: fl(*), eta(*), m(*), rho(*), p(*), gam(*), &
+                                fb(*), rr2b(*)
+        integer(ip), intent(out) :: vpi(*), vpj(*)
+        real(wp), intent(out) :: vpk(*)
+        integer(ip) :: k, j
+        real(wp) :: ej, g
+        !$omp simd private(j, ej, g)
+        do k = 1, nbat
+            j = jb(k)
+            ej = eta(j) + tiny(1.0_wp)
+            ! -m_i m_j 2 eta_ij / (rho_i rho_j) F r^2 / (r^2 + eta^2), with
+            ! eta_ij = 2 eta_i eta_j / (eta_i + eta_j), one division
+            g = -4 * m(s) * m(j) * eta(s) * ej * fb(k) * rr2b(k) &
+                / ((eta(s) + ej) * rho(s) * rho(j) * (rr2b(k) + fp%eta2))
+            vpi(k) = s
+            vpj(k) = j
+            vpk(k) = g
+        end do
+        do k = 1, nbat
+            j = jb(k)
+            if (fl(s) * fl(j) > 0.5_wp) cycle
+            ! no-slip walls: the wall side mirrors the fluid velocity
+            vpk(k) = -m(s) * m(j) * 2 * wall_viscosity(fp, s, j, fl, p, gam) &
+                     / (rho(s) * rho(j)) * fb(k) * rr2b(k) &
+                     / (rr2b(k) + fp%eta2) * fp%wall_factor
+        end do
+    end subroutine granular_pair_coefficients
 
     !> The granular viscous term over a step dt, implicit in the velocity
     !> where it is stiff: solves m_i u_i + dt sum_j kappa_ij (u_i - u_j) =
     !> m_i u*_i (u*: the velocity after the other forces) by conjugate
-    !> gradients with a Jacobi preconditioner on the pairs of the last
+    !> gradients (preconditioned by SSOR, below) on the pairs of the last
     !> sweep (`granular_pairs`, `multiphase_pairs`).  The matrix is
     !> symmetric positive definite (the masses plus a graph Laplacian of
     !> kappa >= 0); u and w are solved together.  A capped viscosity
