@@ -43,10 +43,14 @@ module forces
     use riemann, only: riemann_t, RIEMANN_NONE, RIEMANN_VILA, &
                        RIEMANN_PARSHIKOV, NSLOPE, VILA_SCRATCH, vila_terms, &
                        parshikov_terms
+    use stiff_solver, only: stiff_system_t, system_reserve, &
+                            system_reserve_entries, ssor_conjugate_gradients, &
+                            system_bytes
     implicit none
     private
     public :: force_params_t, rates_t, sweep_work_t, wall_t, rates_alloc, &
-              compute_rates, implicit_viscous_step, VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
+              compute_rates, implicit_viscous_step, implicit_work_bytes, &
+              VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
               VISC_GRANULAR, BC_REPULSIVE, BC_DYNAMIC, FP_MAX_PHASES
 
     integer(ip), parameter :: FP_MAX_PHASES = 4    !< phases of a scene
@@ -152,6 +156,19 @@ module forces
         real(wp) :: visc_dt = 0   !< max of v_ij.r_ij / (r^2 + eta^2)
     end type rates_t
 
+    !> Scratch of `implicit_viscous_step` by sorted particle (sized to the
+    !> particles, reallocated only when their number changes), and its
+    !> linear system.
+    type :: implicit_work_t
+        real(wp), allocatable :: v0(:, :)   !< u* or the given velocity
+        real(wp), allocatable :: dv(:, :)   !< explicit pairs' momentum
+        real(wp), allocatable :: dsum(:)    !< sum of dt kappa
+        integer(ip), allocatable :: idx(:)  !< unknown of a stiff particle
+        integer(ip), allocatable :: node(:), fill(:), fill_up(:)
+        logical, allocatable :: fluid(:)
+        type(stiff_system_t) :: sys
+    end type implicit_work_t
+
     !> Cell-sorted copies of the fields a sweep reads, and its batches.
     type :: sweep_work_t
         type(cell_grid_t) :: grid
@@ -213,6 +230,8 @@ module forces
         integer(ip) :: npair = 0
         integer(ip), allocatable :: vpi(:), vpj(:)
         real(wp), allocatable :: vpk(:)
+        !> `implicit_viscous_step`'s arrays, kept between steps
+        type(implicit_work_t) :: iv
     end type sweep_work_t
 
 contains
@@ -1581,262 +1600,146 @@ contains
         real(wp), intent(in) :: omega   !< SSOR factor, in (0, 2)
         integer(ip), intent(out) :: iters
         real(wp), parameter :: SIGMA_STIFF = 0.01_wp
-        integer(ip) :: n, nu, s, i, k, a, b, it, nnz, ka, kb
-        real(wp), allocatable :: d(:), v0(:, :), dv(:, :), x(:, :), rhs(:, :), &
-                                 r(:, :), zz(:, :), p(:, :), q(:, :), t(:, :), &
-                                 val(:), wd(:), dtl(:), kd(:)
-        integer(ip), allocatable :: row(:), mid(:), col(:), fill(:), &
-                                    fill_up(:), idx(:), node(:)
-        logical, allocatable :: fluid(:)
-        real(wp) :: rz(2), rz_new(2), bnorm(2), alpha(2), beta(2), kap, s1, s2
+        integer(ip) :: n, nu, s, i, k, a, b, ka, kb, lo, up
+        real(wp) :: kap
         n = work%grid%n
-        allocate (d(n), v0(2, n), dv(2, n), fluid(n), idx(n))
-        ! v0: u* of the fluid, the given velocity of the others
-        do s = 1, n
-            i = work%grid%order(s)
-            fluid(s) = work%fl(s) > 0.5_wp .and. iflag(i) /= 0
-            if (fluid(s)) then
-                v0(1, s) = u(i); v0(2, s) = w(i)
-            else
-                v0(1, s) = work%u(s); v0(2, s) = work%w(s)
-            end if
-        end do
-        ! sigma_i m_i: each particle's sum of dt kappa
-        d = 0
-        do k = 1, work%npair
-            kap = dt * work%vpk(k)
-            d(work%vpi(k)) = d(work%vpi(k)) + kap
-            d(work%vpj(k)) = d(work%vpj(k)) + kap
-        end do
-        nu = 0
-        idx = 0
-        do s = 1, n
-            if (fluid(s) .and. d(s) > SIGMA_STIFF * work%m(s)) then
-                nu = nu + 1
-                idx(s) = nu
-            end if
-        end do
-        allocate (node(nu), x(2, nu), rhs(2, nu), r(2, nu), zz(2, nu), &
-                  p(2, nu), q(2, nu), t(2, nu), wd(nu), dtl(nu), kd(nu), &
-                  row(nu + 1), &
-                  mid(nu), fill(nu), fill_up(nu))
-        do s = 1, n
-            if (idx(s) > 0) node(idx(s)) = s
-        end do
-        do k = 1, nu
-            s = node(k)
-            i = work%grid%order(s)
-            rhs(:, k) = work%m(s) * v0(:, s)
-            x(:, k) = v0(:, s) + 2 * corr(1:2, i) - corr(3:4, i)
-            d(k) = work%m(s) + d(s)
-        end do
-        ! the stiff rows: their couplings to each other as a row-compressed
-        ! matrix (both directions of each pair: the product gathers along
-        ! a row, with no scatter), each row's entries below the diagonal
-        ! first (row(k):mid(k)-1), then those above, for the preconditioner's
-        ! two triangular sweeps; a given velocity goes to the right-hand
-        ! side.  The explicit pairs' changes gather in dv.
-        fill = 0
-        fill_up = 0
-        dv = 0
-        do k = 1, work%npair
-            a = work%vpi(k); b = work%vpj(k)
-            ka = idx(a); kb = idx(b)
-            kap = dt * work%vpk(k)
-            if (ka > 0 .and. kb > 0) then
-                if (kb < ka) then
-                    fill(ka) = fill(ka) + 1
-                    fill_up(kb) = fill_up(kb) + 1
+        call implicit_reserve(work%iv, n)
+        associate (v0 => work%iv%v0, dv => work%iv%dv, d => work%iv%dsum, &
+                   idx => work%iv%idx, node => work%iv%node, &
+                   fill => work%iv%fill, fill_up => work%iv%fill_up, &
+                   fluid => work%iv%fluid, sys => work%iv%sys, &
+                   vpi => work%vpi, vpj => work%vpj, vpk => work%vpk, &
+                   m => work%m)
+            ! v0: u* of the fluid, the given velocity of the others
+            do s = 1, n
+                i = work%grid%order(s)
+                fluid(s) = work%fl(s) > 0.5_wp .and. iflag(i) /= 0
+                if (fluid(s)) then
+                    v0(1, s) = u(i); v0(2, s) = w(i)
                 else
-                    fill(kb) = fill(kb) + 1
-                    fill_up(ka) = fill_up(ka) + 1
+                    v0(1, s) = work%u(s); v0(2, s) = work%w(s)
                 end if
-            else if (ka > 0) then
-                rhs(:, ka) = rhs(:, ka) + kap * v0(:, b)
-            else if (kb > 0) then
-                rhs(:, kb) = rhs(:, kb) + kap * v0(:, a)
-            else
-                if (fluid(a)) dv(:, a) = dv(:, a) - kap * (v0(:, a) - v0(:, b))
-                if (fluid(b)) dv(:, b) = dv(:, b) + kap * (v0(:, a) - v0(:, b))
-            end if
-        end do
-        row(1) = 1
-        do k = 1, nu
-            mid(k) = row(k) + fill(k)
-            row(k + 1) = mid(k) + fill_up(k)
-        end do
-        nnz = row(nu + 1) - 1
-        allocate (col(nnz), val(nnz))
-        fill = row(1:nu)
-        fill_up = mid
-        do k = 1, work%npair
-            ka = idx(work%vpi(k)); kb = idx(work%vpj(k))
-            if (ka == 0 .or. kb == 0) cycle
-            kap = dt * work%vpk(k)
-            call put(max(ka, kb), min(ka, kb), fill)      ! below the diagonal
-            call put(min(ka, kb), max(ka, kb), fill_up)   ! above it
-        end do
-        iters = 0
-        if (nu > 0) then
-            ! conjugate gradients preconditioned by SSOR, in Eisenstat's
-            ! form: with D~ = D / omega, M = (D~ - L) D~^-1 (D~ - U) up to a
-            ! factor, and CG runs on A^ = (D~ - L)^-1 A (D~ - U)^-1 with the
-            ! preconditioner D~.  Splitting A = (D~ - L) + (D~ - U) + K,
-            ! K = D - 2 D~, gives A^ p = t + (D~ - L)^-1 (p + K t) with
-            ! t = (D~ - U)^-1 p: one backward and one forward sweep per
-            ! iteration and no product with A, and x gathers alpha t.  The
-            ! residual is measured in the M^-1 norm, r^T M^-1 r = r^T D~ r^.
-            ! (wd = D~^-1, dt_ = D~; the sums in scalars: an array
-            ! accumulator went through memory on every row)
-            do k = 1, nu
-                wd(k) = omega / d(k)
-                dtl(k) = d(k) / omega
-                kd(k) = (1 - 2 / omega) * d(k)
             end do
-            zz = rhs
-            call forward_sweep(zz)
-            bnorm = 0
-            do k = 1, nu
-                bnorm = bnorm + zz(:, k)**2 * dtl(k)
+            ! sigma_i m_i: each particle's sum of dt kappa
+            d = 0
+            do k = 1, work%npair
+                kap = dt * vpk(k)
+                d(vpi(k)) = d(vpi(k)) + kap
+                d(vpj(k)) = d(vpj(k)) + kap
             end do
-            bnorm = max(bnorm, tiny(1.0_wp))
-            call apply(x, q)
-            r = rhs - q
-            call forward_sweep(r)
-            rz = 0
-            do k = 1, nu
-                zz(:, k) = r(:, k) * dtl(k)
-                rz = rz + r(:, k) * zz(:, k)
-            end do
-            p = zz
-            iters = -1
-            do it = 0, maxit
-                if (all(rz <= tol**2 * bnorm)) then
-                    iters = it
-                    exit
+            nu = 0
+            idx = 0
+            do s = 1, n
+                if (fluid(s) .and. d(s) > SIGMA_STIFF * m(s)) then
+                    nu = nu + 1
+                    idx(s) = nu
+                    node(nu) = s
                 end if
-                if (it == maxit) exit
-                t = p
-                call backward_sweep(t)
-                do k = 1, nu
-                    q(:, k) = p(:, k) + kd(k) * t(:, k)
-                end do
-                call forward_sweep(q)
-                s1 = 0; s2 = 0
-                do k = 1, nu
-                    q(1, k) = q(1, k) + t(1, k)
-                    q(2, k) = q(2, k) + t(2, k)
-                    s1 = s1 + p(1, k) * q(1, k)
-                    s2 = s2 + p(2, k) * q(2, k)
-                end do
-                alpha(1) = merge(rz(1) / s1, 0.0_wp, s1 > 0)
-                alpha(2) = merge(rz(2) / s2, 0.0_wp, s2 > 0)
-                s1 = 0; s2 = 0
-                do k = 1, nu
-                    x(1, k) = x(1, k) + alpha(1) * t(1, k)
-                    x(2, k) = x(2, k) + alpha(2) * t(2, k)
-                    r(1, k) = r(1, k) - alpha(1) * q(1, k)
-                    r(2, k) = r(2, k) - alpha(2) * q(2, k)
-                    s1 = s1 + r(1, k)**2 * dtl(k)
-                    s2 = s2 + r(2, k)**2 * dtl(k)
-                end do
-                rz_new(1) = s1; rz_new(2) = s2
-                beta = merge(rz_new / rz, 0.0_wp, rz > 0)
-                do k = 1, nu
-                    p(1, k) = r(1, k) * dtl(k) + beta(1) * p(1, k)
-                    p(2, k) = r(2, k) * dtl(k) + beta(2) * p(2, k)
-                end do
-                rz = rz_new
             end do
-        end if
-        ! an explicit particle's pairs with stiff ones, from their new
-        ! velocity (the momentum the stiff row gave up)
-        do k = 1, work%npair
-            a = work%vpi(k); b = work%vpj(k)
-            ka = idx(a); kb = idx(b)
-            if ((ka > 0) .eqv. (kb > 0)) cycle
-            kap = dt * work%vpk(k)
-            if (ka > 0 .and. fluid(b)) then
-                dv(:, b) = dv(:, b) + kap * (x(:, ka) - v0(:, b))
-            else if (kb > 0 .and. fluid(a)) then
-                dv(:, a) = dv(:, a) + kap * (x(:, kb) - v0(:, a))
-            end if
-        end do
-        do s = 1, n
-            if (.not. fluid(s)) cycle
-            i = work%grid%order(s)
-            if (idx(s) > 0) then
-                u(i) = x(1, idx(s)); w(i) = x(2, idx(s))
-            else
-                u(i) = v0(1, s) + dv(1, s) / work%m(s)
-                w(i) = v0(2, s) + dv(2, s) / work%m(s)
-            end if
-            corr(3:4, i) = corr(1:2, i)
-            corr(1, i) = u(i) - v0(1, s); corr(2, i) = w(i) - v0(2, s)
-        end do
-    contains
-        subroutine put(ka_, kb_, at)
-            integer(ip), intent(in) :: ka_, kb_
-            integer(ip), intent(inout) :: at(:)
-            col(at(ka_)) = kb_; val(at(ka_)) = kap; at(ka_) = at(ka_) + 1
-        end subroutine put
-
-        !> y <- (D~ - L)^-1 y, in place (row aa reads the rows before it,
-        !> already solved)
-        subroutine forward_sweep(y)
-            real(wp), intent(inout) :: y(:, :)
-            integer(ip) :: aa
-            do aa = 1, nu
-                call row_solve(y, aa, row(aa), mid(aa) - 1, 1)
+            call system_reserve(sys, nu)
+            do k = 1, nu
+                s = node(k)
+                i = work%grid%order(s)
+                sys%b(:, k) = m(s) * v0(:, s)
+                sys%x(:, k) = v0(:, s) + 2 * corr(1:2, i) - corr(3:4, i)
+                sys%diag(k) = m(s) + d(s)
             end do
-        end subroutine forward_sweep
-
-        !> y <- (D~ - U)^-1 y, in place, from the last row up.  A row's
-        !> entries are summed from its far end: they are filled in
-        !> ascending order, so the row just solved (the nearest) comes last
-        !> and the others' sum need not wait for it (this halved the sweep)
-        subroutine backward_sweep(y)
-            real(wp), intent(inout) :: y(:, :)
-            integer(ip) :: aa
-            do aa = nu, 1, -1
-                call row_solve(y, aa, row(aa + 1) - 1, mid(aa), -1)
+            ! the stiff rows: their couplings to each other as a row-
+            ! compressed matrix (both directions of each pair: the product
+            ! gathers along a row, with no scatter), each row's entries
+            ! below the diagonal first, then those above; a given velocity
+            ! goes to the right-hand side.  The explicit pairs' changes
+            ! gather in dv.
+            fill(1:nu) = 0
+            fill_up(1:nu) = 0
+            dv = 0
+            do k = 1, work%npair
+                a = vpi(k); b = vpj(k)
+                ka = idx(a); kb = idx(b)
+                kap = dt * vpk(k)
+                if (ka > 0 .and. kb > 0) then
+                    lo = max(ka, kb); up = min(ka, kb)
+                    fill(lo) = fill(lo) + 1
+                    fill_up(up) = fill_up(up) + 1
+                else if (ka > 0) then
+                    sys%b(:, ka) = sys%b(:, ka) + kap * v0(:, b)
+                else if (kb > 0) then
+                    sys%b(:, kb) = sys%b(:, kb) + kap * v0(:, a)
+                else
+                    if (fluid(a)) dv(:, a) = dv(:, a) - kap * (v0(:, a) - v0(:, b))
+                    if (fluid(b)) dv(:, b) = dv(:, b) + kap * (v0(:, a) - v0(:, b))
+                end if
             end do
-        end subroutine backward_sweep
-
-        !> y(:, aa) <- D~_aa^-1 (y(:, aa) + sum of val y(:, col) over the
-        !> entries k0..k1 (by dk) of row aa), in scalars (an array result
-        !> here was a heap temporary per row)
-        subroutine row_solve(y, aa, k0, k1, dk)
-            real(wp), intent(inout) :: y(:, :)
-            integer(ip), intent(in) :: aa, k0, k1, dk
-            integer(ip) :: kk
-            real(wp) :: su, sw
-            su = y(1, aa); sw = y(2, aa)
-            do kk = k0, k1, dk
-                su = su + val(kk) * y(1, col(kk))
-                sw = sw + val(kk) * y(2, col(kk))
+            sys%row(1) = 1
+            do k = 1, nu
+                sys%mid(k) = sys%row(k) + fill(k)
+                sys%row(k + 1) = sys%mid(k) + fill_up(k)
             end do
-            y(1, aa) = wd(aa) * su; y(2, aa) = wd(aa) * sw
-        end subroutine row_solve
-
-        !> y = A v over the stiff unknowns
-        subroutine apply(vv, y)
-            real(wp), intent(in) :: vv(:, :)
-            real(wp), intent(out) :: y(:, :)
-            integer(ip) :: aa, kk
-            real(wp) :: yu, yw
-            do aa = 1, nu
-                yu = d(aa) * vv(1, aa)
-                yw = d(aa) * vv(2, aa)
-                do kk = row(aa), row(aa + 1) - 1
-                    yu = yu - val(kk) * vv(1, col(kk))
-                    yw = yw - val(kk) * vv(2, col(kk))
-                end do
-                y(1, aa) = yu
-                y(2, aa) = yw
+            call system_reserve_entries(sys, sys%row(nu + 1) - 1)
+            fill(1:nu) = sys%row(1:nu)
+            fill_up(1:nu) = sys%mid(1:nu)
+            do k = 1, work%npair
+                ka = idx(vpi(k)); kb = idx(vpj(k))
+                if (ka == 0 .or. kb == 0) cycle
+                kap = dt * vpk(k)
+                lo = max(ka, kb); up = min(ka, kb)
+                ! row lo: below its diagonal; row up: above it
+                sys%col(fill(lo)) = up; sys%val(fill(lo)) = kap
+                fill(lo) = fill(lo) + 1
+                sys%col(fill_up(up)) = lo; sys%val(fill_up(up)) = kap
+                fill_up(up) = fill_up(up) + 1
             end do
-        end subroutine apply
+            call ssor_conjugate_gradients(sys, omega, tol, maxit, iters)
+            ! an explicit particle's pairs with stiff ones, from their new
+            ! velocity (the momentum the stiff row gave up)
+            do k = 1, work%npair
+                a = vpi(k); b = vpj(k)
+                ka = idx(a); kb = idx(b)
+                if ((ka > 0) .eqv. (kb > 0)) cycle
+                kap = dt * vpk(k)
+                if (ka > 0 .and. fluid(b)) then
+                    dv(:, b) = dv(:, b) + kap * (sys%x(:, ka) - v0(:, b))
+                else if (kb > 0 .and. fluid(a)) then
+                    dv(:, a) = dv(:, a) + kap * (sys%x(:, kb) - v0(:, a))
+                end if
+            end do
+            do s = 1, n
+                if (.not. fluid(s)) cycle
+                i = work%grid%order(s)
+                if (idx(s) > 0) then
+                    u(i) = sys%x(1, idx(s)); w(i) = sys%x(2, idx(s))
+                else
+                    u(i) = v0(1, s) + dv(1, s) / m(s)
+                    w(i) = v0(2, s) + dv(2, s) / m(s)
+                end if
+                corr(3:4, i) = corr(1:2, i)
+                corr(1, i) = u(i) - v0(1, s); corr(2, i) = w(i) - v0(2, s)
+            end do
+        end associate
     end subroutine implicit_viscous_step
+
+    !> Bytes `implicit_work_t` holds.
+    pure real(wp) function implicit_work_bytes(iv) result(bytes)
+        type(implicit_work_t), intent(in) :: iv
+        bytes = 0
+        if (allocated(iv%idx)) bytes = 8.0_wp * (size(iv%v0) + size(iv%dv) &
+            + size(iv%dsum)) + 4.0_wp * (size(iv%idx) + size(iv%node) &
+            + size(iv%fill) + size(iv%fill_up) + size(iv%fluid))
+        bytes = bytes + system_bytes(iv%sys)
+    end function implicit_work_bytes
+
+    !> `implicit_work_t` for n sorted particles.
+    subroutine implicit_reserve(iv, n)
+        type(implicit_work_t), intent(inout) :: iv
+        integer(ip), intent(in) :: n
+        if (allocated(iv%idx)) then
+            if (size(iv%idx) == n) return
+            deallocate (iv%v0, iv%dv, iv%dsum, iv%idx, iv%node, iv%fill, &
+                        iv%fill_up, iv%fluid)
+        end if
+        allocate (iv%v0(2, n), iv%dv(2, n), iv%dsum(n), iv%idx(n), iv%node(n), &
+                  iv%fill(n), iv%fill_up(n), iv%fluid(n))
+    end subroutine implicit_reserve
 
     !> Viscous term of a mu(I) granular fluid: the laminar term with the
     !> pair viscosity eta_ij = 2 eta_i eta_j / (eta_i + eta_j) (model.md

@@ -36,7 +36,8 @@ module integrators
     use eos, only: tait_pressure, tait_sound_speed, eos_pressure, &
                    eos_sound_speed, EOS_TAIT
     use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
-                      wall_t, VISC_SPS, VISC_GRANULAR, implicit_viscous_step
+                      wall_t, VISC_SPS, VISC_GRANULAR, implicit_viscous_step, &
+                      implicit_work_bytes
     use rheology, only: granular_viscosity, strain_rate_magnitude
     use pore_pressure, only: column_pore_pressure
     use filters, only: density_filter
@@ -261,6 +262,7 @@ contains
                 + nbytes(w%bzx) + nbytes(w%bzz) + nbytes(w%vpk)
             if (allocated(w%vpi)) bytes(3) = bytes(3) + 4.0_wp &
                 * (size(w%vpi) + size(w%vpj))
+            bytes(3) = bytes(3) + implicit_work_bytes(w%iv)
             if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
                                                  * size(sim%phase)
             bytes(4) = bytes(4) + body_set_bytes(sim%bodies)

@@ -15,6 +15,7 @@ core_sources = [build_options_src] + files(
   'pore_pressure.f90',
   'particles.f90',
   'neighbours.f90',
+  'stiff_solver.f90',
   'forces.f90',
   'filters.f90',
   'config.f90',

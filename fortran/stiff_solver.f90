@@ -1,0 +1,229 @@
+!> The linear solve of the implicit viscous step: A x = b for two
+!> right-hand sides at once (u and w), A = D - L - U symmetric positive
+!> definite with D the diagonal and L = U^T >= 0 the couplings (the masses
+!> plus a graph Laplacian of the pairs' dt kappa).  A is held row-compressed
+!> with each row's entries below the diagonal first, then those above, for
+!> the two triangular sweeps of the preconditioner.
+!>
+!> The system's arrays live in `stiff_system_t` and are kept from one step
+!> to the next, grown when a step needs more: allocating them at every step
+!> cost 5 % of the granular collapse in page faults.
+module stiff_solver
+    use kinds, only: wp, ip
+    implicit none
+    private
+    public :: stiff_system_t, system_reserve, system_reserve_entries, &
+              ssor_conjugate_gradients, system_bytes
+
+    type :: stiff_system_t
+        integer(ip) :: nu = 0          !< unknowns
+        !> row k: entries row(k):mid(k)-1 below the diagonal, then
+        !> mid(k):row(k+1)-1 above it
+        integer(ip), allocatable :: row(:), mid(:), col(:)
+        real(wp), allocatable :: val(:)   !< the couplings, >= 0 (A = -val)
+        real(wp), allocatable :: diag(:)  !< D
+        real(wp), allocatable :: x(:, :)  !< first guess in, solution out
+        real(wp), allocatable :: b(:, :)  !< right-hand side
+        !> scratch of the iterations
+        real(wp), allocatable :: r(:, :), z(:, :), p(:, :), q(:, :), &
+                                 t(:, :), wd(:), dtl(:), kd(:)
+    end type stiff_system_t
+
+contains
+
+    !> Room for nu unknowns (the entries: `system_reserve_entries`).
+    subroutine system_reserve(sys, nu)
+        type(stiff_system_t), intent(inout) :: sys
+        integer(ip), intent(in) :: nu
+        integer(ip) :: cap
+        sys%nu = nu
+        if (allocated(sys%diag)) then
+            if (size(sys%diag) >= nu) return
+            deallocate (sys%row, sys%mid, sys%diag, sys%x, sys%b, sys%r, &
+                        sys%z, sys%p, sys%q, sys%t, sys%wd, sys%dtl, sys%kd)
+        end if
+        cap = max(nu, 1)
+        allocate (sys%row(cap + 1), sys%mid(cap), sys%diag(cap), &
+                  sys%x(2, cap), sys%b(2, cap), sys%r(2, cap), sys%z(2, cap), &
+                  sys%p(2, cap), sys%q(2, cap), sys%t(2, cap), sys%wd(cap), &
+                  sys%dtl(cap), sys%kd(cap))
+    end subroutine system_reserve
+
+    !> Room for nnz matrix entries.
+    subroutine system_reserve_entries(sys, nnz)
+        type(stiff_system_t), intent(inout) :: sys
+        integer(ip), intent(in) :: nnz
+        if (allocated(sys%col)) then
+            if (size(sys%col) >= nnz) return
+            deallocate (sys%col, sys%val)
+        end if
+        allocate (sys%col(max(nnz, 1)), sys%val(max(nnz, 1)))
+    end subroutine system_reserve_entries
+
+    !> Bytes the system holds.
+    pure real(wp) function system_bytes(sys) result(bytes)
+        type(stiff_system_t), intent(in) :: sys
+        bytes = 0
+        if (allocated(sys%diag)) bytes = 4.0_wp * (size(sys%row) &
+            + size(sys%mid)) + 8.0_wp * (size(sys%diag) + size(sys%x) &
+            + size(sys%b) + size(sys%r) + size(sys%z) + size(sys%p) &
+            + size(sys%q) + size(sys%t) + size(sys%wd) + size(sys%dtl) &
+            + size(sys%kd))
+        if (allocated(sys%col)) bytes = bytes + 4.0_wp * size(sys%col) &
+            + 8.0_wp * size(sys%val)
+    end function system_bytes
+
+    !> Solve A x = b from the first guess in sys%x; converged when
+    !> |r|_M^-1 <= tol |b|_M^-1 for both components.  `iters`: the
+    !> iterations taken, -1 if not converged within maxit.
+    subroutine ssor_conjugate_gradients(sys, omega, tol, maxit, iters)
+        type(stiff_system_t), intent(inout) :: sys
+        real(wp), intent(in) :: omega, tol
+        integer(ip), intent(in) :: maxit
+        integer(ip), intent(out) :: iters
+        iters = 0
+        if (sys%nu == 0) return
+        call pcg(sys%nu, sys%row, sys%mid, sys%col, sys%val, sys%diag, &
+                 sys%x, sys%b, sys%r, sys%z, sys%p, sys%q, sys%t, sys%wd, &
+                 sys%dtl, sys%kd, omega, tol, maxit, iters)
+    end subroutine ssor_conjugate_gradients
+
+    !> Conjugate gradients preconditioned by SSOR, in Eisenstat's form:
+    !> with D~ = D / omega, M = (D~ - L) D~^-1 (D~ - U) up to a factor, and
+    !> CG runs on A^ = (D~ - L)^-1 A (D~ - U)^-1 with the preconditioner D~.
+    !> Splitting A = (D~ - L) + (D~ - U) + K, K = D - 2 D~, gives
+    !> A^ p = t + (D~ - L)^-1 (p + K t) with t = (D~ - U)^-1 p: one
+    !> backward and one forward sweep per iteration and no product with A,
+    !> and x gathers alpha t.  The residual is measured in the M^-1 norm,
+    !> r^T M^-1 r = r^T D~ r^.  (wd = D~^-1, dtl = D~; the sums are kept in
+    !> scalars: an array accumulator went through memory on every row.)
+    subroutine pcg(nu, row, mid, col, val, diag, x, b, r, z, p, q, t, wd, &
+                   dtl, kd, omega, tol, maxit, iters)
+        integer(ip), intent(in) :: nu, row(nu + 1), mid(nu), col(*)
+        real(wp), intent(in) :: val(*), diag(nu), b(2, nu)
+        real(wp), intent(inout) :: x(2, nu)
+        real(wp), intent(out) :: r(2, nu), z(2, nu), p(2, nu), q(2, nu), &
+                                 t(2, nu), wd(nu), dtl(nu), kd(nu)
+        real(wp), intent(in) :: omega, tol
+        integer(ip), intent(in) :: maxit
+        integer(ip), intent(out) :: iters
+        integer(ip) :: k, it
+        real(wp) :: rz(2), rz_new(2), bnorm(2), alpha(2), beta(2), s1, s2
+        do k = 1, nu
+            wd(k) = omega / diag(k)
+            dtl(k) = diag(k) / omega
+            kd(k) = (1 - 2 / omega) * diag(k)
+        end do
+        z = b
+        call forward_sweep(z)
+        bnorm = 0
+        do k = 1, nu
+            bnorm = bnorm + z(:, k)**2 * dtl(k)
+        end do
+        bnorm = max(bnorm, tiny(1.0_wp))
+        call apply(x, q)
+        r = b - q
+        call forward_sweep(r)
+        rz = 0
+        do k = 1, nu
+            z(:, k) = r(:, k) * dtl(k)
+            rz = rz + r(:, k) * z(:, k)
+        end do
+        p = z
+        iters = -1
+        do it = 0, maxit
+            if (all(rz <= tol**2 * bnorm)) then
+                iters = it
+                exit
+            end if
+            if (it == maxit) exit
+            t = p
+            call backward_sweep(t)
+            do k = 1, nu
+                q(:, k) = p(:, k) + kd(k) * t(:, k)
+            end do
+            call forward_sweep(q)
+            s1 = 0; s2 = 0
+            do k = 1, nu
+                q(1, k) = q(1, k) + t(1, k)
+                q(2, k) = q(2, k) + t(2, k)
+                s1 = s1 + p(1, k) * q(1, k)
+                s2 = s2 + p(2, k) * q(2, k)
+            end do
+            alpha(1) = merge(rz(1) / s1, 0.0_wp, s1 > 0)
+            alpha(2) = merge(rz(2) / s2, 0.0_wp, s2 > 0)
+            s1 = 0; s2 = 0
+            do k = 1, nu
+                x(1, k) = x(1, k) + alpha(1) * t(1, k)
+                x(2, k) = x(2, k) + alpha(2) * t(2, k)
+                r(1, k) = r(1, k) - alpha(1) * q(1, k)
+                r(2, k) = r(2, k) - alpha(2) * q(2, k)
+                s1 = s1 + r(1, k)**2 * dtl(k)
+                s2 = s2 + r(2, k)**2 * dtl(k)
+            end do
+            rz_new(1) = s1; rz_new(2) = s2
+            beta = merge(rz_new / rz, 0.0_wp, rz > 0)
+            do k = 1, nu
+                p(1, k) = r(1, k) * dtl(k) + beta(1) * p(1, k)
+                p(2, k) = r(2, k) * dtl(k) + beta(2) * p(2, k)
+            end do
+            rz = rz_new
+        end do
+    contains
+        !> y <- (D~ - L)^-1 y, in place (row aa reads the rows before it,
+        !> already solved)
+        subroutine forward_sweep(y)
+            real(wp), intent(inout) :: y(:, :)
+            integer(ip) :: aa
+            do aa = 1, nu
+                call row_solve(y, aa, row(aa), mid(aa) - 1, 1)
+            end do
+        end subroutine forward_sweep
+
+        !> y <- (D~ - U)^-1 y, in place, from the last row up.  A row's
+        !> entries are summed from its far end: they are filled in
+        !> ascending order, so the row just solved (the nearest) comes last
+        !> and the others' sum need not wait for it (this halved the sweep)
+        subroutine backward_sweep(y)
+            real(wp), intent(inout) :: y(:, :)
+            integer(ip) :: aa
+            do aa = nu, 1, -1
+                call row_solve(y, aa, row(aa + 1) - 1, mid(aa), -1)
+            end do
+        end subroutine backward_sweep
+
+        !> y(:, aa) <- D~_aa^-1 (y(:, aa) + sum of val y(:, col) over the
+        !> entries k0..k1 (by dk) of row aa), in scalars (an array result
+        !> here was a heap temporary per row)
+        subroutine row_solve(y, aa, k0, k1, dk)
+            real(wp), intent(inout) :: y(:, :)
+            integer(ip), intent(in) :: aa, k0, k1, dk
+            integer(ip) :: kk
+            real(wp) :: su, sw
+            su = y(1, aa); sw = y(2, aa)
+            do kk = k0, k1, dk
+                su = su + val(kk) * y(1, col(kk))
+                sw = sw + val(kk) * y(2, col(kk))
+            end do
+            y(1, aa) = wd(aa) * su; y(2, aa) = wd(aa) * sw
+        end subroutine row_solve
+
+        !> y = A v
+        subroutine apply(vv, y)
+            real(wp), intent(in) :: vv(:, :)
+            real(wp), intent(out) :: y(:, :)
+            integer(ip) :: aa, kk
+            real(wp) :: yu, yw
+            do aa = 1, nu
+                yu = diag(aa) * vv(1, aa)
+                yw = diag(aa) * vv(2, aa)
+                do kk = row(aa), row(aa + 1) - 1
+                    yu = yu - val(kk) * vv(1, col(kk))
+                    yw = yw - val(kk) * vv(2, col(kk))
+                end do
+                y(1, aa) = yu
+                y(2, aa) = yw
+            end do
+        end subroutine apply
+    end subroutine pcg
+end module stiff_solver
