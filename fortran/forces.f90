@@ -1560,7 +1560,7 @@ contains
     !> The granular viscous term over a step dt, implicit in the velocity
     !> where it is stiff: solves m_i u_i + dt sum_j kappa_ij (u_i - u_j) =
     !> m_i u*_i (u*: the velocity after the other forces) by conjugate
-    !> gradients (preconditioned by SSOR, below) on the pairs of the last
+    !> gradients (module stiff_solver) on the pairs of the last
     !> sweep (`granular_pairs`, `multiphase_pairs`).  The matrix is
     !> symmetric positive definite (the masses plus a graph Laplacian of
     !> kappa >= 0); u and w are solved together.  A capped viscosity
@@ -1586,9 +1586,9 @@ contains
     !> corr becomes (this step's, c1).  The preconditioner is SSOR with the
     !> factor omega (1.7: on the collapse at dx 0.79 mm 28 iterations
     !> against the diagonal's 108 for the same accuracy, 23 with the
-    !> extrapolation; the first 300 steps).  Converged when |r|_M^-1 <= tol |b|_M^-1 for both
-    !> components; `iters` the iterations taken (-1: not converged within
-    !> maxit).
+    !> extrapolation; the first 300 steps).  Converged when
+    !> |r|_M^-1 <= tol |b|_M^-1 for both components; `iters` the
+    !> iterations taken (-1: not converged within maxit).
     subroutine implicit_viscous_step(work, u, w, iflag, corr, dt, tol, maxit, &
                                      omega, iters)
         type(sweep_work_t), intent(inout) :: work
