@@ -1636,7 +1636,7 @@ contains
                     node(nu) = s
                 end if
             end do
-            call system_reserve(sys, nu)
+            call system_reserve(sys, nu, n)   ! (nu <= n)
             do k = 1, nu
                 s = node(k)
                 i = work%grid%order(s)

@@ -25,26 +25,27 @@ module stiff_solver
         real(wp), allocatable :: x(:, :)  !< first guess in, solution out
         real(wp), allocatable :: b(:, :)  !< right-hand side
         !> scratch of the iterations
-        real(wp), allocatable :: r(:, :), z(:, :), p(:, :), q(:, :), &
+        real(wp), allocatable :: r(:, :), p(:, :), q(:, :), &
                                  t(:, :), wd(:), dtl(:), kd(:)
     end type stiff_system_t
 
 contains
 
-    !> Room for nu unknowns (the entries: `system_reserve_entries`).
-    subroutine system_reserve(sys, nu)
+    !> Room for nu unknowns, at least `capacity` when it must grow (the
+    !> entries: `system_reserve_entries`).
+    subroutine system_reserve(sys, nu, capacity)
         type(stiff_system_t), intent(inout) :: sys
-        integer(ip), intent(in) :: nu
+        integer(ip), intent(in) :: nu, capacity
         integer(ip) :: cap
         sys%nu = nu
         if (allocated(sys%diag)) then
             if (size(sys%diag) >= nu) return
             deallocate (sys%row, sys%mid, sys%diag, sys%x, sys%b, sys%r, &
-                        sys%z, sys%p, sys%q, sys%t, sys%wd, sys%dtl, sys%kd)
+                        sys%p, sys%q, sys%t, sys%wd, sys%dtl, sys%kd)
         end if
-        cap = max(nu, 1)
+        cap = max(nu, capacity, 1)
         allocate (sys%row(cap + 1), sys%mid(cap), sys%diag(cap), &
-                  sys%x(2, cap), sys%b(2, cap), sys%r(2, cap), sys%z(2, cap), &
+                  sys%x(2, cap), sys%b(2, cap), sys%r(2, cap), &
                   sys%p(2, cap), sys%q(2, cap), sys%t(2, cap), sys%wd(cap), &
                   sys%dtl(cap), sys%kd(cap))
     end subroutine system_reserve
@@ -53,11 +54,15 @@ contains
     subroutine system_reserve_entries(sys, nnz)
         type(stiff_system_t), intent(inout) :: sys
         integer(ip), intent(in) :: nnz
+        integer(ip) :: cap
+        cap = max(nnz, 1)
         if (allocated(sys%col)) then
             if (size(sys%col) >= nnz) return
+            ! with room to spare: the count changes from step to step
+            cap = max(nnz, 3 * size(sys%col) / 2)
             deallocate (sys%col, sys%val)
         end if
-        allocate (sys%col(max(nnz, 1)), sys%val(max(nnz, 1)))
+        allocate (sys%col(cap), sys%val(cap))
     end subroutine system_reserve_entries
 
     !> Bytes the system holds.
@@ -66,7 +71,7 @@ contains
         bytes = 0
         if (allocated(sys%diag)) bytes = 4.0_wp * (size(sys%row) &
             + size(sys%mid)) + 8.0_wp * (size(sys%diag) + size(sys%x) &
-            + size(sys%b) + size(sys%r) + size(sys%z) + size(sys%p) &
+            + size(sys%b) + size(sys%r) + size(sys%p) &
             + size(sys%q) + size(sys%t) + size(sys%wd) + size(sys%dtl) &
             + size(sys%kd))
         if (allocated(sys%col)) bytes = bytes + 4.0_wp * size(sys%col) &
@@ -84,8 +89,8 @@ contains
         iters = 0
         if (sys%nu == 0) return
         call pcg(sys%nu, sys%row, sys%mid, sys%col, sys%val, sys%diag, &
-                 sys%x, sys%b, sys%r, sys%z, sys%p, sys%q, sys%t, sys%wd, &
-                 sys%dtl, sys%kd, omega, tol, maxit, iters)
+                 sys%x, sys%b, sys%r, sys%p, sys%q, sys%t, sys%wd, sys%dtl, &
+                 sys%kd, omega, tol, maxit, iters)
     end subroutine ssor_conjugate_gradients
 
     !> Conjugate gradients preconditioned by SSOR, in Eisenstat's form:
@@ -97,28 +102,29 @@ contains
     !> and x gathers alpha t.  The residual is measured in the M^-1 norm,
     !> r^T M^-1 r = r^T D~ r^.  (wd = D~^-1, dtl = D~; the sums are kept in
     !> scalars: an array accumulator went through memory on every row.)
-    subroutine pcg(nu, row, mid, col, val, diag, x, b, r, z, p, q, t, wd, &
-                   dtl, kd, omega, tol, maxit, iters)
+    subroutine pcg(nu, row, mid, col, val, diag, x, b, r, p, q, t, wd, dtl, &
+                   kd, omega, tol, maxit, iters)
         integer(ip), intent(in) :: nu, row(nu + 1), mid(nu), col(*)
         real(wp), intent(in) :: val(*), diag(nu), b(2, nu)
         real(wp), intent(inout) :: x(2, nu)
-        real(wp), intent(out) :: r(2, nu), z(2, nu), p(2, nu), q(2, nu), &
-                                 t(2, nu), wd(nu), dtl(nu), kd(nu)
+        real(wp), intent(out) :: r(2, nu), p(2, nu), q(2, nu), t(2, nu), &
+                                 wd(nu), dtl(nu), kd(nu)
         real(wp), intent(in) :: omega, tol
         integer(ip), intent(in) :: maxit
         integer(ip), intent(out) :: iters
-        integer(ip) :: k, it
-        real(wp) :: rz(2), rz_new(2), bnorm(2), alpha(2), beta(2), s1, s2
+        integer(ip) :: k, it, aa, kk
+        real(wp) :: rz(2), rz_new(2), bnorm(2), alpha(2), beta(2), s1, s2, su, &
+                    sw
         do k = 1, nu
             wd(k) = omega / diag(k)
             dtl(k) = diag(k) / omega
             kd(k) = (1 - 2 / omega) * diag(k)
         end do
-        z = b
-        call forward_sweep(z)
+        q = b
+        call forward_sweep(q)
         bnorm = 0
         do k = 1, nu
-            bnorm = bnorm + z(:, k)**2 * dtl(k)
+            bnorm = bnorm + q(:, k)**2 * dtl(k)
         end do
         bnorm = max(bnorm, tiny(1.0_wp))
         call apply(x, q)
@@ -126,10 +132,13 @@ contains
         call forward_sweep(r)
         rz = 0
         do k = 1, nu
-            z(:, k) = r(:, k) * dtl(k)
-            rz = rz + r(:, k) * z(:, k)
+            rz = rz + r(:, k)**2 * dtl(k)
         end do
-        p = z
+        ! the iterations, each one backward and one forward sweep with the
+        ! vector updates folded into them (5 passes over the vectors became
+        ! 1): p starts at 0 with beta 0, so that the first p is z = D~ r^
+        p = 0
+        beta = 0
         iters = -1
         do it = 0, maxit
             if (all(rz <= tol**2 * bnorm)) then
@@ -137,18 +146,33 @@ contains
                 exit
             end if
             if (it == maxit) exit
-            t = p
-            call backward_sweep(t)
-            do k = 1, nu
-                q(:, k) = p(:, k) + kd(k) * t(:, k)
+            ! p <- D~ r^ + beta p and t = (D~ - U)^-1 p, from the last row
+            ! up; a row's entries from its far end: they are filled in
+            ! ascending order, so the row just solved (the nearest) comes
+            ! last and the others' sum need not wait for it (this halved
+            ! the sweep)
+            do aa = nu, 1, -1
+                p(1, aa) = r(1, aa) * dtl(aa) + beta(1) * p(1, aa)
+                p(2, aa) = r(2, aa) * dtl(aa) + beta(2) * p(2, aa)
+                su = p(1, aa); sw = p(2, aa)
+                do kk = row(aa + 1) - 1, mid(aa), -1
+                    su = su + val(kk) * t(1, col(kk))
+                    sw = sw + val(kk) * t(2, col(kk))
+                end do
+                t(1, aa) = wd(aa) * su; t(2, aa) = wd(aa) * sw
             end do
-            call forward_sweep(q)
+            ! q = (D~ - L)^-1 (p + K t), so that A^ p = q + t, and p.A^ p
             s1 = 0; s2 = 0
-            do k = 1, nu
-                q(1, k) = q(1, k) + t(1, k)
-                q(2, k) = q(2, k) + t(2, k)
-                s1 = s1 + p(1, k) * q(1, k)
-                s2 = s2 + p(2, k) * q(2, k)
+            do aa = 1, nu
+                su = p(1, aa) + kd(aa) * t(1, aa)
+                sw = p(2, aa) + kd(aa) * t(2, aa)
+                do kk = row(aa), mid(aa) - 1
+                    su = su + val(kk) * q(1, col(kk))
+                    sw = sw + val(kk) * q(2, col(kk))
+                end do
+                q(1, aa) = wd(aa) * su; q(2, aa) = wd(aa) * sw
+                s1 = s1 + p(1, aa) * (q(1, aa) + t(1, aa))
+                s2 = s2 + p(2, aa) * (q(2, aa) + t(2, aa))
             end do
             alpha(1) = merge(rz(1) / s1, 0.0_wp, s1 > 0)
             alpha(2) = merge(rz(2) / s2, 0.0_wp, s2 > 0)
@@ -156,57 +180,32 @@ contains
             do k = 1, nu
                 x(1, k) = x(1, k) + alpha(1) * t(1, k)
                 x(2, k) = x(2, k) + alpha(2) * t(2, k)
-                r(1, k) = r(1, k) - alpha(1) * q(1, k)
-                r(2, k) = r(2, k) - alpha(2) * q(2, k)
+                r(1, k) = r(1, k) - alpha(1) * (q(1, k) + t(1, k))
+                r(2, k) = r(2, k) - alpha(2) * (q(2, k) + t(2, k))
                 s1 = s1 + r(1, k)**2 * dtl(k)
                 s2 = s2 + r(2, k)**2 * dtl(k)
             end do
             rz_new(1) = s1; rz_new(2) = s2
             beta = merge(rz_new / rz, 0.0_wp, rz > 0)
-            do k = 1, nu
-                p(1, k) = r(1, k) * dtl(k) + beta(1) * p(1, k)
-                p(2, k) = r(2, k) * dtl(k) + beta(2) * p(2, k)
-            end do
             rz = rz_new
         end do
     contains
         !> y <- (D~ - L)^-1 y, in place (row aa reads the rows before it,
-        !> already solved)
+        !> already solved; the sums in scalars: an array result here was a
+        !> heap temporary per row)
         subroutine forward_sweep(y)
             real(wp), intent(inout) :: y(:, :)
-            integer(ip) :: aa
-            do aa = 1, nu
-                call row_solve(y, aa, row(aa), mid(aa) - 1, 1)
+            integer(ip) :: a_, k_
+            real(wp) :: su_, sw_
+            do a_ = 1, nu
+                su_ = y(1, a_); sw_ = y(2, a_)
+                do k_ = row(a_), mid(a_) - 1
+                    su_ = su_ + val(k_) * y(1, col(k_))
+                    sw_ = sw_ + val(k_) * y(2, col(k_))
+                end do
+                y(1, a_) = wd(a_) * su_; y(2, a_) = wd(a_) * sw_
             end do
         end subroutine forward_sweep
-
-        !> y <- (D~ - U)^-1 y, in place, from the last row up.  A row's
-        !> entries are summed from its far end: they are filled in
-        !> ascending order, so the row just solved (the nearest) comes last
-        !> and the others' sum need not wait for it (this halved the sweep)
-        subroutine backward_sweep(y)
-            real(wp), intent(inout) :: y(:, :)
-            integer(ip) :: aa
-            do aa = nu, 1, -1
-                call row_solve(y, aa, row(aa + 1) - 1, mid(aa), -1)
-            end do
-        end subroutine backward_sweep
-
-        !> y(:, aa) <- D~_aa^-1 (y(:, aa) + sum of val y(:, col) over the
-        !> entries k0..k1 (by dk) of row aa), in scalars (an array result
-        !> here was a heap temporary per row)
-        subroutine row_solve(y, aa, k0, k1, dk)
-            real(wp), intent(inout) :: y(:, :)
-            integer(ip), intent(in) :: aa, k0, k1, dk
-            integer(ip) :: kk
-            real(wp) :: su, sw
-            su = y(1, aa); sw = y(2, aa)
-            do kk = k0, k1, dk
-                su = su + val(kk) * y(1, col(kk))
-                sw = sw + val(kk) * y(2, col(kk))
-            end do
-            y(1, aa) = wd(aa) * su; y(2, aa) = wd(aa) * sw
-        end subroutine row_solve
 
         !> y = A v
         subroutine apply(vv, y)
