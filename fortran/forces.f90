@@ -162,7 +162,7 @@ module forces
     type :: implicit_work_t
         real(wp), allocatable :: v0(:, :)   !< u* or the given velocity
         real(wp), allocatable :: dv(:, :)   !< explicit pairs' momentum
-        real(wp), allocatable :: dsum(:)    !< sum of dt kappa
+        real(wp), allocatable :: dsum(:)    !< sum of kappa (by the sweep)
         integer(ip), allocatable :: idx(:)  !< unknown of a stiff particle
         integer(ip), allocatable :: node(:), fill(:), fill_up(:)
         logical, allocatable :: fluid(:)
@@ -440,6 +440,11 @@ contains
         end if
         if (fp%kgc) call kgc_matrices(work, fp)
         work%npair = 0
+        if (fp%viscous_implicit) then
+            ! each particle's sum of kappa, gathered with the pairs
+            call implicit_reserve(work%iv, n)
+            work%iv%dsum = 0
+        end if
         if (list_mode == 1) call list_begin(work, fp)
         do s = 1, n
             call sweep_particle(work, fp, s, r%visc_dt, vort, list_mode, wall)
@@ -1501,8 +1506,26 @@ contains
             work%vpj(n + k) = work%jb(k)
             work%vpk(n + k) = -work%m(s) * work%m(work%jb(k)) * work%tb(k)
         end do
+        call add_kappa_sums(s, nbat, work%jb, work%vpk(n + 1:), work%iv%dsum)
         work%npair = n + nbat
     end subroutine multiphase_pairs
+
+    !> A batch's kappa into each side's sum (`implicit_viscous_step`'s
+    !> stiffness test), while the batch is at hand.
+    pure subroutine add_kappa_sums(s, nbat, jb, kap, dsum)
+        integer(ip), intent(in) :: s, nbat, jb(*)
+        real(wp), intent(in) :: kap(*)
+        real(wp), intent(inout) :: dsum(*)
+        integer(ip) :: k
+        real(wp) :: acc
+        acc = 0
+        !$omp simd reduction(+:acc)
+        do k = 1, nbat
+            acc = acc + kap(k)
+            dsum(jb(k)) = dsum(jb(k)) + kap(k)
+        end do
+        dsum(s) = dsum(s) + acc
+    end subroutine add_kappa_sums
 
     !> The implicit form of `granular_terms`: for each pair of the batch the
     !> coefficient kappa = -m_i m_j 2 eta_ij / (rho_i rho_j) r.gradW /
@@ -1519,6 +1542,8 @@ contains
                                         work%vpi(work%npair + 1:), &
                                         work%vpj(work%npair + 1:), &
                                         work%vpk(work%npair + 1:))
+        call add_kappa_sums(s, nbat, work%jb, work%vpk(work%npair + 1:), &
+                            work%iv%dsum)
         work%npair = work%npair + nbat
     end subroutine granular_pairs
 
@@ -1586,7 +1611,7 @@ contains
     !> corr becomes (this step's, c1).  The preconditioner is SSOR with the
     !> factor omega (1.7: on the collapse at dx 0.79 mm 28 iterations
     !> against the diagonal's 108 for the same accuracy, 23 with the
-    !> extrapolation; the first 300 steps).  Converged when
+    !> extrapolation; the first 300 steps, tol 1e-9).  Converged when
     !> |r|_M^-1 <= tol |b|_M^-1 for both components; `iters` the
     !> iterations taken (-1: not converged within maxit).
     subroutine implicit_viscous_step(work, u, w, iflag, corr, dt, tol, maxit, &
@@ -1603,7 +1628,6 @@ contains
         integer(ip) :: n, nu, s, i, k, a, b, ka, kb, lo, up
         real(wp) :: kap
         n = work%grid%n
-        call implicit_reserve(work%iv, n)
         associate (v0 => work%iv%v0, dv => work%iv%dv, d => work%iv%dsum, &
                    idx => work%iv%idx, node => work%iv%node, &
                    fill => work%iv%fill, fill_up => work%iv%fill_up, &
@@ -1620,17 +1644,12 @@ contains
                     v0(1, s) = work%u(s); v0(2, s) = work%w(s)
                 end if
             end do
-            ! sigma_i m_i: each particle's sum of dt kappa
-            d = 0
-            do k = 1, work%npair
-                kap = dt * vpk(k)
-                d(vpi(k)) = d(vpi(k)) + kap
-                d(vpj(k)) = d(vpj(k)) + kap
-            end do
+            ! sigma_i m_i = dt d_i, d: each particle's sum of kappa (the
+            ! sweep gathered it)
             nu = 0
             idx = 0
             do s = 1, n
-                if (fluid(s) .and. d(s) > SIGMA_STIFF * m(s)) then
+                if (fluid(s) .and. dt * d(s) > SIGMA_STIFF * m(s)) then
                     nu = nu + 1
                     idx(s) = nu
                     node(nu) = s
@@ -1642,7 +1661,7 @@ contains
                 i = work%grid%order(s)
                 sys%b(:, k) = m(s) * v0(:, s)
                 sys%x(:, k) = v0(:, s) + 2 * corr(1:2, i) - corr(3:4, i)
-                sys%diag(k) = m(s) + d(s)
+                sys%diag(k) = m(s) + dt * d(s)
             end do
             ! the stiff rows: their couplings to each other as a row-
             ! compressed matrix (both directions of each pair: the product

@@ -58,11 +58,14 @@ CHECKPOINT_NAME = "checkpoint.npz"
 FORMAT = "sphysics2d-checkpoint"
 VERSION = 1
 
-#: Options a restored run may change: the end, the output intervals and the
-#: guards.  Any other difference means another case and is refused.
+#: Options a restored run may change: the end, the output intervals, the
+#: guards and the implicit solve's tolerance, iteration limit and SSOR factor
+#: (how closely it solves, not what).  Any other difference means another
+#: case and is refused.
 MAY_DIFFER = frozenset({"tmax", "out", "dtrec_det", "t_sta_det", "t_end_det",
                         "rho_min_ratio", "rho_max_ratio", "max_lost_fraction",
-                        "dt_min", "max_energy_growth"})
+                        "dt_min", "max_energy_growth", "implicit_tol",
+                        "implicit_maxit", "implicit_omega"})
 
 
 class CheckpointError(ValueError):
