@@ -91,7 +91,7 @@ module config
         !> gradients each step), so that eta_max does not set the time
         !> step; symplectic stepping, single-phase granular scenes
         integer(ip) :: viscous_implicit = 0
-        real(wp) :: implicit_tol = 1.0e-9_wp   !< |r| / |b| of that solve, in M^-1 norm
+        real(wp) :: implicit_tol = 1.0e-8_wp   !< |r| / |b| of that solve, in M^-1 norm
         integer(ip) :: implicit_maxit = 2000   !< its iteration limit
         !> relaxation factor of that solve's SSOR preconditioner
         real(wp) :: implicit_omega = 1.7_wp

@@ -237,8 +237,9 @@ class Numerics(_Table):
     #: case with symplectic stepping; not available in a water-only case)
     implicit_viscosity: bool | None = _key(None, bool, optional=True)
     #: relative residual of that solve, in the norm of its preconditioner
-    #: (1e-9 gives the velocities of a 2-norm residual of 1e-8)
-    implicit_tol: float = _key(1.0e-9, float, _positive)
+    #: (the collapse's velocities within 6e-9 m/s of a converged solve;
+    #: its runout moves less than with round-off: README)
+    implicit_tol: float = _key(1.0e-8, float, _positive)
     #: relaxation factor of its SSOR preconditioner, in (0, 2)
     implicit_omega: float = _key(1.7, float, _ssor_factor)
     #: "full": the divergence of the whole stress eta (grad v + grad v^T)
