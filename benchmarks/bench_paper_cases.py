@@ -8,7 +8,10 @@ particle-step and the projected wall time to the case's tmax at the time step
 the run has reached (which the viscous limit of the mu(I) cap sets for the
 collapse), and ``--full`` runs them to the end.
 
-    python benchmarks/bench_paper_cases.py [--steps 300] [--full]
+    python benchmarks/bench_paper_cases.py [CASE ...] [--steps 300] [--full]
+
+e.g. ``granular_collapse_lajeunesse --full`` runs the collapse to 1 s (about
+6 minutes).
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ PAPER = {"granular_collapse_lajeunesse": (7420.0, 19275, 20),
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("cases", nargs="*", default=list(PAPER),
+                    choices=list(PAPER))
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--full", action="store_true")
     args = ap.parse_args(argv)
@@ -34,7 +39,8 @@ def main(argv=None):
             f"{'target (s)':>10s}")
     print(head)
     print("-" * len(head))
-    for name, (paper_s, paper_np, factor) in PAPER.items():
+    for name in args.cases:
+        paper_s, paper_np, factor = PAPER[name]
         case = load_case(CASES / f"{name}.toml")
         sim = case.to_simulation()
         t0 = time.perf_counter()
