@@ -30,10 +30,13 @@ PAPER = {"granular_collapse_lajeunesse": (7420.0, 19275, 20),
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", default=list(PAPER),
-                    choices=list(PAPER))
+                    help=f"some of {', '.join(PAPER)} (default: both)")
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--full", action="store_true")
     args = ap.parse_args(argv)
+    for name in args.cases:
+        if name not in PAPER:
+            ap.error(f"unknown case {name!r}; choose from {', '.join(PAPER)}")
     head = (f"{'case':32s} {'np':>7s} {'steps':>7s} {'dt (s)':>9s} {'ns/ps':>7s} "
             f"{'to tmax (s)':>12s} {'paper (s)':>10s} {'paper np':>9s} "
             f"{'target (s)':>10s}")
