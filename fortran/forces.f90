@@ -1406,7 +1406,8 @@ contains
         kk = fp%interface_k
         eta2 = fp%eta2
         ows = merge(1.0_wp, 0.0_wp, fp%owen)
-        ! 0: the viscous term is left to `implicit_viscous_step`
+        ! 0: the viscous term of the sediment's pairs is left to
+        ! `implicit_viscous_step`
         vexp = merge(0.0_wp, 1.0_wp, fp%viscous_implicit)
         axi = 0; azi = 0; ari = 0; atei = 0; cwi = 0; cdi = 0
         !$omp simd private(j, dux, duz, frx, frz, dfu, diff, rfac, ei, ej, &
@@ -1450,7 +1451,10 @@ contains
             lam_o = 4 * nuw_ij / (1 + cbar * rs / max(rw, 1.0e-30_wp)) &
                     / (rho(s) + rho(j)) * visc_geom
             lamb(k) = diff * ows * lam_o + (1 - diff * ows) * lam_h
-            lam = vexp * lamb(k)
+            ! with the implicit step, only the pairs that touch the
+            ! sediment go to it; the others (water-water, water-wall:
+            ! sigma ~ 1e-6) stay explicit here
+            lam = (1 - (1 - vexp) * min(1.0_wp, sed(s) + sed(j))) * lamb(k)
             e = -0.5_wp * lam * (dux * dux + duz * duz) &
                 + 0.5_wp * rfac * dfu
             axi = axi + m(j) * lam * dux
@@ -1492,22 +1496,31 @@ contains
     end subroutine reserve_pairs
 
     !> The implicit form of the viscous part of `multiphase_terms` (the
-    !> harmonic-mean and Owen viscosities, no-slip walls included): its
-    !> pair factors lam (in work%tb) as coefficients kappa = -m_i m_j lam
-    !> >= 0 for `implicit_viscous_step`.
+    !> harmonic-mean and Owen viscosities, no-slip walls included) for the
+    !> pairs that touch the sediment: their pair factors lam (in work%tb)
+    !> as coefficients kappa = -m_i m_j lam >= 0 for
+    !> `implicit_viscous_step`.  The water's other pairs (half of the
+    !> movable bed's) never make a particle stiff and stay explicit.
     subroutine multiphase_pairs(work, s, nbat)
         type(sweep_work_t), intent(inout) :: work
         integer(ip), intent(in) :: s, nbat
-        integer(ip) :: k, n
+        integer(ip) :: k, j, n0, n
         call reserve_pairs(work, nbat)
-        n = work%npair
+        n0 = work%npair
+        n = n0
         do k = 1, nbat
-            work%vpi(n + k) = s
-            work%vpj(n + k) = work%jb(k)
-            work%vpk(n + k) = -work%m(s) * work%m(work%jb(k)) * work%tb(k)
+            j = work%jb(k)
+            ! written always, kept only for a sediment pair: no branch
+            work%vpi(n + 1) = s
+            work%vpj(n + 1) = j
+            work%vpk(n + 1) = -work%m(s) * work%m(j) * work%tb(k)
+            n = n + merge(1_ip, 0_ip, work%sed(s) + work%sed(j) > 0.5_wp)
         end do
-        call add_kappa_sums(s, nbat, work%jb, work%vpk(n + 1:), work%iv%dsum)
-        work%npair = n + nbat
+        do k = n0 + 1, n
+            work%iv%dsum(s) = work%iv%dsum(s) + work%vpk(k)
+            work%iv%dsum(work%vpj(k)) = work%iv%dsum(work%vpj(k)) + work%vpk(k)
+        end do
+        work%npair = n
     end subroutine multiphase_pairs
 
     !> A batch's kappa into each side's sum (`implicit_viscous_step`'s
@@ -1603,7 +1616,8 @@ contains
     !> does; each pair's momentum exchange stays equal and opposite.  On
     !> the movable bed the system shrinks to the sand at rest (the matrix
     !> is streamed from memory at every iteration, so its size is the
-    !> cost).
+    !> cost), and the water's own pairs never come here
+    !> (`multiphase_pairs`: 10 % of that run).
     !>
     !> The iterations start from u* + 2 c1 - c2, corr = (c1, c2) (4, np)
     !> the changes the last two steps made (they vary slowly: the linear
