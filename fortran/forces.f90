@@ -607,6 +607,8 @@ contains
         !> the j side's kernel gradients: the i side's unless corrected (one
         !> call site per term keeps them inlined, which was 8 % on Case3)
         real(wp), pointer, contiguous :: gxj(:), gzj(:)
+        !> which particles pair (`gather_neighbours`)
+        real(wp), pointer, contiguous :: kinds(:)
         nbat = 0
         nwall = 0
         if (list_mode == 2) then
@@ -626,19 +628,15 @@ contains
                         work%rr2b, nbat, work%pl_j, nl)
                 end do
                 work%pl_start(s + 1) = nl + 1
-            else if (fp%floating .and. fp%bc /= BC_REPULSIVE) then
+            else
                 ! (dynamic boundaries with floating bodies: work%el in place
                 ! of work%fl, moving boundary pairs too)
+                kinds => work%fl
+                if (fp%floating .and. fp%bc /= BC_REPULSIVE) kinds => work%el
                 do t = 1, nr
                     if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
                         work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                        work%el, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
-                end do
-            else
-                do t = 1, nr
-                    if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
-                        work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                        work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+                        kinds, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
                 end do
             end if
         end if
@@ -1395,8 +1393,9 @@ contains
         real(wp), intent(inout) :: ax(*), az(*), ar(*), ate(*), cw(*), cd(*)
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*)
-        !> each pair's viscous factor (lam: m_j lam v_ij is the pair's
-        !> viscous acceleration), for the implicit step
+        !> the implicit step's share of each pair's viscous factor (lam:
+        !> m_j lam v_ij is the pair's viscous acceleration): lam for a pair
+        !> that touches the sediment when the step is implicit, else 0
         real(wp), intent(out) :: lamb(*)
         real(wp), intent(inout) :: acc(6)
         integer(ip) :: k, j
@@ -1450,11 +1449,12 @@ contains
             cbar = 0.5_wp * (conc(s) + conc(j))
             lam_o = 4 * nuw_ij / (1 + cbar * rs / max(rw, 1.0e-30_wp)) &
                     / (rho(s) + rho(j)) * visc_geom
-            lamb(k) = diff * ows * lam_o + (1 - diff * ows) * lam_h
+            lam = diff * ows * lam_o + (1 - diff * ows) * lam_h
             ! with the implicit step, only the pairs that touch the
             ! sediment go to it; the others (water-water, water-wall:
             ! sigma ~ 1e-6) stay explicit here
-            lam = (1 - (1 - vexp) * min(1.0_wp, sed(s) + sed(j))) * lamb(k)
+            lamb(k) = (1 - vexp) * min(1.0_wp, sed(s) + sed(j)) * lam
+            lam = lam - lamb(k)
             e = -0.5_wp * lam * (dux * dux + duz * duz) &
                 + 0.5_wp * rfac * dfu
             axi = axi + m(j) * lam * dux
@@ -1496,11 +1496,11 @@ contains
     end subroutine reserve_pairs
 
     !> The implicit form of the viscous part of `multiphase_terms` (the
-    !> harmonic-mean and Owen viscosities, no-slip walls included) for the
-    !> pairs that touch the sediment: their pair factors lam (in work%tb)
-    !> as coefficients kappa = -m_i m_j lam >= 0 for
-    !> `implicit_viscous_step`.  The water's other pairs (half of the
-    !> movable bed's) never make a particle stiff and stay explicit.
+    !> harmonic-mean and Owen viscosities, no-slip walls included): the
+    !> implicit share of its pair factors lam (in work%tb; nonzero for the
+    !> pairs that touch the sediment) as coefficients kappa = -m_i m_j lam
+    !> >= 0 for `implicit_viscous_step`.  The water's other pairs (half of
+    !> the movable bed's) never make a particle stiff and stay explicit.
     subroutine multiphase_pairs(work, s, nbat)
         type(sweep_work_t), intent(inout) :: work
         integer(ip), intent(in) :: s, nbat
@@ -1510,16 +1510,14 @@ contains
         n = n0
         do k = 1, nbat
             j = work%jb(k)
-            ! written always, kept only for a sediment pair: no branch
+            ! written always, kept only with a share: no branch
             work%vpi(n + 1) = s
             work%vpj(n + 1) = j
             work%vpk(n + 1) = -work%m(s) * work%m(j) * work%tb(k)
-            n = n + merge(1_ip, 0_ip, work%sed(s) + work%sed(j) > 0.5_wp)
+            n = n + merge(1_ip, 0_ip, work%tb(k) /= 0)
         end do
-        do k = n0 + 1, n
-            work%iv%dsum(s) = work%iv%dsum(s) + work%vpk(k)
-            work%iv%dsum(work%vpj(k)) = work%iv%dsum(work%vpj(k)) + work%vpk(k)
-        end do
+        call add_kappa_sums(s, n - n0, work%vpj(n0 + 1:), work%vpk(n0 + 1:), &
+                            work%iv%dsum)
         work%npair = n
     end subroutine multiphase_pairs
 
