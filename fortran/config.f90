@@ -593,6 +593,13 @@ contains
                     call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
                     return
                 end if
+                if (.not. ph%eos%gamma < 60) then
+                    write (buf, '(a,i0,a,es11.3)') 'phase ', k, ': the '// &
+                        'Tait exponent gamma must be below 60; got', &
+                        ph%eos%gamma
+                    call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
+                    return
+                end if
                 ph%eos%i_gamma = nint(ph%eos%gamma)
                 ph%eos%c0 = sqrt(ph%eos%gamma * ph%eos%b / ph%eos%rho0)
             end associate

@@ -89,7 +89,7 @@ module forces
         real(wp) :: delta_hc = 0
         real(wp) :: rho0 = 1000      !< reference density (Tait)
         real(wp) :: gamma = 7        !< Tait exponent
-        !> multi-phase density diffusion (`phase_diffusion_terms`), per
+        !> multi-phase density diffusion (`two_phase_pair_terms`), per
         !> phase: delta h c0, the hydrostatic density slope g rho' / c0^2
         !> (rho' the weight its own EOS carries: less the pore water's where
         !> the backpressure carries that), rho0 and gamma - 2
@@ -205,9 +205,10 @@ module forces
         !> side (gxj, gzj) of each pair see them: F r_ij, or L F r_ij
         real(wp), allocatable :: gxi(:), gzi(:), gxj(:), gzj(:)
         ! -- multi-phase: phase code, its rho0, sediment flag (1/0), the
-        !    water viscosity nu (0 for sediment), concentration and its sums
+        !    water viscosity nu (0 for sediment), concentration and its
+        !    sums, 1 / rho
         real(wp), allocatable :: ph(:), rref(:), sed(:), nuw(:), conc(:), &
-                                 cw(:), cd(:)
+                                 cw(:), cd(:), irho(:)
         integer(ip) :: batch_size = 0
         real(wp), allocatable :: dxb(:), dzb(:), rr2b(:), wb(:), fb(:), tb(:)
         integer(ip), allocatable :: jb(:)
@@ -382,7 +383,8 @@ contains
         if (fp%multiphase) then
             if (.not. allocated(work%ph)) allocate (work%ph(pt%np), &
                 work%rref(pt%np), work%sed(pt%np), work%nuw(pt%np), &
-                work%conc(pt%np), work%cw(pt%np), work%cd(pt%np))
+                work%conc(pt%np), work%cw(pt%np), work%cd(pt%np), &
+                work%irho(pt%np))
             if (size(r%conc) /= pt%np) then
                 deallocate (r%conc)
                 allocate (r%conc(pt%np), source=0.0_wp)
@@ -395,6 +397,7 @@ contains
                 work%sed(s) = sediment(max(k, 1)) * merge(1, 0, k > 0)
                 work%nuw(s) = nu_water(max(k, 1)) * merge(1, 0, k > 0)
                 work%conc(s) = r%conc(i)
+                work%irho(s) = 1 / work%rho(s)
             end do
             work%cw(1:n) = 0; work%cd(1:n) = 0
         end if
@@ -676,6 +679,20 @@ contains
                                     work%ate, work%jb, work%dxb, work%dzb, &
                                     work%rr2b, work%wb, work%gxi, work%gzi, &
                                     gxj, gzj, acc, visc_dt)
+        else if (OPTIONAL_PHYSICS .and. fp%multiphase) then
+            acc = 0
+            call tensile_terms(fp, s, nbat, work%pr, work%p, work%jb, &
+                               work%wb, work%tb)
+            call two_phase_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+                                      work%irho, work%p, work%m, work%fl, &
+                                      work%ph, work%rref, work%sed, &
+                                      work%nuw, work%eta, work%conc, &
+                                      work%ax, work%az, work%ar, work%ux, &
+                                      work%wx, work%ate, work%cw, work%cd, &
+                                      work%gxx, work%gxz, work%gzx, &
+                                      work%gzz, work%jb, work%dxb, work%dzb, &
+                                      work%rr2b, work%wb, work%fb, work%tb, &
+                                      acc, visc_dt)
         else
             call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                             work%p, work%m, work%cs, work%ax, work%az, &
@@ -786,13 +803,7 @@ contains
         real(wp), intent(in) :: gxj(*), gzj(*)   !< j side's kernel gradients
         real(wp), intent(inout) :: acc(6)
         if (fp%multiphase) then
-            call multiphase_terms(fp, s, nbat, work%u, work%w, work%rho, &
-                                  work%p, work%m, work%fl, work%ph, &
-                                  work%rref, work%sed, work%nuw, work%eta, &
-                                  work%conc, work%ax, work%az, work%ar, &
-                                  work%ate, work%cw, work%cd, work%jb, &
-                                  work%dxb, work%dzb, work%rr2b, work%wb, &
-                                  work%fb, work%tb, acc)
+            ! (its pair terms are `two_phase_pair_terms`)
             if (fp%viscous_implicit) call multiphase_pairs(work, s, nbat)
         else if (fp%viscosity == VISC_GRANULAR .and. fp%viscous_implicit) then
             call granular_pairs(work, fp, s, nbat)
@@ -815,11 +826,7 @@ contains
                                  work%ax, work%az, work%ate, work%jb, &
                                  work%gxi, work%gzi, acc)
         end if
-        if (fp%delta_hc > 0 .and. fp%multiphase) then
-            call phase_diffusion_terms(fp, s, nbat, work%rho, work%m, &
-                                       work%fl, work%ph, work%ar, work%jb, &
-                                       work%dzb, work%rr2b, work%fb, acc)
-        else if (fp%delta_hc > 0) then
+        if (fp%delta_hc > 0 .and. .not. fp%multiphase) then
             call diffusion_terms(s, nbat, fp%delta_hc * fp%c0, &
                                  fp%gravity * fp%rho0 / fp%c0**2, fp%rho0, &
                                  nint(fp%gamma) - 2, fp%eta2, work%rho, work%m, &
@@ -841,8 +848,8 @@ contains
             call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
                                   work%jb, work%wb)
         end if
-        if (fp%gradients .and. .not. (fused_viscous(fp) .and. &
-                                      fp%viscosity == VISC_SPS)) then
+        if (fp%gradients .and. .not. fp%multiphase .and. .not. &
+            (fused_viscous(fp) .and. fp%viscosity == VISC_SPS)) then
             call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
                                 work%rho, work%m, work%fl, work%gxx, &
                                 work%gxz, work%gzx, work%gzz, work%jb, &
@@ -1073,35 +1080,17 @@ contains
         real(wp), intent(inout) :: wb(*), tb(*)
         real(wp), intent(inout) :: acc(6), visc_dt
         integer(ip) :: k, j
-        real(wp) :: ui, wi, rhoi, pri, mi, csi, ra, rb, fab
+        real(wp) :: ui, wi, rhoi, pri, mi, csi
         real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
         real(wp) :: dux, duz, dot, rhobar_inv, visc, coef, dfu, dfu_j, &
-                    mjw, miw, inv_r2, eta2, ah, inv_wdp, fcont
-        if (fp%kernel%tensile) then
-            ! Monaghan (2000) tensile correction with SPHysics' factors:
-            ! (R_i + R_j) (W / W(dp))^4 added to the pressure term
-            ra = merge(0.01_wp * pr(s), 0.2_wp * abs(pr(s)), p(s) > 0)
-            inv_wdp = fp%kernel%one_over_wdp
-            !$omp simd private(j, fab, rb)
-            do k = 1, nbat
-                j = jb(k)
-                fab = wb(k) * inv_wdp
-                fab = fab * fab
-                fab = fab * fab
-                rb = merge(0.01_wp * pr(j), 0.2_wp * abs(pr(j)), p(j) > 0)
-                tb(k) = (ra + rb) * fab
-            end do
-        else
-            tb(1:nbat) = 0
-        end if
+                    mjw, miw, inv_r2, eta2, ah
+        call tensile_terms(fp, s, nbat, pr, p, jb, wb, tb)
         ui = u(s); wi = w(s); rhoi = rho(s)
         pri = pr(s); mi = m(s); csi = cs(s)
         eta2 = fp%eta2
         ! zero unless the artificial viscosity is chosen
         ah = merge(-fp%alpha * 0.5_wp * fp%kernel%h, 0.0_wp, &
                    fp%viscosity == VISC_ARTIFICIAL)
-        ! multi-phase scenes take the Grenier continuity (multiphase_terms)
-        fcont = merge(0.0_wp, 1.0_wp, fp%multiphase)
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         vdt = visc_dt
         !$omp simd private(j, dux, duz, dot, rhobar_inv, &
@@ -1127,8 +1116,8 @@ contains
             az(j) = az(j) + mi * coef * gzj(k)
             dfu = gxi(k) * dux + gzi(k) * duz
             dfu_j = gxj(k) * dux + gzj(k) * duz
-            ari = ari + fcont * m(j) * dfu
-            ar(j) = ar(j) + fcont * mi * dfu_j
+            ari = ari + m(j) * dfu
+            ar(j) = ar(j) + mi * dfu_j
             atei = atei + m(j) * 0.5_wp * coef * dfu
             ate(j) = ate(j) + mi * 0.5_wp * coef * dfu_j
             mjw = m(j) * wb(k) * rhobar_inv
@@ -1141,6 +1130,34 @@ contains
         acc = [axi, azi, ari, uxi, wxi, atei]
         visc_dt = vdt
     end subroutine pair_terms
+
+    !> Monaghan's (2000) tensile correction with SPHysics' factors for the
+    !> batch of sorted particle s: (R_i + R_j) (W / W(dp))^4, to be added to
+    !> the pressure term (pr = P / rho^2); zero for kernels without it.
+    subroutine tensile_terms(fp, s, nbat, pr, p, jb, wb, tb)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: pr(*), p(*), wb(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(out) :: tb(*)
+        integer(ip) :: k, j
+        real(wp) :: ra, rb, fab, inv_wdp
+        if (.not. fp%kernel%tensile) then
+            tb(1:nbat) = 0
+            return
+        end if
+        ra = merge(0.01_wp * pr(s), 0.2_wp * abs(pr(s)), p(s) > 0)
+        inv_wdp = fp%kernel%one_over_wdp
+        !$omp simd private(j, fab, rb)
+        do k = 1, nbat
+            j = jb(k)
+            fab = wb(k) * inv_wdp
+            fab = fab * fab
+            fab = fab * fab
+            rb = merge(0.01_wp * pr(j), 0.2_wp * abs(pr(j)), p(j) > 0)
+            tb(k) = (ra + rb) * fab
+        end do
+    end subroutine tensile_terms
 
     !> Whether `viscous_pair_terms` takes the viscous scene's pair terms:
     !> laminar or SPS viscosity of a single-phase scene without a Riemann
@@ -1361,8 +1378,12 @@ contains
         acc(6) = acc(6) + atei
     end subroutine laminar_terms
 
-    !> The terms of a multi-phase scene (model.md 3), for sorted particle s
-    !> and its batch:
+    !> All the pair terms of a multi-phase scene (model.md 3) for sorted
+    !> particle s and its batch, in one loop: each pair's fields are
+    !> gathered and its sums scattered once.  (As five loops, the
+    !> single-phase pair terms, these, the density diffusion and the
+    !> velocity gradients, the movable bed spent most of its sweep in the
+    !> gathers and scatters and in ten divisions per pair; see README.)
     !> - continuity in Grenier's form rho_i sum_j V_j v_ij.gradW (eq. 8),
     !>   which stays right across a density jump;
     !> - the pressure term in the multi-fluid form (P_i + P_j)/(rho_i rho_j)
@@ -1370,7 +1391,8 @@ contains
     !>   place of the P_i/rho_i^2 + P_j/rho_j^2 the paper prints in eq. 9:
     !>   with the printed form the sand-water interface (density ratio 1.9)
     !>   of the coarse movable-bed case blows up at t = 0.12 s, with this
-    !>   one it runs (docs: README "Two-phase model");
+    !>   one it runs (docs: README "Two-phase model"); Monaghan's tensile
+    !>   correction for the kernels that ask for it;
     !> - the interface term R_ij = K |(rho_H - rho_L)/(rho_H + rho_L)|
     !>   |P_i + P_j| / (rho_i rho_j) for pairs of different phases (eq. 10;
     !>   the paper's sign would make it negative, the term is a repulsion
@@ -1381,100 +1403,171 @@ contains
     !>   water-sediment pairs Owen's mixture viscosity nu_w / (1 + C rho_s /
     !>   rho_w) with the pair's mean solid concentration C (eq. 18, as
     !>   printed), or the harmonic mean when Owen is off;
+    !> - the thermal energy rate and the XSPH sums of `pair_terms`;
+    !> - delta-SPH density diffusion between fluid particles of one phase,
+    !>   with that phase's constants (`diffusion_terms`; the density jump
+    !>   at an interface is real);
+    !> - the velocity gradients of `gradient_terms` (for the strain rate);
     !> - the sums of the solid concentration C_i = sum_j delta_j W_ij /
     !>   sum_j W_ij over fluid neighbours (eq. 19), for the next evaluation.
-    subroutine multiphase_terms(fp, s, nbat, u, w, rho, p, m, fl, ph, rref, &
-                                sed, nuw, eta, conc, ax, az, ar, ate, cw, cd, &
-                                jb, dxb, dzb, rr2b, wb, fb, lamb, acc)
+    !> irho: each particle's 1 / rho.
+    subroutine two_phase_pair_terms(fp, s, nbat, u, w, rho, irho, p, m, fl, &
+                                    ph, rref, sed, nuw, eta, conc, ax, az, &
+                                    ar, ux, wx, ate, cw, cd, gxx, gxz, gzx, &
+                                    gzz, jb, dxb, dzb, rr2b, wb, fb, tb, acc, &
+                                    visc_dt)
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), rho(*), p(*), m(*), fl(*), &
-                                ph(*), rref(*), sed(*), nuw(*), eta(*), conc(*)
-        real(wp), intent(inout) :: ax(*), az(*), ar(*), ate(*), cw(*), cd(*)
+        real(wp), intent(in) :: u(*), w(*), rho(*), irho(*), p(*), m(*), &
+                                fl(*), ph(*), rref(*), sed(*), nuw(*), &
+                                eta(*), conc(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), &
+                                   ate(*), cw(*), cd(*), gxx(*), gxz(*), &
+                                   gzx(*), gzz(*)
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*)
-        !> the implicit step's share of each pair's viscous factor (lam:
-        !> m_j lam v_ij is the pair's viscous acceleration): lam for a pair
-        !> that touches the sediment when the step is implicit, else 0
-        real(wp), intent(out) :: lamb(*)
-        real(wp), intent(inout) :: acc(6)
-        integer(ip) :: k, j
-        real(wp) :: axi, azi, ari, atei, cwi, cdi, dux, duz, frx, frz, dfu, &
-                    diff, rfac, ei, ej, harm, visc_geom, lam_h, ows, nuw_ij, &
-                    rs, rw, cbar, lam_o, lam, e, kk, eta2, vexp
+        !> in: the tensile terms (zero without the correction); out: the
+        !> implicit step's share of each pair's viscous factor (lam: m_j
+        !> lam v_ij is the pair's viscous acceleration): lam for a pair that
+        !> touches the sediment when the step is implicit, else 0
+        real(wp), intent(inout) :: tb(*)
+        real(wp), intent(inout) :: acc(6), visc_dt
+        integer(ip) :: k, j, kp, gexp, gabs
+        real(wp) :: axi, azi, ari, uxi, wxi, atei, cwi, cdi, sxx, sxz, szx, &
+                    szz, vdt, dux, duz, gx, gz, dot, dfu, inv_r2, rhobar_inv, &
+                    vi, vj, psum, diff, pres, ei, ej, harm, wallf, visc_geom, &
+                    lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, x2, x4, x8, &
+                    x16, x32, mjw, miw, dug, dwg
+        real(wp) :: kk, eta2, ows, vexp, dhc, grc2, rho0d, half_rho0d
         kk = fp%interface_k
         eta2 = fp%eta2
         ows = merge(1.0_wp, 0.0_wp, fp%owen)
         ! 0: the viscous term of the sediment's pairs is left to
         ! `implicit_viscous_step`
         vexp = merge(0.0_wp, 1.0_wp, fp%viscous_implicit)
-        axi = 0; azi = 0; ari = 0; atei = 0; cwi = 0; cdi = 0
-        !$omp simd private(j, dux, duz, frx, frz, dfu, diff, rfac, ei, ej, &
-        !$omp& harm, visc_geom, lam_h, nuw_ij, rs, rw, cbar, lam_o, lam, e) &
-        !$omp& reduction(+:axi, azi, ari, atei, cwi, cdi)
+        ! density diffusion: the constants of particle s's phase (a pair
+        ! takes part only within one phase); none for a boundary particle
+        dhc = 0; grc2 = 0; rho0d = 1; gexp = 0
+        if (fp%delta_hc > 0 .and. fl(s) > 0.5_wp) then
+            kp = nint(ph(s))
+            dhc = fp%ph_dhc(kp); grc2 = fp%ph_grc2(kp)
+            rho0d = fp%ph_rho0(kp); gexp = fp%ph_gexp(kp)
+        end if
+        gabs = abs(gexp)
+        half_rho0d = 0.5_wp / rho0d
+        vi = m(s) * irho(s)
+        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
+        cwi = 0; cdi = 0; sxx = 0; sxz = 0; szx = 0; szz = 0
+        vdt = visc_dt
+        !$omp simd private(j, dux, duz, gx, gz, dot, dfu, inv_r2, &
+        !$omp& rhobar_inv, vj, psum, diff, pres, ei, ej, harm, wallf, &
+        !$omp& visc_geom, lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, x2, &
+        !$omp& x4, x8, x16, x32, mjw, miw, dug, dwg) &
+        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, cwi, cdi, sxx, &
+        !$omp& sxz, szx, szz) reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             dux = u(s) - u(j)
             duz = w(s) - w(j)
-            frx = fb(k) * dxb(k)
-            frz = fb(k) * dzb(k)
-            dfu = frx * dux + frz * duz
-            ari = ari + rho(s) * m(j) / rho(j) * dfu
-            ar(j) = ar(j) + rho(j) * m(s) / rho(s) * dfu
+            gx = fb(k) * dxb(k)
+            gz = fb(k) * dzb(k)
+            dot = dxb(k) * dux + dzb(k) * duz
+            inv_r2 = 1 / (rr2b(k) + eta2)
+            vdt = max(vdt, dot * inv_r2)
+            rhobar_inv = 2 / (rho(s) + rho(j))
+            vj = m(j) * irho(j)
+            dfu = gx * dux + gz * duz
             ! 1 for two fluid particles of different phases
             diff = fl(s) * fl(j) * merge(1.0_wp, 0.0_wp, ph(s) /= ph(j))
-            rfac = diff * kk * abs(rref(s) - rref(j)) / (rref(s) + rref(j)) &
-                   * abs(p(s) + p(j)) / (rho(s) * rho(j))
-            ! the multi-fluid pressure term (P_i + P_j)/(rho_i rho_j) of
-            ! Colagrossi & Landrini and Grenier et al. in place of the
-            ! single-phase P_i/rho_i^2 + P_j/rho_j^2 that pair_terms added
-            rfac = rfac + (p(s) + p(j)) / (rho(s) * rho(j)) &
-                   - (p(s) / rho(s)**2 + p(j) / rho(j)**2)
-            axi = axi - m(j) * rfac * frx
-            azi = azi - m(j) * rfac * frz
-            ax(j) = ax(j) + m(s) * rfac * frx
-            az(j) = az(j) + m(s) * rfac * frz
+            ! the multi-fluid pressure term with Grenier's R_ij
+            psum = p(s) + p(j)
+            pres = (psum + diff * kk * abs(rref(s) - rref(j)) &
+                    / (rref(s) + rref(j)) * abs(psum)) * irho(s) * irho(j) &
+                   + tb(k)
             ! a boundary side takes the viscosity of the fluid side, and
             ! (no-slip walls) mirrors the fluid velocity
+            wallf = 1 + (fp%wall_factor - 1) * (1 - fl(s) * fl(j))
             ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
             ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
             harm = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
-            visc_geom = fb(k) * rr2b(k) / (rr2b(k) + eta2) &
-                        * (1 + (fp%wall_factor - 1) * (1 - fl(s) * fl(j)))
-            lam_h = 2 * harm / (rho(s) * rho(j)) * visc_geom
-            ! Owen between water and sediment
-            nuw_ij = nuw(s) + nuw(j)
+            visc_geom = fb(k) * rr2b(k) * inv_r2 * wallf
+            lam_h = 2 * harm * irho(s) * irho(j) * visc_geom
+            ! Owen between water and sediment: 4 nu_w,ij / (1 + C rho_s /
+            ! rho_w) / (rho_i + rho_j), with one division
             rs = sed(s) * rref(s) + sed(j) * rref(j)
-            rw = (1 - sed(s)) * rref(s) + (1 - sed(j)) * rref(j)
-            cbar = 0.5_wp * (conc(s) + conc(j))
-            lam_o = 4 * nuw_ij / (1 + cbar * rs / max(rw, 1.0e-30_wp)) &
-                    / (rho(s) + rho(j)) * visc_geom
+            rw = max((1 - sed(s)) * rref(s) + (1 - sed(j)) * rref(j), 1.0e-30_wp)
+            lam_o = 2 * (nuw(s) + nuw(j)) * rw * rhobar_inv * visc_geom &
+                    / (rw + 0.5_wp * (conc(s) + conc(j)) * rs)
             lam = diff * ows * lam_o + (1 - diff * ows) * lam_h
             ! with the implicit step, only the pairs that touch the
             ! sediment go to it; the others (water-water, water-wall:
             ! sigma ~ 1e-6) stay explicit here
-            lamb(k) = (1 - vexp) * min(1.0_wp, sed(s) + sed(j)) * lam
-            lam = lam - lamb(k)
-            e = -0.5_wp * lam * (dux * dux + duz * duz) &
-                + 0.5_wp * rfac * dfu
-            axi = axi + m(j) * lam * dux
-            azi = azi + m(j) * lam * duz
-            ax(j) = ax(j) - m(s) * lam * dux
-            az(j) = az(j) - m(s) * lam * duz
+            tb(k) = (1 - vexp) * min(1.0_wp, sed(s) + sed(j)) * lam
+            lam = lam - tb(k)
+            ! momentum: pressure and explicit viscosity
+            axi = axi - m(j) * (pres * gx - lam * dux)
+            azi = azi - m(j) * (pres * gz - lam * duz)
+            ax(j) = ax(j) + m(s) * (pres * gx - lam * dux)
+            az(j) = az(j) + m(s) * (pres * gz - lam * duz)
+            e = 0.5_wp * (pres * dfu - lam * (dux * dux + duz * duz))
             atei = atei + m(j) * e
             ate(j) = ate(j) + m(s) * e
+            ! density diffusion within a phase: psi = rho_s - rho_j less
+            ! its hydrostatic part, the factor (rho0 / rho_ij)^(gamma - 2)
+            ! by the bits of |gamma - 2| < 64 (config); (an integer power
+            ! is a library call per pair and keeps the loop scalar)
+            x2 = merge(rho0d * rhobar_inv, (rho(s) + rho(j)) * half_rho0d, &
+                       gexp >= 0)
+            pw = merge(x2, 1.0_wp, btest(gabs, 0))
+            x2 = x2 * x2
+            pw = pw * merge(x2, 1.0_wp, btest(gabs, 1))
+            x4 = x2 * x2
+            pw = pw * merge(x4, 1.0_wp, btest(gabs, 2))
+            x8 = x4 * x4
+            pw = pw * merge(x8, 1.0_wp, btest(gabs, 3))
+            x16 = x8 * x8
+            pw = pw * merge(x16, 1.0_wp, btest(gabs, 4))
+            x32 = x16 * x16
+            pw = pw * merge(x32, 1.0_wp, btest(gabs, 5))
+            psi = (rho(s) - rho(j)) + dzb(k) * grc2 * pw
+            cont = 2 * dhc * fl(s) * fl(j) * (1 - merge(1.0_wp, 0.0_wp, &
+                   ph(s) /= ph(j))) * psi * fb(k) * rr2b(k) * inv_r2
+            ! continuity (Grenier) with the diffusion
+            ari = ari + vj * (rho(s) * dfu + cont)
+            ar(j) = ar(j) + vi * (rho(j) * dfu - cont)
+            ! XSPH
+            mjw = m(j) * wb(k) * rhobar_inv
+            miw = m(s) * wb(k) * rhobar_inv
+            uxi = uxi - dux * mjw
+            wxi = wxi - duz * mjw
+            ux(j) = ux(j) + dux * miw
+            wx(j) = wx(j) + duz * miw
+            ! velocity gradients (the wall side mirrored as for viscosity)
+            dug = wallf * dux
+            dwg = wallf * duz
+            sxx = sxx - dug * vj * gx
+            sxz = sxz - dug * vj * gz
+            szx = szx - dwg * vj * gx
+            szz = szz - dwg * vj * gz
+            gxx(j) = gxx(j) - dug * vi * gx
+            gxz(j) = gxz(j) - dug * vi * gz
+            gzx(j) = gzx(j) - dwg * vi * gx
+            gzz(j) = gzz(j) - dwg * vi * gz
+            ! solid concentration sums
             cwi = cwi + fl(j) * wb(k)
             cdi = cdi + fl(j) * sed(j) * wb(k)
             cw(j) = cw(j) + fl(s) * wb(k)
             cd(j) = cd(j) + fl(s) * sed(s) * wb(k)
         end do
-        acc(1) = acc(1) + axi
-        acc(2) = acc(2) + azi
-        acc(3) = acc(3) + ari
-        acc(6) = acc(6) + atei
+        acc = acc + [axi, azi, ari, uxi, wxi, atei]
         cw(s) = cw(s) + cwi
         cd(s) = cd(s) + cdi
-    end subroutine multiphase_terms
+        gxx(s) = gxx(s) + sxx
+        gxz(s) = gxz(s) + sxz
+        gzx(s) = gzx(s) + szx
+        gzz(s) = gzz(s) + szz
+        visc_dt = vdt
+    end subroutine two_phase_pair_terms
 
     !> Room in the implicit step's pair list for `nbat` more pairs.
     subroutine reserve_pairs(work, nbat)
@@ -1495,7 +1588,7 @@ contains
         call move_alloc(rtmp, work%vpk)
     end subroutine reserve_pairs
 
-    !> The implicit form of the viscous part of `multiphase_terms` (the
+    !> The implicit form of the viscous part of `two_phase_pair_terms` (the
     !> harmonic-mean and Owen viscosities, no-slip walls included): the
     !> implicit share of its pair factors lam (in work%tb; nonzero for the
     !> pairs that touch the sediment) as coefficients kappa = -m_i m_j lam
@@ -1952,28 +2045,6 @@ contains
         end do
         acc(3) = acc(3) + ari
     end subroutine diffusion_terms
-
-    !> `diffusion_terms` for a multi-phase scene: between two particles of
-    !> the same phase only (the density jump at an interface is real), with
-    !> that phase's constants (`force_params_t` ph_*).  It keeps the
-    !> sediment's pressure, and so its mu(I) strength, free of the acoustic
-    !> noise of the water (README "Two-phase model").
-    subroutine phase_diffusion_terms(fp, s, nbat, rho, m, fl, ph, ar, jb, &
-                                     dzb, rr2b, fb, acc)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: rho(*), m(*), fl(*), ph(*)
-        real(wp), intent(inout) :: ar(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dzb(*), rr2b(*), fb(*)
-        real(wp), intent(inout) :: acc(6)
-        integer(ip) :: kp
-        if (fl(s) < 0.5_wp) return
-        kp = nint(ph(s))
-        call diffusion_terms(s, nbat, fp%ph_dhc(kp), fp%ph_grc2(kp), &
-                             fp%ph_rho0(kp), fp%ph_gexp(kp), fp%eta2, rho, m, &
-                             fl, ph, ar, jb, dzb, rr2b, fb, acc)
-    end subroutine phase_diffusion_terms
 
     !> The SPS stress term: sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2).gradW,
     !> with tau/rho^2 as SPHysics holds it (tau over density of the previous
