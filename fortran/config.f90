@@ -418,6 +418,12 @@ contains
                 c%cfl, c%gamma
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
         end if
+        if (.not. c%gamma < 60) then
+            ! (the density diffusion's power of rho takes |gamma - 2| < 64)
+            write (buf, '(a,es11.3)') 'the exponent gamma of the equation '// &
+                'of state must be below 60; got', c%gamma
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
         call finalise_phases(c, stat, errmsg)
         if (stat /= SPH_OK) return
         call check_riemann(c, stat, errmsg)
@@ -594,6 +600,7 @@ contains
                     return
                 end if
                 if (.not. ph%eos%gamma < 60) then
+                    ! (as the scene's gamma: the density diffusion's power)
                     write (buf, '(a,i0,a,es11.3)') 'phase ', k, ': the '// &
                         'Tait exponent gamma must be below 60; got', &
                         ph%eos%gamma

@@ -1432,13 +1432,13 @@ contains
         !> touches the sediment when the step is implicit, else 0
         real(wp), intent(inout) :: tb(*)
         real(wp), intent(inout) :: acc(6), visc_dt
-        integer(ip) :: k, j, kp, gexp, gabs
+        integer(ip) :: k, j, kp, gexp
         real(wp) :: axi, azi, ari, uxi, wxi, atei, cwi, cdi, sxx, sxz, szx, &
                     szz, vdt, dux, duz, gx, gz, dot, dfu, inv_r2, rhobar_inv, &
                     vi, vj, psum, diff, pres, ei, ej, harm, wallf, visc_geom, &
-                    lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, x2, x4, x8, &
-                    x16, x32, mjw, miw, dug, dwg
-        real(wp) :: kk, eta2, ows, vexp, dhc, grc2, rho0d, half_rho0d
+                    lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, mjw, miw, &
+                    dug, dwg
+        real(wp) :: kk, eta2, ows, vexp, dhc, grc2, rho0d
         kk = fp%interface_k
         eta2 = fp%eta2
         ows = merge(1.0_wp, 0.0_wp, fp%owen)
@@ -1453,16 +1453,14 @@ contains
             dhc = fp%ph_dhc(kp); grc2 = fp%ph_grc2(kp)
             rho0d = fp%ph_rho0(kp); gexp = fp%ph_gexp(kp)
         end if
-        gabs = abs(gexp)
-        half_rho0d = 0.5_wp / rho0d
         vi = m(s) * irho(s)
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         cwi = 0; cdi = 0; sxx = 0; sxz = 0; szx = 0; szz = 0
         vdt = visc_dt
         !$omp simd private(j, dux, duz, gx, gz, dot, dfu, inv_r2, &
         !$omp& rhobar_inv, vj, psum, diff, pres, ei, ej, harm, wallf, &
-        !$omp& visc_geom, lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, x2, &
-        !$omp& x4, x8, x16, x32, mjw, miw, dug, dwg) &
+        !$omp& visc_geom, lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, mjw, &
+        !$omp& miw, dug, dwg) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, cwi, cdi, sxx, &
         !$omp& sxz, szx, szz) reduction(max:vdt)
         do k = 1, nbat
@@ -1513,22 +1511,8 @@ contains
             atei = atei + m(j) * e
             ate(j) = ate(j) + m(s) * e
             ! density diffusion within a phase: psi = rho_s - rho_j less
-            ! its hydrostatic part, the factor (rho0 / rho_ij)^(gamma - 2)
-            ! by the bits of |gamma - 2| < 64 (config); (an integer power
-            ! is a library call per pair and keeps the loop scalar)
-            x2 = merge(rho0d * rhobar_inv, (rho(s) + rho(j)) * half_rho0d, &
-                       gexp >= 0)
-            pw = merge(x2, 1.0_wp, btest(gabs, 0))
-            x2 = x2 * x2
-            pw = pw * merge(x2, 1.0_wp, btest(gabs, 1))
-            x4 = x2 * x2
-            pw = pw * merge(x4, 1.0_wp, btest(gabs, 2))
-            x8 = x4 * x4
-            pw = pw * merge(x8, 1.0_wp, btest(gabs, 3))
-            x16 = x8 * x8
-            pw = pw * merge(x16, 1.0_wp, btest(gabs, 4))
-            x32 = x16 * x16
-            pw = pw * merge(x32, 1.0_wp, btest(gabs, 5))
+            ! its hydrostatic part, with the factor (rho0 / rho_ij)^(gamma - 2)
+            pw = int_power(rho0d * rhobar_inv, gexp)
             psi = (rho(s) - rho(j)) + dzb(k) * grc2 * pw
             cont = 2 * dhc * fl(s) * fl(j) * (1 - merge(1.0_wp, 0.0_wp, &
                    ph(s) /= ph(j))) * psi * fb(k) * rr2b(k) * inv_r2
@@ -2018,9 +2002,10 @@ contains
                                fl, ph, ar, jb, dzb, rr2b, fb, acc)
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(in) :: dhc, grc2, rho0, eta2
-        !> the nearest integer: a real power per pair cost a tenth of the
-        !> sweep; the factor is within 1 % of 1 (|rho / rho0 - 1| < 1e-2)
-        !> and the exponent's rounding moves it by less than 0.5 % of that
+        !> the nearest integer (`int_power`): a real power per pair cost a
+        !> tenth of the sweep; the factor is within 1 % of 1 (|rho / rho0 -
+        !> 1| < 1e-2) and the exponent's rounding moves it by less than
+        !> 0.5 % of that
         integer(ip), intent(in) :: gexp
         !> ph: each particle's phase label; only pairs of one phase take part
         !> (a single-phase scene passes fl, all its fluid one label)
@@ -2037,7 +2022,7 @@ contains
             j = jb(k)
             ! rho_s - rho_j less its hydrostatic part (z_j - z_s) g / c^2 rho
             psi = (rho(s) - rho(j)) + dzb(k) * grc2 &
-                  * (2 * rho0 / (rho(s) + rho(j)))**gexp
+                  * int_power(2 * rho0 / (rho(s) + rho(j)), gexp)
             c = 2 * dhc * fl(s) * fl(j) * merge(1.0_wp, 0.0_wp, ph(j) == ph(s)) &
                 * psi * fb(k) * rr2b(k) / (rr2b(k) + eta2)
             ari = ari + c * m(j) / rho(j)
@@ -2045,6 +2030,31 @@ contains
         end do
         acc(3) = acc(3) + ari
     end subroutine diffusion_terms
+
+    !> x**n for |n| < 64 (config limits gamma), as libgcc's __powidf2
+    !> computes it (the same product of squares, so the same value), but
+    !> inlined and without branches: called per pair, the library's power
+    !> kept the diffusion loop scalar (14 % of the collapse's sweep).
+    elemental real(wp) function int_power(x, n) result(y)
+        real(wp), intent(in) :: x
+        integer(ip), intent(in) :: n
+        real(wp) :: b
+        integer(ip) :: a
+        a = abs(n)
+        b = x
+        y = merge(b, 1.0_wp, btest(a, 0))
+        b = b * b
+        y = y * merge(b, 1.0_wp, btest(a, 1))
+        b = b * b
+        y = y * merge(b, 1.0_wp, btest(a, 2))
+        b = b * b
+        y = y * merge(b, 1.0_wp, btest(a, 3))
+        b = b * b
+        y = y * merge(b, 1.0_wp, btest(a, 4))
+        b = b * b
+        y = y * merge(b, 1.0_wp, btest(a, 5))
+        if (n < 0) y = 1 / y
+    end function int_power
 
     !> The SPS stress term: sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2).gradW,
     !> with tau/rho^2 as SPHysics holds it (tau over density of the previous
