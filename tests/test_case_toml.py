@@ -97,6 +97,7 @@ def test_unknown_table(tmp_path):
     ('phase = "water"', 'phase = "sand"', r"key 'phase' = 'sand': no such phase"),
     ("dx = 0.01", "dx = 0.01\nndt_dbc = 1.5", r"key 'ndt_dbc' = 1.5: must be an integer"),
     ("c0 = 20.0", "c0 = 20.0\nmu_s = 0.4", r"key 'mu_s' = 0.4: is a key of granular phases"),
+    ("c0 = 20.0", "c0 = 20.0\ngamma = 70", r"key 'gamma' = 70: must be in \(0, 60\)"),
     ("c0 = 20.0", "c0 = 20.0\nsound_speed_coefficient = 10",
      r"key 'c0' = 20.0: give c0 or sound_speed_coefficient, not both"),
 ])

@@ -54,6 +54,9 @@ def test_unknown_and_bad_options_are_refused():
         Simulation.from_sphysics_case(CASE, kernel=4)
     with pytest.raises(SPHError, match="position precision"):
         Simulation.from_sphysics_case(CASE, position_precision=3)
+    with pytest.raises(SPHError, match="gamma of the equation of state "
+                       "must be below 60"):
+        Simulation.from_sphysics_case(CASE, gamma=61.0)
 
 
 def test_position_precision_option():

@@ -79,6 +79,12 @@ def _ssor_factor(v) -> str | None:
     return None if 0 < v < 2 else "must be in (0, 2)"
 
 
+def _tait_exponent(v) -> str | None:
+    # (the core's density diffusion takes rho^(gamma - 2) by the bits of
+    # an exponent below 64)
+    return None if 0 < v < 60 else "must be in (0, 60)"
+
+
 def _nonnegative(v) -> str | None:
     return None if v >= 0 else "must be >= 0"
 
@@ -265,7 +271,7 @@ class Phase(_Table):
     name: str = _key(MISSING, str)
     kind: str = _key(MISSING, str, choices=("water", "granular"))
     rho0: float = _key(MISSING, float, _positive)
-    gamma: float = _key(7.0, float, _positive)
+    gamma: float = _key(7.0, float, _tait_exponent)
     #: speed of sound; or c0 = sound_speed_coefficient * sqrt(g H), H the
     #: height of the fluid blocks of the case (default coefficient 10)
     c0: float | None = _key(None, float, _positive, optional=True)
