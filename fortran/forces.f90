@@ -17,12 +17,19 @@
 !>   fluid particle along the wall normal and add the wall viscosity
 !>   (`repulsive_terms`); the boundary particles themselves do not evolve.
 !>
-!> Viscosity: Monaghan's artificial viscosity shares the pressure loop
-!> (with a zero coefficient when it is not chosen, a few flops); the
-!> laminar term (Lo & Shao, model.md eq. 4), the SPS stress (eq. 5), the
-!> velocity gradients, the mu(I) granular term, the multi-phase terms
-!> (model.md 3) and the kernel-correction sums are separate loops that only
-!> the scenes using them run, on arrays only those scenes allocate.
+!> Each kind of scene has one pair loop that does the pressure, continuity,
+!> energy and XSPH terms together with the physics of that kind: each
+!> pair's gathers and scatters, not its arithmetic, set a loop's cost
+!> (README "Speed").  `pair_terms`: SPHysics' water with Monaghan's
+!> artificial viscosity (a zero coefficient when it is not chosen);
+!> `laminar_pair_terms`, `sps_pair_terms`: the laminar term (Lo & Shao,
+!> model.md eq. 4), the SPS stress (eq. 5) and the velocity gradients; the
+!> Riemann solvers (`riemann_pairs`); `granular_pair_terms`: mu(I), with
+!> the density diffusion, velocity gradients and transpose stress;
+!> `two_phase_pair_terms`: the multi-phase terms (model.md 3).  The rest
+!> (the mu(I) viscous pair coefficients, kernel-correction sums,
+!> vorticity, ...) are separate loops that only the scenes using them run,
+!> on arrays only those scenes allocate.
 !>
 !> Shape of the sweep: the particles are gathered into cell order; for each
 !> particle the candidates of its half stencil (contiguous ranges, see
@@ -101,7 +108,7 @@ module forces
         !> coefficients (`granular_pairs`)
         logical :: viscous_implicit = .false.
         !> mu(I): also div(eta grad v^T), the part of the stress divergence
-        !> the laminar term leaves out (`transpose_terms`), from the
+        !> the laminar term leaves out (`granular_pair_terms`), from the
         !> particles' eta grad v^T / rho^2 of the last evaluation
         logical :: granular_full = .false.
         !> single-phase mu(I) scenes: the material, for the basal friction
@@ -353,9 +360,14 @@ contains
                 work%gam(s) = gam(work%grid%order(s))
             end do
         end if
+        if (fp%viscosity == VISC_GRANULAR .and. .not. fp%multiphase .and. &
+            .not. allocated(work%bxx)) then
+            ! (zero for the laminar form, granular_form 1: the pair loop
+            ! takes them as it takes the full form's)
+            allocate (work%bxx(pt%np), work%bxz(pt%np), work%bzx(pt%np), &
+                      work%bzz(pt%np), source=0.0_wp)
+        end if
         if (fp%granular_full) then
-            if (.not. allocated(work%bxx)) allocate (work%bxx(pt%np), &
-                work%bxz(pt%np), work%bzx(pt%np), work%bzz(pt%np))
             do s = 1, n
                 i = work%grid%order(s)
                 work%bxx(s) = btr(1, i); work%bxz(s) = btr(2, i)
@@ -693,6 +705,18 @@ contains
                                       work%gzz, work%jb, work%dxb, work%dzb, &
                                       work%rr2b, work%wb, work%fb, work%tb, &
                                       acc, visc_dt)
+        else if (OPTIONAL_PHYSICS .and. fp%viscosity == VISC_GRANULAR) then
+            acc = 0
+            call tensile_terms(fp, s, nbat, work%pr, work%p, work%jb, &
+                               work%wb, work%tb)
+            call granular_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+                                     work%pr, work%m, work%fl, work%bxx, &
+                                     work%bxz, work%bzx, work%bzz, work%ax, &
+                                     work%az, work%ar, work%ux, work%wx, &
+                                     work%ate, work%gxx, work%gxz, work%gzx, &
+                                     work%gzz, work%jb, work%dxb, work%dzb, &
+                                     work%rr2b, work%wb, work%fb, work%tb, &
+                                     acc, visc_dt)
         else
             call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                             work%p, work%m, work%cs, work%ax, work%az, &
@@ -820,13 +844,9 @@ contains
                                work%rr2b, work%gxi, work%gzi, gxj, &
                                gzj, acc)
         end if
-        if (fp%granular_full) then
-            call transpose_terms(s, nbat, work%u, work%w, work%m, work%fl, &
-                                 work%bxx, work%bxz, work%bzx, work%bzz, &
-                                 work%ax, work%az, work%ate, work%jb, &
-                                 work%gxi, work%gzi, acc)
-        end if
-        if (fp%delta_hc > 0 .and. .not. fp%multiphase) then
+        ! (mu(I) scenes, single- or multi-phase, have their density
+        ! diffusion and velocity gradients in their pair loop)
+        if (fp%delta_hc > 0 .and. fp%viscosity /= VISC_GRANULAR) then
             call diffusion_terms(s, nbat, fp%delta_hc * fp%c0, &
                                  fp%gravity * fp%rho0 / fp%c0**2, fp%rho0, &
                                  nint(fp%gamma) - 2, fp%eta2, work%rho, work%m, &
@@ -848,7 +868,7 @@ contains
             call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
                                   work%jb, work%wb)
         end if
-        if (fp%gradients .and. .not. fp%multiphase .and. .not. &
+        if (fp%gradients .and. fp%viscosity /= VISC_GRANULAR .and. .not. &
             (fused_viscous(fp) .and. fp%viscosity == VISC_SPS)) then
             call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
                                 work%rho, work%m, work%fl, work%gxx, &
@@ -1931,59 +1951,126 @@ contains
                                    max(p(a), 0.5_wp * p(b), 0.0_wp))
     end function wall_viscosity
 
-    !> The part of the granular stress divergence div(eta (grad v +
-    !> grad v^T)) that the laminar term div(eta grad v) leaves out:
-    !> div(eta grad v^T), component a: d_b (eta d_a v_b), as
-    !> sum_j m_j (B_i / rho_i^2 + B_j / rho_j^2)_ab d_b W_ij with
-    !> B_ab = eta d_a v_b of each particle (held as B / rho^2: xx, xz, zx,
-    !> zz) from the last evaluation.  With a uniform viscosity and a
-    !> divergence-free flow it vanishes; with the viscosity of mu(I), which
-    !> follows the pressure and the strain rate, it does not: without it a
-    !> spreading (extensional) flow feels half of its stress.  Against a
-    !> boundary particle the granular side's B acts on both sides (the
+    !> The pair terms of a single-phase mu(I) scene for sorted particle s and
+    !> its batch, in one loop (each pair's fields gathered and its sums
+    !> scattered once; as four loops the collapse took 13 % longer, README):
+    !> `pair_terms` (pressure with the tensile term tb,
+    !> continuity, thermal energy, XSPH; no artificial viscosity), the
+    !> delta-SPH density diffusion (`diffusion_terms`), the velocity
+    !> gradients (`gradient_terms`) and the transpose part of the stress:
+    !>
+    !> div(eta grad v^T), the part of the granular stress divergence
+    !> div(eta (grad v + grad v^T)) that the laminar term div(eta grad v)
+    !> leaves out, component a: d_b (eta d_a v_b), as sum_j m_j (B_i /
+    !> rho_i^2 + B_j / rho_j^2)_ab d_b W_ij with B_ab = eta d_a v_b of each
+    !> particle (held as B / rho^2: bxx, bxz, bzx, bzz) from the last
+    !> evaluation (zero for granular_form 1).  With a uniform viscosity and
+    !> a divergence-free flow it vanishes; with the viscosity of mu(I),
+    !> which follows the pressure and the strain rate, it does not: without
+    !> it a spreading (extensional) flow feels half of its stress.  Against
+    !> a boundary particle the granular side's B acts on both sides (the
     !> stress continues into the wall).  The laminar term keeps the
     !> particle-scale (zig-zag) velocity modes damped, which a divergence
     !> of SPH gradients alone does not see.
-    subroutine transpose_terms(s, nbat, u, w, m, fl, bxx, bxz, bzx, bzz, ax, &
-                               az, ate, jb, gxi, gzi, acc)
+    !>
+    !> The viscous term itself is `granular_pairs` (implicit) or
+    !> `granular_terms`.
+    subroutine granular_pair_terms(fp, s, nbat, u, w, rho, pr, m, fl, bxx, &
+                                   bxz, bzx, bzz, ax, az, ar, ux, wx, ate, &
+                                   gxx, gxz, gzx, gzz, jb, dxb, dzb, rr2b, &
+                                   wb, fb, tb, acc, visc_dt)
+        type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), m(*), fl(*), bxx(*), bxz(*), &
-                                bzx(*), bzz(*)
-        real(wp), intent(inout) :: ax(*), az(*), ate(*)
+        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), m(*), fl(*), &
+                                bxx(*), bxz(*), bzx(*), bzz(*)
+        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), &
+                                   ate(*), gxx(*), gxz(*), gzx(*), gzz(*)
         integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: gxi(*), gzi(*)
-        real(wp), intent(inout) :: acc(6)
-        integer(ip) :: k, j
-        real(wp) :: axi, azi, atei, cxx, cxz, czx, czz, fx, fz, dux, duz, &
-                    ws, wj
-        axi = 0; azi = 0; atei = 0
-        !$omp simd private(j, cxx, cxz, czx, czz, fx, fz, dux, duz, ws, wj) &
-        !$omp& reduction(+:axi, azi, atei)
+        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*), tb(*)
+        real(wp), intent(inout) :: acc(6), visc_dt
+        integer(ip) :: k, j, gexp
+        real(wp) :: axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, szz, vdt, &
+                    dux, duz, gx, gz, dot, inv_r2, rhobar_inv, coef, dfu, &
+                    ws, wj, tx, tz, psi, cont, vi, vj, wallf, dug, dwg, mjw, &
+                    miw, ftx, ftz
+        real(wp) :: eta2, dhc, grc2, rho0, wf1
+        eta2 = fp%eta2
+        wf1 = fp%wall_factor - 1
+        dhc = 0; grc2 = 0; rho0 = fp%rho0; gexp = nint(fp%gamma) - 2
+        if (fp%delta_hc > 0) then
+            dhc = fp%delta_hc * fp%c0
+            grc2 = fp%gravity * fp%rho0 / fp%c0**2
+        end if
+        vi = m(s) / rho(s)
+        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
+        sxx = 0; sxz = 0; szx = 0; szz = 0
+        vdt = visc_dt
+        !$omp simd private(j, dux, duz, gx, gz, dot, inv_r2, rhobar_inv, &
+        !$omp& coef, dfu, ws, wj, tx, tz, psi, cont, vj, wallf, dug, dwg, &
+        !$omp& mjw, miw, ftx, ftz) &
+        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, &
+        !$omp& szz) reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
-            ! weights of the two sides: 1 and 1 between granular particles,
-            ! 2 and 0 against a boundary particle
-            ws = fl(s) * (2 - fl(j))
-            wj = fl(j) * (2 - fl(s))
-            cxx = ws * bxx(s) + wj * bxx(j)
-            cxz = ws * bxz(s) + wj * bxz(j)
-            czx = ws * bzx(s) + wj * bzx(j)
-            czz = ws * bzz(s) + wj * bzz(j)
-            fx = cxx * gxi(k) + cxz * gzi(k)
-            fz = czx * gxi(k) + czz * gzi(k)
             dux = u(s) - u(j)
             duz = w(s) - w(j)
-            axi = axi + m(j) * fx
-            azi = azi + m(j) * fz
-            ax(j) = ax(j) - m(s) * fx
-            az(j) = az(j) - m(s) * fz
-            atei = atei - m(j) * 0.5_wp * (dux * fx + duz * fz)
-            ate(j) = ate(j) - m(s) * 0.5_wp * (dux * fx + duz * fz)
+            gx = fb(k) * dxb(k)
+            gz = fb(k) * dzb(k)
+            dot = dxb(k) * dux + dzb(k) * duz
+            inv_r2 = 1 / (rr2b(k) + eta2)
+            vdt = max(vdt, dot * inv_r2)
+            rhobar_inv = 2 / (rho(s) + rho(j))
+            vj = m(j) / rho(j)
+            coef = pr(s) + pr(j) + tb(k)
+            dfu = gx * dux + gz * duz
+            ! the transpose stress: weights of the two sides 1 and 1
+            ! between granular particles, 2 and 0 against a boundary one
+            ws = fl(s) * (2 - fl(j))
+            wj = fl(j) * (2 - fl(s))
+            tx = (ws * bxx(s) + wj * bxx(j)) * gx + (ws * bxz(s) + wj * bxz(j)) * gz
+            tz = (ws * bzx(s) + wj * bzx(j)) * gx + (ws * bzz(s) + wj * bzz(j)) * gz
+            ftx = coef * gx - tx
+            ftz = coef * gz - tz
+            axi = axi - m(j) * ftx
+            azi = azi - m(j) * ftz
+            ax(j) = ax(j) + m(s) * ftx
+            az(j) = az(j) + m(s) * ftz
+            atei = atei + m(j) * 0.5_wp * (coef * dfu - dux * tx - duz * tz)
+            ate(j) = ate(j) + m(s) * 0.5_wp * (coef * dfu - dux * tx - duz * tz)
+            ! continuity with the density diffusion between fluid particles
+            psi = (rho(s) - rho(j)) + dzb(k) * grc2 &
+                  * int_power(2 * rho0 / (rho(s) + rho(j)), gexp)
+            cont = 2 * dhc * fl(s) * fl(j) * psi * fb(k) * rr2b(k) * inv_r2
+            ari = ari + m(j) * dfu + cont * vj
+            ar(j) = ar(j) + m(s) * dfu - cont * vi
+            ! XSPH
+            mjw = m(j) * wb(k) * rhobar_inv
+            miw = m(s) * wb(k) * rhobar_inv
+            uxi = uxi - dux * mjw
+            wxi = wxi - duz * mjw
+            ux(j) = ux(j) + dux * miw
+            wx(j) = wx(j) + duz * miw
+            ! velocity gradients (no-slip walls: the wall side mirrors the
+            ! fluid velocity)
+            wallf = 1 + wf1 * (1 - fl(s) * fl(j))
+            dug = wallf * dux
+            dwg = wallf * duz
+            sxx = sxx - dug * vj * gx
+            sxz = sxz - dug * vj * gz
+            szx = szx - dwg * vj * gx
+            szz = szz - dwg * vj * gz
+            gxx(j) = gxx(j) - dug * vi * gx
+            gxz(j) = gxz(j) - dug * vi * gz
+            gzx(j) = gzx(j) - dwg * vi * gx
+            gzz(j) = gzz(j) - dwg * vi * gz
         end do
-        acc(1) = acc(1) + axi
-        acc(2) = acc(2) + azi
-        acc(6) = acc(6) + atei
-    end subroutine transpose_terms
+        acc = acc + [axi, azi, ari, uxi, wxi, atei]
+        gxx(s) = gxx(s) + sxx
+        gxz(s) = gxz(s) + sxz
+        gzx(s) = gzx(s) + szx
+        gzz(s) = gzz(s) + szz
+        visc_dt = vdt
+    end subroutine granular_pair_terms
 
     !> delta-SPH density diffusion between two fluid particles (Molteni &
     !> Colagrossi 2009) without its hydrostatic part (Fourtakas et al.

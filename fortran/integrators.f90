@@ -226,7 +226,8 @@ contains
                 + nbytes(w%gzz) + nbytes(w%eta) + nbytes(w%sw) + nbytes(w%vt) &
                 + nbytes(w%ph) + nbytes(w%rref) + nbytes(w%sed) &
                 + nbytes(w%nuw) + nbytes(w%conc) + nbytes(w%cw) &
-                + nbytes(w%cd) + nbytes(w%irho) + nbytes(w%dxb) + nbytes(w%dzb) &
+                + nbytes(w%cd) + nbytes(w%irho) + nbytes(w%bxx) + nbytes(w%bxz) &
+                + nbytes(w%bzx) + nbytes(w%bzz) + nbytes(w%dxb) + nbytes(w%dzb) &
                 + nbytes(w%rr2b) + nbytes(w%wb) + nbytes(w%fb) + nbytes(w%tb) &
                 + nbytes(w%dxw) + nbytes(w%dzw)
             if (allocated(w%jb)) bytes(3) = bytes(3) + 4.0_wp * size(w%jb)
