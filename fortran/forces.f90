@@ -1400,10 +1400,10 @@ contains
 
     !> All the pair terms of a multi-phase scene (model.md 3) for sorted
     !> particle s and its batch, in one loop: each pair's fields are
-    !> gathered and its sums scattered once.  (As five loops, the
+    !> gathered and its sums scattered once.  (As four loops, the
     !> single-phase pair terms, these, the density diffusion and the
-    !> velocity gradients, the movable bed spent most of its sweep in the
-    !> gathers and scatters and in ten divisions per pair; see README.)
+    !> velocity gradients, with about fifteen divisions per pair, the
+    !> movable bed took 30 % longer; see README.)
     !> - continuity in Grenier's form rho_i sum_j V_j v_ij.gradW (eq. 8),
     !>   which stays right across a density jump;
     !> - the pressure term in the multi-fluid form (P_i + P_j)/(rho_i rho_j)
@@ -1513,7 +1513,8 @@ contains
             ! Owen between water and sediment: 4 nu_w,ij / (1 + C rho_s /
             ! rho_w) / (rho_i + rho_j), with one division
             rs = sed(s) * rref(s) + sed(j) * rref(j)
-            rw = max((1 - sed(s)) * rref(s) + (1 - sed(j)) * rref(j), 1.0e-30_wp)
+            rw = max((1 - sed(s)) * rref(s) + (1 - sed(j)) * rref(j), &
+                     1.0e-30_wp)
             lam_o = 2 * (nuw(s) + nuw(j)) * rw * rhobar_inv * visc_geom &
                     / (rw + 0.5_wp * (conc(s) + conc(j)) * rs)
             lam = diff * ows * lam_o + (1 - diff * ows) * lam_h
@@ -2027,8 +2028,10 @@ contains
             ! between granular particles, 2 and 0 against a boundary one
             ws = fl(s) * (2 - fl(j))
             wj = fl(j) * (2 - fl(s))
-            tx = (ws * bxx(s) + wj * bxx(j)) * gx + (ws * bxz(s) + wj * bxz(j)) * gz
-            tz = (ws * bzx(s) + wj * bzx(j)) * gx + (ws * bzz(s) + wj * bzz(j)) * gz
+            tx = (ws * bxx(s) + wj * bxx(j)) * gx &
+                 + (ws * bxz(s) + wj * bxz(j)) * gz
+            tz = (ws * bzx(s) + wj * bzx(j)) * gx &
+                 + (ws * bzz(s) + wj * bzz(j)) * gz
             ftx = coef * gx - tx
             ftz = coef * gz - tz
             axi = axi - m(j) * ftx
