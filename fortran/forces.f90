@@ -1103,7 +1103,7 @@ contains
         real(wp) :: ui, wi, rhoi, pri, mi, csi
         real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
         real(wp) :: dux, duz, dot, rhobar_inv, visc, coef, dfu, dfu_j, &
-                    mjw, miw, inv_r2, eta2, ah
+                    inv_r2, eta2, ah
         call tensile_terms(fp, s, nbat, pr, p, jb, wb, tb)
         ui = u(s); wi = w(s); rhoi = rho(s)
         pri = pr(s); mi = m(s); csi = cs(s)
@@ -1114,7 +1114,7 @@ contains
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         vdt = visc_dt
         !$omp simd private(j, dux, duz, dot, rhobar_inv, &
-        !$omp& visc, coef, dfu, dfu_j, mjw, miw, inv_r2) &
+        !$omp& visc, coef, dfu, dfu_j, inv_r2) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
         !$omp& reduction(max:vdt)
         do k = 1, nbat
@@ -1140,12 +1140,8 @@ contains
             ar(j) = ar(j) + mi * dfu_j
             atei = atei + m(j) * 0.5_wp * coef * dfu
             ate(j) = ate(j) + mi * 0.5_wp * coef * dfu_j
-            mjw = m(j) * wb(k) * rhobar_inv
-            miw = mi * wb(k) * rhobar_inv
-            uxi = uxi - dux * mjw
-            wxi = wxi - duz * mjw
-            ux(j) = ux(j) + dux * miw
-            wx(j) = wx(j) + duz * miw
+            call xsph_pair(dux, duz, mi, m(j), wb(k), rhobar_inv, &
+                           uxi, wxi, ux(j), wx(j))
         end do
         acc = [axi, azi, ari, uxi, wxi, atei]
         visc_dt = vdt
@@ -1209,7 +1205,7 @@ contains
         integer(ip) :: k, j
         real(wp) :: ui, wi, rhoi, pri, mi, rti, axi, azi, ari, uxi, wxi, &
                     atei, vdt, dux, duz, dot, inv_r2, rhobar_inv, fab, coef, &
-                    dfu, dfu_j, lc, lam, lam_j, q, mjw, miw, inv_wdp, two_nu
+                    dfu, dfu_j, lc, lam, lam_j, q, inv_wdp, two_nu
         ui = u(s); wi = w(s); rhoi = rho(s); pri = pr(s); mi = m(s)
         rti = rt(s)
         inv_wdp = fp%kernel%one_over_wdp
@@ -1217,7 +1213,7 @@ contains
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         vdt = visc_dt
         !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, fab, &
-        !$omp& coef, dfu, dfu_j, lc, lam, lam_j, q, mjw, miw) &
+        !$omp& coef, dfu, dfu_j, lc, lam, lam_j, q) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
         !$omp& reduction(max:vdt)
         do k = 1, nbat
@@ -1247,12 +1243,8 @@ contains
             ar(j) = ar(j) + mi * dfu_j
             atei = atei + m(j) * (0.5_wp * coef * dfu + lam * q)
             ate(j) = ate(j) + mi * (0.5_wp * coef * dfu_j + lam_j * q)
-            mjw = m(j) * wb(k) * rhobar_inv
-            miw = mi * wb(k) * rhobar_inv
-            uxi = uxi - dux * mjw
-            wxi = wxi - duz * mjw
-            ux(j) = ux(j) + dux * miw
-            wx(j) = wx(j) + duz * miw
+            call xsph_pair(dux, duz, mi, m(j), wb(k), rhobar_inv, &
+                           uxi, wxi, ux(j), wx(j))
         end do
         acc = [axi, azi, ari, uxi, wxi, atei]
         visc_dt = vdt
@@ -1278,8 +1270,8 @@ contains
         real(wp) :: ui, wi, rhoi, pri, mi, rti, vi, axi, azi, ari, uxi, wxi, &
                     atei, vdt, sxx, sxz, szx, szz, dux, duz, dot, inv_r2, &
                     rhobar_inv, fab, coef, dfu, dfu_j, lc, lam, lam_j, q, &
-                    cxx, cxz, czz, fx, fz, fxj, fzj, vj, f, fux, fuz, mjw, &
-                    miw, inv_wdp, two_nu, wf1
+                    cxx, cxz, czz, fx, fz, fxj, fzj, vj, f, fux, fuz, &
+                    inv_wdp, two_nu, wf1
         ui = u(s); wi = w(s); rhoi = rho(s); pri = pr(s); mi = m(s)
         rti = rt(s)
         inv_wdp = fp%kernel%one_over_wdp
@@ -1291,7 +1283,7 @@ contains
         sxx = 0; sxz = 0; szx = 0; szz = 0
         !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, fab, &
         !$omp& coef, dfu, dfu_j, lc, lam, lam_j, q, cxx, cxz, czz, fx, fz, &
-        !$omp& fxj, fzj, vj, f, fux, fuz, mjw, miw) &
+        !$omp& fxj, fzj, vj, f, fux, fuz) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, &
         !$omp& szz) reduction(max:vdt)
         do k = 1, nbat
@@ -1330,26 +1322,17 @@ contains
                                             - duz * fz) + lam * q)
             ate(j) = ate(j) + mi * (0.5_wp * (coef * dfu_j - dux * fxj &
                                               - duz * fzj) + lam_j * q)
-            mjw = m(j) * wb(k) * rhobar_inv
-            miw = mi * wb(k) * rhobar_inv
-            uxi = uxi - dux * mjw
-            wxi = wxi - duz * mjw
-            ux(j) = ux(j) + dux * miw
-            wx(j) = wx(j) + duz * miw
+            call xsph_pair(dux, duz, mi, m(j), wb(k), rhobar_inv, &
+                           uxi, wxi, ux(j), wx(j))
             ! velocity gradients (no-slip walls: the wall side mirrors
             ! the fluid velocity)
             vj = m(j) / rho(j)
             f = 1 + wf1 * (1 - fl(s) * fl(j))
             fux = f * dux
             fuz = f * duz
-            sxx = sxx - fux * vj * gxi(k)
-            sxz = sxz - fux * vj * gzi(k)
-            szx = szx - fuz * vj * gxi(k)
-            szz = szz - fuz * vj * gzi(k)
-            gxx(j) = gxx(j) - fux * vi * gxj(k)
-            gxz(j) = gxz(j) - fux * vi * gzj(k)
-            gzx(j) = gzx(j) - fuz * vi * gxj(k)
-            gzz(j) = gzz(j) - fuz * vi * gzj(k)
+            call gradient_pair(fux, fuz, vi, vj, gxi(k), gzi(k), gxj(k), &
+                               gzj(k), sxx, sxz, szx, szz, gxx(j), gxz(j), &
+                               gzx(j), gzz(j))
         end do
         gxx(s) = gxx(s) + sxx
         gxz(s) = gxz(s) + sxz
@@ -1456,7 +1439,7 @@ contains
         real(wp) :: axi, azi, ari, uxi, wxi, atei, cwi, cdi, sxx, sxz, szx, &
                     szz, vdt, dux, duz, gx, gz, dot, dfu, inv_r2, rhobar_inv, &
                     vi, vj, psum, diff, pres, ei, ej, harm, wallf, visc_geom, &
-                    lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, mjw, miw, &
+                    lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, &
                     dug, dwg
         real(wp) :: kk, eta2, ows, vexp, dhc, grc2, rho0d
         kk = fp%interface_k
@@ -1479,8 +1462,8 @@ contains
         vdt = visc_dt
         !$omp simd private(j, dux, duz, gx, gz, dot, dfu, inv_r2, &
         !$omp& rhobar_inv, vj, psum, diff, pres, ei, ej, harm, wallf, &
-        !$omp& visc_geom, lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, mjw, &
-        !$omp& miw, dug, dwg) &
+        !$omp& visc_geom, lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, dug, &
+        !$omp& dwg) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, cwi, cdi, sxx, &
         !$omp& sxz, szx, szz) reduction(max:vdt)
         do k = 1, nbat
@@ -1541,23 +1524,13 @@ contains
             ari = ari + vj * (rho(s) * dfu + cont)
             ar(j) = ar(j) + vi * (rho(j) * dfu - cont)
             ! XSPH
-            mjw = m(j) * wb(k) * rhobar_inv
-            miw = m(s) * wb(k) * rhobar_inv
-            uxi = uxi - dux * mjw
-            wxi = wxi - duz * mjw
-            ux(j) = ux(j) + dux * miw
-            wx(j) = wx(j) + duz * miw
+            call xsph_pair(dux, duz, m(s), m(j), wb(k), rhobar_inv, &
+                           uxi, wxi, ux(j), wx(j))
             ! velocity gradients (the wall side mirrored as for viscosity)
             dug = wallf * dux
             dwg = wallf * duz
-            sxx = sxx - dug * vj * gx
-            sxz = sxz - dug * vj * gz
-            szx = szx - dwg * vj * gx
-            szz = szz - dwg * vj * gz
-            gxx(j) = gxx(j) - dug * vi * gx
-            gxz(j) = gxz(j) - dug * vi * gz
-            gzx(j) = gzx(j) - dwg * vi * gx
-            gzz(j) = gzz(j) - dwg * vi * gz
+            call gradient_pair(dug, dwg, vi, vj, gx, gz, gx, gz, sxx, sxz, &
+                               szx, szz, gxx(j), gxz(j), gzx(j), gzz(j))
             ! solid concentration sums
             cwi = cwi + fl(j) * wb(k)
             cdi = cdi + fl(j) * sed(j) * wb(k)
@@ -1992,8 +1965,8 @@ contains
         integer(ip) :: k, j, gexp
         real(wp) :: axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, szz, vdt, &
                     dux, duz, gx, gz, dot, inv_r2, rhobar_inv, coef, dfu, &
-                    ws, wj, tx, tz, psi, cont, vi, vj, wallf, dug, dwg, mjw, &
-                    miw, ftx, ftz
+                    ws, wj, tx, tz, psi, cont, vi, vj, wallf, dug, dwg, &
+                    ftx, ftz
         real(wp) :: eta2, dhc, grc2, rho0, wf1
         eta2 = fp%eta2
         wf1 = fp%wall_factor - 1
@@ -2008,7 +1981,7 @@ contains
         vdt = visc_dt
         !$omp simd private(j, dux, duz, gx, gz, dot, inv_r2, rhobar_inv, &
         !$omp& coef, dfu, ws, wj, tx, tz, psi, cont, vj, wallf, dug, dwg, &
-        !$omp& mjw, miw, ftx, ftz) &
+        !$omp& ftx, ftz) &
         !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, &
         !$omp& szz) reduction(max:vdt)
         do k = 1, nbat
@@ -2047,25 +2020,15 @@ contains
             ari = ari + m(j) * dfu + cont * vj
             ar(j) = ar(j) + m(s) * dfu - cont * vi
             ! XSPH
-            mjw = m(j) * wb(k) * rhobar_inv
-            miw = m(s) * wb(k) * rhobar_inv
-            uxi = uxi - dux * mjw
-            wxi = wxi - duz * mjw
-            ux(j) = ux(j) + dux * miw
-            wx(j) = wx(j) + duz * miw
+            call xsph_pair(dux, duz, m(s), m(j), wb(k), rhobar_inv, &
+                           uxi, wxi, ux(j), wx(j))
             ! velocity gradients (no-slip walls: the wall side mirrors the
             ! fluid velocity)
             wallf = 1 + wf1 * (1 - fl(s) * fl(j))
             dug = wallf * dux
             dwg = wallf * duz
-            sxx = sxx - dug * vj * gx
-            sxz = sxz - dug * vj * gz
-            szx = szx - dwg * vj * gx
-            szz = szz - dwg * vj * gz
-            gxx(j) = gxx(j) - dug * vi * gx
-            gxz(j) = gxz(j) - dug * vi * gz
-            gzx(j) = gzx(j) - dwg * vi * gx
-            gzz(j) = gzz(j) - dwg * vi * gz
+            call gradient_pair(dug, dwg, vi, vj, gx, gz, gx, gz, sxx, sxz, &
+                               szx, szz, gxx(j), gxz(j), gzx(j), gzz(j))
         end do
         acc = acc + [axi, azi, ari, uxi, wxi, atei]
         gxx(s) = gxx(s) + sxx
@@ -2231,6 +2194,42 @@ contains
         sw(s) = sw(s) + si
     end subroutine kernel_sum_terms
 
+    !> One pair's XSPH sums: (dux, duz) = v_i - v_j, masses mi, mj, the
+    !> kernel w and rb = 2 / (rho_i + rho_j); (uxi, wxi) i's sums, (uxj,
+    !> wxj) j's entries.  One body for the five pair loops; elemental, so it
+    !> inlines into their SIMD loops.
+    elemental subroutine xsph_pair(dux, duz, mi, mj, w, rb, uxi, wxi, uxj, &
+                                   wxj)
+        real(wp), intent(in) :: dux, duz, mi, mj, w, rb
+        real(wp), intent(inout) :: uxi, wxi, uxj, wxj
+        real(wp) :: mjw, miw
+        mjw = mj * w * rb
+        miw = mi * w * rb
+        uxi = uxi - dux * mjw
+        wxi = wxi - duz * mjw
+        uxj = uxj + dux * miw
+        wxj = wxj + duz * miw
+    end subroutine xsph_pair
+
+    !> One pair's share of the velocity-gradient sums of `gradient_terms`:
+    !> (dux, duz) = v_i - v_j (wall side mirrored), V = m / rho, the kernel
+    !> gradient as i sees it (gxi, gzi) and as j does (gxj, gzj); s_ab is
+    !> i's sum, g_ab j's entry.  One body for the four pair loops that
+    !> gather the gradients; elemental, so it inlines into their SIMD loops.
+    elemental subroutine gradient_pair(dux, duz, vi, vj, gxi, gzi, gxj, gzj, &
+                                       sxx, sxz, szx, szz, gxx, gxz, gzx, gzz)
+        real(wp), intent(in) :: dux, duz, vi, vj, gxi, gzi, gxj, gzj
+        real(wp), intent(inout) :: sxx, sxz, szx, szz, gxx, gxz, gzx, gzz
+        sxx = sxx - dux * vj * gxi
+        sxz = sxz - dux * vj * gzi
+        szx = szx - duz * vj * gxi
+        szz = szz - duz * vj * gzi
+        gxx = gxx - dux * vi * gxj
+        gxz = gxz - dux * vi * gzj
+        gzx = gzx - duz * vi * gxj
+        gzz = gzz - duz * vi * gzj
+    end subroutine gradient_pair
+
     !> Velocity gradients by the SPH sum du_a/dx_b = sum_j V_j (u_a,j -
     !> u_a,i) dW/dx_b (model.md eq. 6-7), V_j = m_j / rho_j.
     subroutine gradient_terms(s, nbat, wall_factor, u, w, rho, m, fl, gxx, &
@@ -2254,14 +2253,9 @@ contains
             f = 1 + (wall_factor - 1) * (1 - fl(s) * fl(j))
             dux = f * (u(s) - u(j))
             duz = f * (w(s) - w(j))
-            sxx = sxx - dux * vj * gxi(k)
-            sxz = sxz - dux * vj * gzi(k)
-            szx = szx - duz * vj * gxi(k)
-            szz = szz - duz * vj * gzi(k)
-            gxx(j) = gxx(j) - dux * vi * gxj(k)
-            gxz(j) = gxz(j) - dux * vi * gzj(k)
-            gzx(j) = gzx(j) - duz * vi * gxj(k)
-            gzz(j) = gzz(j) - duz * vi * gzj(k)
+            call gradient_pair(dux, duz, vi, vj, gxi(k), gzi(k), gxj(k), &
+                               gzj(k), sxx, sxz, szx, szz, gxx(j), gxz(j), &
+                               gzx(j), gzz(j))
         end do
         gxx(s) = gxx(s) + sxx
         gxz(s) = gxz(s) + sxz
