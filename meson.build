@@ -40,6 +40,13 @@ if get_option('native')
   core_args += fc.get_supported_arguments(['-march=native'])
 endif
 
+# Threads (OpenMP): the pair sweep runs its chunks of cell rows on all
+# cores (`compute_rates` in fortran/forces.f90); the sums are added in the
+# same order for any number of threads, so the results do not depend on
+# it.  -Dopenmp=disabled builds the serial core.
+omp_dep = dependency('openmp', language: 'fortran',
+                     required: get_option('openmp'))
+
 subdir('fortran')
 
 f2py_out = custom_target('_core_f2py',
@@ -54,7 +61,7 @@ py.extension_module('_core',
   fortran_args: core_args,
   link_with: sphcore,
   link_language: 'fortran',
-  dependencies: [fortranobject_dep, py_dep],
+  dependencies: [fortranobject_dep, py_dep, omp_dep],
   install: true,
   subdir: 'sphysics2d')
 

@@ -8,6 +8,10 @@ the original), and the original's figure on this machine kind from
 
     python benchmarks/bench_cases.py            # all seven cases for 0.3 s
     python benchmarks/bench_cases.py --full     # to each case's tmax
+    python benchmarks/bench_cases.py --threads 2
+
+One thread unless --threads says otherwise: the original runs on one, and
+the speed-up column compares CPU time (with threads, CPU exceeds wall).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import platform
 import time
 from pathlib import Path
 
+from sphysics2d import core
 from sphysics2d.casefile import UnsupportedFeature
 from sphysics2d.simulation import Simulation
 
@@ -50,10 +55,13 @@ def main(argv=None):
     ap.add_argument("--until", type=float, default=0.3,
                     help="simulated time per case (s), default 0.3")
     ap.add_argument("--full", action="store_true", help="run to tmax")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="threads of the pair sweep (default 1)")
     args = ap.parse_args(argv)
+    core.set_threads(args.threads)
     print(f"machine: {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} cores; threads used: 1; core flags: -O3 "
-          "-march=native -fopenmp-simd (meson release build)")
+          f"{os.cpu_count()} cores; threads used: {core.threads()[0]}; core "
+          "flags: -O3 -march=native -fopenmp (meson release build)")
     head = (f"{'case':6s} {'np':>6s} {'steps':>7s} {'t_end':>7s} {'wall s':>8s} "
             f"{'CPU s':>8s} {'ns/ps wall':>11s} {'ns/ps CPU':>10s} "
             f"{'original':>9s} {'speed-up':>9s}")

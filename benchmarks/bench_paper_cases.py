@@ -3,12 +3,15 @@ the paper's own (Omidvar et al. 2018, Intel i7-6800K): 7 420 s for the
 granular collapse (19 275 particles) and 2 716 s for the dam break over a
 movable bed (33 708 particles).  Targets: 1/20 and 1/10 of those.
 
-Each case runs a window of steps on one thread; the table gives ns per
+Each case runs a window of steps on --threads threads (default one; the
+pair sweep is the part that runs on threads, see bench_threads.py); the
+table gives ns per
 particle-step and the projected wall time to the case's tmax at the time step
 the run has reached (which the viscous limit of the mu(I) cap sets for the
 collapse), and ``--full`` runs them to the end.
 
     python benchmarks/bench_paper_cases.py [CASE ...] [--steps 300] [--full]
+        [--threads N]
 
 e.g. ``granular_collapse_lajeunesse --full`` runs the collapse to 1 s (about
 6 minutes).
@@ -20,6 +23,7 @@ import argparse
 import time
 from pathlib import Path
 
+from sphysics2d import core
 from sphysics2d.case import load_case
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
@@ -33,7 +37,10 @@ def main(argv=None):
                     help=f"some of {', '.join(PAPER)} (default: both)")
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--full", action="store_true")
+    ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
+    core.set_threads(args.threads)
+    print(f"threads: {core.threads()[0]}, wall time")
     for name in args.cases:
         if name not in PAPER:
             ap.error(f"unknown case {name!r}; choose from {', '.join(PAPER)}")

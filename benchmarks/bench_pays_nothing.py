@@ -65,6 +65,8 @@ print(json.dumps({"np": sim.np, "steps": sim.itime, "core_kb": sum(mem.values())
 
 
 def run_child(opts, until, env=None):
+    # one thread: the comparison is of the work each scene does
+    env = dict(os.environ if env is None else env, OMP_NUM_THREADS="1")
     out = subprocess.run([sys.executable, "-c", CHILD, str(CASE),
                           json.dumps(opts), str(until)],
                          capture_output=True, text=True, check=True, env=env)

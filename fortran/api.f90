@@ -32,7 +32,7 @@ module api
               granular_values, get_field, add_paddle, add_wedge, memory_bytes, &
               riemann_values, checkpoint_query, checkpoint_get, &
               checkpoint_put, restart_from_output, add_floating_body, &
-              get_floating_bodies, set_floating_body
+              get_floating_bodies, set_floating_body, set_threads, get_threads
 
     type :: slot_t
         type(simulation_t), allocatable :: sim
@@ -731,6 +731,36 @@ contains
         if (.not. valid(handle, stat, errmsg)) return
         e = energy_record(slots(handle)%sim)
     end subroutine energy_now
+
+    !> Threads for the pair sweep from now on, for every simulation of the
+    !> process (OpenMP's own setting; the results do not depend on it).
+    !> n < 1 is refused; a core built without OpenMP keeps one thread.
+    subroutine set_threads(n, stat, errmsg)
+        !$ use omp_lib, only: omp_set_num_threads
+        integer(c_int), intent(in) :: n
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        character(len=80) :: buf
+        errmsg = ''
+        stat = SPH_OK
+        if (n < 1) then
+            write (buf, '(a,i0,a)') 'threads must be at least 1, not ', n, ''
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
+            return
+        end if
+        !$ call omp_set_num_threads(int(n))
+    end subroutine set_threads
+
+    !> Threads the next sweep will use (1 without OpenMP), and whether the
+    !> core was built with OpenMP (1) or not (0).
+    subroutine get_threads(n, with_openmp)
+        !$ use omp_lib, only: omp_get_max_threads
+        integer(c_int), intent(out) :: n, with_openmp
+        n = 1
+        with_openmp = 0
+        !$ n = int(omp_get_max_threads(), c_int)
+        !$ with_openmp = 1
+    end subroutine get_threads
 
     !> W(r) and F(r) = W'(r)/r of kernel `id` for smoothing length h, and
     !> W(0); for tests and tools.

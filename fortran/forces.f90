@@ -40,6 +40,7 @@
 !> take plain array arguments: through derived-type components gfortran
 !> reloads the array descriptors inside the loop and cannot vectorise it.
 module forces
+    !$ use omp_lib, only: omp_get_max_threads, omp_get_thread_num
     use kinds, only: wp, ip
     use status, only: SPH_OK
     use kernels, only: kernel_t, kernel_eval
@@ -57,6 +58,7 @@ module forces
     private
     public :: force_params_t, rates_t, sweep_work_t, wall_t, rates_alloc, &
               compute_rates, implicit_viscous_step, implicit_work_bytes, &
+              sweep_scratch_bytes, &
               VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
               VISC_GRANULAR, BC_REPULSIVE, BC_DYNAMIC, FP_MAX_PHASES
 
@@ -71,6 +73,9 @@ module forces
     !> skin of the pair list kept between a step's two evaluations, as a
     !> fraction of 2h (`compute_rates`)
     real(wp), parameter :: LIST_SKIN = 0.05_wp
+    !> the sweep's chunks of cell rows (`plan_chunks`): enough for any
+    !> thread count to balance, few enough that their lists stay long
+    integer(ip), parameter :: SWEEP_CHUNKS = 64
 
     !> What the sweep computes, fixed at initialisation.
     type :: force_params_t
@@ -176,6 +181,36 @@ module forces
         type(stiff_system_t) :: sys
     end type implicit_work_t
 
+    !> One thread's batch: the neighbours of the particle it sweeps.
+    type :: batch_t
+        real(wp), allocatable :: dxb(:), dzb(:), rr2b(:), wb(:), fb(:), tb(:)
+        integer(ip), allocatable :: jb(:)
+        !> fluid-boundary pairs of a repulsive-boundary scene
+        integer(ip), allocatable :: jw(:)
+        real(wp), allocatable :: dxw(:), dzw(:)   !< r_s - r_j of those pairs
+        !> the batch's kernel gradients as the i side (gxi, gzi) and the j
+        !> side (gxj, gzj) of each pair see them: F r_ij, or L F r_ij
+        real(wp), allocatable :: gxi(:), gzi(:), gxj(:), gzj(:)
+        !> Vila's batch scratch (VILA_SCRATCH columns of the batch size)
+        real(wp), allocatable :: rbuf(:)
+    end type batch_t
+
+    !> A chunk of the sweep: the sorted particles first..last, whole cell
+    !> rows, at least nsub of them (`plan_chunks`).  What its particles
+    !> append goes to the chunk, so that chunks can be swept at once and
+    !> the lists, read chunk after chunk, are in the sweep's order.
+    type :: chunk_t
+        integer(ip) :: first = 1, last = 0
+        !> the pair list's candidates of its particles (`sweep_work_t`)
+        integer(ip) :: npl = 0
+        integer(ip), allocatable :: pl_j(:)
+        !> implicit granular viscosity: the pairs (sorted indices) of the
+        !> last sweep and their coefficients kappa (without dt)
+        integer(ip) :: npair = 0
+        integer(ip), allocatable :: vpi(:), vpj(:)
+        real(wp), allocatable :: vpk(:)
+    end type chunk_t
+
     !> Cell-sorted copies of the fields a sweep reads, and its batches.
     type :: sweep_work_t
         type(cell_grid_t) :: grid
@@ -203,41 +238,32 @@ module forces
         !    thermal energy (Parshikov), volume, volume rate, lagged and new
         !    gradients (TVD)
         real(wp), allocatable :: en(:), vol(:), av(:), sl(:, :), gs(:, :)
-        !> Vila's batch scratch (VILA_SCRATCH columns of the batch size)
-        real(wp), allocatable :: rbuf(:)
         !> kernel gradient correction: L = M^-1 of each sorted particle
         !> (l11, l12, l21, l22 in the columns)
         real(wp), allocatable :: lm(:, :)
-        !> the batch's kernel gradients as the i side (gxi, gzi) and the j
-        !> side (gxj, gzj) of each pair see them: F r_ij, or L F r_ij
-        real(wp), allocatable :: gxi(:), gzi(:), gxj(:), gzj(:)
         ! -- multi-phase: phase code, its rho0, sediment flag (1/0), the
         !    water viscosity nu (0 for sediment), concentration and its
         !    sums, 1 / rho
         real(wp), allocatable :: ph(:), rref(:), sed(:), nuw(:), conc(:), &
                                  cw(:), cd(:), irho(:)
+        !> one batch scratch per thread (`batch_t`), all of size batch_size
         integer(ip) :: batch_size = 0
-        real(wp), allocatable :: dxb(:), dzb(:), rr2b(:), wb(:), fb(:), tb(:)
-        integer(ip), allocatable :: jb(:)
-        !> fluid-boundary pairs of a repulsive-boundary scene
-        integer(ip), allocatable :: jw(:)
-        real(wp), allocatable :: dxw(:), dzw(:)   !< r_s - r_j of those pairs
+        type(batch_t), allocatable :: bt(:)
+        !> the sweep's chunks of whole cell rows (`plan_chunks`), each with
+        !> what its particles append: the pair list and the implicit pairs
+        integer(ip) :: nchunk = 0
+        type(chunk_t), allocatable :: ch(:)
         ! -- the pair list kept from a step's first evaluation for its
-        !    second (`compute_rates`): for each sorted particle s the
-        !    candidates j within 2h + skin of it (kinds that pair) are
-        !    pl_j(pl_start(s) : pl_start(s + 1) - 1); xl, zl the positions
-        !    the list was made at, nl the particles in the sweep then
+        !    second (`compute_rates`): for each sorted particle s of chunk c
+        !    the candidates j within 2h + skin of it (kinds that pair) are
+        !    ch(c)%pl_j(pl_start(s) : pl_end(s)); xl, zl the positions the
+        !    list was made at, nl the particles in the sweep then
         logical :: list_ok = .false.
         integer(ip) :: nl = 0
         real(wp) :: list_r2 = 0     !< (2h + skin)^2
         real(wp) :: list_move2 = 0  !< (skin / 2)^2
-        integer(ip), allocatable :: pl_start(:), pl_j(:)
+        integer(ip), allocatable :: pl_start(:), pl_end(:)
         real(wp), allocatable :: xl(:), zl(:)
-        ! -- implicit granular viscosity: the pairs (sorted indices) of the
-        !    last sweep and their coefficients kappa (without dt)
-        integer(ip) :: npair = 0
-        integer(ip), allocatable :: vpi(:), vpj(:)
-        real(wp), allocatable :: vpk(:)
         !> `implicit_viscous_step`'s arrays, kept between steps
         type(implicit_work_t) :: iv
     end type sweep_work_t
@@ -291,8 +317,9 @@ contains
         !> the second evaluation of a step: the pairs may come from the list
         !> of the first (see below)
         logical, intent(in), optional :: reuse_pairs
-        integer(ip) :: s, i, n, cap, k
+        integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads
         integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list
+        real(wp) :: visc_dt
         logical :: vort
         logical :: sps
         sps = fp%viscosity == VISC_SPS
@@ -433,37 +460,40 @@ contains
         ! cells
         cap = (2 * work%grid%nsub**2 + 2 * work%grid%nsub + 1) &
               * work%grid%max_occupancy + 8
-        if (work%batch_size < cap) then
-            work%batch_size = cap
-            if (allocated(work%dxb)) deallocate (work%dxb, work%dzb, &
-                                                  work%rr2b, work%wb, work%fb, &
-                                                  work%tb, work%jb, work%jw, &
-                                                  work%dxw, work%dzw, &
-                                                  work%gxi, work%gzi)
-            allocate (work%jb(cap), work%jw(cap), work%dxw(cap), &
-                      work%dzw(cap), work%dxb(cap), &
-                      work%dzb(cap), work%rr2b(cap), work%wb(cap), &
-                      work%fb(cap), work%tb(cap), work%gxi(cap), work%gzi(cap))
-            if (fp%kgc) then
-                if (allocated(work%gxj)) deallocate (work%gxj, work%gzj)
-                allocate (work%gxj(cap), work%gzj(cap))
-            end if
-            if (fp%rs%solver == RIEMANN_VILA) then
-                if (allocated(work%rbuf)) deallocate (work%rbuf)
-                allocate (work%rbuf(VILA_SCRATCH * cap))
-            end if
-        end if
-        if (fp%kgc) call kgc_matrices(work, fp)
-        work%npair = 0
+        nthreads = 1
+        !$ nthreads = omp_get_max_threads()
+        call ensure_batches(work, fp, cap, nthreads)
+        if (list_mode /= 2) call plan_chunks(work)
+        if (fp%kgc) call kgc_matrices(work, work%bt(1), fp)
         if (fp%viscous_implicit) then
             ! each particle's sum of kappa, gathered with the pairs
             call implicit_reserve(work%iv, n)
             work%iv%dsum = 0
         end if
         if (list_mode == 1) call list_begin(work, fp)
-        do s = 1, n
-            call sweep_particle(work, fp, s, r%visc_dt, vort, list_mode, wall)
+        ! Chunks of one parity touch disjoint particles (`plan_chunks`):
+        ! the odd ones are swept at once, then the even ones.  Each
+        ! particle's sums are added in the same order for any number of
+        ! threads, one included.
+        visc_dt = r%visc_dt
+        !$omp parallel default(shared) private(tid, parity, c, s) &
+        !$omp& reduction(max:visc_dt)
+        tid = 1
+        !$ tid = omp_get_thread_num() + 1
+        do parity = 1, 2
+            !$omp do schedule(dynamic, 1)
+            do c = parity, work%nchunk, 2
+                if (list_mode == 1) work%ch(c)%npl = 0
+                work%ch(c)%npair = 0
+                do s = work%ch(c)%first, work%ch(c)%last
+                    call sweep_particle(work, work%bt(tid), work%ch(c), fp, s, &
+                                        visc_dt, vort, list_mode, wall)
+                end do
+            end do
+            !$omp end do
         end do
+        !$omp end parallel
+        r%visc_dt = visc_dt
         if (list_mode == 1) then
             work%xl(1:n) = work%x(1:n)
             work%zl(1:n) = work%z(1:n)
@@ -606,9 +636,74 @@ contains
         end if
     end subroutine ensure_work
 
+    !> A batch scratch of `cap` entries for each of `nthreads` threads.
+    subroutine ensure_batches(work, fp, cap, nthreads)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: cap, nthreads
+        integer(ip) :: t
+        if (allocated(work%bt)) then
+            if (work%batch_size >= cap .and. size(work%bt) >= nthreads) return
+            deallocate (work%bt)
+        end if
+        work%batch_size = max(cap, work%batch_size)
+        allocate (work%bt(nthreads))
+        do t = 1, nthreads
+            associate (b => work%bt(t), m => work%batch_size)
+                allocate (b%jb(m), b%jw(m), b%dxw(m), b%dzw(m), b%dxb(m), &
+                          b%dzb(m), b%rr2b(m), b%wb(m), b%fb(m), b%tb(m), &
+                          b%gxi(m), b%gzi(m))
+                if (fp%kgc) allocate (b%gxj(m), b%gzj(m))
+                if (fp%rs%solver == RIEMANN_VILA) allocate (b%rbuf(VILA_SCRATCH * m))
+            end associate
+        end do
+    end subroutine ensure_batches
+
+    !> The sweep's chunks: whole cell rows in sorted order, each at least
+    !> nsub rows and about n / SWEEP_CHUNKS particles (the rows left at the
+    !> top join the last chunk).  A particle's candidates lie in its own
+    !> row and the nsub rows above, so a chunk writes only to itself and to
+    !> the next chunk's first rows: chunks of one parity never write to the
+    !> same particle.  The plan depends on the grid alone, never on the
+    !> number of threads.
+    subroutine plan_chunks(work)
+        type(sweep_work_t), intent(inout) :: work
+        type(chunk_t), allocatable :: tmp(:)
+        integer(ip) :: goal, row, rows, c, first, last
+        associate (g => work%grid)
+            goal = max(g%n / SWEEP_CHUNKS, 1_ip)
+            if (.not. allocated(work%ch)) allocate (work%ch(SWEEP_CHUNKS + 1))
+            c = 0; rows = 0; first = 1
+            do row = 0, g%ncz - 1
+                last = g%cell_end((row + 1) * g%ncx)
+                rows = rows + 1
+                if (rows < g%nsub .or. last - first + 1 < goal) cycle
+                c = c + 1
+                if (c > size(work%ch)) then
+                    allocate (tmp(2 * size(work%ch)))
+                    tmp(1:size(work%ch)) = work%ch
+                    call move_alloc(tmp, work%ch)
+                end if
+                work%ch(c)%first = first
+                work%ch(c)%last = last
+                first = last + 1
+                rows = 0
+            end do
+            if (c == 0) then
+                c = 1
+                work%ch(1)%first = 1
+            end if
+            work%ch(c)%last = g%n
+            work%nchunk = c
+        end associate
+    end subroutine plan_chunks
+
     !> All pair terms between sorted particle s and its forward candidates.
-    subroutine sweep_particle(work, fp, s, visc_dt, vort, list_mode, wall)
+    subroutine sweep_particle(work, b, ch, fp, s, visc_dt, vort, list_mode, &
+                              wall)
         type(sweep_work_t), intent(inout), target :: work
+        type(batch_t), intent(inout), target :: b   !< this thread's
+        type(chunk_t), intent(inout) :: ch          !< the chunk of s
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s
         real(wp), intent(inout) :: visc_dt
@@ -628,21 +723,22 @@ contains
         nwall = 0
         if (list_mode == 2) then
             call gather_list(fp%kernel%four_h2, s, work%pl_start(s), &
-                             work%pl_start(s + 1) - 1, work%pl_j, work%x, &
-                             work%z, work%jb, work%dxb, work%dzb, work%rr2b, &
-                             nbat)
+                             work%pl_end(s), ch%pl_j, work%x, work%z, b%jb, &
+                             b%dxb, b%dzb, b%rr2b, nbat)
         else
             call grid_ranges(work%grid, s, lo, hi, shift, nr)
             if (list_mode == 1) then
-                call list_reserve(work, s, sum(max(hi(1:nr) - lo(1:nr) + 1, 0)))
-                nl = work%pl_start(s) - 1
+                call list_reserve(ch, sum(max(hi(1:nr) - lo(1:nr) + 1, 0)))
+                nl = ch%npl
+                work%pl_start(s) = nl + 1
                 do t = 1, nr
                     if (hi(t) >= lo(t)) call gather_and_list(fp%kernel%four_h2, &
                         work%list_r2, work%x(s), s, lo(t), hi(t), work%x, &
-                        work%z, work%fl, work%jb, work%dxb, work%dzb, &
-                        work%rr2b, nbat, work%pl_j, nl)
+                        work%z, work%fl, b%jb, b%dxb, b%dzb, b%rr2b, nbat, &
+                        ch%pl_j, nl)
                 end do
-                work%pl_start(s + 1) = nl + 1
+                work%pl_end(s) = nl
+                ch%npl = nl
             else
                 ! (dynamic boundaries with floating bodies: work%el in place
                 ! of work%fl, moving boundary pairs too)
@@ -651,29 +747,29 @@ contains
                 do t = 1, nr
                     if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
                         work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                        kinds, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+                        kinds, b%jb, b%dxb, b%dzb, b%rr2b, nbat)
                 end do
             end if
         end if
         if (fp%bc == BC_REPULSIVE) then
-            call split_walls(s, work%fl, work%jb, work%dxb, work%dzb, &
-                             work%rr2b, nbat, work%jw, work%dxw, work%dzw, &
+            call split_walls(s, work%fl, b%jb, b%dxb, b%dzb, &
+                             b%rr2b, nbat, b%jw, b%dxw, b%dzw, &
                              nwall)
-            if (nwall > 0) call repulsive_terms(work, fp, s, nwall, wall, &
+            if (nwall > 0) call repulsive_terms(work, b, fp, s, nwall, wall, &
                                                 visc_dt)
         end if
         if (nbat == 0) return
-        call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
-        call batch_gradients(work, fp, s, nbat)
+        call kernel_eval(fp%kernel, nbat, b%rr2b, b%wb, b%fb)
+        call batch_gradients(work, b, fp, s, nbat)
         if (OPTIONAL_PHYSICS .and. fp%kgc) then
-            gxj => work%gxj; gzj => work%gzj
+            gxj => b%gxj; gzj => b%gzj
         else
-            gxj => work%gxi; gzj => work%gzi
+            gxj => b%gxi; gzj => b%gzi
         end if
         if (OPTIONAL_PHYSICS .and. fp%rs%solver /= RIEMANN_NONE) then
             ! the solver adds its own sums; acc takes the optional terms'
             acc = 0
-            call riemann_pairs(work, fp, s, nbat, gxj, gzj, visc_dt)
+            call riemann_pairs(work, b, fp, s, nbat, gxj, gzj, visc_dt)
         else if (OPTIONAL_PHYSICS .and. fused_viscous(fp) .and. &
                  fp%viscosity == VISC_SPS) then
             call sps_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
@@ -681,20 +777,20 @@ contains
                                 work%txz, work%tzz, work%ax, work%az, &
                                 work%ar, work%ux, work%wx, work%ate, &
                                 work%gxx, work%gxz, work%gzx, work%gzz, &
-                                work%jb, work%dxb, work%dzb, work%rr2b, &
-                                work%wb, work%gxi, work%gzi, gxj, gzj, acc, &
+                                b%jb, b%dxb, b%dzb, b%rr2b, &
+                                b%wb, b%gxi, b%gzi, gxj, gzj, acc, &
                                 visc_dt)
         else if (OPTIONAL_PHYSICS .and. fused_viscous(fp)) then
             call laminar_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
                                     work%pr, work%rt, work%m, work%ax, &
                                     work%az, work%ar, work%ux, work%wx, &
-                                    work%ate, work%jb, work%dxb, work%dzb, &
-                                    work%rr2b, work%wb, work%gxi, work%gzi, &
+                                    work%ate, b%jb, b%dxb, b%dzb, &
+                                    b%rr2b, b%wb, b%gxi, b%gzi, &
                                     gxj, gzj, acc, visc_dt)
         else if (OPTIONAL_PHYSICS .and. fp%multiphase) then
             acc = 0
-            call tensile_terms(fp, s, nbat, work%pr, work%p, work%jb, &
-                               work%wb, work%tb)
+            call tensile_terms(fp, s, nbat, work%pr, work%p, b%jb, &
+                               b%wb, b%tb)
             call two_phase_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
                                       work%irho, work%p, work%m, work%fl, &
                                       work%ph, work%rref, work%sed, &
@@ -702,30 +798,30 @@ contains
                                       work%ax, work%az, work%ar, work%ux, &
                                       work%wx, work%ate, work%cw, work%cd, &
                                       work%gxx, work%gxz, work%gzx, &
-                                      work%gzz, work%jb, work%dxb, work%dzb, &
-                                      work%rr2b, work%wb, work%fb, work%tb, &
+                                      work%gzz, b%jb, b%dxb, b%dzb, &
+                                      b%rr2b, b%wb, b%fb, b%tb, &
                                       acc, visc_dt)
         else if (OPTIONAL_PHYSICS .and. fp%viscosity == VISC_GRANULAR) then
             acc = 0
-            call tensile_terms(fp, s, nbat, work%pr, work%p, work%jb, &
-                               work%wb, work%tb)
+            call tensile_terms(fp, s, nbat, work%pr, work%p, b%jb, &
+                               b%wb, b%tb)
             call granular_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
                                      work%pr, work%m, work%fl, work%bxx, &
                                      work%bxz, work%bzx, work%bzz, work%ax, &
                                      work%az, work%ar, work%ux, work%wx, &
                                      work%ate, work%gxx, work%gxz, work%gzx, &
-                                     work%gzz, work%jb, work%dxb, work%dzb, &
-                                     work%rr2b, work%wb, work%fb, work%tb, &
+                                     work%gzz, b%jb, b%dxb, b%dzb, &
+                                     b%rr2b, b%wb, b%fb, b%tb, &
                                      acc, visc_dt)
         else
             call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                             work%p, work%m, work%cs, work%ax, work%az, &
-                            work%ar, work%ux, work%wx, work%ate, work%jb, &
-                            work%dxb, work%dzb, work%rr2b, work%wb, work%gxi, &
-                            work%gzi, gxj, gzj, work%tb, acc, visc_dt)
+                            work%ar, work%ux, work%wx, work%ate, b%jb, &
+                            b%dxb, b%dzb, b%rr2b, b%wb, b%gxi, &
+                            b%gzi, gxj, gzj, b%tb, acc, visc_dt)
         end if
-        if (OPTIONAL_PHYSICS) call optional_terms(work, fp, s, nbat, vort, gxj, &
-                                                  gzj, acc)
+        if (OPTIONAL_PHYSICS) call optional_terms(work, b, ch, fp, s, nbat, &
+                                                  vort, gxj, gzj, acc)
         work%ax(s) = work%ax(s) + acc(1)
         work%az(s) = work%az(s) + acc(2)
         work%ar(s) = work%ar(s) + acc(3)
@@ -736,8 +832,9 @@ contains
 
     !> The batch's kernel gradients: F r_ij for both sides, or with the
     !> kernel gradient correction L_s F r_ij (i side) and L_j F r_ij (j side).
-    subroutine batch_gradients(work, fp, s, nbat)
-        type(sweep_work_t), intent(inout) :: work
+    subroutine batch_gradients(work, b, fp, s, nbat)
+        type(sweep_work_t), intent(in) :: work
+        type(batch_t), intent(inout) :: b
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
         integer(ip) :: k, j
@@ -745,20 +842,20 @@ contains
         if (.not. (OPTIONAL_PHYSICS .and. fp%kgc)) then
             !$omp simd
             do k = 1, nbat
-                work%gxi(k) = work%fb(k) * work%dxb(k)
-                work%gzi(k) = work%fb(k) * work%dzb(k)
+                b%gxi(k) = b%fb(k) * b%dxb(k)
+                b%gzi(k) = b%fb(k) * b%dzb(k)
             end do
             return
         end if
         associate (lm => work%lm)
             do k = 1, nbat
-                j = work%jb(k)
-                fx = work%fb(k) * work%dxb(k)
-                fz = work%fb(k) * work%dzb(k)
-                work%gxi(k) = lm(1, s) * fx + lm(2, s) * fz
-                work%gzi(k) = lm(3, s) * fx + lm(4, s) * fz
-                work%gxj(k) = lm(1, j) * fx + lm(2, j) * fz
-                work%gzj(k) = lm(3, j) * fx + lm(4, j) * fz
+                j = b%jb(k)
+                fx = b%fb(k) * b%dxb(k)
+                fz = b%fb(k) * b%dzb(k)
+                b%gxi(k) = lm(1, s) * fx + lm(2, s) * fz
+                b%gzi(k) = lm(3, s) * fx + lm(4, s) * fz
+                b%gxj(k) = lm(1, j) * fx + lm(2, j) * fz
+                b%gzj(k) = lm(3, j) * fx + lm(4, j) * fz
             end do
         end associate
     end subroutine batch_gradients
@@ -769,8 +866,9 @@ contains
     !> particles where M is well conditioned (|det M| > 0.01, |M_11|,
     !> |M_22| > 0.25, the original's test); L = 1 elsewhere.  V_j = m_j /
     !> rho_j (the original keeps the initial volumes unless a filter runs).
-    subroutine kgc_matrices(work, fp)
+    subroutine kgc_matrices(work, b, fp)
         type(sweep_work_t), intent(inout) :: work
+        type(batch_t), intent(inout) :: b   !< scratch
         type(force_params_t), intent(in) :: fp
         integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, s, k, j, n
         real(wp) :: shift(MAX_RANGES), m11, m12, m21, m22, fx, fz, vi, vj, det
@@ -784,23 +882,23 @@ contains
             do t = 1, nr
                 if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
                     work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
-                    work%fl, work%jb, work%dxb, work%dzb, work%rr2b, nbat)
+                    work%fl, b%jb, b%dxb, b%dzb, b%rr2b, nbat)
             end do
             if (nbat == 0) cycle
-            call kernel_eval(fp%kernel, nbat, work%rr2b, work%wb, work%fb)
+            call kernel_eval(fp%kernel, nbat, b%rr2b, b%wb, b%fb)
             vi = work%m(s) / work%rho(s)
             m11 = 0; m12 = 0; m21 = 0; m22 = 0
             do k = 1, nbat
-                j = work%jb(k)
+                j = b%jb(k)
                 vj = work%m(j) / work%rho(j)
-                fx = work%fb(k) * work%dxb(k)
-                fz = work%fb(k) * work%dzb(k)
-                m11 = m11 - vj * fx * work%dxb(k)
-                m12 = m12 - vj * fx * work%dzb(k)
-                m21 = m21 - vj * fz * work%dxb(k)
-                m22 = m22 - vj * fz * work%dzb(k)
-                mm(:, j) = mm(:, j) - vi * [fx * work%dxb(k), fx * work%dzb(k), &
-                                            fz * work%dxb(k), fz * work%dzb(k)]
+                fx = b%fb(k) * b%dxb(k)
+                fz = b%fb(k) * b%dzb(k)
+                m11 = m11 - vj * fx * b%dxb(k)
+                m12 = m12 - vj * fx * b%dzb(k)
+                m21 = m21 - vj * fz * b%dxb(k)
+                m22 = m22 - vj * fz * b%dzb(k)
+                mm(:, j) = mm(:, j) - vi * [fx * b%dxb(k), fx * b%dzb(k), &
+                                            fz * b%dxb(k), fz * b%dzb(k)]
             end do
             mm(:, s) = mm(:, s) + [m11, m12, m21, m22]
         end do
@@ -819,8 +917,10 @@ contains
     !> The terms of the optional physics for sorted particle s and its batch
     !> (viscosity models, SPS, vorticity, kernel-correction sums, velocity
     !> gradients); absent from the water-only build.
-    subroutine optional_terms(work, fp, s, nbat, vort, gxj, gzj, acc)
+    subroutine optional_terms(work, b, ch, fp, s, nbat, vort, gxj, gzj, acc)
         type(sweep_work_t), intent(inout) :: work
+        type(batch_t), intent(in) :: b
+        type(chunk_t), intent(inout) :: ch
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
         logical, intent(in) :: vort
@@ -828,20 +928,20 @@ contains
         real(wp), intent(inout) :: acc(6)
         if (fp%multiphase) then
             ! (its pair terms are `two_phase_pair_terms`)
-            if (fp%viscous_implicit) call multiphase_pairs(work, s, nbat)
+            if (fp%viscous_implicit) call multiphase_pairs(work, b, ch, s, nbat)
         else if (fp%viscosity == VISC_GRANULAR .and. fp%viscous_implicit) then
-            call granular_pairs(work, fp, s, nbat)
+            call granular_pairs(work, b, ch, fp, s, nbat)
         else if (fp%viscosity == VISC_GRANULAR) then
             call granular_terms(s, nbat, fp, work%u, work%w, work%rho, &
                                 work%m, work%fl, work%eta, work%p, work%gam, &
-                                work%ax, work%az, work%ate, work%jb, &
-                                work%rr2b, work%fb, acc)
+                                work%ax, work%az, work%ate, b%jb, &
+                                b%rr2b, b%fb, acc)
         else if (fp%viscosity /= VISC_ARTIFICIAL .and. &
                  fp%rs%solver == RIEMANN_NONE .and. .not. fused_viscous(fp)) then
             call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
                                work%rho, work%m, work%ax, work%az, &
-                               work%ate, work%jb, work%dxb, work%dzb, &
-                               work%rr2b, work%gxi, work%gzi, gxj, &
+                               work%ate, b%jb, b%dxb, b%dzb, &
+                               b%rr2b, b%gxi, b%gzi, gxj, &
                                gzj, acc)
         end if
         ! (mu(I) scenes, single- or multi-phase, have their density
@@ -850,37 +950,38 @@ contains
             call diffusion_terms(s, nbat, fp%delta_hc * fp%c0, &
                                  fp%gravity * fp%rho0 / fp%c0**2, fp%rho0, &
                                  nint(fp%gamma) - 2, fp%eta2, work%rho, work%m, &
-                                 work%fl, work%fl, work%ar, work%jb, &
-                                 work%dzb, work%rr2b, work%fb, acc)
+                                 work%fl, work%fl, work%ar, b%jb, &
+                                 b%dzb, b%rr2b, b%fb, acc)
         end if
         if (fp%viscosity == VISC_SPS .and. .not. fused_viscous(fp)) then
             call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
                            work%txz, work%tzz, work%ax, work%az, work%ate, &
-                           work%jb, work%gxi, work%gzi, gxj, &
+                           b%jb, b%gxi, b%gzi, gxj, &
                            gzj, acc)
         end if
         if (vort) then
             call vorticity_terms(s, nbat, work%u, work%w, work%rho, &
-                                 work%m, work%fl, work%vt, work%jb, &
-                                 work%gxi, work%gzi, gxj, gzj)
+                                 work%m, work%fl, work%vt, b%jb, &
+                                 b%gxi, b%gzi, gxj, gzj)
         end if
         if (fp%kernel_sums) then
             call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
-                                  work%jb, work%wb)
+                                  b%jb, b%wb)
         end if
         if (fp%gradients .and. fp%viscosity /= VISC_GRANULAR .and. .not. &
             (fused_viscous(fp) .and. fp%viscosity == VISC_SPS)) then
             call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
                                 work%rho, work%m, work%fl, work%gxx, &
-                                work%gxz, work%gzx, work%gzz, work%jb, &
-                                work%gxi, work%gzi, gxj, gzj)
+                                work%gxz, work%gzx, work%gzz, b%jb, &
+                                b%gxi, b%gzi, gxj, gzj)
         end if
     end subroutine optional_terms
 
     !> The Riemann solver's terms of sorted particle s and its batch; they
     !> replace `pair_terms` and the laminar viscosity (`riemann`).
-    subroutine riemann_pairs(work, fp, s, nbat, gxj, gzj, visc_dt)
+    subroutine riemann_pairs(work, b, fp, s, nbat, gxj, gzj, visc_dt)
         type(sweep_work_t), intent(inout) :: work
+        type(batch_t), intent(inout) :: b
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
         real(wp), intent(in) :: gxj(*), gzj(*)   !< j side's kernel gradients
@@ -891,16 +992,16 @@ contains
             call vila_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
                             work%rho, work%en, work%vol, work%m, work%sl, &
                             work%gs, work%ax, work%az, work%ar, work%av, &
-                            work%ate, work%ux, work%wx, work%jb, work%dxb, &
-                            work%dzb, work%rr2b, work%wb, work%gxi, work%gzi, &
-                            gxj, gzj, acc, acc_v, gs_i, visc_dt, work%rbuf)
+                            work%ate, work%ux, work%wx, b%jb, b%dxb, &
+                            b%dzb, b%rr2b, b%wb, b%gxi, b%gzi, &
+                            gxj, gzj, acc, acc_v, gs_i, visc_dt, b%rbuf)
             work%av(s) = work%av(s) + acc_v
         else
             call parshikov_terms(fp%rs, fp%nu, fp%eta2, s, nbat, work%u, work%w, &
                                  work%rho, work%en, work%vol, work%m, work%sl, &
                                  work%gs, work%ax, work%az, work%ar, work%ate, &
-                                 work%ux, work%wx, work%jb, work%dxb, work%dzb, &
-                                 work%rr2b, work%wb, work%gxi, work%gzi, gxj, &
+                                 work%ux, work%wx, b%jb, b%dxb, b%dzb, &
+                                 b%rr2b, b%wb, b%gxi, b%gzi, gxj, &
                                  gzj, acc, gs_i, visc_dt)
         end if
         work%ax(s) = work%ax(s) + acc(1)
@@ -940,26 +1041,26 @@ contains
         type(force_params_t), intent(in) :: fp
         real(wp) :: skin
         if (.not. allocated(work%pl_start)) then
-            allocate (work%pl_start(size(work%x) + 1), work%xl(size(work%x)), &
-                      work%zl(size(work%x)), work%pl_j(16 * size(work%x)))
+            allocate (work%pl_start(size(work%x)), work%pl_end(size(work%x)), &
+                      work%xl(size(work%x)), work%zl(size(work%x)))
         end if
         skin = LIST_SKIN * 2 * fp%kernel%h
         work%list_r2 = (2 * fp%kernel%h + skin)**2
         work%list_move2 = (0.5_wp * skin)**2
-        work%pl_start(1) = 1
     end subroutine list_begin
 
-    !> Room in the pair list for m more entries after those before s.
-    subroutine list_reserve(work, s, m)
-        type(sweep_work_t), intent(inout) :: work
-        integer(ip), intent(in) :: s, m
+    !> Room in a chunk's pair list for m more entries.
+    subroutine list_reserve(ch, m)
+        type(chunk_t), intent(inout) :: ch
+        integer(ip), intent(in) :: m
         integer(ip), allocatable :: tmp(:)
-        integer(ip) :: used
-        used = work%pl_start(s) - 1
-        if (used + m <= size(work%pl_j)) return
-        allocate (tmp(max(2 * size(work%pl_j), used + m)))
-        tmp(1:used) = work%pl_j(1:used)
-        call move_alloc(tmp, work%pl_j)
+        if (.not. allocated(ch%pl_j)) then
+            allocate (ch%pl_j(max(16 * (ch%last - ch%first + 1), m, 1024)))
+        end if
+        if (ch%npl + m <= size(ch%pl_j)) return
+        allocate (tmp(max(2 * size(ch%pl_j), ch%npl + m)))
+        tmp(1:ch%npl) = ch%pl_j(1:ch%npl)
+        call move_alloc(tmp, ch%pl_j)
     end subroutine list_reserve
 
     !> `gather_neighbours` (no periodic shift) that also appends to the pair
@@ -1547,49 +1648,50 @@ contains
         visc_dt = vdt
     end subroutine two_phase_pair_terms
 
-    !> Room in the implicit step's pair list for `nbat` more pairs.
-    subroutine reserve_pairs(work, nbat)
-        type(sweep_work_t), intent(inout) :: work
+    !> Room in a chunk's implicit pairs for `nbat` more.
+    subroutine reserve_pairs(ch, nbat)
+        type(chunk_t), intent(inout) :: ch
         integer(ip), intent(in) :: nbat
         integer(ip) :: n0
         integer(ip), allocatable :: itmp(:)
         real(wp), allocatable :: rtmp(:)
-        if (.not. allocated(work%vpi)) allocate (work%vpi(0), work%vpj(0), &
-                                                 work%vpk(0))
-        if (work%npair + nbat <= size(work%vpi)) return
-        n0 = max(2 * size(work%vpi), work%npair + nbat, 1024)
-        allocate (itmp(n0)); itmp(1:work%npair) = work%vpi(1:work%npair)
-        call move_alloc(itmp, work%vpi)
-        allocate (itmp(n0)); itmp(1:work%npair) = work%vpj(1:work%npair)
-        call move_alloc(itmp, work%vpj)
-        allocate (rtmp(n0)); rtmp(1:work%npair) = work%vpk(1:work%npair)
-        call move_alloc(rtmp, work%vpk)
+        if (.not. allocated(ch%vpi)) allocate (ch%vpi(0), ch%vpj(0), ch%vpk(0))
+        if (ch%npair + nbat <= size(ch%vpi)) return
+        n0 = max(2 * size(ch%vpi), ch%npair + nbat, 1024)
+        allocate (itmp(n0)); itmp(1:ch%npair) = ch%vpi(1:ch%npair)
+        call move_alloc(itmp, ch%vpi)
+        allocate (itmp(n0)); itmp(1:ch%npair) = ch%vpj(1:ch%npair)
+        call move_alloc(itmp, ch%vpj)
+        allocate (rtmp(n0)); rtmp(1:ch%npair) = ch%vpk(1:ch%npair)
+        call move_alloc(rtmp, ch%vpk)
     end subroutine reserve_pairs
 
     !> The implicit form of the viscous part of `two_phase_pair_terms` (the
     !> harmonic-mean and Owen viscosities, no-slip walls included): the
-    !> implicit share of its pair factors lam (in work%tb; nonzero for the
+    !> implicit share of its pair factors lam (in the batch's tb; nonzero for the
     !> pairs that touch the sediment) as coefficients kappa = -m_i m_j lam
     !> >= 0 for `implicit_viscous_step`.  The water's other pairs (half of
     !> the movable bed's) never make a particle stiff and stay explicit.
-    subroutine multiphase_pairs(work, s, nbat)
+    subroutine multiphase_pairs(work, b, ch, s, nbat)
         type(sweep_work_t), intent(inout) :: work
+        type(batch_t), intent(in) :: b
+        type(chunk_t), intent(inout) :: ch
         integer(ip), intent(in) :: s, nbat
         integer(ip) :: k, j, n0, n
-        call reserve_pairs(work, nbat)
-        n0 = work%npair
+        call reserve_pairs(ch, nbat)
+        n0 = ch%npair
         n = n0
         do k = 1, nbat
-            j = work%jb(k)
+            j = b%jb(k)
             ! written always, kept only with a share: no branch
-            work%vpi(n + 1) = s
-            work%vpj(n + 1) = j
-            work%vpk(n + 1) = -work%m(s) * work%m(j) * work%tb(k)
-            n = n + merge(1_ip, 0_ip, work%tb(k) /= 0)
+            ch%vpi(n + 1) = s
+            ch%vpj(n + 1) = j
+            ch%vpk(n + 1) = -work%m(s) * work%m(j) * b%tb(k)
+            n = n + merge(1_ip, 0_ip, b%tb(k) /= 0)
         end do
-        call add_kappa_sums(s, n - n0, work%vpj(n0 + 1:), work%vpk(n0 + 1:), &
+        call add_kappa_sums(s, n - n0, ch%vpj(n0 + 1:), ch%vpk(n0 + 1:), &
                             work%iv%dsum)
-        work%npair = n
+        ch%npair = n
     end subroutine multiphase_pairs
 
     !> A batch's kappa into each side's sum (`implicit_viscous_step`'s
@@ -1613,20 +1715,22 @@ contains
     !> coefficient kappa = -m_i m_j 2 eta_ij / (rho_i rho_j) r.gradW /
     !> (r^2 + eta^2) f >= 0 (f the no-slip factor of wall pairs), appended
     !> to the sweep's pair list for `implicit_viscous_step`.
-    subroutine granular_pairs(work, fp, s, nbat)
+    subroutine granular_pairs(work, b, ch, fp, s, nbat)
         type(sweep_work_t), intent(inout) :: work
+        type(batch_t), intent(in) :: b
+        type(chunk_t), intent(inout) :: ch
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
-        call reserve_pairs(work, nbat)
-        call granular_pair_coefficients(fp, s, nbat, work%jb, work%fl, &
+        call reserve_pairs(ch, nbat)
+        call granular_pair_coefficients(fp, s, nbat, b%jb, work%fl, &
                                         work%eta, work%m, work%rho, work%p, &
-                                        work%gam, work%fb, work%rr2b, &
-                                        work%vpi(work%npair + 1:), &
-                                        work%vpj(work%npair + 1:), &
-                                        work%vpk(work%npair + 1:))
-        call add_kappa_sums(s, nbat, work%jb, work%vpk(work%npair + 1:), &
+                                        work%gam, b%fb, b%rr2b, &
+                                        ch%vpi(ch%npair + 1:), &
+                                        ch%vpj(ch%npair + 1:), &
+                                        ch%vpk(ch%npair + 1:))
+        call add_kappa_sums(s, nbat, b%jb, ch%vpk(ch%npair + 1:), &
                             work%iv%dsum)
-        work%npair = work%npair + nbat
+        ch%npair = ch%npair + nbat
     end subroutine granular_pairs
 
     !> The coefficients of `granular_pairs` for one batch: a vectorised pass
@@ -1708,14 +1812,13 @@ contains
         real(wp), intent(in) :: omega   !< SSOR factor, in (0, 2)
         integer(ip), intent(out) :: iters
         real(wp), parameter :: SIGMA_STIFF = 0.01_wp
-        integer(ip) :: n, nu, s, i, k, a, b, ka, kb, lo, up
+        integer(ip) :: n, nu, s, i, k, a, b, ka, kb, lo, up, c
         real(wp) :: kap
         n = work%grid%n
         associate (v0 => work%iv%v0, dv => work%iv%dv, d => work%iv%dsum, &
                    idx => work%iv%idx, node => work%iv%node, &
                    fill => work%iv%fill, fill_up => work%iv%fill_up, &
                    fluid => work%iv%fluid, sys => work%iv%sys, &
-                   vpi => work%vpi, vpj => work%vpj, vpk => work%vpk, &
                    m => work%m)
             ! v0: u* of the fluid, the given velocity of the others
             do s = 1, n
@@ -1755,22 +1858,28 @@ contains
             fill(1:nu) = 0
             fill_up(1:nu) = 0
             dv = 0
-            do k = 1, work%npair
-                a = vpi(k); b = vpj(k)
-                ka = idx(a); kb = idx(b)
-                kap = dt * vpk(k)
-                if (ka > 0 .and. kb > 0) then
-                    lo = max(ka, kb); up = min(ka, kb)
-                    fill(lo) = fill(lo) + 1
-                    fill_up(up) = fill_up(up) + 1
-                else if (ka > 0) then
-                    sys%b(:, ka) = sys%b(:, ka) + kap * v0(:, b)
-                else if (kb > 0) then
-                    sys%b(:, kb) = sys%b(:, kb) + kap * v0(:, a)
-                else
-                    if (fluid(a)) dv(:, a) = dv(:, a) - kap * (v0(:, a) - v0(:, b))
-                    if (fluid(b)) dv(:, b) = dv(:, b) + kap * (v0(:, a) - v0(:, b))
-                end if
+            do c = 1, work%nchunk
+                if (work%ch(c)%npair == 0) cycle
+                associate (vpi => work%ch(c)%vpi, vpj => work%ch(c)%vpj, &
+                           vpk => work%ch(c)%vpk)
+                do k = 1, work%ch(c)%npair
+                    a = vpi(k); b = vpj(k)
+                    ka = idx(a); kb = idx(b)
+                    kap = dt * vpk(k)
+                    if (ka > 0 .and. kb > 0) then
+                        lo = max(ka, kb); up = min(ka, kb)
+                        fill(lo) = fill(lo) + 1
+                        fill_up(up) = fill_up(up) + 1
+                    else if (ka > 0) then
+                        sys%b(:, ka) = sys%b(:, ka) + kap * v0(:, b)
+                    else if (kb > 0) then
+                        sys%b(:, kb) = sys%b(:, kb) + kap * v0(:, a)
+                    else
+                        if (fluid(a)) dv(:, a) = dv(:, a) - kap * (v0(:, a) - v0(:, b))
+                        if (fluid(b)) dv(:, b) = dv(:, b) + kap * (v0(:, a) - v0(:, b))
+                    end if
+                end do
+                end associate
             end do
             sys%row(1) = 1
             do k = 1, nu
@@ -1780,30 +1889,42 @@ contains
             call system_reserve_entries(sys, sys%row(nu + 1) - 1)
             fill(1:nu) = sys%row(1:nu)
             fill_up(1:nu) = sys%mid(1:nu)
-            do k = 1, work%npair
-                ka = idx(vpi(k)); kb = idx(vpj(k))
-                if (ka == 0 .or. kb == 0) cycle
-                kap = dt * vpk(k)
-                lo = max(ka, kb); up = min(ka, kb)
-                ! row lo: below its diagonal; row up: above it
-                sys%col(fill(lo)) = up; sys%val(fill(lo)) = kap
-                fill(lo) = fill(lo) + 1
-                sys%col(fill_up(up)) = lo; sys%val(fill_up(up)) = kap
-                fill_up(up) = fill_up(up) + 1
+            do c = 1, work%nchunk
+                if (work%ch(c)%npair == 0) cycle
+                associate (vpi => work%ch(c)%vpi, vpj => work%ch(c)%vpj, &
+                           vpk => work%ch(c)%vpk)
+                do k = 1, work%ch(c)%npair
+                    ka = idx(vpi(k)); kb = idx(vpj(k))
+                    if (ka == 0 .or. kb == 0) cycle
+                    kap = dt * vpk(k)
+                    lo = max(ka, kb); up = min(ka, kb)
+                    ! row lo: below its diagonal; row up: above it
+                    sys%col(fill(lo)) = up; sys%val(fill(lo)) = kap
+                    fill(lo) = fill(lo) + 1
+                    sys%col(fill_up(up)) = lo; sys%val(fill_up(up)) = kap
+                    fill_up(up) = fill_up(up) + 1
+                end do
+                end associate
             end do
             call ssor_conjugate_gradients(sys, omega, tol, maxit, iters)
             ! an explicit particle's pairs with stiff ones, from their new
             ! velocity (the momentum the stiff row gave up)
-            do k = 1, work%npair
-                a = vpi(k); b = vpj(k)
-                ka = idx(a); kb = idx(b)
-                if ((ka > 0) .eqv. (kb > 0)) cycle
-                kap = dt * vpk(k)
-                if (ka > 0 .and. fluid(b)) then
-                    dv(:, b) = dv(:, b) + kap * (sys%x(:, ka) - v0(:, b))
-                else if (kb > 0 .and. fluid(a)) then
-                    dv(:, a) = dv(:, a) + kap * (sys%x(:, kb) - v0(:, a))
-                end if
+            do c = 1, work%nchunk
+                if (work%ch(c)%npair == 0) cycle
+                associate (vpi => work%ch(c)%vpi, vpj => work%ch(c)%vpj, &
+                           vpk => work%ch(c)%vpk)
+                do k = 1, work%ch(c)%npair
+                    a = vpi(k); b = vpj(k)
+                    ka = idx(a); kb = idx(b)
+                    if ((ka > 0) .eqv. (kb > 0)) cycle
+                    kap = dt * vpk(k)
+                    if (ka > 0 .and. fluid(b)) then
+                        dv(:, b) = dv(:, b) + kap * (sys%x(:, ka) - v0(:, b))
+                    else if (kb > 0 .and. fluid(a)) then
+                        dv(:, a) = dv(:, a) + kap * (sys%x(:, kb) - v0(:, a))
+                    end if
+                end do
+                end associate
             end do
             do s = 1, n
                 if (.not. fluid(s)) cycle
@@ -1819,6 +1940,37 @@ contains
             end do
         end associate
     end subroutine implicit_viscous_step
+
+    !> Bytes of the sweep's batches (one per thread), its chunks' lists
+    !> and the pair list's offsets.
+    pure real(wp) function sweep_scratch_bytes(work) result(bytes)
+        type(sweep_work_t), intent(in) :: work
+        integer(ip) :: t, c
+        bytes = 0
+        if (allocated(work%bt)) then
+            do t = 1, size(work%bt)
+                associate (b => work%bt(t))
+                    bytes = bytes + 8.0_wp * (size(b%dxb) + size(b%dzb) &
+                        + size(b%rr2b) + size(b%wb) + size(b%fb) + size(b%tb) &
+                        + size(b%dxw) + size(b%dzw) + size(b%gxi) &
+                        + size(b%gzi)) + 4.0_wp * (size(b%jb) + size(b%jw))
+                    if (allocated(b%gxj)) bytes = bytes + 16.0_wp * size(b%gxj)
+                    if (allocated(b%rbuf)) bytes = bytes + 8.0_wp * size(b%rbuf)
+                end associate
+            end do
+        end if
+        if (allocated(work%ch)) then
+            do c = 1, size(work%ch)
+                associate (ch => work%ch(c))
+                    if (allocated(ch%pl_j)) bytes = bytes + 4.0_wp * size(ch%pl_j)
+                    if (allocated(ch%vpi)) bytes = bytes + 16.0_wp * size(ch%vpi)
+                end associate
+            end do
+        end if
+        if (allocated(work%pl_start)) bytes = bytes + 4.0_wp &
+            * (size(work%pl_start) + size(work%pl_end)) &
+            + 8.0_wp * (size(work%xl) + size(work%zl))
+    end function sweep_scratch_bytes
 
     !> Bytes `implicit_work_t` holds.
     pure real(wp) function implicit_work_bytes(iv) result(bytes)
@@ -2274,8 +2426,9 @@ contains
     !> force is an acceleration, as in the original; in Vila's conservative
     !> form it enters as rho_a times that, and (as the original's Vila build)
     !> without the wall viscosity (`config` zeroes it).
-    subroutine repulsive_terms(work, fp, s, nwall, wall, visc_dt)
+    subroutine repulsive_terms(work, bat, fp, s, nwall, wall, visc_dt)
         type(sweep_work_t), intent(inout) :: work
+        type(batch_t), intent(in) :: bat   !< its fluid-boundary pairs
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nwall
         type(wall_t), intent(in) :: wall
@@ -2285,15 +2438,15 @@ contains
                     eps_z, eps_dyn, dyn_head, fac, temp, wk(1), fk(1), scale, rgw, &
                     pi_ = 3.141592653589793238_wp
         do k = 1, nwall
-            j = work%jw(k)
+            j = bat%jw(k)
             ! a: the fluid particle, b: the boundary particle
             ! (the stored separation is r_s - r_j, periodic shift included)
             if (work%fl(s) > 0) then
                 a = s; b = j
-                drx = work%dxw(k); drz = work%dzw(k)
+                drx = bat%dxw(k); drz = bat%dzw(k)
             else
                 a = j; b = s
-                drx = -work%dxw(k); drz = -work%dzw(k)
+                drx = -bat%dxw(k); drz = -bat%dzw(k)
             end if
             ib = work%grid%order(b)
             ! Vila's form sums momentum rates per volume: rho_a times the

@@ -37,7 +37,7 @@ module integrators
                    eos_sound_speed, EOS_TAIT
     use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
                       wall_t, VISC_SPS, VISC_GRANULAR, implicit_viscous_step, &
-                      implicit_work_bytes
+                      implicit_work_bytes, sweep_scratch_bytes
     use rheology, only: granular_viscosity, strain_rate_magnitude
     use pore_pressure, only: column_pore_pressure
     use filters, only: density_filter
@@ -227,11 +227,7 @@ contains
                 + nbytes(w%ph) + nbytes(w%rref) + nbytes(w%sed) &
                 + nbytes(w%nuw) + nbytes(w%conc) + nbytes(w%cw) &
                 + nbytes(w%cd) + nbytes(w%irho) + nbytes(w%bxx) + nbytes(w%bxz) &
-                + nbytes(w%bzx) + nbytes(w%bzz) + nbytes(w%dxb) + nbytes(w%dzb) &
-                + nbytes(w%rr2b) + nbytes(w%wb) + nbytes(w%fb) + nbytes(w%tb) &
-                + nbytes(w%dxw) + nbytes(w%dzw)
-            if (allocated(w%jb)) bytes(3) = bytes(3) + 4.0_wp * size(w%jb)
-            if (allocated(w%jw)) bytes(3) = bytes(3) + 4.0_wp * size(w%jw)
+                + nbytes(w%bzx) + nbytes(w%bzz) + sweep_scratch_bytes(w)
             if (allocated(w%grid%cell_end)) bytes(3) = bytes(3) + 4.0_wp &
                 * (size(w%grid%cell_end) + size(w%grid%order) &
                    + size(w%grid%cell_of) + size(w%grid%pcell))
@@ -248,7 +244,7 @@ contains
                 + nbytes(sim%vmz) + nbytes(sim%ven) + nbytes(sim%etot) &
                 + nbytes(sim%vol0) + nbytes(sim%vmass0) + nbytes(sim%vmx0) &
                 + nbytes(sim%vmz0) + nbytes(sim%ven0) + nbytes(r%av) &
-                + nbytes(w%en) + nbytes(w%vol) + nbytes(w%av) + nbytes(w%rbuf)
+                + nbytes(w%en) + nbytes(w%vol) + nbytes(w%av)
             if (allocated(sim%slopes_lag)) bytes(4) = bytes(4) + 8.0_wp &
                 * (size(sim%slopes_lag) + size(r%slopes))
             if (allocated(w%sl)) bytes(4) = bytes(4) + 8.0_wp &
@@ -260,9 +256,7 @@ contains
             if (allocated(sim%vcorr)) bytes(4) = bytes(4) + 8.0_wp &
                 * size(sim%vcorr)
             bytes(3) = bytes(3) + nbytes(w%bxx) + nbytes(w%bxz) &
-                + nbytes(w%bzx) + nbytes(w%bzz) + nbytes(w%vpk)
-            if (allocated(w%vpi)) bytes(3) = bytes(3) + 4.0_wp &
-                * (size(w%vpi) + size(w%vpj))
+                + nbytes(w%bzx) + nbytes(w%bzz)
             bytes(3) = bytes(3) + implicit_work_bytes(w%iv)
             if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
                                                  * size(sim%phase)

@@ -31,4 +31,5 @@ api_source = files('api.f90')
 
 sphcore = static_library('sphcore', core_sources,
   fortran_args: core_args,
+  dependencies: omp_dep,
   pic: true)

@@ -107,6 +107,10 @@ def cmd_run(args) -> int:
     case_summary = {}
     exact, restart_run = args.restart, None
     try:
+        if args.threads is not None:
+            from .core import set_threads
+
+            set_threads(args.threads)
         path = _resolve_case(args.case)
         if path.suffix == ".toml":
             # our own case format (multi-phase scenes)
@@ -185,8 +189,11 @@ def cmd_run(args) -> int:
             w.final(sim)
     sim.close()
     psteps = max(sim.itime - itime0, 1) * sim.np
+    from .core import threads
+
     msg = (f"{sim.name}: {sim.np} particles, {sim.itime - itime0} steps to t = "
-           f"{sim.time:.5g} s in {wall:.2f} s wall, {cpu:.2f} s CPU "
+           f"{sim.time:.5g} s in {wall:.2f} s wall, {cpu:.2f} s CPU on "
+           f"{threads()[0]} thread(s) "
            f"({1e9 * wall / psteps:.0f} ns per particle-step); "
            f"outputs in {outdir}")
     if args.picture:
@@ -364,6 +371,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "written at every PART file and where the run stops)")
     r.add_argument("--picture", action="store_true",
                    help="also save particles.png of the last state")
+    r.add_argument("--threads", type=int, default=None, metavar="N",
+                   help="threads of the pair sweep (default: OMP_NUM_THREADS, "
+                   "else every core); the results are the same for any N")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     r.set_defaults(func=cmd_run)
 

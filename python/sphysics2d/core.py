@@ -243,6 +243,21 @@ class CoreHandle:
         return np.array(e)
 
 
+def set_threads(n: int) -> None:
+    """Threads the pair sweep uses from now on (the whole process).
+
+    The results are the same to the last bit for any number: the sweep's
+    chunks of cell rows are fixed by the grid, not by the threads.
+    """
+    check(*_api.set_threads(int(n)))
+
+
+def threads() -> tuple[int, bool]:
+    """Threads the next sweep will use, and whether the core has OpenMP."""
+    n, with_openmp = _api.get_threads()
+    return int(n), bool(with_openmp)
+
+
 def new_state(n: int) -> tuple[np.ndarray, np.ndarray]:
     """A zeroed state array in the core's layout and its iflag array."""
     return (np.zeros((n, len(FIELDS)), dtype=np.float64, order="F"),

@@ -1,0 +1,132 @@
+"""Threads: the pair sweep gives the same fields to the last bit for any
+number of threads.
+
+The sweep runs chunks of whole cell rows, the odd chunks at once and then
+the even ones (``plan_chunks`` in fortran/forces.f90); the chunks come from
+the grid, never from the thread count, so every particle's sums are added
+in the same order.  Each scene here runs the same steps on 1, 2 and 3
+threads (more threads than the CI machine's cores also run) and the states
+must be equal, not close.  The scenes cover every kind of sweep: the
+SPHysics water cases, repulsive and dynamic walls, the Riemann solvers,
+kernel gradient correction, SPS, periodic grids, floating bodies, mu(I)
+with its implicit pairs, and the two-phase loop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from refpaths import CASES
+from sphysics2d import core
+from sphysics2d.case import load_case
+from sphysics2d.simulation import Simulation
+from test_option_matrix import simulation as box_simulation
+
+THREADS = (1, 2, 3)
+
+
+@pytest.fixture(autouse=True)
+def restore_threads():
+    n, _ = core.threads()
+    yield
+    core.set_threads(n)
+
+
+def states_on_threads(make, steps):
+    """The final (state, iflag) of `make()` run `steps` steps on each of
+    THREADS."""
+    out = []
+    for n in THREADS:
+        core.set_threads(n)
+        sim = make()
+        sim.step(steps)
+        out.append((np.column_stack([sim.x, sim.z, sim.u, sim.w, sim.rho,
+                                     sim.p]), sim.time))
+    return out
+
+
+def assert_same_bits(runs):
+    (ref, t_ref) = runs[0]
+    for n, (state, t) in zip(THREADS[1:], runs[1:]):
+        assert t == t_ref, f"{n} threads: time {t!r} against {t_ref!r}"
+        diff = np.flatnonzero((state != ref).any(axis=1))
+        assert diff.size == 0, (
+            f"{n} threads: {diff.size} particles differ from one thread, "
+            f"first {diff[:5]}; largest difference "
+            f"{np.abs(state - ref).max():.3e}")
+
+
+def test_core_has_openmp_and_takes_the_count():
+    n, with_openmp = core.threads()
+    assert n >= 1
+    core.set_threads(3)
+    assert core.threads()[0] == (3 if with_openmp else 1)
+
+
+def test_zero_threads_is_refused():
+    with pytest.raises(core.SPHError, match="threads must be at least 1, not 0"):
+        core.set_threads(0)
+
+
+BOX_SCENES = {
+    # (boundaries 1 repulsive / 2 dynamic, options of the tiny box)
+    "dynamic, Verlet, artificial viscosity, Shepard": (
+        2, dict(algorithm=1, viscosity=1, alpha=0.1, density_filter=1,
+                ndt_filter=10, ndt_verlet=40)),
+    "repulsive, symplectic, SPS, MLS": (
+        1, dict(algorithm=4, viscosity=3, nu=1e-6, sps_dp=0.0141,
+                density_filter=2, ndt_filter=10)),
+    "dynamic, predictor-corrector, laminar, KGC": (
+        2, dict(algorithm=3, viscosity=2, nu=1e-6, kernel_correction=2)),
+    "repulsive, Vila, TVD": (
+        1, dict(algorithm=3, viscosity=2, nu=1e-6, riemann=1, tvd=1,
+                beta_lim=1.5)),
+    "repulsive, Parshikov, TVD, kernel correction": (
+        1, dict(algorithm=4, viscosity=2, nu=1e-6, riemann=2, tvd=1,
+                beta_lim=1.5, kernel_correction=1)),
+}
+
+
+@pytest.mark.parametrize("label", list(BOX_SCENES))
+def test_tiny_box_is_bit_identical_on_any_thread_count(label):
+    bc, options = BOX_SCENES[label]
+    assert_same_bits(states_on_threads(lambda: box_simulation(bc, **options),
+                                       60))
+
+
+def test_dam_break_case1_is_bit_identical_on_any_thread_count():
+    from sphysics2d.cli import _resolve_case
+
+    path = _resolve_case("dambreak_box")
+    assert_same_bits(states_on_threads(
+        lambda: Simulation.from_sphysics_case(path), 60))
+
+
+@pytest.mark.parametrize("name", ["Case6", "Case8"])
+def test_original_floating_body_cases_are_bit_identical(name):
+    """Case6: repulsive walls, floating bodies, Riemann solver; Case8:
+    dynamic walls, floating bodies, periodic in x."""
+    path = CASES / f"{name}.txt"
+    if not path.exists():
+        pytest.skip(f"original case files not found at {CASES}")
+    assert_same_bits(states_on_threads(
+        lambda: Simulation.from_sphysics_case(path, search_dirs=[CASES]), 40))
+
+
+@pytest.mark.parametrize("name", ["granular_collapse_lajeunesse_coarse",
+                                  "dambreak_movable_bed_spinewine_coarse"])
+def test_paper_cases_are_bit_identical_on_any_thread_count(name):
+    """mu(I) with the implicit viscous step (its pairs come from the
+    chunks' lists, read in chunk order), and the two-phase loop."""
+    from sphysics2d.cli import _resolve_case
+
+    case = load_case(_resolve_case(name))
+    assert_same_bits(states_on_threads(case.to_simulation, 60))
+
+
+def test_periodic_incline_is_bit_identical_on_any_thread_count():
+    from sphysics2d.scenes import inclined_layer
+
+    assert_same_bits(states_on_threads(
+        lambda: inclined_layer(25.0, 0.01, 0.001, tmax=0.3), 60))
