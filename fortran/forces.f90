@@ -39,6 +39,20 @@
 !> neighbours, so the physics is never computed for the rest.  The loops
 !> take plain array arguments: through derived-type components gfortran
 !> reloads the array descriptors inside the loop and cannot vectorise it.
+!>
+!> Threads: the sorted particles are cut into chunks of whole cell rows
+!> (`plan_chunks`), and a pair's sums go to its two particles, which lie in
+!> one chunk or in two neighbouring ones.  The odd chunks are swept at
+!> once, then the even ones, each thread with its own batch (`batch_t`);
+!> what a particle appends to a list (the pairs kept for the step's second
+!> evaluation, the implicit step's pairs) goes to its chunk (`chunk_t`),
+!> and the lists are read chunk after chunk, in the sweep's order.  The
+!> chunks depend on the grid, not on the number of threads, so the sums
+!> are added in one order and the fields are the same to the last bit on
+!> any number of threads (tests/test_threads.py).  This is instead of
+!> atomics or per-thread copies of the sums (a reduction over threads
+!> would make the last bits depend on their number, and a copy of every
+!> sum per thread costs memory traffic the sweep cannot spare).
 module forces
     !$ use omp_lib, only: omp_get_max_threads, omp_get_thread_num
     use kinds, only: wp, ip
@@ -195,12 +209,15 @@ module forces
         real(wp), allocatable :: rbuf(:)
     end type batch_t
 
-    !> A chunk of the sweep: the sorted particles first..last, whole cell
-    !> rows, at least nsub of them (`plan_chunks`).  What its particles
+    !> A chunk of the sweep: whole cell rows, at least nsub of them, or
+    !> whole cell columns, at least 2 nsub of them (`plan_chunks`).  What its particles
     !> append goes to the chunk, so that chunks can be swept at once and
     !> the lists, read chunk after chunk, are in the sweep's order.
     type :: chunk_t
-        integer(ip) :: first = 1, last = 0
+        !> its cell rows or columns lane0..lane1 (from 0); rows: the sorted
+        !> particles first..last
+        integer(ip) :: lane0 = 0, lane1 = -1, first = 1, last = 0
+        integer(ip) :: np = 0   !< its particles
         !> the pair list's candidates of its particles (`sweep_work_t`)
         integer(ip) :: npl = 0
         integer(ip), allocatable :: pl_j(:)
@@ -252,6 +269,7 @@ module forces
         !> the sweep's chunks of whole cell rows (`plan_chunks`), each with
         !> what its particles append: the pair list and the implicit pairs
         integer(ip) :: nchunk = 0
+        logical :: by_columns = .false.
         type(chunk_t), allocatable :: ch(:)
         ! -- the pair list kept from a step's first evaluation for its
         !    second (`compute_rates`): for each sorted particle s of chunk c
@@ -317,7 +335,7 @@ contains
         !> the second evaluation of a step: the pairs may come from the list
         !> of the first (see below)
         logical, intent(in), optional :: reuse_pairs
-        integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads
+        integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads, row
         integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list
         real(wp) :: visc_dt
         logical :: vort
@@ -476,7 +494,7 @@ contains
         ! particle's sums are added in the same order for any number of
         ! threads, one included.
         visc_dt = r%visc_dt
-        !$omp parallel default(shared) private(tid, parity, c, s) &
+        !$omp parallel default(shared) private(tid, parity, c, s, row, k) &
         !$omp& reduction(max:visc_dt)
         tid = 1
         !$ tid = omp_get_thread_num() + 1
@@ -485,10 +503,23 @@ contains
             do c = parity, work%nchunk, 2
                 if (list_mode == 1) work%ch(c)%npl = 0
                 work%ch(c)%npair = 0
-                do s = work%ch(c)%first, work%ch(c)%last
-                    call sweep_particle(work, work%bt(tid), work%ch(c), fp, s, &
-                                        visc_dt, vort, list_mode, wall)
-                end do
+                if (work%by_columns) then
+                    do row = 0, work%grid%ncz - 1
+                        k = row * work%grid%ncx
+                        do s = work%grid%cell_end(k + work%ch(c)%lane0) + 1, &
+                               work%grid%cell_end(k + work%ch(c)%lane1 + 1)
+                            call sweep_particle(work, work%bt(tid), &
+                                                work%ch(c), fp, s, visc_dt, &
+                                                vort, list_mode, wall)
+                        end do
+                    end do
+                else
+                    do s = work%ch(c)%first, work%ch(c)%last
+                        call sweep_particle(work, work%bt(tid), work%ch(c), &
+                                            fp, s, visc_dt, vort, list_mode, &
+                                            wall)
+                    end do
+                end if
             end do
             !$omp end do
         end do
@@ -659,43 +690,72 @@ contains
         end do
     end subroutine ensure_batches
 
-    !> The sweep's chunks: whole cell rows in sorted order, each at least
-    !> nsub rows and about n / SWEEP_CHUNKS particles (the rows left at the
-    !> top join the last chunk).  A particle's candidates lie in its own
-    !> row and the nsub rows above, so a chunk writes only to itself and to
-    !> the next chunk's first rows: chunks of one parity never write to the
-    !> same particle.  The plan depends on the grid alone, never on the
-    !> number of threads.
+    !> The sweep's chunks: whole cell rows, at least nsub each, or (for a
+    !> grid more than twice as wide as tall, not periodic) whole cell
+    !> columns, at least 2 nsub each; about n / SWEEP_CHUNKS particles in
+    !> each (what is left at the end joins the last chunk).  A particle's
+    !> candidates lie in its own row and the nsub rows above, within nsub
+    !> columns, so a chunk writes only to itself and to its neighbours'
+    !> rows or columns next to it: chunks of one parity never write to
+    !> the same particle.  (Columns balance a long shallow tank, which has
+    !> few rows, across threads.)  The plan depends on the grid alone,
+    !> never on the number of threads.
     subroutine plan_chunks(work)
         type(sweep_work_t), intent(inout) :: work
-        type(chunk_t), allocatable :: tmp(:)
-        integer(ip) :: goal, row, rows, c, first, last
+        integer(ip) :: goal, lane, lanes, minw, c, first, count, k, row, nlane
         associate (g => work%grid)
             goal = max(g%n / SWEEP_CHUNKS, 1_ip)
             if (.not. allocated(work%ch)) allocate (work%ch(SWEEP_CHUNKS + 1))
-            c = 0; rows = 0; first = 1
-            do row = 0, g%ncz - 1
-                last = g%cell_end((row + 1) * g%ncx)
-                rows = rows + 1
-                if (rows < g%nsub .or. last - first + 1 < goal) cycle
-                c = c + 1
-                if (c > size(work%ch)) then
-                    allocate (tmp(2 * size(work%ch)))
-                    tmp(1:size(work%ch)) = work%ch
-                    call move_alloc(tmp, work%ch)
+            work%by_columns = g%ncx > 2 * g%ncz .and. .not. g%periodic_x
+            if (work%by_columns) then
+                nlane = g%ncx; minw = 2 * g%nsub
+            else
+                nlane = g%ncz; minw = g%nsub
+            end if
+            c = 0; lanes = 0; first = 0; count = 0
+            do lane = 0, nlane - 1
+                if (work%by_columns) then
+                    do row = 0, g%ncz - 1
+                        k = row * g%ncx + lane + 1
+                        count = count + g%cell_end(k) - g%cell_end(k - 1)
+                    end do
+                else
+                    count = count + g%cell_end((lane + 1) * g%ncx) &
+                            - g%cell_end(lane * g%ncx)
                 end if
-                work%ch(c)%first = first
-                work%ch(c)%last = last
-                first = last + 1
-                rows = 0
+                lanes = lanes + 1
+                if (lanes < minw .or. count < goal) cycle
+                call add_chunk(first, lane, count)
+                first = lane + 1; lanes = 0; count = 0
             end do
             if (c == 0) then
-                c = 1
-                work%ch(1)%first = 1
+                call add_chunk(0, nlane - 1, count)
+            else if (lanes > 0) then
+                ! the lanes left join the last chunk
+                c = c - 1
+                call add_chunk(work%ch(c + 1)%lane0, nlane - 1, &
+                               work%ch(c + 1)%np + count)
             end if
-            work%ch(c)%last = g%n
             work%nchunk = c
         end associate
+    contains
+        !> Chunk c + 1: lanes a..b (rows or columns from 0), m particles.
+        subroutine add_chunk(a, b, m)
+            integer(ip), intent(in) :: a, b, m
+            type(chunk_t), allocatable :: tmp(:)
+            c = c + 1
+            if (c > size(work%ch)) then
+                allocate (tmp(2 * size(work%ch)))
+                tmp(1:size(work%ch)) = work%ch
+                call move_alloc(tmp, work%ch)
+            end if
+            work%ch(c)%np = m
+            work%ch(c)%lane0 = a; work%ch(c)%lane1 = b
+            if (.not. work%by_columns) then
+                work%ch(c)%first = work%grid%cell_end(a * work%grid%ncx) + 1
+                work%ch(c)%last = work%grid%cell_end((b + 1) * work%grid%ncx)
+            end if
+        end subroutine add_chunk
     end subroutine plan_chunks
 
     !> All pair terms between sorted particle s and its forward candidates.
@@ -1055,7 +1115,7 @@ contains
         integer(ip), intent(in) :: m
         integer(ip), allocatable :: tmp(:)
         if (.not. allocated(ch%pl_j)) then
-            allocate (ch%pl_j(max(16 * (ch%last - ch%first + 1), m, 1024)))
+            allocate (ch%pl_j(max(16 * ch%np, m, 1024)))
         end if
         if (ch%npl + m <= size(ch%pl_j)) return
         allocate (tmp(max(2 * size(ch%pl_j), ch%npl + m)))
