@@ -5,10 +5,9 @@ movable bed (33 708 particles).  Targets: 1/20 and 1/10 of those.
 
 Each case runs a window of steps on --threads threads (default one; the
 pair sweep is the part that runs on threads, see bench_threads.py); the
-table gives ns per
-particle-step and the projected wall time to the case's tmax at the time step
-the run has reached (which the viscous limit of the mu(I) cap sets for the
-collapse), and ``--full`` runs them to the end.
+table gives ns per particle-step (after 20 steps of warm-up) and the
+projected wall time to the case's tmax at the time step the run has
+reached, and ``--full`` runs them to the end.
 
     python benchmarks/bench_paper_cases.py [CASE ...] [--steps 300] [--full]
         [--threads N]
@@ -27,6 +26,7 @@ from sphysics2d import core
 from sphysics2d.case import load_case
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
+WARM_STEPS = 20
 PAPER = {"granular_collapse_lajeunesse": (7420.0, 19275, 20),
          "dambreak_movable_bed_spinewine": (2716.0, 33708, 10)}
 
@@ -56,12 +56,19 @@ def main(argv=None):
         t0 = time.perf_counter()
         if args.full:
             sim.run()
+            wall = time.perf_counter() - t0
+            per_step = wall / max(sim.itime, 1)
+            projected = wall
         else:
+            # the first steps allocate and start the implicit solve cold:
+            # the rate is taken after WARM_STEPS of them
+            sim.step(WARM_STEPS)
+            t1 = time.perf_counter()
             sim.step(args.steps)
-        wall = time.perf_counter() - t0
-        per_step = wall / max(sim.itime, 1)
-        projected = wall if args.full else wall + sim.projected_cost(
-            wall_per_step=per_step)["wall"]
+            wall = time.perf_counter() - t0
+            per_step = (time.perf_counter() - t1) / args.steps
+            projected = wall + sim.projected_cost(
+                wall_per_step=per_step)["wall"]
         print(f"{name:32s} {sim.np:7d} {sim.itime:7d} {sim.dt:9.2e} "
               f"{1e9 * per_step / sim.np:7.0f} {projected:12.0f} {paper_s:10.0f} "
               f"{paper_np:9d} {paper_s / factor:10.0f}")

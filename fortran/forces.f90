@@ -40,17 +40,17 @@
 !> take plain array arguments: through derived-type components gfortran
 !> reloads the array descriptors inside the loop and cannot vectorise it.
 !>
-!> Threads: the sorted particles are cut into chunks of whole cell rows
-!> (`plan_chunks`), and a pair's sums go to its two particles, which lie in
-!> one chunk or in two neighbouring ones.  The odd chunks are swept at
-!> once, then the even ones, each thread with its own batch (`batch_t`);
-!> what a particle appends to a list (the pairs kept for the step's second
-!> evaluation, the implicit step's pairs) goes to its chunk (`chunk_t`),
-!> and the lists are read chunk after chunk, in the sweep's order.  The
-!> chunks depend on the grid, not on the number of threads, so the sums
-!> are added in one order and the fields are the same to the last bit on
-!> any number of threads (tests/test_threads.py).  This is instead of
-!> atomics or per-thread copies of the sums (a reduction over threads
+!> Threads: the sorted particles are cut into chunks of whole cell rows or
+!> columns (`plan_chunks`), and a pair's sums go to its two particles,
+!> which lie in one chunk or in two neighbouring ones.  The odd chunks are
+!> swept at once, then the even ones, each thread with its own batch
+!> (`batch_t`); what a particle appends to a list (the pairs kept for the
+!> step's second evaluation, the implicit step's pairs) goes to its chunk
+!> (`chunk_t`), and the lists are read chunk after chunk, in the sweep's
+!> order.  The chunks depend on the grid, not on the number of threads, so
+!> the sums are added in one order and the fields are the same to the last
+!> bit on any number of threads (tests/test_threads.py).  This is instead
+!> of atomics or per-thread copies of the sums (a reduction over threads
 !> would make the last bits depend on their number, and a copy of every
 !> sum per thread costs memory traffic the sweep cannot spare).
 module forces
@@ -87,8 +87,9 @@ module forces
     !> skin of the pair list kept between a step's two evaluations, as a
     !> fraction of 2h (`compute_rates`)
     real(wp), parameter :: LIST_SKIN = 0.05_wp
-    !> the sweep's chunks of cell rows (`plan_chunks`): enough for any
-    !> thread count to balance, few enough that their lists stay long
+    !> the sweep's chunks of cell rows or columns (`plan_chunks`): enough
+    !> for any thread count to balance, few enough that their lists stay
+    !> long
     integer(ip), parameter :: SWEEP_CHUNKS = 64
 
     !> What the sweep computes, fixed at initialisation.
@@ -210,9 +211,10 @@ module forces
     end type batch_t
 
     !> A chunk of the sweep: whole cell rows, at least nsub of them, or
-    !> whole cell columns, at least 2 nsub of them (`plan_chunks`).  What its particles
-    !> append goes to the chunk, so that chunks can be swept at once and
-    !> the lists, read chunk after chunk, are in the sweep's order.
+    !> whole cell columns, at least 2 nsub of them (`plan_chunks`).  What
+    !> its particles append goes to the chunk, so that chunks can be swept
+    !> at once and the lists, read chunk after chunk, are in the sweep's
+    !> order.
     type :: chunk_t
         !> its cell rows or columns lane0..lane1 (from 0); rows: the sorted
         !> particles first..last
@@ -266,7 +268,7 @@ module forces
         !> one batch scratch per thread (`batch_t`), all of size batch_size
         integer(ip) :: batch_size = 0
         type(batch_t), allocatable :: bt(:)
-        !> the sweep's chunks of whole cell rows (`plan_chunks`), each with
+        !> the sweep's chunks of cell rows or columns (`plan_chunks`), each with
         !> what its particles append: the pair list and the implicit pairs
         integer(ip) :: nchunk = 0
         logical :: by_columns = .false.
@@ -685,7 +687,8 @@ contains
                           b%dzb(m), b%rr2b(m), b%wb(m), b%fb(m), b%tb(m), &
                           b%gxi(m), b%gzi(m))
                 if (fp%kgc) allocate (b%gxj(m), b%gzj(m))
-                if (fp%rs%solver == RIEMANN_VILA) allocate (b%rbuf(VILA_SCRATCH * m))
+                if (fp%rs%solver == RIEMANN_VILA) &
+                    allocate (b%rbuf(VILA_SCRATCH * m))
             end associate
         end do
     end subroutine ensure_batches
@@ -1728,8 +1731,8 @@ contains
 
     !> The implicit form of the viscous part of `two_phase_pair_terms` (the
     !> harmonic-mean and Owen viscosities, no-slip walls included): the
-    !> implicit share of its pair factors lam (in the batch's tb; nonzero for the
-    !> pairs that touch the sediment) as coefficients kappa = -m_i m_j lam
+    !> implicit share of its pair factors lam (in the batch's tb; nonzero for
+    !> the pairs that touch the sediment) as coefficients kappa = -m_i m_j lam
     !> >= 0 for `implicit_viscous_step`.  The water's other pairs (half of
     !> the movable bed's) never make a particle stiff and stay explicit.
     subroutine multiphase_pairs(work, b, ch, s, nbat)
@@ -1935,8 +1938,10 @@ contains
                     else if (kb > 0) then
                         sys%b(:, kb) = sys%b(:, kb) + kap * v0(:, a)
                     else
-                        if (fluid(a)) dv(:, a) = dv(:, a) - kap * (v0(:, a) - v0(:, b))
-                        if (fluid(b)) dv(:, b) = dv(:, b) + kap * (v0(:, a) - v0(:, b))
+                        if (fluid(a)) dv(:, a) = dv(:, a) &
+                                                 - kap * (v0(:, a) - v0(:, b))
+                        if (fluid(b)) dv(:, b) = dv(:, b) &
+                                                 + kap * (v0(:, a) - v0(:, b))
                     end if
                 end do
                 end associate
@@ -2022,8 +2027,10 @@ contains
         if (allocated(work%ch)) then
             do c = 1, size(work%ch)
                 associate (ch => work%ch(c))
-                    if (allocated(ch%pl_j)) bytes = bytes + 4.0_wp * size(ch%pl_j)
-                    if (allocated(ch%vpi)) bytes = bytes + 16.0_wp * size(ch%vpi)
+                    if (allocated(ch%pl_j)) bytes = bytes &
+                                                    + 4.0_wp * size(ch%pl_j)
+                    if (allocated(ch%vpi)) bytes = bytes &
+                                                   + 16.0_wp * size(ch%vpi)
                 end associate
             end do
         end if

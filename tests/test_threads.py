@@ -130,3 +130,32 @@ def test_periodic_incline_is_bit_identical_on_any_thread_count():
 
     assert_same_bits(states_on_threads(
         lambda: inclined_layer(25.0, 0.01, 0.001, tmax=0.3), 60))
+
+
+def test_run_command_takes_the_thread_count(tmp_path, capsys):
+    """``run --threads N``: the run's summary and its HDF5 file say N; the
+    same run on another count writes the same last frame; N < 1 is bad
+    input with a message that names it."""
+    import h5py
+
+    from sphysics2d import cli
+    from sphysics2d.cli import _resolve_case
+
+    case = str(_resolve_case("dambreak_box"))
+    frames = []
+    for n in (1, 2):
+        out = tmp_path / f"t{n}"
+        assert cli.main(["run", case, "-o", str(out), "--until", "0.01",
+                         "--threads", str(n), "--format", "hdf5"]) == 0
+        assert f"on {n} thread(s)" in capsys.readouterr().out
+        with h5py.File(out / "dambreak_box.h5") as f:
+            assert f.attrs["threads"] == (n if core.threads()[1] else 1)
+            last = sorted(f["frames"])[-1]
+            frames.append({k: f["frames"][last][k][()]
+                           for k in f["frames"][last]})
+    assert frames[0].keys() == frames[1].keys()
+    for k in frames[0]:
+        assert np.array_equal(frames[0][k], frames[1][k]), k
+    assert cli.main(["run", case, "-o", str(tmp_path / "bad"),
+                     "--threads", "0"]) == cli.EXIT_BAD_INPUT
+    assert "threads must be at least 1, not 0" in capsys.readouterr().err

@@ -168,6 +168,8 @@ class Hdf5Writer(Writer):
     def start(self, sim, label: str = "initial"):
         import h5py
 
+        from .core import threads
+
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = h5py.File(self.partial_path, "w")
         f = self._file
@@ -175,6 +177,9 @@ class Hdf5Writer(Writer):
         f.attrs["np"] = sim.np
         f.attrs["nb"] = sim.nb
         f.attrs["nbf"] = sim.nbf
+        # the sweep's threads (the fields do not depend on them:
+        # tests/test_threads.py)
+        f.attrs["threads"] = threads()[0]
         f.attrs["options"] = json.dumps(sim.options, sort_keys=True)
         f.attrs["parameters"] = json.dumps(self.parameters, sort_keys=True,
                                            default=str)
