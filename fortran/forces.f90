@@ -66,8 +66,7 @@ module forces
                        RIEMANN_PARSHIKOV, NSLOPE, VILA_SCRATCH, vila_terms, &
                        parshikov_terms
     use stiff_solver, only: stiff_system_t, system_reserve, &
-                            system_reserve_entries, system_reserve_blocks, &
-                            ssor_conjugate_gradients, &
+                            system_reserve_entries, ssor_conjugate_gradients, &
                             system_bytes
     implicit none
     private
@@ -92,9 +91,6 @@ module forces
     !> for any thread count to balance, few enough that their lists stay
     !> long
     integer(ip), parameter :: SWEEP_CHUNKS = 64
-    !> blocks of the implicit step's solver (`implicit_viscous_step`): two
-    !> of each colour, for two threads
-    integer(ip), parameter :: SOLVER_GROUPS = 4
 
     !> What the sweep computes, fixed at initialisation.
     type :: force_params_t
@@ -197,10 +193,6 @@ module forces
         integer(ip), allocatable :: idx(:)  !< unknown of a stiff particle
         integer(ip), allocatable :: node(:), fill(:), fill_up(:)
         logical, allocatable :: fluid(:)
-        !> sigma > SIGMA_STIFF: an unknown of the solve
-        logical, allocatable :: stiff(:)
-        !> the solver's block (group of chunks) of each chunk of the sweep
-        integer(ip), allocatable :: group(:)
         type(stiff_system_t) :: sys
     end type implicit_work_t
 
@@ -345,7 +337,7 @@ contains
         !> the second evaluation of a step: the pairs may come from the list
         !> of the first (see below)
         logical, intent(in), optional :: reuse_pairs
-        integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads, row, lo, hi
+        integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads, row
         integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list
         real(wp) :: visc_dt
         logical :: vort
@@ -504,8 +496,7 @@ contains
         ! particle's sums are added in the same order for any number of
         ! threads, one included.
         visc_dt = r%visc_dt
-        !$omp parallel default(shared) private(tid, parity, c, s, row, lo, &
-        !$omp& hi) &
+        !$omp parallel default(shared) private(tid, parity, c, s, row, k) &
         !$omp& reduction(max:visc_dt)
         tid = 1
         !$ tid = omp_get_thread_num() + 1
@@ -514,14 +505,23 @@ contains
             do c = parity, work%nchunk, 2
                 if (list_mode == 1) work%ch(c)%npl = 0
                 work%ch(c)%npair = 0
-                do row = 0, chunk_rows(work) - 1
-                    call chunk_span(work, c, row, lo, hi)
-                    do s = lo, hi
+                if (work%by_columns) then
+                    do row = 0, work%grid%ncz - 1
+                        k = row * work%grid%ncx
+                        do s = work%grid%cell_end(k + work%ch(c)%lane0) + 1, &
+                               work%grid%cell_end(k + work%ch(c)%lane1 + 1)
+                            call sweep_particle(work, work%bt(tid), &
+                                                work%ch(c), fp, s, visc_dt, &
+                                                vort, list_mode, wall)
+                        end do
+                    end do
+                else
+                    do s = work%ch(c)%first, work%ch(c)%last
                         call sweep_particle(work, work%bt(tid), work%ch(c), &
                                             fp, s, visc_dt, vort, list_mode, &
                                             wall)
                     end do
-                end do
+                end if
             end do
             !$omp end do
         end do
@@ -760,30 +760,6 @@ contains
             end if
         end subroutine add_chunk
     end subroutine plan_chunks
-
-    !> Grid rows to walk for a chunk's particles (`chunk_span`): every row
-    !> for column chunks, one span for row chunks.
-    pure integer(ip) function chunk_rows(work)
-        type(sweep_work_t), intent(in) :: work
-        chunk_rows = merge(work%grid%ncz, 1_ip, work%by_columns)
-    end function chunk_rows
-
-    !> The sorted particles lo..hi of chunk c in grid row `row` (column
-    !> chunks), or all of them for row = 0 (row chunks): walked row by row,
-    !> a chunk's particles come in sorted order.
-    pure subroutine chunk_span(work, c, row, lo, hi)
-        type(sweep_work_t), intent(in) :: work
-        integer(ip), intent(in) :: c, row
-        integer(ip), intent(out) :: lo, hi
-        integer(ip) :: k
-        if (work%by_columns) then
-            k = row * work%grid%ncx
-            lo = work%grid%cell_end(k + work%ch(c)%lane0) + 1
-            hi = work%grid%cell_end(k + work%ch(c)%lane1 + 1)
-        else
-            lo = work%ch(c)%first; hi = work%ch(c)%last
-        end if
-    end subroutine chunk_span
 
     !> All pair terms between sorted particle s and its forward candidates.
     subroutine sweep_particle(work, b, ch, fp, s, visc_dt, vort, list_mode, &
@@ -1899,15 +1875,13 @@ contains
         real(wp), intent(in) :: omega   !< SSOR factor, in (0, 2)
         integer(ip), intent(out) :: iters
         real(wp), parameter :: SIGMA_STIFF = 0.01_wp
-        integer(ip) :: n, nu, s, i, k, a, b, ka, kb, lo, up, c, parity, &
-                       nblk, start, g, ngroup, total, acc, row
+        integer(ip) :: n, nu, s, i, k, a, b, ka, kb, lo, up, c
         real(wp) :: kap
         n = work%grid%n
         associate (v0 => work%iv%v0, dv => work%iv%dv, d => work%iv%dsum, &
                    idx => work%iv%idx, node => work%iv%node, &
                    fill => work%iv%fill, fill_up => work%iv%fill_up, &
-                   fluid => work%iv%fluid, stiff => work%iv%stiff, &
-                   sys => work%iv%sys, &
+                   fluid => work%iv%fluid, sys => work%iv%sys, &
                    m => work%m)
             ! v0: u* of the fluid, the given velocity of the others
             do s = 1, n
@@ -1921,63 +1895,15 @@ contains
             end do
             ! sigma_i m_i = dt d_i, d: each particle's sum of kappa (the
             ! sweep gathered it)
-            ! The unknowns are numbered by groups of consecutive chunks of
-            ! the sweep (about a SOLVER_GROUPS-th of the stiff particles
-            ! each), the odd groups first: each group is a block of the
-            ! solver, and blocks of one colour never couple (a pair lies
-            ! in one chunk or two neighbouring ones), so that the solver
-            ! sweeps them on threads at once (`ssor_conjugate_gradients`).
-            ! Within a group the order is the sorted one.
-            stiff = .false.
-            do s = 1, n
-                stiff(s) = fluid(s) .and. dt * d(s) > SIGMA_STIFF * m(s)
-            end do
-            if (allocated(work%iv%group)) then
-                if (size(work%iv%group) < work%nchunk) &
-                    deallocate (work%iv%group)
-            end if
-            if (.not. allocated(work%iv%group)) &
-                allocate (work%iv%group(work%nchunk))
-            total = count(stiff(1:n))
-            ngroup = 1; acc = 0
-            do c = 1, work%nchunk
-                if (acc >= (total + SOLVER_GROUPS - 1) / SOLVER_GROUPS) then
-                    ngroup = ngroup + 1; acc = 0
-                end if
-                work%iv%group(c) = ngroup
-                do row = 0, chunk_rows(work) - 1
-                    call chunk_span(work, c, row, lo, up)
-                    acc = acc + count(stiff(lo:up))
-                end do
-            end do
             nu = 0
             idx = 0
-            nblk = 0
-            call system_reserve_blocks(sys, ngroup)
-            do parity = 1, 2
-                do g = parity, ngroup, 2
-                    start = nu + 1
-                    do c = 1, work%nchunk
-                        if (work%iv%group(c) /= g) cycle
-                        do row = 0, chunk_rows(work) - 1
-                            call chunk_span(work, c, row, lo, up)
-                            do s = lo, up
-                                if (.not. stiff(s)) cycle
-                                nu = nu + 1
-                                idx(s) = nu
-                                node(nu) = s
-                            end do
-                        end do
-                    end do
-                    if (nu >= start) then
-                        nblk = nblk + 1
-                        sys%first(nblk) = start
-                    end if
-                end do
-                if (parity == 1) sys%ncolour = nblk
+            do s = 1, n
+                if (fluid(s) .and. dt * d(s) > SIGMA_STIFF * m(s)) then
+                    nu = nu + 1
+                    idx(s) = nu
+                    node(nu) = s
+                end if
             end do
-            sys%nblock = nblk
-            sys%first(nblk + 1) = nu + 1
             call system_reserve(sys, nu, n)   ! (nu <= n)
             do k = 1, nu
                 s = node(k)
@@ -2119,7 +2045,7 @@ contains
         bytes = 0
         if (allocated(iv%idx)) bytes = 8.0_wp * (size(iv%v0) + size(iv%dv) &
             + size(iv%dsum)) + 4.0_wp * (size(iv%idx) + size(iv%node) &
-            + size(iv%fill) + size(iv%fill_up) + size(iv%fluid) + size(iv%stiff))
+            + size(iv%fill) + size(iv%fill_up) + size(iv%fluid))
         bytes = bytes + system_bytes(iv%sys)
     end function implicit_work_bytes
 
@@ -2130,10 +2056,10 @@ contains
         if (allocated(iv%idx)) then
             if (size(iv%idx) == n) return
             deallocate (iv%v0, iv%dv, iv%dsum, iv%idx, iv%node, iv%fill, &
-                        iv%fill_up, iv%fluid, iv%stiff)
+                        iv%fill_up, iv%fluid)
         end if
         allocate (iv%v0(2, n), iv%dv(2, n), iv%dsum(n), iv%idx(n), iv%node(n), &
-                  iv%fill(n), iv%fill_up(n), iv%fluid(n), iv%stiff(n))
+                  iv%fill(n), iv%fill_up(n), iv%fluid(n))
     end subroutine implicit_reserve
 
     !> Viscous term of a mu(I) granular fluid: the laminar term with the

@@ -13,7 +13,7 @@ module stiff_solver
     implicit none
     private
     public :: stiff_system_t, system_reserve, system_reserve_entries, &
-              system_reserve_blocks, ssor_conjugate_gradients, system_bytes
+              ssor_conjugate_gradients, system_bytes
 
     type :: stiff_system_t
         integer(ip) :: nu = 0          !< unknowns
@@ -27,12 +27,6 @@ module stiff_solver
         !> scratch of the iterations
         real(wp), allocatable :: r(:, :), p(:, :), q(:, :), &
                                  t(:, :), wd(:), dtl(:), kd(:)
-        !> the unknowns' blocks, first(k):first(k+1)-1 for k = 1..nblock:
-        !> blocks 1..ncolour are the first colour, the rest the second; no
-        !> two blocks of one colour are coupled (set by the caller; one
-        !> block unless it says otherwise)
-        integer(ip) :: nblock = 1, ncolour = 1
-        integer(ip), allocatable :: first(:)
     end type stiff_system_t
 
 contains
@@ -82,32 +76,11 @@ contains
             + size(sys%kd))
         if (allocated(sys%col)) bytes = bytes + 4.0_wp * size(sys%col) &
             + 8.0_wp * size(sys%val)
-        if (allocated(sys%first)) bytes = bytes + 4.0_wp * size(sys%first)
     end function system_bytes
-
-    !> Room for the unknowns' blocks (`ssor_conjugate_gradients`): nb of
-    !> them; the caller sets first(1:nb+1), nblock and ncolour.
-    subroutine system_reserve_blocks(sys, nb)
-        type(stiff_system_t), intent(inout) :: sys
-        integer(ip), intent(in) :: nb
-        if (allocated(sys%first)) then
-            if (size(sys%first) >= nb + 1) return
-            deallocate (sys%first)
-        end if
-        allocate (sys%first(nb + 1))
-    end subroutine system_reserve_blocks
 
     !> Solve A x = b from the first guess in sys%x; converged when
     !> |r|_M^-1 <= tol |b|_M^-1 for both components.  `iters`: the
     !> iterations taken, -1 if not converged within maxit.
-    !>
-    !> The unknowns come in blocks of two colours (`stiff_system_t`): the
-    !> first colour's blocks, then the second's, and no two blocks of one
-    !> colour coupled.  The SSOR sweeps in this order keep every coupling,
-    !> and the blocks of one colour are swept on threads at once.  Every
-    !> sum over the unknowns is made block by block and then added in
-    !> block order, so the result is the same to the last bit for any
-    !> number of threads.
     subroutine ssor_conjugate_gradients(sys, omega, tol, maxit, iters)
         type(stiff_system_t), intent(inout) :: sys
         real(wp), intent(in) :: omega, tol
@@ -115,18 +88,9 @@ contains
         integer(ip), intent(out) :: iters
         iters = 0
         if (sys%nu == 0) return
-        if (.not. allocated(sys%first)) then
-            ! one block
-            call system_reserve_blocks(sys, 1_ip)
-            sys%nblock = 1; sys%ncolour = 1
-        end if
-        if (sys%nblock == 1) then
-            sys%first(1) = 1; sys%first(2) = sys%nu + 1
-        end if
-        call pcg(sys%nu, sys%nblock, sys%ncolour, sys%first, sys%row, &
-                 sys%mid, sys%col, sys%val, sys%diag, sys%x, sys%b, sys%r, &
-                 sys%p, sys%q, sys%t, sys%wd, sys%dtl, sys%kd, omega, tol, &
-                 maxit, iters)
+        call pcg(sys%nu, sys%row, sys%mid, sys%col, sys%val, sys%diag, &
+                 sys%x, sys%b, sys%r, sys%p, sys%q, sys%t, sys%wd, sys%dtl, &
+                 sys%kd, omega, tol, maxit, iters)
     end subroutine ssor_conjugate_gradients
 
     !> Conjugate gradients preconditioned by SSOR, in Eisenstat's form:
@@ -138,17 +102,9 @@ contains
     !> and x gathers alpha t.  The residual is measured in the M^-1 norm,
     !> r^T M^-1 r = r^T D~ r^.  (wd = D~^-1, dtl = D~; the sums are kept in
     !> scalars: an array accumulator went through memory on every row.)
-    !>
-    !> Blocks 1..nc are the first colour, nc+1..nb the second.  A forward
-    !> sweep does the first colour's blocks (each reads only itself), then
-    !> the second's (each reads itself and the first colour); a backward
-    !> sweep the other way round.  The sums over the unknowns go through
-    !> per-block parts added in block order, so that every thread computes
-    !> the same alpha and beta and leaves the loop at the same iteration.
-    subroutine pcg(nu, nb, nc, first, row, mid, col, val, diag, x, b, r, p, &
-                   q, t, wd, dtl, kd, omega, tol, maxit, iters)
-        integer(ip), intent(in) :: nu, nb, nc, first(nb + 1), row(nu + 1), &
-                                   mid(nu), col(*)
+    subroutine pcg(nu, row, mid, col, val, diag, x, b, r, p, q, t, wd, dtl, &
+                   kd, omega, tol, maxit, iters)
+        integer(ip), intent(in) :: nu, row(nu + 1), mid(nu), col(*)
         real(wp), intent(in) :: val(*), diag(nu), b(2, nu)
         real(wp), intent(inout) :: x(2, nu)
         real(wp), intent(out) :: r(2, nu), p(2, nu), q(2, nu), t(2, nu), &
@@ -156,152 +112,92 @@ contains
         real(wp), intent(in) :: omega, tol
         integer(ip), intent(in) :: maxit
         integer(ip), intent(out) :: iters
-        integer(ip) :: k, it, aa, kk, blk, colour, lo_blk, hi_blk
-        real(wp) :: rz(2), rz_new(2), bnorm(2), alpha(2), beta(2), s1, s2, &
-                    su, sw, part(2, nb), part_r(2, nb)
-        logical :: done
-        iters = -1
-        !$omp parallel default(shared) private(k, it, aa, kk, blk, colour, &
-        !$omp& lo_blk, hi_blk, rz, rz_new, bnorm, alpha, beta, s1, s2, su, &
-        !$omp& sw, done)
-        !$omp do schedule(static)
-        do blk = 1, nb
-            do k = first(blk), first(blk + 1) - 1
-                wd(k) = omega / diag(k)
-                dtl(k) = diag(k) / omega
-                kd(k) = (1 - 2 / omega) * diag(k)
-                q(:, k) = b(:, k)
-                ! r = b - A x (whole rows: x is complete)
-                su = diag(k) * x(1, k)
-                sw = diag(k) * x(2, k)
-                do kk = row(k), row(k + 1) - 1
-                    su = su - val(kk) * x(1, col(kk))
-                    sw = sw - val(kk) * x(2, col(kk))
-                end do
-                r(1, k) = b(1, k) - su
-                r(2, k) = b(2, k) - sw
-                ! p starts at 0 with beta 0, so that the first p is z = D~ r^
-                p(:, k) = 0
-            end do
+        integer(ip) :: k, it, aa, kk
+        real(wp) :: rz(2), rz_new(2), bnorm(2), alpha(2), beta(2), s1, s2, su, &
+                    sw
+        do k = 1, nu
+            wd(k) = omega / diag(k)
+            dtl(k) = diag(k) / omega
+            kd(k) = (1 - 2 / omega) * diag(k)
         end do
-        !$omp end do
-        do colour = 1, 2
-            call colour_range(colour, lo_blk, hi_blk)
-            !$omp do schedule(static)
-            do blk = lo_blk, hi_blk
-                call forward_sweep(q, blk)
-                call forward_sweep(r, blk)
-                part(:, blk) = 0; part_r(:, blk) = 0
-                do k = first(blk), first(blk + 1) - 1
-                    part(:, blk) = part(:, blk) + q(:, k)**2 * dtl(k)
-                    part_r(:, blk) = part_r(:, blk) + r(:, k)**2 * dtl(k)
-                end do
-            end do
-            !$omp end do
+        q = b
+        call forward_sweep(q)
+        bnorm = 0
+        do k = 1, nu
+            bnorm = bnorm + q(:, k)**2 * dtl(k)
         end do
-        bnorm = max(block_sum(part), tiny(1.0_wp))
-        rz = block_sum(part_r)
+        bnorm = max(bnorm, tiny(1.0_wp))
+        call apply(x, q)
+        r = b - q
+        call forward_sweep(r)
+        rz = 0
+        do k = 1, nu
+            rz = rz + r(:, k)**2 * dtl(k)
+        end do
         ! the iterations, each one backward and one forward sweep with the
         ! vector updates folded into them (5 passes over the vectors became
-        ! 1)
+        ! 1): p starts at 0 with beta 0, so that the first p is z = D~ r^
+        p = 0
         beta = 0
-        done = .false.
+        iters = -1
         do it = 0, maxit
             if (all(rz <= tol**2 * bnorm)) then
-                !$omp single
                 iters = it
-                !$omp end single nowait
-                done = .true.
+                exit
             end if
-            if (done .or. it == maxit) exit
-            ! p <- D~ r^ + beta p and t = (D~ - U)^-1 p, from each block's
-            ! last row up; a row's entries from its far end: they are
-            ! filled in ascending order, so the row just solved (the
-            ! nearest) comes last and the others' sum need not wait for it
-            ! (this halved the sweep)
-            do colour = 2, 1, -1
-                call colour_range(colour, lo_blk, hi_blk)
-                !$omp do schedule(static)
-                do blk = lo_blk, hi_blk
-                    do aa = first(blk + 1) - 1, first(blk), -1
-                        p(1, aa) = r(1, aa) * dtl(aa) + beta(1) * p(1, aa)
-                        p(2, aa) = r(2, aa) * dtl(aa) + beta(2) * p(2, aa)
-                        su = p(1, aa); sw = p(2, aa)
-                        do kk = row(aa + 1) - 1, mid(aa), -1
-                            su = su + val(kk) * t(1, col(kk))
-                            sw = sw + val(kk) * t(2, col(kk))
-                        end do
-                        t(1, aa) = wd(aa) * su; t(2, aa) = wd(aa) * sw
-                    end do
+            if (it == maxit) exit
+            ! p <- D~ r^ + beta p and t = (D~ - U)^-1 p, from the last row
+            ! up; a row's entries from its far end: they are filled in
+            ! ascending order, so the row just solved (the nearest) comes
+            ! last and the others' sum need not wait for it (this halved
+            ! the sweep)
+            do aa = nu, 1, -1
+                p(1, aa) = r(1, aa) * dtl(aa) + beta(1) * p(1, aa)
+                p(2, aa) = r(2, aa) * dtl(aa) + beta(2) * p(2, aa)
+                su = p(1, aa); sw = p(2, aa)
+                do kk = row(aa + 1) - 1, mid(aa), -1
+                    su = su + val(kk) * t(1, col(kk))
+                    sw = sw + val(kk) * t(2, col(kk))
                 end do
-                !$omp end do
+                t(1, aa) = wd(aa) * su; t(2, aa) = wd(aa) * sw
             end do
             ! q = (D~ - L)^-1 (p + K t), so that A^ p = q + t, and p.A^ p
-            do colour = 1, 2
-                call colour_range(colour, lo_blk, hi_blk)
-                !$omp do schedule(static)
-                do blk = lo_blk, hi_blk
-                    s1 = 0; s2 = 0
-                    do aa = first(blk), first(blk + 1) - 1
-                        su = p(1, aa) + kd(aa) * t(1, aa)
-                        sw = p(2, aa) + kd(aa) * t(2, aa)
-                        do kk = row(aa), mid(aa) - 1
-                            su = su + val(kk) * q(1, col(kk))
-                            sw = sw + val(kk) * q(2, col(kk))
-                        end do
-                        q(1, aa) = wd(aa) * su; q(2, aa) = wd(aa) * sw
-                        s1 = s1 + p(1, aa) * (q(1, aa) + t(1, aa))
-                        s2 = s2 + p(2, aa) * (q(2, aa) + t(2, aa))
-                    end do
-                    part(1, blk) = s1; part(2, blk) = s2
+            s1 = 0; s2 = 0
+            do aa = 1, nu
+                su = p(1, aa) + kd(aa) * t(1, aa)
+                sw = p(2, aa) + kd(aa) * t(2, aa)
+                do kk = row(aa), mid(aa) - 1
+                    su = su + val(kk) * q(1, col(kk))
+                    sw = sw + val(kk) * q(2, col(kk))
                 end do
-                !$omp end do
+                q(1, aa) = wd(aa) * su; q(2, aa) = wd(aa) * sw
+                s1 = s1 + p(1, aa) * (q(1, aa) + t(1, aa))
+                s2 = s2 + p(2, aa) * (q(2, aa) + t(2, aa))
             end do
-            s1 = sum_in_order(part(1, :)); s2 = sum_in_order(part(2, :))
             alpha(1) = merge(rz(1) / s1, 0.0_wp, s1 > 0)
             alpha(2) = merge(rz(2) / s2, 0.0_wp, s2 > 0)
-            !$omp do schedule(static)
-            do blk = 1, nb
-                s1 = 0; s2 = 0
-                do k = first(blk), first(blk + 1) - 1
-                    x(1, k) = x(1, k) + alpha(1) * t(1, k)
-                    x(2, k) = x(2, k) + alpha(2) * t(2, k)
-                    r(1, k) = r(1, k) - alpha(1) * (q(1, k) + t(1, k))
-                    r(2, k) = r(2, k) - alpha(2) * (q(2, k) + t(2, k))
-                    s1 = s1 + r(1, k)**2 * dtl(k)
-                    s2 = s2 + r(2, k)**2 * dtl(k)
-                end do
-                part_r(1, blk) = s1; part_r(2, blk) = s2
+            s1 = 0; s2 = 0
+            do k = 1, nu
+                x(1, k) = x(1, k) + alpha(1) * t(1, k)
+                x(2, k) = x(2, k) + alpha(2) * t(2, k)
+                r(1, k) = r(1, k) - alpha(1) * (q(1, k) + t(1, k))
+                r(2, k) = r(2, k) - alpha(2) * (q(2, k) + t(2, k))
+                s1 = s1 + r(1, k)**2 * dtl(k)
+                s2 = s2 + r(2, k)**2 * dtl(k)
             end do
-            !$omp end do
-            rz_new(1) = sum_in_order(part_r(1, :))
-            rz_new(2) = sum_in_order(part_r(2, :))
+            rz_new(1) = s1; rz_new(2) = s2
             beta = merge(rz_new / rz, 0.0_wp, rz > 0)
             rz = rz_new
         end do
-        !$omp end parallel
     contains
-        !> The blocks of colour c: lo..hi.
-        pure subroutine colour_range(c, lo, hi)
-            integer(ip), intent(in) :: c
-            integer(ip), intent(out) :: lo, hi
-            if (c == 1) then
-                lo = 1; hi = nc
-            else
-                lo = nc + 1; hi = nb
-            end if
-        end subroutine colour_range
-
-        !> y <- (D~ - L)^-1 y over block blk_, in place (row a_ reads the
-        !> rows before it, already solved: its block's, and those of the
-        !> first colour; the sums in scalars: an array result here was a
+        !> y <- (D~ - L)^-1 y, in place (row aa reads the rows before it,
+        !> already solved; the sums in scalars: an array result here was a
         !> heap temporary per row)
-        subroutine forward_sweep(y, blk_)
+        subroutine forward_sweep(y)
             real(wp), intent(inout) :: y(:, :)
-            integer(ip), intent(in) :: blk_
             integer(ip) :: a_, k_
             real(wp) :: su_, sw_
-            do a_ = first(blk_), first(blk_ + 1) - 1
+            do a_ = 1, nu
                 su_ = y(1, a_); sw_ = y(2, a_)
                 do k_ = row(a_), mid(a_) - 1
                     su_ = su_ + val(k_) * y(1, col(k_))
@@ -311,22 +207,22 @@ contains
             end do
         end subroutine forward_sweep
 
-        !> The blocks' parts (2, nb) added in block order.
-        pure function block_sum(parts) result(s)
-            real(wp), intent(in) :: parts(:, :)
-            real(wp) :: s(2)
-            s(1) = sum_in_order(parts(1, :))
-            s(2) = sum_in_order(parts(2, :))
-        end function block_sum
+        !> y = A v
+        subroutine apply(vv, y)
+            real(wp), intent(in) :: vv(:, :)
+            real(wp), intent(out) :: y(:, :)
+            integer(ip) :: aa, kk
+            real(wp) :: yu, yw
+            do aa = 1, nu
+                yu = diag(aa) * vv(1, aa)
+                yw = diag(aa) * vv(2, aa)
+                do kk = row(aa), row(aa + 1) - 1
+                    yu = yu - val(kk) * vv(1, col(kk))
+                    yw = yw - val(kk) * vv(2, col(kk))
+                end do
+                y(1, aa) = yu
+                y(2, aa) = yw
+            end do
+        end subroutine apply
     end subroutine pcg
-
-    !> v(1) + v(2) + ... from the left (`sum` may reorder).
-    pure real(wp) function sum_in_order(v) result(s)
-        real(wp), intent(in) :: v(:)
-        integer(ip) :: k
-        s = 0
-        do k = 1, size(v)
-            s = s + v(k)
-        end do
-    end function sum_in_order
 end module stiff_solver
