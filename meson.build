@@ -40,10 +40,10 @@ if get_option('native')
   core_args += fc.get_supported_arguments(['-march=native'])
 endif
 
-# Threads (OpenMP): the pair sweep runs its chunks of cell rows on all
-# cores (`compute_rates` in fortran/forces.f90); the sums are added in the
-# same order for any number of threads, so the results do not depend on
-# it.  -Dopenmp=disabled builds the serial core.
+# Threads (OpenMP): the pair sweep runs its chunks of cell rows or columns
+# on all cores (`compute_rates` in fortran/forces.f90); the sums are added
+# in the same order for any number of threads, so the results do not
+# depend on it.  -Dopenmp=disabled builds the serial core.
 omp_dep = dependency('openmp', language: 'fortran',
                      required: get_option('openmp'))
 

@@ -56,7 +56,7 @@ def main(argv=None):
                     help="simulated time per case (s), default 0.3")
     ap.add_argument("--full", action="store_true", help="run to tmax")
     ap.add_argument("--threads", type=int, default=1,
-                    help="threads of the pair sweep (default 1)")
+                    help="threads (default 1)")
     args = ap.parse_args(argv)
     core.set_threads(args.threads)
     print(f"machine: {platform.processor() or platform.machine()}, "

@@ -3,8 +3,8 @@ the paper's own (Omidvar et al. 2018, Intel i7-6800K): 7 420 s for the
 granular collapse (19 275 particles) and 2 716 s for the dam break over a
 movable bed (33 708 particles).  Targets: 1/20 and 1/10 of those.
 
-Each case runs a window of steps on --threads threads (default one; the
-pair sweep is the part that runs on threads, see bench_threads.py); the
+Each case runs a window of steps on --threads threads (default one; see
+bench_threads.py for what runs on threads); the
 table gives ns per particle-step (after 20 steps of warm-up) and the
 projected wall time to the case's tmax at the time step the run has
 reached, and ``--full`` runs them to the end.

@@ -1,15 +1,16 @@
 """Threads: the pair sweep gives the same fields to the last bit for any
 number of threads.
 
-The sweep runs chunks of whole cell rows, the odd chunks at once and then
-the even ones (``plan_chunks`` in fortran/forces.f90); the chunks come from
-the grid, never from the thread count, so every particle's sums are added
-in the same order.  Each scene here runs the same steps on 1, 2 and 3
-threads (more threads than the CI machine's cores also run) and the states
-must be equal, not close.  The scenes cover every kind of sweep: the
-SPHysics water cases, repulsive and dynamic walls, the Riemann solvers,
-kernel gradient correction, SPS, periodic grids, floating bodies, mu(I)
-with its implicit pairs, and the two-phase loop.
+The sweep runs chunks of whole cell rows or columns, the odd chunks at
+once and then the even ones (``plan_chunks`` in fortran/forces.f90); the
+chunks come from the grid, never from the thread count, so every
+particle's sums are added in the same order (and the lists the chunks
+make are read in chunk order).  Each scene here runs the same steps on 1,
+2 and 3 threads (more threads than the CI machine's cores also run) and
+the states must be equal, not close.  The scenes cover every kind of sweep: the SPHysics
+water cases, repulsive and dynamic walls, the Riemann solvers, kernel
+gradient correction, SPS, periodic grids, floating bodies, mu(I) with its
+implicit pairs, and the two-phase loop.
 """
 
 from __future__ import annotations

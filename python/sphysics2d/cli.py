@@ -99,7 +99,7 @@ def _start_from_restart(sim, outdir: Path, exact: str | None,
 
 def cmd_run(args) -> int:
     from .casefile import CaseFileError, read_case_file
-    from .core import RunLimitReached, SPHBlowUp, SPHError
+    from .core import RunLimitReached, SPHBlowUp, SPHError, set_threads, threads
     from .outputs import CheckpointWriter, Hdf5Writer, SphysicsWriter
     from .restart import CHECKPOINT_NAME
     from .simulation import Simulation
@@ -108,8 +108,6 @@ def cmd_run(args) -> int:
     exact, restart_run = args.restart, None
     try:
         if args.threads is not None:
-            from .core import set_threads
-
             set_threads(args.threads)
         path = _resolve_case(args.case)
         if path.suffix == ".toml":
@@ -189,8 +187,6 @@ def cmd_run(args) -> int:
             w.final(sim)
     sim.close()
     psteps = max(sim.itime - itime0, 1) * sim.np
-    from .core import threads
-
     msg = (f"{sim.name}: {sim.np} particles, {sim.itime - itime0} steps to t = "
            f"{sim.time:.5g} s in {wall:.2f} s wall, {cpu:.2f} s CPU on "
            f"{threads()[0]} thread(s) "

@@ -247,7 +247,8 @@ def set_threads(n: int) -> None:
     """Threads the pair sweep uses from now on (the whole process).
 
     The results are the same to the last bit for any number: the sweep's
-    chunks of cell rows are fixed by the grid, not by the threads.
+    chunks of cell rows or columns are fixed by the grid, not by the
+    threads.
     """
     check(*_api.set_threads(int(n)))
 
