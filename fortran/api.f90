@@ -23,6 +23,7 @@ module api
     use riemann, only: hllc_state, limit_slopes
     use checkpoint, only: ckpt_visit, resume_from_output, CK_QUERY, CK_GET, &
                           CK_PUT
+    use threads, only: HAVE_THREADS, max_threads, set_max_threads
     implicit none
     private
     public :: create, destroy, set_int, set_real, add_gate, set_state, &
@@ -736,7 +737,6 @@ contains
     !> process (OpenMP's own setting; the results do not depend on it).
     !> n < 1 is refused; a core built without OpenMP keeps one thread.
     subroutine set_threads(n, stat, errmsg)
-        !$ use omp_lib, only: omp_set_num_threads
         integer(c_int), intent(in) :: n
         integer(c_int), intent(out) :: stat
         character(len=512), intent(out) :: errmsg
@@ -748,18 +748,15 @@ contains
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
             return
         end if
-        !$ call omp_set_num_threads(int(n))
+        call set_max_threads(int(n, ip))
     end subroutine set_threads
 
     !> Threads the next sweep will use (1 without OpenMP), and whether the
     !> core was built with OpenMP (1) or not (0).
     subroutine get_threads(n, with_openmp)
-        !$ use omp_lib, only: omp_get_max_threads
         integer(c_int), intent(out) :: n, with_openmp
-        n = 1
-        with_openmp = 0
-        !$ n = int(omp_get_max_threads(), c_int)
-        !$ with_openmp = 1
+        n = int(max_threads(), c_int)
+        with_openmp = merge(1_c_int, 0_c_int, HAVE_THREADS)
     end subroutine get_threads
 
     !> W(r) and F(r) = W'(r)/r of kernel `id` for smoothing length h, and

@@ -54,7 +54,7 @@
 !> would make the last bits depend on their number, and a copy of every
 !> sum per thread costs memory traffic the sweep cannot spare).
 module forces
-    !$ use omp_lib, only: omp_get_max_threads, omp_get_thread_num
+    use threads, only: max_threads, thread_index
     use kinds, only: wp, ip
     use status, only: SPH_OK
     use kernels, only: kernel_t, kernel_eval
@@ -480,8 +480,7 @@ contains
         ! cells
         cap = (2 * work%grid%nsub**2 + 2 * work%grid%nsub + 1) &
               * work%grid%max_occupancy + 8
-        nthreads = 1
-        !$ nthreads = omp_get_max_threads()
+        nthreads = max_threads()
         call ensure_batches(work, fp, cap, nthreads)
         if (list_mode /= 2) call plan_chunks(work)
         if (fp%kgc) call kgc_matrices(work, work%bt(1), fp)
@@ -498,8 +497,7 @@ contains
         visc_dt = r%visc_dt
         !$omp parallel default(shared) private(tid, parity, c, s, row, k) &
         !$omp& reduction(max:visc_dt)
-        tid = 1
-        !$ tid = omp_get_thread_num() + 1
+        tid = thread_index()
         do parity = 1, 2
             !$omp do schedule(dynamic, 1)
             do c = parity, work%nchunk, 2

@@ -8,6 +8,7 @@ build_options_src = configure_file(input: 'build_options.f90.in',
 core_sources = [build_options_src] + files(
   'kinds.f90',
   'status.f90',
+  omp_dep.found() ? 'threads_openmp.f90' : 'threads_serial.f90',
   'kernels.f90',
   'eos.f90',
   'riemann.f90',

@@ -148,9 +148,10 @@ def test_run_command_takes_the_thread_count(tmp_path, capsys):
         out = tmp_path / f"t{n}"
         assert cli.main(["run", case, "-o", str(out), "--until", "0.01",
                          "--threads", str(n), "--format", "hdf5"]) == 0
-        assert f"on {n} thread(s)" in capsys.readouterr().out
+        used = n if core.threads()[1] else 1   # (a core without OpenMP: 1)
+        assert f"on {used} thread(s)" in capsys.readouterr().out
         with h5py.File(out / "dambreak_box.h5") as f:
-            assert f.attrs["threads"] == (n if core.threads()[1] else 1)
+            assert f.attrs["threads"] == used
             last = sorted(f["frames"])[-1]
             frames.append({k: f["frames"][last][k][()]
                            for k in f["frames"][last]})
