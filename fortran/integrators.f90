@@ -255,8 +255,6 @@ contains
             bytes(3) = bytes(3) + nbytes(w%gam)
             if (allocated(sim%vcorr)) bytes(4) = bytes(4) + 8.0_wp &
                 * size(sim%vcorr)
-            bytes(3) = bytes(3) + nbytes(w%bxx) + nbytes(w%bxz) &
-                + nbytes(w%bzx) + nbytes(w%bzz)
             bytes(3) = bytes(3) + implicit_work_bytes(w%iv)
             if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
                                                  * size(sim%phase)
