@@ -34,15 +34,22 @@ first boundary row.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import inspect
 import math
+import os
+import re
+import stat
+import sys
 import tomllib
 from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
+
+from .limits import check_particle_count, max_particles
 
 #: Phase labels per particle, as the two-phase core takes them.
 PHASE_BOUNDARY, PHASE_WATER, PHASE_SEDIMENT = 0, 1, 2
@@ -62,17 +69,79 @@ class CaseError(ValueError):
     """A case that cannot be read or is not valid; the message says where."""
 
 
+# ---------------------------------------------------------------- key specs
+#: Coordinates and lengths (m).  A thousand kilometres is far beyond any
+#: flume or tank, and keeps the cell counts x / dx, the box with its wall
+#: layers and the hydrostatic pressure finite (x1 = 1e30 reached numpy).
+MAX_LENGTH = 1.0e6
+#: Times (s): a million seconds of physical time is more steps than any run
+#: can take at an SPH time step.
+MAX_TIME = 1.0e6
+#: Densities (kg/m^3): four times that of osmium, the densest material.
+MAX_DENSITY = 1.0e5
+#: Speeds (m/s): sound speed and gate speeds; the time step is about h / c0.
+MAX_SPEED = 1.0e5
+#: Tables of one kind (blocks, walls, gates; snapshot times): the overlap
+#: check compares every pair of rectangles, and a scene is a few of them.
+MAX_ITEMS = 1000
+#: Characters of a text key (names, descriptions: one line of a label).
+MAX_TEXT = 1000
+#: Integers the core takes (Fortran default integers).
+MAX_INT = 2**31 - 1
+
+
+def _shown(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` for a message, shortened when it is long."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 class _Invalid(CaseError):
     """A bad value of one key, before the table it sits in is known."""
 
     def __init__(self, key: str, value: Any, reason: str):
         self.key, self.value, self.reason = key, value, reason
-        super().__init__(f"key {key!r} = {value!r}: {reason}")
+        super().__init__(f"key {key!r} = {_shown(value)}: {reason}")
 
 
-# ---------------------------------------------------------------- key specs
-def _positive(v) -> str | None:
-    return None if v > 0 else "must be > 0"
+def _range(lo: float | None = None, hi: float | None = None, *,
+           lo_open: bool = False, hi_open: bool = False, why: str = ""):
+    """A check of ``lo <= v <= hi`` (strict on an open end) that names the
+    bound a value breaks; ``why`` says what the bounds are about."""
+    note = f" ({why})" if why else ""
+
+    def check(v) -> str | None:
+        if lo is not None and not (v > lo if lo_open else v >= lo):
+            # "> 0" alone: that a length is positive needs no note
+            return (f"must be {'>' if lo_open else '>='} {lo:g}"
+                    + (note if lo != 0 else ""))
+        if hi is not None and not (v < hi if hi_open else v <= hi):
+            return f"must be {'<' if hi_open else '<='} {hi:g}{note}"
+        return None
+    return check
+
+
+_at_least_one = _range(1)
+_fraction = _range(0, 1)
+_coordinate = _range(-MAX_LENGTH, MAX_LENGTH, why="a coordinate in metres")
+_length = _range(0, MAX_LENGTH, lo_open=True, why="a length in metres")
+_depth = _range(0, MAX_LENGTH, why="a length in metres")
+_time = _range(0, MAX_TIME, lo_open=True, why="seconds of physical time")
+_time_or_zero = _range(0, MAX_TIME, why="seconds of physical time")
+_density_bounds = _range(0, MAX_DENSITY, lo_open=True, why="kg/m^3")
+_speed = _range(0, MAX_SPEED, lo_open=True, why="m/s")
+_friction = _range(0, 10, why="a friction coefficient, tan 84 deg")
+#: h / dx: the neighbours of a particle grow as (h / dx)^2, about 200 at 4
+MAX_H_FACTOR = 4.0
+_H_WHY = "h / dx; a particle has some 200 neighbours at 4"
+
+
+def _density(v) -> str | None:
+    # a thousandth of the density of air: below it rho0 dx^2, the mass of a
+    # particle, underflows
+    if 0 < v < 1.0e-3:
+        return "must be >= 0.001 (kg/m^3)"
+    return _density_bounds(v)
 
 
 def _ssor_factor(v) -> str | None:
@@ -82,15 +151,20 @@ def _ssor_factor(v) -> str | None:
 def _tait_exponent(v) -> str | None:
     # (the core's density diffusion takes rho^(gamma - 2) by the bits of
     # an exponent below 64)
-    return None if 0 < v < 60 else "must be in (0, 60)"
-
-
-def _nonnegative(v) -> str | None:
-    return None if v >= 0 else "must be >= 0"
-
-
-def _at_least_one(v) -> str | None:
+    if not 0 < v < 60:
+        return "must be in (0, 60)"
+    # below 1 the pressure hardly follows the density (gamma = 1e-300 gives
+    # a fluid without pressure)
     return None if v >= 1 else "must be >= 1"
+
+
+def _snapshot_times(v: list) -> str | None:
+    if len(v) > MAX_ITEMS:
+        return f"has {len(v)} times, more than {MAX_ITEMS}"
+    for t in v:
+        if not 0 <= t <= MAX_TIME:
+            return f"has {t!r}: each time must be in [0, {MAX_TIME:g}] s"
+    return None
 
 
 def _key(default: Any = MISSING, kind: type = float,
@@ -109,6 +183,17 @@ def _key(default: Any = MISSING, kind: type = float,
     return field(default=default, metadata=meta)
 
 
+def _real(name: str, value: Any, raw: Any) -> float:
+    """A TOML number as a finite float (an integer of 400 digits overflows)."""
+    try:
+        value = float(value)
+    except OverflowError:
+        raise _Invalid(name, raw, "overflows a double") from None
+    if not math.isfinite(value):
+        raise _Invalid(name, raw, "must be finite")
+    return value
+
+
 def _coerce(name: str, value: Any, meta: Mapping) -> Any:
     """The value of key ``name`` converted to its type, or :class:`_Invalid`."""
     if value is None:
@@ -120,24 +205,32 @@ def _coerce(name: str, value: Any, meta: Mapping) -> Any:
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise _Invalid(name, value, "must be a number")
-        value = float(value)
-        if not math.isfinite(value):
-            raise _Invalid(name, value, "must be finite")
+        value = _real(name, value, raw)
     elif kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise _Invalid(name, value, "must be an integer")
+        if abs(value) > MAX_INT:
+            raise _Invalid(name, value, f"must be <= {MAX_INT} in size")
     elif kind is bool:
         if not isinstance(value, bool):
             raise _Invalid(name, value, "must be true or false")
     elif kind is str:
         if not isinstance(value, str):
             raise _Invalid(name, value, "must be a string")
+        if len(value) > MAX_TEXT:
+            raise _Invalid(name, value, f"has {len(value)} characters, more "
+                           f"than {MAX_TEXT}")
+        # labels are one line: they go into logs, HDF5 attributes and the
+        # comment line to_toml writes
+        if any(ord(c) < 32 or ord(c) == 127 for c in value):
+            raise _Invalid(name, value, "must not hold control characters "
+                           "(newlines, tabs, NUL)")
     elif kind is list:
         if (not isinstance(value, (list, tuple))
                 or any(isinstance(v, bool) or not isinstance(v, (int, float))
                        for v in value)):
             raise _Invalid(name, value, "must be a list of numbers")
-        value = [float(v) for v in value]
+        value = [_real(name, v, raw) for v in value]
     choices = meta["choices"]
     if choices is not None and isinstance(value, str) and value not in choices:
         raise _Invalid(name, value, "must be one of "
@@ -195,19 +288,26 @@ class RunSettings(_Table):
     TABLE = "[run]"
     name: str = _key("case", str)
     description: str = _key("", str)
-    tmax: float = _key(MISSING, float, _positive)
-    out: float = _key(MISSING, float, _positive)
+    tmax: float = _key(MISSING, float, _time)
+    out: float = _key(MISSING, float, _time)
     #: first (or, with variable_dt = false, fixed) time step; default
     #: 0.1 h / c0 of the fastest phase
-    dt: float | None = _key(None, float, _positive, optional=True)
-    cfl: float = _key(0.2, float, _positive)
+    dt: float | None = _key(None, float, _time, optional=True)
+    #: Courant number: above 1 a sound wave crosses more than h in a step
+    cfl: float = _key(0.2, float, _range(0, 1, lo_open=True))
     kernel: str = _key("wendland", str, choices=tuple(KERNELS))
     stepping: str = _key("symplectic", str, choices=tuple(STEPPING))
     variable_dt: bool = _key(True, bool)
-    gravity: float = _key(9.81, float, _nonnegative)
+    gravity: float = _key(9.81, float, _range(0, 1.0e4,
+                                              why="m/s^2, a thousand g"))
     #: "yes": continue exactly from the checkpoint in the output folder
     #: (``sphysics2d run --restart``); "auto": if there is one
     restart: str = _key("no", str, choices=("no", "yes", "auto"))
+
+    def _validate(self) -> None:
+        # a first step past the end is a run of one step to t = dt
+        if self.dt is not None and self.dt > self.tmax:
+            raise _Invalid("dt", self.dt, f"must be <= tmax = {self.tmax!r}")
 
 
 @dataclass(kw_only=True)
@@ -215,28 +315,34 @@ class Numerics(_Table):
     """``[numerics]``: resolution and the numerical options of the solver."""
 
     TABLE = "[numerics]"
-    dx: float = _key(MISSING, float, _positive)
+    dx: float = _key(MISSING, float, _length)
     #: h = h_factor dx unless h is given
-    h_factor: float = _key(1.3, float, _positive)
-    h: float | None = _key(None, float, _positive, optional=True)
-    eps_xsph: float = _key(0.5, float, _nonnegative)
+    h_factor: float = _key(1.3, float, _range(0, MAX_H_FACTOR, lo_open=True,
+                                             why=_H_WHY))
+    h: float | None = _key(None, float, _length, optional=True)
+    #: XSPH epsilon: the velocity moves towards the neighbours' mean, at
+    #: most all the way
+    eps_xsph: float = _key(0.5, float, _fraction)
     density_filter: str = _key("none", str, choices=tuple(DENSITY_FILTERS))
     ndt_filter: int = _key(30, int, _at_least_one)
     boundary_condition: str = _key("dynamic", str, choices=("dynamic",))
     ndt_dbc: int = _key(1, int, _at_least_one)
-    c_nu: float = _key(0.125, float, _positive)
+    #: viscous time-step factor (explicit diffusion is stable below ~0.25)
+    c_nu: float = _key(0.125, float, _range(0, 1, lo_open=True))
     position_precision: str = _key("double", str,
                                    choices=tuple(POSITION_PRECISION))
-    rho_min_ratio: float = _key(0.5, float, _positive)
-    rho_max_ratio: float = _key(2.0, float, _positive)
-    max_lost_fraction: float = _key(0.1, float, _nonnegative)
-    dt_min: float = _key(0.0, float, _nonnegative)
+    #: run guards: the density stays in (rho_min_ratio, rho_max_ratio) rho0,
+    #: at most max_lost_fraction of the fluid leaves, dt stays >= dt_min
+    rho_min_ratio: float = _key(0.5, float, _range(0, 1, hi_open=True))
+    rho_max_ratio: float = _key(2.0, float, _range(1, 1.0e6, lo_open=True))
+    max_lost_fraction: float = _key(0.1, float, _fraction)
+    dt_min: float = _key(0.0, float, _time_or_zero)
     # -- a granular phase, alone or with water (mu(I)); README "Two-phase
     #    model and granular rheology" says why each is on by default --
     #: delta-SPH density diffusion coefficient (default 0.1 in a granular
     #: or two-phase case, between particles of one phase; not available
     #: in a water-only case)
-    density_diffusion: float | None = _key(None, float, _nonnegative,
+    density_diffusion: float | None = _key(None, float, _fraction,
                                            optional=True)
     #: the granular viscous term implicit in the velocity, so that eta_max
     #: does not set the time step (default true in a granular or two-phase
@@ -245,7 +351,8 @@ class Numerics(_Table):
     #: relative residual of that solve, in the norm of its preconditioner
     #: (the collapse's velocities within 6e-9 m/s of a converged solve;
     #: its runout moves less than with round-off: README)
-    implicit_tol: float = _key(1.0e-8, float, _positive)
+    implicit_tol: float = _key(1.0e-8, float, _range(0, 1, lo_open=True,
+                                                     hi_open=True))
     #: relaxation factor of its SSOR preconditioner, in (0, 2)
     implicit_omega: float = _key(1.7, float, _ssor_factor)
     #: "full": the divergence of the whole stress eta (grad v + grad v^T)
@@ -270,27 +377,33 @@ class Phase(_Table):
     TABLE = "[[phase]]"
     name: str = _key(MISSING, str)
     kind: str = _key(MISSING, str, choices=("water", "granular"))
-    rho0: float = _key(MISSING, float, _positive)
+    rho0: float = _key(MISSING, float, _density)
     gamma: float = _key(7.0, float, _tait_exponent)
     #: speed of sound; or c0 = sound_speed_coefficient * sqrt(g H), H the
     #: height of the fluid blocks of the case (default coefficient 10)
-    c0: float | None = _key(None, float, _positive, optional=True)
-    sound_speed_coefficient: float | None = _key(None, float, _positive,
-                                                 optional=True)
+    c0: float | None = _key(None, float, _speed, optional=True)
+    sound_speed_coefficient: float | None = _key(
+        None, float, _range(0, 1000, lo_open=True), optional=True)
     # water
     viscosity: str | None = _key(None, str, choices=tuple(WATER_VISCOSITY),
                                  optional=True)
-    nu: float | None = _key(None, float, _nonnegative, optional=True)
-    alpha: float | None = _key(None, float, _nonnegative, optional=True)
+    nu: float | None = _key(None, float, _range(0, 1, why="m^2/s, a million "
+                                               "times water's"), optional=True)
+    alpha: float | None = _key(None, float, _range(0, 10), optional=True)
     # granular, mu(I)
-    mu_s: float | None = _key(None, float, _nonnegative, optional=True)
-    mu_2: float | None = _key(None, float, _nonnegative, optional=True)
-    i0: float | None = _key(None, float, _positive, optional=True)
-    grain_d: float | None = _key(None, float, _positive, optional=True)
-    grain_rho: float | None = _key(None, float, _positive, optional=True)
-    alpha_r: float | None = _key(None, float, _positive, optional=True)
-    eta_max: float | None = _key(None, float, _positive, optional=True)
-    solid_fraction: float | None = _key(None, float, _positive, optional=True)
+    mu_s: float | None = _key(None, float, _friction, optional=True)
+    mu_2: float | None = _key(None, float, _friction, optional=True)
+    i0: float | None = _key(None, float, _range(0, 10, lo_open=True),
+                            optional=True)
+    grain_d: float | None = _key(None, float, _range(0, 1, lo_open=True,
+                                                     why="m"), optional=True)
+    grain_rho: float | None = _key(None, float, _density, optional=True)
+    alpha_r: float | None = _key(None, float, _range(0, 1.0e6, lo_open=True),
+                                 optional=True)
+    eta_max: float | None = _key(None, float, _range(0, 1.0e9, lo_open=True,
+                                                     why="Pa s"), optional=True)
+    solid_fraction: float | None = _key(None, float, _range(0, 1, lo_open=True),
+                                        optional=True)
 
     GRANULAR_KEYS = ("mu_s", "mu_2", "i0", "grain_d", "grain_rho", "alpha_r",
                      "eta_max", "solid_fraction")
@@ -360,12 +473,12 @@ class Block(_Table):
 
     TABLE = "[[block]]"
     phase: str = _key(MISSING, str)
-    x0: float = _key(MISSING)
-    x1: float = _key(MISSING)
-    z0: float = _key(MISSING)
-    z1: float = _key(MISSING)
+    x0: float = _key(MISSING, float, _coordinate)
+    x1: float = _key(MISSING, float, _coordinate)
+    z0: float = _key(MISSING, float, _coordinate)
+    z1: float = _key(MISSING, float, _coordinate)
     #: lattice spacing of this block (default [numerics] dx)
-    dx: float | None = _key(None, float, _positive, optional=True)
+    dx: float | None = _key(None, float, _length, optional=True)
 
     def _validate(self) -> None:
         _check_rectangle(self)
@@ -378,13 +491,14 @@ class Boundary(_Table):
     is a box, ``"none"`` a floor only."""
 
     TABLE = "[boundary]"
-    x0: float = _key(MISSING)
-    x1: float = _key(MISSING)
-    z0: float = _key(0.0)
-    height: float = _key(0.0, float, _nonnegative)
+    x0: float = _key(MISSING, float, _coordinate)
+    x1: float = _key(MISSING, float, _coordinate)
+    z0: float = _key(0.0, float, _coordinate)
+    height: float = _key(0.0, float, _depth)
     side_walls: str = _key("both", str, choices=("both", "left", "right",
                                                   "none"))
-    layers: int = _key(3, int, _at_least_one)
+    #: (the kernel of h = 4 dx reaches 8 dx; more layers are idle)
+    layers: int = _key(3, int, _range(1, 100))
 
     def _validate(self) -> None:
         if not self.x1 > self.x0:
@@ -398,10 +512,10 @@ class Wall(_Table):
     """``[[wall]]``: a fixed rectangle of boundary particles."""
 
     TABLE = "[[wall]]"
-    x0: float = _key(MISSING)
-    x1: float = _key(MISSING)
-    z0: float = _key(MISSING)
-    z1: float = _key(MISSING)
+    x0: float = _key(MISSING, float, _coordinate)
+    x1: float = _key(MISSING, float, _coordinate)
+    z0: float = _key(MISSING, float, _coordinate)
+    z1: float = _key(MISSING, float, _coordinate)
 
     def _validate(self) -> None:
         _check_rectangle(self)
@@ -415,13 +529,13 @@ class Gate(_Table):
     t = 0, i.e. the run starts without it."""
 
     TABLE = "[[gate]]"
-    x0: float = _key(MISSING)
-    x1: float = _key(MISSING)
-    z0: float = _key(MISSING)
-    z1: float = _key(MISSING)
+    x0: float = _key(MISSING, float, _coordinate)
+    x1: float = _key(MISSING, float, _coordinate)
+    z0: float = _key(MISSING, float, _coordinate)
+    z1: float = _key(MISSING, float, _coordinate)
     removal: str = _key("instant", str, choices=("instant", "lift"))
-    lift_speed: float | None = _key(None, float, _positive, optional=True)
-    t0: float = _key(0.0, float, _nonnegative)
+    lift_speed: float | None = _key(None, float, _speed, optional=True)
+    t0: float = _key(0.0, float, _time_or_zero)
     name: str = _key("gate", str)
 
     def _validate(self) -> None:
@@ -446,7 +560,7 @@ class Interface(_Table):
 
     TABLE = "[interface]"
     #: Grenier et al. interface repulsion coefficient (0.01 to 0.1)
-    k: float = _key(0.05, float, _nonnegative)
+    k: float = _key(0.05, float, _fraction)
     #: Owen mixture viscosity for water-sediment pairs
     owen: bool = _key(True, bool)
     #: water-column backpressure in the sediment equation of state
@@ -465,16 +579,16 @@ class Analysis(_Table):
     scene: str = _key("none", str, choices=("none", "granular_collapse",
                                              "dam_break"))
     #: the column's centre (collapse) or the gate (dam break)
-    x_origin: float = _key(0.0)
-    z_floor: float = _key(0.0)
+    x_origin: float = _key(0.0, float, _coordinate)
+    z_floor: float = _key(0.0, float, _coordinate)
     #: L0 (half-width released on both sides, or length) / reservoir length
-    length: float | None = _key(None, float, _positive, optional=True)
+    length: float | None = _key(None, float, _length, optional=True)
     #: H0 / reservoir depth above the bed
-    height: float | None = _key(None, float, _positive, optional=True)
+    height: float | None = _key(None, float, _length, optional=True)
     #: bed height (dam break over a movable bed)
-    bed_height: float = _key(0.0, float, _nonnegative)
+    bed_height: float = _key(0.0, float, _depth)
     released: str = _key("both", str, choices=("both", "right"))
-    times: list = _key([], list)
+    times: list = _key([], list, _snapshot_times)
 
 
 def _check_rectangle(t) -> None:
@@ -527,7 +641,25 @@ class ParticleSet:
 def _ncells(length: float, dx: float) -> int:
     """Cells of side dx in a length, rounded half up (a length of 17.5 dx,
     whatever its floating-point error, gives 18 cells)."""
-    return max(1, math.floor(length / dx + 0.5 + 1e-9))
+    q = length / dx
+    if not math.isfinite(q):
+        raise CaseError(f"a length of {length!r} m holds too many cells of "
+                        f"dx = {dx!r} m to count")
+    return max(1, math.floor(q + 0.5 + 1e-9))
+
+
+def _cell_count(length: float, dx: float) -> float:
+    """:func:`_ncells` as a float, inf when the count overflows: particles
+    are counted with it before anything is made."""
+    q = length / dx
+    return float(max(1, math.floor(q + 0.5 + 1e-9))) if math.isfinite(q) \
+        else math.inf
+
+
+def _rect_count(x0: float, x1: float, z0: float, z1: float,
+                dx: float) -> float:
+    """Particles :func:`cell_centres` would make, as a float."""
+    return _cell_count(x1 - x0, dx) * _cell_count(z1 - z0, dx)
 
 
 def cell_centres(x0: float, x1: float, z0: float, z1: float,
@@ -548,19 +680,33 @@ def _filled_extent(x0, x1, z0, z1, dx) -> tuple[float, float, float, float]:
     return xc - 0.5 * nx * dx, xc + 0.5 * nx * dx, z0, z0 + nz * dx
 
 
-def boundary_points(b: Boundary, dx: float) -> np.ndarray:
-    """Particles of the floor and side walls, (n, 2)."""
+def _centre_span(x0, x1, z0, z1, dx) -> tuple[float, float, float, float]:
+    """The first and last particle centres of :func:`cell_centres` in x and
+    in z."""
+    nx, nz = _ncells(x1 - x0, dx), _ncells(z1 - z0, dx)
+    xc, half = 0.5 * (x0 + x1), 0.5 * (nx - 1) * dx
+    return xc - half, xc + half, z0 + 0.5 * dx, z0 + (nz - 0.5) * dx
+
+
+def boundary_rects(b: Boundary, dx: float) -> list[tuple[float, ...]]:
+    """The rectangles of the floor and the side walls, in the order of
+    :func:`boundary_points`: the floor reaches under a wall only."""
     left = b.side_walls in ("both", "left")
     right = b.side_walls in ("both", "right")
     depth = b.layers * dx
     fx0 = b.x0 - depth if left else b.x0
     fx1 = b.x1 + depth if right else b.x1
-    parts = [cell_centres(fx0, fx1, b.z0 - depth, b.z0, dx)]
+    rects = [(fx0, fx1, b.z0 - depth, b.z0)]
     if left:
-        parts.append(cell_centres(b.x0 - depth, b.x0, b.z0, b.z0 + b.height, dx))
+        rects.append((b.x0 - depth, b.x0, b.z0, b.z0 + b.height))
     if right:
-        parts.append(cell_centres(b.x1, b.x1 + depth, b.z0, b.z0 + b.height, dx))
-    return np.vstack(parts)
+        rects.append((b.x1, b.x1 + depth, b.z0, b.z0 + b.height))
+    return rects
+
+
+def boundary_points(b: Boundary, dx: float) -> np.ndarray:
+    """Particles of the floor and side walls, (n, 2)."""
+    return np.vstack([cell_centres(*r, dx) for r in boundary_rects(b, dx)])
 
 
 # ---------------------------------------------------------------- the case
@@ -599,6 +745,12 @@ class Case:
             raise self._err("[[phase]]", "at least one phase is required")
         if not self.blocks:
             raise self._err("[[block]]", "at least one block is required")
+        for label, items in (("[[block]]", self.blocks),
+                             ("[[wall]]", self.walls),
+                             ("[[gate]]", self.gates)):
+            if len(items) > MAX_ITEMS:
+                raise self._err(label, f"{len(items)} tables, more than the "
+                                f"{MAX_ITEMS} a case may have")
         names = [p.name for p in self.phases]
         for i, p in enumerate(self.phases):
             if names.count(p.name) > 1:
@@ -623,6 +775,16 @@ class Case:
                             "phase; this case has one phase")
         if len(self.phases) == 2 and self.interface is None:
             self.interface = Interface()
+        if len(self.phases) == 2 and self.interface.backpressure:
+            rho_w = self.reference_phase.rho0
+            for i, p in enumerate(self.phases):
+                # the pore water is taken off the bed's weight
+                if p.kind == "granular" and not p.rho0 > rho_w:
+                    raise self._err(f"[[phase]] {i + 1} ({p.name!r})",
+                                    f"key 'rho0' = {p.rho0!r}: must be above "
+                                    f"the water's rho0 = {rho_w!r} with "
+                                    "[interface] backpressure = true (the "
+                                    "saturated bed's buoyant weight)")
         if len(self.phases) == 2:
             for i, p in enumerate(self.phases):
                 if p.kind == "water" and p.viscosity != "laminar":
@@ -630,6 +792,10 @@ class Case:
                                     f"key 'viscosity' = {p.viscosity!r}: a "
                                     "two-phase case needs 'laminar' water "
                                     "(the core's per-phase models)")
+        self._check_spacing()
+        self._check_sound_speeds()
+        # before anything counts cells one by one
+        self._check_particle_count()
         # overlapping rectangles put two particles in one place
         rects = ([(f"[[block]] {i + 1}", self._block_extent(b))
                   for i, b in enumerate(self.blocks)]
@@ -666,6 +832,155 @@ class Case:
         if n.implicit_viscosity and self.run.stepping != "symplectic":
             raise self._err("[numerics]", "key 'implicit_viscosity' = true: "
                             "needs stepping = 'symplectic' in [run]")
+        self._check_domain()
+
+    def _check_spacing(self) -> None:
+        """h against the spacings: below dx a particle has hardly a
+        neighbour, above MAX_H_FACTOR dx the neighbour lists explode."""
+        n = self.numerics
+        h = n.smoothing_length
+        if n.h is not None and not 1.0 <= h / n.dx <= MAX_H_FACTOR:
+            raise self._err("[numerics]", f"key 'h' = {n.h!r}: must be in "
+                            f"[dx, {MAX_H_FACTOR:g} dx] = [{n.dx:.6g}, "
+                            f"{MAX_H_FACTOR * n.dx:.6g}]")
+        for i, b in enumerate(self.blocks):
+            if b.dx is not None and not 1.0 <= h / b.dx <= MAX_H_FACTOR:
+                raise self._err(f"[[block]] {i + 1}", f"key 'dx' = {b.dx!r}: "
+                                f"must be in [h / {MAX_H_FACTOR:g}, h] = "
+                                f"[{h / MAX_H_FACTOR:.6g}, {h:.6g}]")
+
+    def _check_sound_speeds(self) -> None:
+        """c0 and B of each phase, and the gates against them."""
+        g, height = self.run.gravity, self.fluid_height
+        slowest = math.sqrt(g * height)
+        for i, ph in enumerate(self.phases):
+            where = f"[[phase]] {i + 1} ({ph.name!r})"
+            if ph.c0 is not None:
+                key, value = "c0", ph.c0
+            else:
+                key, value = ("sound_speed_coefficient",
+                              ph.sound_speed_coefficient)
+                if g == 0:
+                    raise self._err(where, "c0 = coefficient sqrt(g H) needs "
+                                    "gravity > 0; give c0")
+            shown = f"key {key!r} = {_shown(value)}"
+            if value is None:
+                shown = "the default sound_speed_coefficient = 10"
+            c = self.sound_speed(ph)
+            if not c <= MAX_SPEED:
+                raise self._err(where, f"{shown}: gives c0 = {c:.6g} m/s, "
+                                f"more than {MAX_SPEED:g}")
+            # a slower sound compresses the fluid at rest by a third and more
+            if c < slowest:
+                raise self._err(where, f"{shown}: gives c0 = {c:.6g} m/s: must "
+                                f"be >= sqrt(g H) = {slowest:.6g} m/s (H = "
+                                f"{height:.6g} m, the height of the blocks; "
+                                "10 sqrt(g H) is usual)")
+            b = self.tait_b(ph)
+            if not (math.isfinite(b) and b > 0):
+                raise self._err(where, f"{shown}, rho0 = {ph.rho0!r}, gamma = "
+                                f"{ph.gamma!r}: B = rho0 c0^2 / gamma = {b!r} "
+                                "must be finite and > 0")
+        fastest = max(self.sound_speed(p) for p in self.phases)
+        for i, gt in enumerate(self.gates):
+            if gt.lift_speed is not None and gt.lift_speed >= fastest:
+                raise self._err(f"[[gate]] {i + 1} ({gt.name!r})",
+                                f"key 'lift_speed' = {gt.lift_speed!r}: must "
+                                f"be below the sound speed c0 = {fastest:.6g} "
+                                "m/s")
+
+    def _particle_parts(self) -> list[tuple[float, str]]:
+        """Particles each part of the scene makes, counted from the
+        geometry alone, with the spacing key that sets the count."""
+        dx = self.numerics.dx
+        numerics_dx = f"[numerics] key 'dx' = {dx!r}"
+        parts = []
+        if self.boundary is not None:
+            parts += [(_rect_count(*r, dx), numerics_dx)
+                      for r in boundary_rects(self.boundary, dx)]
+        parts += [(_rect_count(w.x0, w.x1, w.z0, w.z1, dx), numerics_dx)
+                  for w in self.walls]
+        parts += [(_rect_count(g.x0, g.x1, g.z0, g.z1, dx), numerics_dx)
+                  for g in self.gates if g.removal != "instant"]
+        for i, b in enumerate(self.blocks):
+            where = (numerics_dx if b.dx is None else
+                     f"[[block]] {i + 1}: key 'dx' = {b.dx!r}")
+            parts.append((_rect_count(b.x0, b.x1, b.z0, b.z1, b.dx or dx),
+                          where))
+        return parts
+
+    def particle_count(self) -> float:
+        """The particles :meth:`particles` makes, counted without making
+        them (inf when the count overflows)."""
+        return sum(n for n, _ in self._particle_parts())
+
+    def _check_particle_count(self) -> None:
+        parts = self._particle_parts()
+        total = sum(n for n, _ in parts)
+        if total <= max_particles():
+            return
+        # name the spacing of the part that makes most of them
+        where = max(parts, key=lambda p: p[0])[1]
+        try:
+            check_particle_count(total, f"{self.source}: {where}")
+        except ValueError as err:
+            raise CaseError(str(err)) from None
+
+    def _check_domain(self) -> None:
+        """Every rectangle inside the box of the boundary particles: the
+        core loses a fluid particle left or right of them or below them."""
+        dx = self.numerics.dx
+        b = self.boundary
+        structures = ([(f"[[wall]] {i + 1}", w) for i, w in
+                       enumerate(self.walls)]
+                      + [(f"[[gate]] {i + 1} ({g.name!r})", g)
+                         for i, g in enumerate(self.gates)])
+        if b is not None:
+            spans = [_centre_span(*r, dx) for r in boundary_rects(b, dx)]
+            what = "[boundary]"
+        else:
+            spans = [_centre_span(t.x0, t.x1, t.z0, t.z1, dx)
+                     for _, t in structures
+                     if getattr(t, "removal", "") != "instant"]
+            what = "the walls and lifted gates"
+        if not spans:
+            return  # nothing bounds the scene: the core keeps every particle
+        xlo, xhi = min(s[0] for s in spans), max(s[1] for s in spans)
+        zlo = min(s[2] for s in spans)
+        scale = max(abs(xlo), abs(xhi), abs(zlo))
+        tol = 1e-6 * dx + 1e-12 * scale
+        sides = f"x in [{xlo:.6g}, {xhi:.6g}], z >= {zlo:.6g}"
+        box = sides
+        # a closed box has a top: fluid above its walls spills out
+        ztop = None
+        if b is not None and b.side_walls == "both":
+            ztop = _filled_extent(*boundary_rects(b, dx)[1], dx)[3]
+            box += f", z <= {ztop:.6g}"
+
+        def coords(t) -> str:
+            return (f"x0 = {t.x0!r}, x1 = {t.x1!r}, z0 = {t.z0!r}, "
+                    f"z1 = {t.z1!r}")
+
+        for i, blk in enumerate(self.blocks):
+            bdx = blk.dx or dx
+            x0, x1, z0, _ = _centre_span(blk.x0, blk.x1, blk.z0, blk.z1, bdx)
+            top = _filled_extent(blk.x0, blk.x1, blk.z0, blk.z1, bdx)[3]
+            if (x0 < xlo - tol or x1 > xhi + tol or z0 < zlo - tol
+                    or (ztop is not None and top > ztop + tol)):
+                raise self._err(f"[[block]] {i + 1}", f"{coords(blk)}: lies "
+                                f"outside the box of {what}, {box} (its "
+                                "particles would be lost at once)")
+        if b is None:
+            return
+        # the scene's top: walls and gates start below it
+        zmax = max([b.z0 + b.height] + [blk.z1 for blk in self.blocks])
+        for label, t in structures:
+            x0, x1, z0, _ = _centre_span(t.x0, t.x1, t.z0, t.z1, dx)
+            if (x0 < xlo - tol or x1 > xhi + tol or z0 < zlo - tol
+                    or t.z0 >= zmax):
+                raise self._err(label, f"{coords(t)}: lies outside the box of "
+                                f"[boundary], {sides}, or above the scene "
+                                f"(z0 must be below z = {zmax:.6g})")
 
     def _boundary_rects(self) -> list[tuple[float, float, float, float]]:
         b = self.boundary
@@ -719,6 +1034,8 @@ class Case:
 
     def particles(self) -> ParticleSet:
         """The particles: boundaries, then gates, then fluid blocks."""
+        # again: the limit may have changed since the case was checked
+        self._check_particle_count()
         dx = self.numerics.dx
         fixed = []
         if self.boundary is not None:
@@ -762,8 +1079,15 @@ class Case:
             # EOS, whose density then carries the effective (buoyant) load
             p_back = (p_pore if backpressure and ph.kind == "granular"
                       else np.zeros(len(x)))
-            rho = ph.rho0 * (1.0 + (p_total - p_back) / self.tait_b(ph)) \
-                ** (1.0 / ph.gamma)
+            with np.errstate(all="ignore"):
+                rho = ph.rho0 * (1.0 + (p_total - p_back) / self.tait_b(ph)) \
+                    ** (1.0 / ph.gamma)
+            if len(rho) and not (np.isfinite(rho).all() and rho.min() > 0):
+                raise self._err(f"[[block]] {i + 1}", f"the initial density of "
+                                f"phase {ph.name!r} (rho0 = {ph.rho0!r}, "
+                                f"c0 = {self.sound_speed(ph):.6g}, gamma = "
+                                f"{ph.gamma!r}) is {float(rho.min())!r} at "
+                                "rest: not a density")
             fx.append(x); fz.append(z); frho.append(rho); fp.append(p_total)
             fback.append(p_back)
             fmass.append(np.full(len(x), ph.rho0 * bdx * bdx))
@@ -919,42 +1243,53 @@ class Case:
         return sim
 
     # ------------------------------------------------------------ overrides
-    def with_overrides(self, settings: Mapping[str, Any]) -> "Case":
+    def with_overrides(self, settings: Mapping[str, Any], *,
+                       origin: str = "--set") -> "Case":
         """A copy with ``{"table.key": value}`` replaced, e.g.
         ``{"run.tmax": 0.1, "numerics.dx": 0.005, "phase.sand.eta_max": 20}``
-        (``block.N.key`` / ``gate.N.key`` with N from 1)."""
-        new = dataclasses.replace(
-            self, run=dataclasses.replace(self.run),
-            numerics=dataclasses.replace(self.numerics),
-            phases=[dataclasses.replace(p) for p in self.phases],
-            blocks=[dataclasses.replace(b) for b in self.blocks],
-            walls=list(self.walls), gates=[dataclasses.replace(g)
-                                           for g in self.gates],
-            analysis=dataclasses.replace(self.analysis))
+        (``block.N.key`` / ``gate.N.key`` with N from 1), checked by the
+        rules of the file.  A message names the setting as
+        ``{origin} run.tmax=nan`` (``sphysics2d run --set`` comes here)."""
+        # a shallow copy, checked once the settings are in
+        new = copy.copy(self)
+        new.phases, new.blocks = list(self.phases), list(self.blocks)
+        new.walls, new.gates = list(self.walls), list(self.gates)
         singles = {"run": "run", "numerics": "numerics",
                    "boundary": "boundary", "interface": "interface",
                    "analysis": "analysis"}
         lists = {"phase": "phases", "block": "blocks", "wall": "walls",
                  "gate": "gates"}
         for dotted, value in settings.items():
-            parts = dotted.split(".")
+            label = f"{origin} {_setting(dotted, value)}"
+            parts = str(dotted).split(".")
             if parts[0] in singles and len(parts) == 2:
                 target = getattr(new, singles[parts[0]])
                 if target is None:
-                    raise CaseError(f"{self.source}: override {dotted!r}: the "
-                                    f"case has no [{parts[0]}] table")
+                    raise CaseError(f"{self.source}: {label}: the case has no "
+                                    f"[{parts[0]}] table")
                 setattr(new, singles[parts[0]],
-                        _replace_key(target, parts[1], value, dotted,
+                        _replace_key(target, parts[1], value, label,
                                      self.source))
             elif parts[0] in lists and len(parts) == 3:
                 items = getattr(new, lists[parts[0]])
-                idx = _find_item(items, parts[1], dotted, self.source)
-                items[idx] = _replace_key(items[idx], parts[2], value, dotted,
+                idx = _find_item(items, parts[1], label, self.source)
+                items[idx] = _replace_key(items[idx], parts[2], value, label,
                                           self.source)
             else:
-                raise CaseError(f"{self.source}: override {dotted!r}: expected "
-                                "TABLE.KEY or phase|block|wall|gate.NAME_OR_N.KEY")
-        new.validate()
+                raise CaseError(f"{self.source}: {label}: expected TABLE.KEY "
+                                "or phase|block|wall|gate.NAME_OR_N.KEY")
+        try:
+            new.validate()
+        except CaseError as err:
+            if not settings:
+                raise
+            # the rule broken across tables, after the settings that broke it
+            text = str(err)
+            if text.startswith(f"{self.source}: "):
+                text = text[len(self.source) + 2:]
+            labels = " ".join(_setting(k, v) for k, v in settings.items())
+            raise CaseError(f"{self.source}: {origin} {labels}: {text}") \
+                from None
         return new
 
     # ------------------------------------------------------------ writing
@@ -997,24 +1332,31 @@ class Case:
                 "dx": self.numerics.dx}
 
 
-def _find_item(items, name: str, dotted: str, source: str) -> int:
+def _setting(dotted: Any, value: Any) -> str:
+    """An override as the command line writes it: ``run.tmax=nan``."""
+    text = value if isinstance(value, str) else _toml_value(value)
+    return f"{dotted}={text if len(text) <= 80 else text[:77] + '...'}"
+
+
+def _find_item(items, name: str, label: str, source: str) -> int:
     if name.isdigit() and 1 <= int(name) <= len(items):
         return int(name) - 1
     for i, t in enumerate(items):
         if getattr(t, "name", None) == name:
             return i
-    raise CaseError(f"{source}: override {dotted!r}: no item {name!r}")
+    raise CaseError(f"{source}: {label}: no item {name!r} (there are "
+                    f"{len(items)})")
 
 
-def _replace_key(table, key: str, value, dotted: str, source: str):
+def _replace_key(table, key: str, value, label: str, source: str):
     if key not in type(table).keys():
-        raise CaseError(f"{source}: override {dotted!r}: unknown key {key!r} "
+        raise CaseError(f"{source}: {label}: unknown key {key!r} "
                         f"of {type(table).TABLE} (known: "
                         f"{', '.join(type(table).keys())})")
     try:
         return dataclasses.replace(table, **{key: value})
     except _Invalid as err:
-        raise CaseError(f"{source}: override {dotted!r}: {err}") from None
+        raise CaseError(f"{source}: {label}: {err}") from None
 
 
 def _toml_value(v) -> str:
@@ -1084,6 +1426,9 @@ def case_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Case:
         if not isinstance(items, list):
             raise CaseError(f"{source}: [{key}] must be an array of tables: "
                             f"write [[{key}]]")
+        if len(items) > MAX_ITEMS:
+            raise CaseError(f"{source}: [[{key}]]: {len(items)} tables, more "
+                            f"than the {MAX_ITEMS} a case may have")
         built = []
         for i, t in enumerate(items):
             label = f"[[{key}]] {i + 1}"
@@ -1101,20 +1446,97 @@ def case_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Case:
     return Case(**kwargs)
 
 
+#: The largest case file read.  A case is a few kilobytes (the bundled ones
+#: are under 5 kB); a megabyte leaves room for long comments and lists of
+#: times, and refuses a data file or a device named by mistake before it is
+#: read into memory (and before tomllib spends seconds on it).
+MAX_CASE_BYTES = 1 << 20
+#: Parts of a dotted key or table name (the format needs two: run.tmax).
+#: tomllib's memory grows as the square of the parts: 10 000 of them, a line
+#: of 20 kB, take 400 MB.
+MAX_KEY_PARTS = 32
+#: The tokens of a dotted key: its parts (quoted or bare, with the spaces
+#: around them) and dots.  Comments, multi-line strings and anything else
+#: end a key; strings are taken whole so that their dots do not count.
+_KEY_TOKEN = re.compile(
+    r'(?P<other>"""(?:[^\\]|\\.)*?"""' r"|'''[\s\S]*?'''|#[^\n]*)"
+    r'|(?P<part>"(?:[^"\\\n]|\\.)*"' r"|'[^'\n]*'|[A-Za-z0-9_\- \t]+)"
+    r"|(?P<dot>\.)|[\s\S]")
+
+
+def _longest_dotted_key(text: str) -> tuple[int, int]:
+    """(parts, line) of the longest dotted key or table name of TOML text
+    (a lexical scan, before tomllib sees the text)."""
+    if not any(line.count(".") >= MAX_KEY_PARTS for line in text.splitlines()):
+        return 0, 0  # the usual case: no line has enough dots
+    best, best_at, dots = 0, 0, 0
+    for m in _KEY_TOKEN.finditer(text):
+        if m.lastgroup == "dot":
+            dots += 1
+            if dots + 1 > best:
+                best, best_at = dots + 1, m.start()
+        elif m.lastgroup != "part":
+            dots = 0
+    return best, text.count("\n", 0, best_at) + 1
+
+
 def loads_case(text: str, source: str = "<string>") -> Case:
     """A :class:`Case` from TOML text."""
+    if len(text) > MAX_CASE_BYTES:
+        raise CaseError(f"{source}: {len(text)} characters, more than the "
+                        f"{MAX_CASE_BYTES} a case file may have")
+    parts, line = _longest_dotted_key(text)
+    if parts > MAX_KEY_PARTS:
+        raise CaseError(f"{source}: line {line}: a dotted key of {parts} "
+                        f"parts, more than {MAX_KEY_PARTS}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise CaseError(f"{source}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise CaseError(f"{source}: not valid TOML: arrays or inline tables "
+                        "nested too deeply") from None
+    except ValueError:
+        # Python's limit on the digits of an integer it converts
+        digits = sys.get_int_max_str_digits()
+        long = re.search(r"[0-9A-Fa-fxob_]{%d,}" % digits, text)
+        at = (f" at line {text.count(chr(10), 0, long.start()) + 1}"
+              if long else "")
+        raise CaseError(f"{source}: not valid TOML: a number{at} has more "
+                        f"than {digits} digits") from None
     return case_from_dict(data, source)
 
 
 def load_case(path: str | Path) -> Case:
-    """Read and validate a TOML case file."""
+    """Read and validate a TOML case file (UTF-8, a regular file of at most
+    :data:`MAX_CASE_BYTES`)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        # stat first: opening a FIFO waits for a writer, a device is endless
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            raise CaseError(f"{path}: not a regular file (a case is a TOML "
+                            "text file)")
+        if st.st_size > MAX_CASE_BYTES:
+            raise CaseError(f"{path}: {st.st_size} bytes, more than the "
+                            f"{MAX_CASE_BYTES} a case file may have")
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as f:
+            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+                raise CaseError(f"{path}: not a regular file (a case is a "
+                                "TOML text file)")
+            data = f.read(MAX_CASE_BYTES + 1)
     except OSError as err:
-        raise CaseError(f"{path}: cannot read: {err.strerror}") from None
+        raise CaseError(f"{path}: cannot read: {err.strerror or err}") \
+            from None
+    if len(data) > MAX_CASE_BYTES:
+        raise CaseError(f"{path}: more than the {MAX_CASE_BYTES} bytes a "
+                        "case file may have")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        raise CaseError(f"{path}: not UTF-8 text: byte {err.start} (line "
+                        f"{line}) is {data[err.start:err.start + 1]!r}: "
+                        f"{err.reason}") from None
     return loads_case(text, str(path))
