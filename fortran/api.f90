@@ -743,8 +743,10 @@ contains
         character(len=80) :: buf
         errmsg = ''
         stat = SPH_OK
-        if (n < 1) then
-            write (buf, '(a,i0,a)') 'threads must be at least 1, not ', n, ''
+        ! (thousands of threads exhaust the process's stacks; more than a
+        ! thousand would each get a sliver of a chunk)
+        if (n < 1 .or. n > 1024) then
+            write (buf, '(a,i0)') 'threads must be 1 to 1024, not ', n
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf))
             return
         end if

@@ -14,6 +14,7 @@ module config
     use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
     use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV
     use build_options, only: OPTIONAL_PHYSICS
+    use option_table, only: int_option_problem, real_option_problem
     implicit none
     private
     public :: config_t, phase_t, config_set_int, config_set_real, &
@@ -140,7 +141,8 @@ contains
         integer(ip), intent(in) :: value
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
-        stat = SPH_OK
+        call check_int(name, value, stat, errmsg)
+        if (stat /= SPH_OK) return
         select case (name)
         case ('kernel'); c%kernel = value
         case ('algorithm'); c%algorithm = value
@@ -177,7 +179,8 @@ contains
         real(wp), intent(in) :: value
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
-        stat = SPH_OK
+        call check_real(name, value, stat, errmsg)
+        if (stat /= SPH_OK) return
         select case (name)
         case ('h'); c%h = value
         case ('rho0'); c%rho0 = value
@@ -240,6 +243,8 @@ contains
                            'must be 1 to 4')
             return
         end if
+        call check_real(name, value, stat, errmsg)
+        if (stat /= SPH_OK) return
         associate (ph => c%phases(k))
             select case (name)
             case ('rho0'); ph%eos%rho0 = value
@@ -275,6 +280,8 @@ contains
                            'must be 1 to 4')
             return
         end if
+        call check_int(name, value, stat, errmsg)
+        if (stat /= SPH_OK) return
         select case (name)
         case ('granular'); c%phases(k)%granular = value /= 0
         case default
@@ -283,6 +290,38 @@ contains
         end select
         c%nphase = max(c%nphase, k)
     end subroutine phase_set_int
+
+    !> An integer option's value against the option table (options.py).
+    subroutine check_int(name, value, stat, errmsg)
+        character(len=*), intent(in) :: name
+        integer(ip), intent(in) :: value
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        character(len=:), allocatable :: why
+        character(len=24) :: shown
+        stat = SPH_OK
+        why = int_option_problem(name, value)
+        if (len(why) == 0) return
+        write (shown, '(i0)') value
+        call set_error(stat, errmsg, SPH_VALUE_ERROR, 'option '//name// &
+                       ' = '//trim(shown)//': '//why)
+    end subroutine check_int
+
+    !> A real option's value against the option table (options.py).
+    subroutine check_real(name, value, stat, errmsg)
+        character(len=*), intent(in) :: name
+        real(wp), intent(in) :: value
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        character(len=:), allocatable :: why
+        character(len=32) :: shown
+        stat = SPH_OK
+        why = real_option_problem(name, value)
+        if (len(why) == 0) return
+        write (shown, '(es14.6e3)') value
+        call set_error(stat, errmsg, SPH_VALUE_ERROR, 'option '//name// &
+                       ' = '//trim(adjustl(shown))//': '//why)
+    end subroutine check_real
 
     !> Check the options and derive the constants of each part.
     subroutine config_finalise(c, stat, errmsg)

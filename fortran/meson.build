@@ -5,7 +5,14 @@ build_conf.set('OPTIONAL_PHYSICS',
 build_options_src = configure_file(input: 'build_options.f90.in',
                                    output: 'build_options.f90',
                                    configuration: build_conf)
-core_sources = [build_options_src] + files(
+# each option's allowed values, from the one table the Python side and the
+# docs read (python/sphysics2d/options.py)
+option_table_src = custom_target('option_table',
+  input: ['gen_option_table.py',
+          meson.project_source_root() / 'python/sphysics2d/options.py'],
+  output: 'option_table.f90',
+  command: [py, '@INPUT0@', '@INPUT1@', '@OUTPUT@'])
+core_sources = [build_options_src, option_table_src] + files(
   'kinds.f90',
   'status.f90',
   omp_dep.found() ? 'threads_openmp.f90' : 'threads_serial.f90',

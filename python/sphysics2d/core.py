@@ -48,6 +48,11 @@ class SPHBlowUp(SPHError):
     """A runtime guard stopped the run (NaN, density, lost particles, dt)."""
 
 
+class SPHLimit(SPHError):
+    """A resource limit of the core: the neighbour grid would need too many
+    cells (the particles spread too far for their h)."""
+
+
 class RunLimitReached(SPHError):
     """The run reached a limit the user set (steps or wall time)."""
 
@@ -65,6 +70,8 @@ def check(stat: int, errmsg) -> None:
     msg = _message(errmsg) or f"core failed with status {stat}"
     if stat == SPH_BLOWUP:
         raise SPHBlowUp(msg)
+    if stat == SPH_LIMIT:
+        raise SPHLimit(msg)
     raise SPHError(msg)
 
 
@@ -243,14 +250,21 @@ class CoreHandle:
         return np.array(e)
 
 
+#: The most threads the sweep takes (the core refuses more, too).
+MAX_THREADS = 1024
+
+
 def set_threads(n: int) -> None:
     """Threads the pair sweep uses from now on (the whole process).
 
     The results are the same to the last bit for any number: the sweep's
     chunks of cell rows or columns are fixed by the grid, not by the
-    threads.
+    threads.  ``n`` is 1 to :data:`MAX_THREADS`.
     """
-    check(*_api.set_threads(int(n)))
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_THREADS:
+        raise ValueError(f"threads must be a whole number from 1 to "
+                         f"{MAX_THREADS}, not {n!r}")
+    check(*_api.set_threads(n))
 
 
 def threads() -> tuple[int, bool]:

@@ -12,6 +12,8 @@ python_sources = files(
   'figures.py',
   'generator.py',
   'granular_analysis.py',
+  'limits.py',
+  'options.py',
   'outputs.py',
   'paths.py',
   'plot.py',

@@ -17,29 +17,15 @@ from typing import Callable, Iterable, Mapping
 import numpy as np
 
 from . import core
+from . import options as options_table
 
 #: Particle kinds returned by :attr:`Simulation.kind`.
 FIXED_BOUNDARY, MOVING_BOUNDARY, FLUID = 0, 1, 2
 
-#: Options of the core and their types; unknown keys are refused.
-INT_OPTIONS = ("kernel", "algorithm", "density_filter", "ndt_filter",
-               "viscosity", "bc", "ndt_dbc", "variable_dt",
-               "position_precision", "periodic_x", "owen", "backpressure",
-               "noslip_walls", "ndt_verlet", "eos", "kernel_correction",
-               "vorticity", "riemann", "tvd",
-               "viscous_implicit", "implicit_maxit", "granular_form")
-REAL_OPTIONS = ("h", "rho0", "gamma", "b", "alpha", "eps_xsph", "cfl", "dt",
-                "tmax", "out", "trec_ini", "dtrec_det", "t_sta_det",
-                "t_end_det", "gravity", "body_force_x", "rho_min_ratio",
-                "rho_max_ratio", "max_lost_fraction", "dt_min", "max_energy_growth", "nu",
-                "wall_visc", "h_swl", "coef", "sps_dp", "period_gap", "vnorm_mass",
-                "mu_s", "mu_2", "i0", "grain_d", "grain_rho", "alpha_r",
-                "eta_max", "c_nu", "interface_k", "beta_lim",
-                "density_diffusion", "implicit_tol", "implicit_omega")
-
-#: Options of one phase of a multi-phase scene ("granular" is 0 or 1).
-PHASE_OPTIONS = ("granular", "rho0", "b", "gamma", "nu", "mu_s", "mu_2", "i0",
-                 "grain_d", "grain_rho", "alpha_r", "eta_max")
+#: Options of the core by type, and of one phase of a multi-phase scene
+#: ("granular" is 0 or 1): their units and ranges are in :mod:`.options`.
+INT_OPTIONS, REAL_OPTIONS = options_table.INT_OPTIONS, options_table.REAL_OPTIONS
+PHASE_OPTIONS = tuple(options_table.PHASE_OPTIONS)
 
 
 @dataclass(frozen=True)
@@ -159,14 +145,15 @@ class Simulation:
                 if values.shape != (n,):
                     raise ValueError(f"particle array {key!r} has shape "
                                      f"{values.shape}, expected ({n},)")
+                if not np.isfinite(values).all():
+                    bad = int(np.flatnonzero(~np.isfinite(values))[0])
+                    raise ValueError(f"particle array {key!r}: particle "
+                                     f"{bad + 1} has {values[bad]!r}")
                 self._state[:, col] = values
             elif key not in ("p", "te"):
                 raise ValueError(f"particle array {key!r} is missing")
         for key, value in self.options.items():
-            if key in INT_OPTIONS and not float(value).is_integer():
-                raise ValueError(f"option {key!r} must be an integer; got {value!r}")
-            self._core.set_option(key, int(value) if key in INT_OPTIONS
-                                  else float(value))
+            self._core.set_option(key, options_table.check_option(key, value))
         for g in self.gates:
             self._core.add_gate(g.first, g.last, g.vx, g.vz, g.t0)
         if phase is not None:
@@ -180,9 +167,10 @@ class Simulation:
                                      + ", ".join(sorted(bad)) + "; known: "
                                      + ", ".join(PHASE_OPTIONS))
                 for name, value in opts.items():
-                    self._core.set_phase_option(int(k), name,
-                                                int(value) if name == "granular"
-                                                else float(value))
+                    value = options_table.check_option(
+                        name, value, f"option {name!r} of phase {k} = {value!r}",
+                        options_table.PHASE_OPTIONS)
+                    self._core.set_phase_option(int(k), name, value)
             self._core.set_phases(phase)
         elif phase_options:
             raise ValueError("phase_options given without the phase of each particle")
@@ -210,7 +198,13 @@ class Simulation:
             particles={k: np.array(v) for k, v in particles.items()},
             options=dict(self.options), gates=self.gates,
             paddles=self._paddles, wedges=self._wedges, generated=None)
-        self._core.initialise()
+        try:
+            self._core.initialise()
+        except core.SPHLimit as err:
+            raise ValueError(f"option 'h' = {self.options.get('h')!r}: {err} "
+                             "(h is far too small for the extent of the "
+                             "particles, or a particle lies far outside the "
+                             "scene)") from None
         self._bodies = self._core.floating_bodies() if self._has_bodies else []
         self._core.get_state(self._state, self._iflag)
         self.nb, self.nbf, self.np = nb, nbf, n
@@ -433,9 +427,14 @@ class Simulation:
                 remaining = min(remaining, limits.step_limit - done_steps)
             self._check_limits(limits, done_steps, wall0)
             try:
-                event, lines = self._core.advance(limits.until,
-                                                  min(remaining, chunk),
-                                                  self._book.energy_buffer)
+                try:
+                    event, lines = self._core.advance(limits.until,
+                                                      min(remaining, chunk),
+                                                      self._book.energy_buffer)
+                except core.SPHLimit as err:
+                    # particles flung far apart mid-run: a blow-up
+                    raise core.SPHBlowUp(f"{err}: the particles have spread "
+                                         "far beyond the scene") from None
             except core.SPHBlowUp as err:
                 self._report_lost()
                 self.log(f"STOPPED: {err}")
