@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 import math
+import shlex
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_LIMIT = 0, 1, 2, 3, 4
 
+from .limits import DEFAULT_MAX_PARTICLES, memory_text
 from .paths import bundled_cases
 
 #: Folder of the bundled cases (installed with the package).
@@ -29,11 +32,12 @@ def _resolve_case(name: str) -> Path:
 
 
 def _parse_overrides(items, allow_case_keys: bool = False):
-    """``--set name=value`` pairs: core options (ints stay ints) and, for
-    our TOML cases, dotted case keys (``run.tmax=0.1``)."""
+    """``--set name=value`` pairs: core options, read strictly and checked
+    against the option table (:mod:`.options`), and, for our TOML cases,
+    dotted case keys (``run.tmax=0.1``), which the case reader checks."""
     import tomllib
 
-    from .simulation import INT_OPTIONS, REAL_OPTIONS
+    from .options import parse_option
 
     out, case_keys = {}, {}
     for item in items or []:
@@ -42,17 +46,67 @@ def _parse_overrides(items, allow_case_keys: bool = False):
         if sep and allow_case_keys and "." in name:
             try:
                 case_keys[name] = tomllib.loads(f"v = {text}")["v"]
-            except tomllib.TOMLDecodeError:
+            except (tomllib.TOMLDecodeError, ValueError):
                 case_keys[name] = text
             continue
-        if not sep or name not in INT_OPTIONS + REAL_OPTIONS:
-            raise ValueError(f"--set {item!r}: expected NAME=VALUE with NAME one "
-                             f"of {', '.join(INT_OPTIONS + REAL_OPTIONS)}")
-        try:
-            out[name] = int(text) if name in INT_OPTIONS else float(text)
-        except ValueError:
-            raise ValueError(f"--set {item!r}: {text!r} is not a number") from None
+        shown = item if len(item) <= 80 else item[:80] + "..."
+        if not sep:
+            raise ValueError(f"--set {shown!r}: expected NAME=VALUE")
+        out[name] = parse_option(name, text, f"--set {shown}")
     return (out, case_keys) if allow_case_keys else out
+
+
+def _with_sets(err: Exception, items) -> str:
+    """An error of the core about the options, with the ``--set`` values
+    that went into them (the core names the option, not the command line)."""
+    msg = str(err)
+    if items and "--set" not in msg:
+        msg += " [the options included " + " ".join(
+            f"--set {shlex.quote(item)}" for item in items) + "]"
+    return msg
+
+
+def _prepare_output(name: str) -> Path:
+    """The output folder, made if needed; a clear error when it cannot be."""
+    outdir = Path(name)
+    try:
+        if outdir.exists() and not outdir.is_dir():
+            raise ValueError(f"-o {name}: exists and is not a folder")
+        outdir.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=outdir, prefix=".sphysics2d-",
+                                            suffix=".probe")
+        probe.close()
+    except OSError as err:
+        raise ValueError(f"-o {name}: cannot write the outputs there: "
+                         f"{err.strerror or err}") from None
+    return outdir
+
+
+def _positive_real(text: str) -> float:
+    """An argparse type: a finite real > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be finite and > 0")
+    return value
+
+
+def _count(lo: int, hi: int):
+    """An argparse type: a whole number in [lo, hi]."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not a whole number") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(
+                f"{text}: must be {lo} to {hi}" if hi < 2**31
+                else f"{text}: must be at least {lo}")
+        return value
+    return parse
 
 
 class _Progress:
@@ -100,7 +154,9 @@ def _start_from_restart(sim, outdir: Path, exact: str | None,
 def cmd_run(args) -> int:
     from .casefile import CaseFileError, read_case_file
     from .core import RunLimitReached, SPHBlowUp, SPHError, set_threads, threads
-    from .outputs import CheckpointWriter, Hdf5Writer, SphysicsWriter
+    from .limits import particle_limit
+    from .outputs import (CheckpointWriter, Hdf5Writer, SphysicsWriter,
+                          clean_stale_temporaries)
     from .restart import CHECKPOINT_NAME
     from .simulation import Simulation
 
@@ -110,30 +166,40 @@ def cmd_run(args) -> int:
         if args.threads is not None:
             set_threads(args.threads)
         path = _resolve_case(args.case)
-        if path.suffix == ".toml":
-            # our own case format (multi-phase scenes)
-            from .case import load_case
+        with particle_limit(args.max_particles):
+            if path.suffix == ".toml":
+                # our own case format (multi-phase scenes)
+                from .case import load_case
 
-            overrides, case_keys = _parse_overrides(args.set, allow_case_keys=True)
-            case = load_case(path)
-            if case_keys:
-                case = case.with_overrides(case_keys)
-            sim = case.to_simulation(**overrides)
-            case_summary = case.summary()
-            if exact is None and case.run.restart != "no":
-                exact = case.run.restart
-        else:
-            overrides = _parse_overrides(args.set)
-            sph_case = read_case_file(path)
-            restart_run = sph_case.restart_run
-            sim = Simulation.from_sphysics_case(sph_case,
-                                                search_dirs=args.data_dir,
-                                                **overrides)
-        outdir = Path(args.output or f"runs/{path.stem}")
+                overrides, case_keys = _parse_overrides(args.set,
+                                                        allow_case_keys=True)
+                case = load_case(path)
+                if case_keys:
+                    case = case.with_overrides(case_keys)
+                sim = case.to_simulation(**overrides)
+                case_summary = case.summary()
+                if exact is None and case.run.restart != "no":
+                    exact = case.run.restart
+            else:
+                overrides = _parse_overrides(args.set)
+                sph_case = read_case_file(path)
+                restart_run = sph_case.restart_run
+                sim = Simulation.from_sphysics_case(sph_case,
+                                                    search_dirs=args.data_dir,
+                                                    **overrides)
+        outdir = _prepare_output(args.output or f"runs/{path.stem}")
+        # what a killed run left half-written (its files are whole)
+        stale = clean_stale_temporaries(outdir)
         how = _start_from_restart(sim, outdir, exact, restart_run)
-    except (CaseFileError, FileNotFoundError, ValueError, SPHError) as err:
+    except SPHError as err:
+        print(f"sphysics2d: {_with_sets(err, args.set)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (CaseFileError, FileNotFoundError, ValueError) as err:
         print(f"sphysics2d: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if stale and not args.quiet:
+        print(f"sphysics2d: removed {len(stale)} temporary file(s) of an "
+              f"interrupted run from {outdir}", file=sys.stderr)
     if how and not args.quiet:
         print(f"sphysics2d: {how}", file=sys.stderr)
     itime0 = sim.itime
@@ -164,9 +230,11 @@ def cmd_run(args) -> int:
         resume = ""
         if checkpoint is not None:
             sim.checkpoint(checkpoint)
-            sets = "".join(f" --set {item}" for item in args.set or [])
-            resume = (f" Continue it exactly with: sphysics2d run {args.case} "
-                      f"-o {outdir}{sets} --restart")
+            words = ["sphysics2d", "run", args.case, "-o", str(outdir)]
+            for item in args.set or []:
+                words += ["--set", item]
+            resume = (" Continue it exactly with: "
+                      + shlex.join(words + ["--restart"]))
         print(f"\nsphysics2d: {err}\nThe outputs written before it are "
               f"intact in {outdir}.{resume}", file=sys.stderr)
         return EXIT_LIMIT
@@ -336,7 +404,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "outputs.")
     r.add_argument("case", help="case file, or the name of a bundled case")
     r.add_argument("-o", "--output", help="output folder (default runs/CASE)")
-    r.add_argument("--until", type=float, default=None,
+    r.add_argument("--until", type=_positive_real, default=None,
                    help="stop at this time (s) instead of the case's tmax")
     r.add_argument("--format", default="sphysics,hdf5",
                    help="comma-separated outputs: sphysics (PART, DT, ENERGY, "
@@ -348,10 +416,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="folder holding the paddle or wedge motion files "
                    "(FocusWavePaddle.dat, Benchmark_4_run30.txt) when they are "
                    "not beside the case file (repeatable)")
-    r.add_argument("--max-steps", type=int, default=None,
+    r.add_argument("--max-steps", type=_count(1, 2**62), default=None,
                    help="stop after this many steps, saying what the rest "
                    "would cost (exit status 4)")
-    r.add_argument("--max-wall", type=float, default=None,
+    r.add_argument("--max-wall", type=_positive_real, default=None,
                    help="stop after this many seconds of wall time, saying "
                    "what the rest would cost (exit status 4)")
     r.add_argument("--restart", nargs="?", const="yes", choices=("yes", "auto"),
@@ -367,7 +435,13 @@ def build_parser() -> argparse.ArgumentParser:
                    "written at every PART file and where the run stops)")
     r.add_argument("--picture", action="store_true",
                    help="also save particles.png of the last state")
-    r.add_argument("--threads", type=int, default=None, metavar="N",
+    r.add_argument("--max-particles", type=_count(1, 10**12),
+                   default=DEFAULT_MAX_PARTICLES, metavar="N",
+                   help="refuse a scene of more particles, before anything "
+                   "is allocated for it (default %(default)s, about "
+                   f"{memory_text(DEFAULT_MAX_PARTICLES)} of memory)")
+    r.add_argument("--threads", type=_count(1, 1024), default=None,
+                   metavar="N",
                    help="threads of the pair sweep (default: OMP_NUM_THREADS, "
                    "else every core); the results are the same for any N")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")

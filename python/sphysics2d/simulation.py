@@ -198,13 +198,8 @@ class Simulation:
             particles={k: np.array(v) for k, v in particles.items()},
             options=dict(self.options), gates=self.gates,
             paddles=self._paddles, wedges=self._wedges, generated=None)
-        try:
-            self._core.initialise()
-        except core.SPHLimit as err:
-            raise ValueError(f"option 'h' = {self.options.get('h')!r}: {err} "
-                             "(h is far too small for the extent of the "
-                             "particles, or a particle lies far outside the "
-                             "scene)") from None
+        self._check_grid(float(self.options.get("h", 0.0)))
+        self._core.initialise()
         self._bodies = self._core.floating_bodies() if self._has_bodies else []
         self._core.get_state(self._state, self._iflag)
         self.nb, self.nbf, self.np = nb, nbf, n
@@ -222,6 +217,29 @@ class Simulation:
         self._n_energy = 0
         #: set by a restore: how the writers continue their files
         self._resume: dict | None = None
+
+    #: The most cells the core's neighbour grid has (MAX_CELLS in
+    #: fortran/neighbours.f90; its cells are h wide).
+    MAX_GRID_CELLS = 50_000_000
+
+    def _check_grid(self, h: float) -> None:
+        """Refuse an h that is far too small for the particles' extent
+        (or a particle far outside the scene) before the first step builds
+        a grid of more cells than the core holds."""
+        if not h > 0:
+            return                  # the core names a missing h
+        x, z = self._state[:, 0], self._state[:, 1]
+        if not len(x):
+            return
+        cells = ((float(x.max() - x.min()) / h + 0.05)
+                 * (float(z.max() - z.min()) / h + 0.05))
+        if cells >= self.MAX_GRID_CELLS:
+            raise ValueError(
+                f"option 'h' = {h!r}: the particles spread over x in "
+                f"[{x.min():.4g}, {x.max():.4g}] m and z in [{z.min():.4g}, "
+                f"{z.max():.4g}] m, which would take {cells:.3g} neighbour "
+                f"cells of side h (at most {self.MAX_GRID_CELLS:,}): h is far "
+                "too small for the scene, or a particle lies far outside it")
 
     # ------------------------------------------------------------ construction
     @classmethod
