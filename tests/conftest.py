@@ -10,6 +10,34 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+#: Hypothesis profiles: "quick" for the default run, "long" (thousands of
+#: examples) with ``pytest --slow``, which also runs the tests marked slow.
+settings.register_profile("quick", max_examples=25, deadline=None,
+                          derandomize=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("long", max_examples=2000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+
+
+def pytest_addoption(parser):
+    parser.addoption("--slow", action="store_true",
+                     help="also run the slow tier (the long fuzz runs)")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: the long tier, run with --slow")
+    settings.load_profile("long" if config.getoption("--slow") else "quick")
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--slow"):
+        return
+    skip = pytest.mark.skip(reason="the long tier: run with pytest --slow")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"

@@ -1,20 +1,42 @@
 """The same case file gives the original's particles, time steps and fields.
 
-The original SPHysics2D computes in single precision (Cases 1 and 2 use
-single-precision positions); this port computes in double.  Over the first
-steps the two therefore agree to the original's own round-off, which is
-what these tolerances state (each relative to the field's largest
-magnitude in the reference):
+The original SPHysics2D computes in single precision (Cases 1, 2 and 8 hold
+single-precision positions too); this port computes in double.  Over the
+first steps the two therefore agree to the original's own round-off.  Each
+tolerance below is that round-off, derived from the single-precision
+epsilon eps = 2**-23 and the number n of steps taken, never from what one
+machine printed; each is relative to the field's largest magnitude in the
+reference.  Every step the original rounds each field to single precision
+and forms its rates from sums over some twenty neighbours; the roundings
+recur every step with the same bias, so their effect grows linearly, as
+K eps n, where K counts what reaches the field in one step:
 
-* x, z: 5e-7 (both runs hold positions in single precision, the case's
-  "Precision of XYZ variables"; one float32 spacing at x = 4 m is 6e-8 of
-  the field's scale, and the seen differences are 3e-8 to 2e-7);
-* u, w: 1e-4 (the accelerations are sums of large pressure terms that
-  nearly cancel against gravity: single-precision cancellation);
-* rho: 2e-6; p: 2e-4 (p amplifies rho's relative error by gamma rho0/...);
-* mass: 1e-7 (only the 8 printed digits of the PART files);
-* DT lines: time to 1e-6 (the original sums single-precision steps),
-  dt_new and dt2 to 2e-6 relative.
+* x, z: K = 1 (the update x + dt u, rounded once);
+* rho: K = 4 (the continuity sum and the update: a few roundings of rho);
+* p = B ((rho/rho0)^gamma - 1) amplifies rho's error by
+  d p / d rho times rho over the pressure's scale, rho0 c0^2 / p_scale, so
+  its tolerance is rho's times that (c0 from the run; c0 = coef sqrt(g h),
+  so Case8's coefficient of 20 widens it four times against Case1's 10);
+* u, w: K = 1, with the velocity measured against the sound speed: the
+  accelerations are sums of pressure terms of order c0^2 / h that nearly
+  cancel against gravity, so an error of eps in a density moves a velocity
+  by eps c0 a step: eps n c0 / u_scale;
+* mass: constant, so only the 8 printed digits of the PART files: 1e-7;
+* DT lines: dt_new and dt_2 come from single-precision maxima of the force
+  and the sound speed, a handful of roundings: 16 eps; the time is a sum of
+  such steps, each rounded again: (16 + n) eps.
+
+The conservative Riemann form (Vila, Cases 6 and 7) forms its star state's
+velocity as (c_i - c_j) / (gamma - 1) plus the mean: a difference of two sound
+speeds of some 20-70 m/s against velocities of 1e-2 m/s, in single precision,
+and its particle masses evolve with the density.  For it K = 16 for rho,
+mass, u and w (four times the water cases' roundings per pair, as the star
+state adds a reconstruction and a flux to each pair).
+
+Measured on an AMD EPYC (Zen 5) with the native build, the errors of the
+seven cases reach at most a quarter of these bounds (x, z 0.24 of theirs,
+rho 0.24, u and w 0.24; 0.40 for w in the Riemann Case6): the margin is for
+other CPUs and builds, whose double-precision round-off differs.
 
 Two differences are known and left out of the velocity checks:
 - by design, gate particles parked at the top of the domain are at rest
@@ -22,25 +44,11 @@ Two differences are known and left out of the velocity checks:
 - the original's wedge velocity is (x - x_old) / dt with x_old a REAL*4
   copy of a REAL*8 position (an implicitly typed variable), which puts an
   error of about 1e-3 m/s on every wedge particle (Case4); here both are
-  double.  The fluid next to the wedge then differs by up to 2.3e-4 of the
-  largest velocity, so Case4's fluid velocities are checked to 5e-4.
+  double.  The wedge particles are left out, and the fluid next to the
+  wedge, which that error drives, is checked with K = 8 for u and w.
 
-Case8 (floating bodies) has a sound-speed coefficient of 20, Case1's 10:
-the pressure noise that the single-precision density (5e-8 relative) makes,
-c0^2 d rho, is four times larger against the hydrostatic pressure, and so
-are the velocity and pressure differences it drives (9e-5 and 1.7e-4 of
-the scales by step 22, largest in the fluid against the dense obstacle
-wall); Case8's u, w are checked to 2e-4 and p to 4e-4.  Its floating
-bodies are checked against their own velocity scale in
+Case8's floating bodies are checked against their own velocity scale in
 test_floating_bodies.py.
-
-Case7 runs the conservative Riemann solver (Vila, with TVD): the star state's
-velocity is (c_i - c_j) / (gamma - 1) plus the mean, a difference of two sound
-speeds of about 30 m/s that the original forms in single precision (about
-2e-6 m/s of round-off on velocities of 1e-2 m/s), and its particle masses
-evolve.  Its tolerances (``CASE_TOL``) are wider for that reason: u, w, p 2e-3,
-rho 3e-6, mass 5e-6 (seen: 7e-4, 1e-3, 2e-6, 2e-6); positions and time steps
-keep the common ones.
 """
 
 import numpy as np
@@ -51,17 +59,35 @@ from sphysics2d.analysis import surge_front
 from sphysics2d.simulation import Simulation
 from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
 
-TOL = {"x": 5e-7, "z": 5e-7, "u": 1e-4, "w": 1e-4, "rho": 2e-6, "p": 2e-4,
-       "mass": 1e-7}
+#: The single-precision epsilon of the original's arithmetic.
+EPS = float(np.finfo(np.float32).eps)
 COLS = ("x", "z", "u", "w", "rho", "p", "mass")
-#: per case, where the module doc says why
-CASE_TOL = {"Case7_early": {"u": 2e-3, "w": 2e-3, "p": 2e-3, "rho": 3e-6,
-                            "mass": 5e-6},
-            "Case8_early": {"u": 2e-4, "w": 2e-4, "p": 4e-4},
-            # Case6: Vila + TVD with three floating bodies (seen: u 1.1e-4,
-            # w 3.5e-4, p 3.1e-4, rho 1.5e-6, mass 1.6e-6 over 34 steps)
-            "Case6_early": {"u": 5e-4, "w": 1e-3, "p": 1e-3, "rho": 3e-6,
-                            "mass": 5e-6}}
+#: K of each field (see the module doc): errors grow as K eps n.
+K_WATER = {"x": 1, "z": 1, "u": 1, "w": 1, "rho": 4}
+#: the conservative Riemann form's star state (Cases 6, 7)
+K_RIEMANN = {"x": 1, "z": 1, "u": 16, "w": 16, "rho": 16, "mass": 16}
+#: next to the original's single-precision wedge velocity (Case4)
+K_WEDGE = dict(K_WATER, u=8, w=8)
+#: the printed digits of a constant mass
+MASS_TOL = 1e-7
+
+
+def tolerances(sim, ref, n):
+    """The tolerance of each column after n steps (the module doc)."""
+    if sim.options.get("riemann", 0) == 1:
+        k = K_RIEMANN
+    elif getattr(sim, "_wedges", ()):
+        k = K_WEDGE
+    else:
+        k = K_WATER
+    scale = np.abs(ref).max(axis=0)
+    c0 = sim.clock["c0"]
+    tol = {key: k[key] * EPS * n for key in ("x", "z", "rho")}
+    for c, key in ((2, "u"), (3, "w")):
+        tol[key] = k[key] * EPS * n * c0 / scale[c]
+    tol["p"] = tol["rho"] * sim.options["rho0"] * c0**2 / scale[5]
+    tol["mass"] = k["mass"] * EPS * n if "mass" in k else MASS_TOL
+    return tol
 
 
 class Recorder:
@@ -105,8 +131,6 @@ def test_early_steps_match_to_round_off(name):
     wedge = np.zeros(sim.np, dtype=bool)
     for wg in getattr(sim, "_wedges", ()):
         wedge[wg["first"] - 1:wg["last"]] = True
-    tols = dict(TOL, **CASE_TOL.get(name, {}))
-    vel_tol = 5e-4 if wedge.any() else tols["u"]
     ref_dt = read_dt(folder / "DT")
     n_part = len(list(folder.glob("PART_*.gz")))
     assert len(rec.frames) == n_part + 1          # PART files and EPART
@@ -117,21 +141,22 @@ def test_early_steps_match_to_round_off(name):
     for k, (fname, ours, clock) in enumerate(rec.frames):
         ref = read_part_file(folder / f"{fname}.gz")
         assert ours.shape == ref.shape
+        n = max(clock["itime"], 1)
+        tols = tolerances(sim, ref, n)
         scale = np.abs(ref).max(axis=0)
         for c, key in enumerate(COLS):
             diff = np.abs(ours[:, c] - ref[:, c])
-            tol = tols[key]
             if key == "w":
                 top = parked & (ref[:, 1] >= clock["zmax_ini"] - 1e-6)
                 diff = np.where(top, 0.0, diff)
             if key in ("u", "w"):
                 diff = np.where(wedge, 0.0, diff)
-                tol = vel_tol
-            assert diff.max() <= tol * scale[c], (fname, key, diff.max() / scale[c])
+            assert diff.max() <= tols[key] * scale[c], (
+                fname, key, n, diff.max() / scale[c], tols[key])
         t, dt1, dt2, dt_new = ref_dt[k]
-        assert clock["time"] == pytest.approx(t, rel=1e-6)
-        assert clock["dt_new"] == pytest.approx(dt_new, rel=2e-6)
-        assert clock["dt_2"] == pytest.approx(dt2, rel=2e-6)
+        assert clock["time"] == pytest.approx(t, rel=(16 + n) * EPS)
+        assert clock["dt_new"] == pytest.approx(dt_new, rel=16 * EPS)
+        assert clock["dt_2"] == pytest.approx(dt2, rel=16 * EPS)
 
 
 def energy_rms_error(rec, folder, col):
