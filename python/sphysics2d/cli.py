@@ -110,23 +110,58 @@ def _count(lo: int, hi: int):
 
 
 class _Progress:
-    """A one-line progress bar on a terminal, silence elsewhere."""
+    """Where a run is: a tqdm bar with its ETA on a terminal, updated a few
+    times a second; elsewhere (a batch job's log) a line every
+    ``every`` seconds.  Both in simulated seconds, to ``t_end``."""
 
-    def __init__(self, t_end: float, enabled: bool):
-        self.t_end, self.enabled = t_end, enabled
-        self.start = time.perf_counter()
+    def __init__(self, t_end: float, t_start: float, terminal: bool,
+                 every: float | None):
+        self.t_end, self.t_start = t_end, t_start
+        self.terminal, self.every = terminal, every
+        self.start = self.last = time.perf_counter()
+        self.bar = None
+        if terminal:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=t_end, initial=t_start, unit="s",
+                            unit_scale=False, file=sys.stderr, leave=True,
+                            bar_format="{l_bar}{bar}| t = {n:.4g}/{total:.4g} s "
+                                       "[{elapsed}<{remaining}{postfix}]")
+
+    @property
+    def interval(self) -> float | None:
+        """Wall seconds between the run's progress callbacks."""
+        return 0.25 if self.terminal else self.every
 
     def __call__(self, sim, event: str) -> None:
-        if not self.enabled:
+        now = time.perf_counter()
+        if self.bar is not None:
+            self.bar.n = min(sim.time, self.t_end)
+            self.bar.set_postfix_str(f"step {sim.itime}, dt {sim.dt:.2e} s",
+                                     refresh=False)
+            self.bar.refresh()
+            if event == "done":
+                self.close()
             return
-        frac = min(1.0, sim.time / self.t_end) if self.t_end > 0 else 1.0
-        bar = "#" * int(30 * frac)
-        wall = time.perf_counter() - self.start
-        sys.stderr.write(f"\r[{bar:<30s}] t = {sim.time:8.4f} s  "
-                         f"step {sim.itime:7d}  dt {sim.dt:.2e}  {wall:6.1f} s")
-        if event == "done":
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+        if self.every is None or (now - self.last < self.every
+                                  and event != "done"):
+            return
+        self.last = now
+        wall = now - self.start
+        done = max(sim.time - self.t_start, 0.0)
+        left = max(self.t_end - sim.time, 0.0)
+        eta = (f", about {wall * left / done:.0f} s to go" if done > 0
+               else "")
+        frac = 100 * min(sim.time / self.t_end, 1.0) if self.t_end > 0 else 100
+        print(f"sphysics2d: t = {sim.time:.5g} of {self.t_end:.5g} s "
+              f"({frac:.0f} %), step {sim.itime}, dt {sim.dt:.3g} s, "
+              f"{wall:.0f} s of wall time{eta}", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        """End the bar's line, so that what follows starts a line of its own."""
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def _start_from_restart(sim, outdir: Path, exact: str | None,
@@ -218,13 +253,22 @@ def cmd_run(args) -> int:
     if not args.no_checkpoint:
         checkpoint = outdir / CHECKPOINT_NAME
         sim.writers.append(CheckpointWriter(checkpoint))
-    t_end = min(args.until, sim.options["tmax"]) if args.until else sim.options["tmax"]
-    progress = _Progress(t_end, sys.stderr.isatty() and not args.quiet)
+    tmax = sim.options["tmax"]
+    t_end = min(args.until, tmax) if args.until else tmax
+    if args.until and args.until > tmax and not args.quiet:
+        print(f"sphysics2d: --until {args.until:g} is past the case's tmax "
+              f"= {tmax:g} s; the run ends at tmax (extend it with --set "
+              f"tmax=...)", file=sys.stderr)
+    progress = _Progress(t_end, sim.time, sys.stderr.isatty() and not args.quiet,
+                         None if args.quiet else args.progress_every)
     start = time.perf_counter()
     cpu0 = time.process_time()
     try:
-        sim.run(until=args.until, callback=progress, max_steps=args.max_steps,
-                max_wall=args.max_wall)
+        try:
+            sim.run(until=args.until, callback=progress, max_steps=args.max_steps,
+                    max_wall=args.max_wall, progress_every=progress.interval)
+        finally:
+            progress.close()
     except RunLimitReached as err:
         sim.close()
         resume = ""
@@ -235,17 +279,17 @@ def cmd_run(args) -> int:
                 words += ["--set", item]
             resume = (" Continue it exactly with: "
                       + shlex.join(words + ["--restart"]))
-        print(f"\nsphysics2d: {err}\nThe outputs written before it are "
+        print(f"sphysics2d: {err}\nThe outputs written before it are "
               f"intact in {outdir}.{resume}", file=sys.stderr)
         return EXIT_LIMIT
     except SPHBlowUp as err:
         sim.close()
-        print(f"\nsphysics2d: run stopped: {err}\nThe outputs written "
+        print(f"sphysics2d: run stopped: {err}\nThe outputs written "
               f"before it are intact in {outdir}.", file=sys.stderr)
         return EXIT_BLOWUP
     except SPHError as err:
         sim.close()
-        print(f"\nsphysics2d: {err}", file=sys.stderr)
+        print(f"sphysics2d: {err}", file=sys.stderr)
         return EXIT_FAILED
     wall = time.perf_counter() - start
     cpu = time.process_time() - cpu0
@@ -444,6 +488,11 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="N",
                    help="threads of the pair sweep (default: OMP_NUM_THREADS, "
                    "else every core); the results are the same for any N")
+    r.add_argument("--progress-every", type=_positive_real, default=60.0,
+                   metavar="SECONDS",
+                   help="when the output is not a terminal (a batch job's "
+                   "log), a progress line every this many seconds of wall "
+                   "time (default 60); a terminal gets a progress bar")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
     r.set_defaults(func=cmd_run)
 

@@ -53,6 +53,17 @@ class RunLimits:
     max_steps: int = 2**62
     step_limit: int | None = None
     wall_limit: float | None = None
+    #: seconds between "progress" callbacks (None: output events only)
+    progress_every: float | None = None
+
+    def check_every(self) -> float | None:
+        """Wall seconds between returns from the core: often enough for
+        the progress callbacks and to stop within a few per cent of the
+        wall-time limit."""
+        every = [t for t in (self.progress_every,
+                             None if self.wall_limit is None
+                             else max(0.05, self.wall_limit / 50)) if t]
+        return min(every) if every else None
 
 
 @dataclass
@@ -398,18 +409,21 @@ class Simulation:
 
     def run(self, until: float | None = None,
             callback: Callable[["Simulation", str], None] | None = None, *,
-            max_steps: int | None = None, max_wall: float | None = None) -> None:
+            max_steps: int | None = None, max_wall: float | None = None,
+            progress_every: float | None = None) -> None:
         """Run to ``until`` (default: the case's tmax).
 
         ``callback(sim, event)`` is called at every output event ("part",
-        "detail", "done").  ``max_steps`` and ``max_wall`` (seconds) are
-        limits on this call: reaching one raises
+        "detail", "done") and, with ``progress_every`` (seconds), also
+        ("progress") at least that often between them.  ``max_steps`` and
+        ``max_wall`` (seconds) are limits on this call: reaching one raises
         :class:`~sphysics2d.core.RunLimitReached` with what the run would
         still cost at its current time step (the outputs so far are kept).
         """
         limit = math.inf if until is None else float(until)
         self._drive(RunLimits(until=limit, step_limit=max_steps,
-                              wall_limit=max_wall), callback)
+                              wall_limit=max_wall,
+                              progress_every=progress_every), callback)
 
     def projected_cost(self, t_end: float | None = None,
                        wall_per_step: float | None = None) -> dict:
@@ -435,15 +449,20 @@ class Simulation:
             self._start_writers()
         start_steps = self.itime
         wall0 = time.perf_counter()
-        # with a user limit, come back to Python every so often to check it
-        chunk = 2**62 if (limits.step_limit is None
-                          and limits.wall_limit is None) else 200
+        # with a user limit or progress reports, come back to Python every
+        # so often: a number of steps sized from the wall time of the last
+        # ones (a pause between steps changes nothing in the results)
+        every = limits.check_every()
+        chunk = 2**62 if every is None else 10
+        if limits.step_limit is not None:
+            chunk = min(chunk, 200)
         while True:
             done_steps = self.itime - start_steps   # the clock is synced
             remaining = limits.max_steps - done_steps
             if limits.step_limit is not None:
                 remaining = min(remaining, limits.step_limit - done_steps)
             self._check_limits(limits, done_steps, wall0)
+            call_start, call_steps = time.perf_counter(), self.itime
             try:
                 try:
                     event, lines = self._core.advance(limits.until,
@@ -486,6 +505,15 @@ class Simulation:
                         callback(self, "done")
                 return
             elif event == core.EV_PAUSE:
+                if every is not None:
+                    took = time.perf_counter() - call_start
+                    steps = max(self.itime - call_steps, 1)
+                    chunk = int(min(max(every * steps / max(took, 1e-9), 1),
+                                    100_000))
+                    if limits.step_limit is not None:
+                        chunk = min(chunk, 200)
+                    if callback and limits.progress_every:
+                        callback(self, "progress")
                 done_steps = self.itime - start_steps
                 if self.time < limits.until and done_steps < limits.max_steps:
                     continue       # a chunk of a limited run: check, go on

@@ -1,0 +1,52 @@
+"""Progress between output frames, and the messages around a run."""
+
+import subprocess
+import sys
+
+from conftest import REPO
+from sphysics2d.simulation import Simulation
+
+CASE = REPO / "cases" / "dambreak_box.txt"
+
+
+def test_progress_callbacks_come_between_frames():
+    sim = Simulation.from_sphysics_case(CASE, tmax=0.01, out=1.0)
+    events = []
+    sim.run(callback=lambda s, e: events.append((e, s.itime)),
+            progress_every=1e-4)
+    progress = [step for e, step in events if e == "progress"]
+    assert len(progress) >= 3            # no frame falls due before tmax
+    assert progress == sorted(progress) and progress[0] < sim.itime
+    assert events[-1][0] == "done"
+
+
+def test_a_paused_run_gives_the_same_bits():
+    a = Simulation.from_sphysics_case(CASE, tmax=0.005, out=1.0)
+    b = Simulation.from_sphysics_case(CASE, tmax=0.005, out=1.0)
+    a.run()
+    b.run(callback=lambda s, e: None, progress_every=1e-5)
+    assert a.itime == b.itime
+    assert (a.state_array() == b.state_array()).all()
+
+
+def run_cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "sphysics2d", "run", str(CASE),
+                           *args], capture_output=True, text=True, cwd=cwd,
+                          stdin=subprocess.DEVNULL, timeout=300)
+
+
+def test_a_log_gets_progress_lines_and_the_summary_its_own(tmp_path):
+    proc = run_cli("-o", str(tmp_path / "r"), "--until", "0.01",
+                   "--progress-every", "0.01", "--no-checkpoint", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("sphysics2d: t = ")]
+    assert lines and all("of 0.01 s" in ln and "step" in ln for ln in lines)
+    summary = proc.stdout.strip().splitlines()
+    assert len(summary) == 1 and summary[0].startswith("dambreak_box: 5123 particles")
+
+
+def test_until_past_tmax_is_said(tmp_path):
+    proc = run_cli("-o", str(tmp_path / "r"), "--until", "99", "--set",
+                   "tmax=0.002", "--no-checkpoint", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "--until 99 is past the case's tmax = 0.002 s" in proc.stderr
