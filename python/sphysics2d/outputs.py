@@ -9,6 +9,8 @@
   parameters.
 * :class:`CheckpointWriter`: the exact checkpoint (:mod:`.restart`) at every
   PART file and at the end.
+* :func:`clean_stale_temporaries`: removes the temporary files that a run
+  killed in the middle of a write leaves in its folder.
 
 Nothing is ever half-written: text files are replaced atomically (the
 growing ``DT`` and ``ENERGY`` are rewritten whole, which costs little at
@@ -20,10 +22,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
 
+from .restart import CHECKPOINT_NAME
 from .sphysics_io import (atomic_write_text, floating_bodies_restart_text,
                           format_e16_8, format_list_directed_real4,
                           write_generator_files)
@@ -274,3 +278,47 @@ class CheckpointWriter(Writer):
 
     def final(self, sim):
         sim.checkpoint(self.path)
+
+
+#: Files of a run folder written through a temporary file: the original's
+#: outputs and the generator's files (sphysics_io.generator_file_texts),
+#: this port's checkpoint (restart.CHECKPOINT_NAME).
+_ATOMIC_NAMES = (r"(?:PART|DETPART|VORT)_\d{4,}|EPART|DT|ENERGY|RESTART|"
+                 rf"Floating_Bodies\.RESTART|{re.escape(CHECKPOINT_NAME)}|"
+                 r"INDAT|IPART|"
+                 r"matlabin|obstacle|wavemaker|gate|Tsunami_Landslide\.txt|"
+                 r"Floating_Bodies\.txt|NORMALS\.init|"
+                 r"Benchmark_4_initialPositions\.dat")
+#: tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp") as the writers call
+#: it (sphysics_io.atomic_write_text, restart.save_checkpoint_arrays): eight
+#: characters of tempfile's alphabet between the two; and the command's
+#: probe of the output folder (cli, prefix ".sphysics2d-", suffix ".probe")
+_TEMPORARY = re.compile(rf"\.(?:{_ATOMIC_NAMES})\.[a-z0-9_]{{8}}\.tmp|"
+                        r"\.sphysics2d-[a-z0-9_]{8}\.probe")
+
+
+def clean_stale_temporaries(outdir: str | Path) -> list[Path]:
+    """Remove from run folder ``outdir`` the temporary files this project
+    leaves when a run is killed during an atomic write (``.NAME.XXXXXXXX.tmp``
+    for NAME one of the files it writes so) or while the command probes the
+    folder (``.sphysics2d-XXXXXXXX.probe``); return those removed, sorted.
+
+    Nothing else is touched: not other files, not directories or symbolic
+    links of those names, not the HDF5 file's ``NAME.h5.part`` (a restart
+    continues it).  Call it before a run starts writing into ``outdir``:
+    the temporary file of a write in progress has the same form.
+    """
+    folder = Path(outdir)
+    if not folder.is_dir():
+        return []
+    removed = []
+    with os.scandir(folder) as entries:
+        for entry in entries:
+            if (_TEMPORARY.fullmatch(entry.name)
+                    and entry.is_file(follow_symlinks=False)):
+                try:
+                    os.unlink(entry.path)
+                except FileNotFoundError:
+                    continue            # gone meanwhile
+                removed.append(folder / entry.name)
+    return sorted(removed)

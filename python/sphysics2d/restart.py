@@ -4,8 +4,9 @@ Two ways to continue a run, which differ in what they promise:
 
 * **Checkpoint** (this port's own, exact).  :func:`save_checkpoint` writes one
   ``.npz`` file, atomically (a temporary file in the same folder, fsync'ed,
-  then renamed), holding every array and counter the core carries from one
-  step to the next in double precision (the list is
+  then renamed) under a SHA-256 checksum of its arrays and metadata,
+  holding every array and counter the core carries from one step to the
+  next in double precision (the list is
   ``fortran/checkpoint.f90``: particle state, the schemes' history, lagged
   SPS stress and granular viscosity, wall normals, moving objects, lost
   particles, every clock and counter), the inputs that built the run and the
@@ -14,7 +15,10 @@ Two ways to continue a run, which differ in what they promise:
   writers cut their files (``DT``, ``ENERGY``, the HDF5 frames) back to what
   they held at the checkpoint, so that the files end up equal to those of an
   uninterrupted run.  A checkpoint of another case is refused, the mismatch
-  named.
+  named; so is one that is damaged, edited since it was written, of another
+  format version, or whose values are not those of a run (NaN, negative
+  counters, wrong shapes): :func:`read_checkpoint` checks it whole before
+  anything reaches the core.
 * **The original's restart** (SPHysics2D ``i_restartRun`` = 1 or 3, and 2
   when a run is launched again): :func:`resume_from_sphysics_output` reads
   the ``RESTART`` record of a run folder (step, time, output index, dt, as
@@ -39,10 +43,15 @@ Two ways to continue a run, which differ in what they promise:
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import importlib
+import inspect
+import io
 import json
 import math
 import os
+import re
+import stat
 import tempfile
 import zipfile
 from pathlib import Path
@@ -56,7 +65,10 @@ from .sphysics_io import _fsync_folder
 #: File name of the checkpoint in a run folder (the CLI writes it there).
 CHECKPOINT_NAME = "checkpoint.npz"
 FORMAT = "sphysics2d-checkpoint"
-VERSION = 1
+#: Format version of the checkpoints written, and the only one read.
+VERSION = 2
+#: The array holding the SHA-256 of all the others (:func:`_digest`).
+CHECKSUM_KEY = "checksum"
 
 #: Options a restored run may change: the end, the output intervals, the
 #: guards and the implicit solve's tolerance, iteration limit and SSOR factor
@@ -78,7 +90,6 @@ class CheckpointError(ValueError):
 
 def save_checkpoint(sim, path: str | Path) -> Path:
     """Write the exact checkpoint of ``sim`` to ``path`` (see module doc)."""
-    path = Path(path)
     arrays: dict[str, np.ndarray] = {}
     for k, name, n, flags in sim._core.checkpoint_entries():
         if n < 0:
@@ -94,6 +105,32 @@ def save_checkpoint(sim, path: str | Path) -> Path:
             "started": sim._started, "finished": sim.finished,
             "energy_lines": sim._n_energy}
     arrays["meta"] = np.array(json.dumps(meta))
+    return save_checkpoint_arrays(path, arrays)
+
+
+def save_checkpoint_arrays(path: str | Path,
+                           arrays: Mapping[str, np.ndarray]) -> Path:
+    """Write the arrays of a checkpoint to ``path`` under a new checksum.
+
+    ``arrays`` are those :func:`save_checkpoint` makes, or those
+    ``dict(numpy.load(path))`` reads back from a checkpoint, changed on
+    purpose (a checksum they carry is replaced).  The file is written
+    atomically: a temporary file in the same folder, fsync'ed, then renamed
+    over ``path``.
+    """
+    path = Path(path)
+    arrays = {key: np.asarray(value) for key, value in arrays.items()
+              if key != CHECKSUM_KEY}
+    for key, value in arrays.items():
+        if value.dtype.hasobject:
+            raise CheckpointError(f"{path}: cannot save {key!r}, an array of "
+                                  "Python objects, in a checkpoint")
+    arrays[CHECKSUM_KEY] = np.array(_digest(arrays))
+    if path.is_dir():
+        # os.replace would fail only after the temporary file is written
+        raise CheckpointError(f"{path}: is a directory; the checkpoint is "
+                              "written as a file of that name (move the "
+                              "directory away)")
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
                                dir=path.parent)
@@ -109,6 +146,20 @@ def save_checkpoint(sim, path: str | Path) -> Path:
         raise
     _fsync_folder(path.parent)
     return path
+
+
+def _digest(arrays: Mapping[str, np.ndarray]) -> str:
+    """SHA-256 over every array but the checksum, in name order: each one's
+    name, dtype and shape, then its bytes (C order)."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        if name == CHECKSUM_KEY:
+            continue
+        a = np.asarray(arrays[name])
+        # the header fixes the length of the bytes that follow it
+        h.update(json.dumps([name, a.dtype.str, list(a.shape)]).encode())
+        h.update(a.tobytes(order="C"))
+    return h.hexdigest()
 
 
 @dataclasses.dataclass
@@ -130,26 +181,285 @@ class Checkpoint:
 
 
 def read_checkpoint(path: str | Path) -> Checkpoint:
-    """Read a checkpoint; a missing or foreign file is a clear error."""
+    """Read a checkpoint and check it whole before anything uses it.
+
+    A missing file is a FileNotFoundError; any other fault is a
+    :class:`CheckpointError` naming the file and what is wrong with it: not
+    a regular file, not a readable ``.npz``, another format or version, a
+    checksum that does not match (the file changed since it was written),
+    metadata missing or mistyped, entries of the wrong shape or dtype,
+    values that are not finite, counters out of range.
+    """
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no checkpoint there (a run writes "
-                                f"{CHECKPOINT_NAME} into its output folder at "
-                                "every PART file and where it stops)")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {key: z[key] for key in z.files}
-        meta = json.loads(str(data.pop("meta")))
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as err:
-        raise CheckpointError(f"{path}: not a readable sphysics2d checkpoint "
-                              f"({err})") from None
-    if meta.get("format") != FORMAT or meta.get("version") != VERSION:
-        raise CheckpointError(f"{path}: not a {FORMAT} file of version "
-                              f"{VERSION} (format {meta.get('format')!r}, "
-                              f"version {meta.get('version')!r})")
-    entries = {k[5:]: v for k, v in data.items() if k.startswith("core/")}
-    init = _decode(meta["init"], data)
+    _check_regular_file(path)
+    arrays = _read_npz(path)
+    meta = _read_meta(path, arrays)
+    _check_checksum(path, arrays)
+    _check_meta(path, meta)
+    for key in arrays:
+        if not (key.startswith(("core/", "init/"))
+                or key in ("meta", CHECKSUM_KEY)):
+            raise CheckpointError(f'{path}: holds an array "{key}" that is '
+                                  "not part of a checkpoint")
+    entries = {k[5:]: v for k, v in arrays.items() if k.startswith("core/")}
+    _check_entries(path, entries, meta)
+    init = _decode(meta["init"], arrays, path, "")
+    if not isinstance(init, dict) or not all(isinstance(k, str) for k in init):
+        raise CheckpointError(f'{path}: metadata "init" is not a mapping of '
+                              "argument names to values")
     return Checkpoint(path, meta, entries, init)
+
+
+def _check_regular_file(path: Path) -> None:
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise FileNotFoundError(
+            f"{path}: no checkpoint there (a run writes {CHECKPOINT_NAME} "
+            "into its output folder at every PART file and where it "
+            "stops)") from None
+    except OSError as err:
+        raise CheckpointError(f"{path}: cannot be read "
+                              f"({err.strerror or err})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise CheckpointError(f"{path}: is a directory, not a file: not a "
+                              "checkpoint (a run writes its checkpoint as a "
+                              "file)")
+    if not stat.S_ISREG(st.st_mode):
+        raise CheckpointError(f"{path}: not a regular file, so not a "
+                              "checkpoint")
+    if st.st_size == 0:
+        raise CheckpointError(f"{path}: empty (0 bytes): not a readable "
+                              "sphysics2d checkpoint")
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    """Every array of the ``.npz`` file ``path``; whatever zipfile or numpy
+    raise on a damaged file becomes a CheckpointError saying what."""
+    def unreadable(what: str) -> CheckpointError:
+        # one line, whatever the library's message
+        return CheckpointError(f"{path}: not a readable sphysics2d checkpoint "
+                               f"({' '.join(what.split())})")
+
+    arrays: dict[str, np.ndarray] = {}
+    try:
+        with open(path, "rb") as handle:
+            size = os.fstat(handle.fileno()).st_size
+            with zipfile.ZipFile(handle) as archive:
+                for info in archive.infolist():
+                    name = info.filename
+                    key = name[:-4]
+                    if not name.endswith(".npy") or key in arrays:
+                        raise unreadable(f"member {name!r} is not one array "
+                                         "of a .npz file")
+                    # refused before reading: zipfile would raise
+                    # RuntimeError or zlib's, lzma's, bz2's errors
+                    if info.flag_bits & 0x1:
+                        raise unreadable(f"member {name!r} is encrypted")
+                    if info.compress_type != zipfile.ZIP_STORED:
+                        raise unreadable(f"member {name!r} has compression "
+                                         f"method {info.compress_type}; a "
+                                         "checkpoint's arrays are stored")
+                    if max(info.file_size, info.compress_size) > size:
+                        raise unreadable(f"member {name!r} claims "
+                                         f"{info.file_size} bytes, the file "
+                                         f"has {size}")
+                    try:
+                        arrays[key] = _parse_npy(archive.read(info))
+                    except (EOFError, ValueError, NotImplementedError,
+                            zipfile.BadZipFile) as err:
+                        raise unreadable(f"member {name!r}: {err}") from None
+    except CheckpointError:
+        raise
+    except (OSError, EOFError, ValueError, NotImplementedError,
+            zipfile.BadZipFile, zipfile.LargeZipFile) as err:
+        raise unreadable(f"{type(err).__name__}: {err}") from None
+    return arrays
+
+
+def _parse_npy(data: bytes) -> np.ndarray:
+    """The array of a ``.npy`` file's bytes, after checking that its header
+    describes as many bytes as follow it (numpy would allocate first)."""
+    fmt = np.lib.format
+    buf = io.BytesIO(data)
+    version = fmt.read_magic(buf)
+    if version == (1, 0):
+        shape, _, dtype = fmt.read_array_header_1_0(buf)
+    elif version == (2, 0):
+        shape, _, dtype = fmt.read_array_header_2_0(buf)
+    else:
+        raise ValueError(f".npy format version {version}")
+    if dtype.hasobject:
+        raise ValueError("holds Python objects")
+    want = math.prod(shape) * dtype.itemsize
+    have = len(data) - buf.tell()
+    if have != want:
+        raise ValueError(f"its header gives {want} bytes ({dtype} of shape "
+                         f"{shape}), {have} follow it")
+    buf.seek(0)
+    return fmt.read_array(buf, allow_pickle=False)
+
+
+def _read_meta(path: Path, arrays: Mapping[str, np.ndarray]) -> dict:
+    """The metadata, checked to be of this format and version."""
+    raw = arrays.get("meta")
+    if raw is None:
+        raise CheckpointError(f'{path}: not a {FORMAT} file (it has no '
+                              'metadata array "meta")')
+    if raw.ndim != 0 or raw.dtype.kind != "U":
+        raise CheckpointError(f'{path}: metadata "meta" is a {raw.dtype} '
+                              f"array of shape {raw.shape}, not a text")
+    try:
+        meta = json.loads(str(raw))
+    except (ValueError, RecursionError) as err:
+        raise CheckpointError(f'{path}: metadata "meta" is not JSON '
+                              f"({err})") from None
+    if not isinstance(meta, dict):
+        raise CheckpointError(f'{path}: metadata "meta" is a '
+                              f"{type(meta).__name__}, not a mapping")
+    if meta.get("format") != FORMAT:
+        raise CheckpointError(f"{path}: not a {FORMAT} file (format "
+                              f"{meta.get('format')!r})")
+    version = meta.get("version")
+    if type(version) is not int:
+        raise CheckpointError(f'{path}: metadata "version" = {version!r} is '
+                              "not a format version")
+    if version != VERSION:
+        by = "an older" if version < VERSION else "a newer"
+        raise CheckpointError(f"{path}: a checkpoint of format version "
+                              f"{version}, written by {by} sphysics2d; this "
+                              f"one reads version {VERSION} only (continue "
+                              "that run with the version that wrote it, or "
+                              "start it again)")
+    return meta
+
+
+def _check_checksum(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
+    stored = arrays.get(CHECKSUM_KEY)
+    if stored is None:
+        raise CheckpointError(
+            f'{path}: has no checksum (array "{CHECKSUM_KEY}"), which every '
+            f"checkpoint of version {VERSION} has: it has been changed or "
+            "damaged since it was written")
+    text = str(stored) if stored.ndim == 0 and stored.dtype.kind == "U" else ""
+    if not re.fullmatch(r"[0-9a-f]{64}", text):
+        raise CheckpointError(
+            f'{path}: its checksum "{CHECKSUM_KEY}" is not a SHA-256 hex '
+            f"digest ({stored.dtype} of shape {stored.shape}): it has been "
+            "changed or damaged since it was written")
+    if text != _digest(arrays):
+        raise CheckpointError(f"{path}: has been changed or damaged since it "
+                              "was written (its SHA-256 checksum does not "
+                              "match its contents); restart from another copy "
+                              "or start the run again")
+
+
+#: The metadata entries and their JSON types.
+_META_TYPES = {"format": str, "version": int, "name": str, "np": int,
+               "nb": int, "nbf": int, "options": dict, "init": dict,
+               "started": bool, "finished": bool, "energy_lines": int}
+_KIND_NAMES = {str: "a text", int: "an integer", dict: "a mapping",
+               bool: "true or false"}
+
+
+def _check_meta(path: Path, meta: Mapping) -> None:
+    for key, kind in _META_TYPES.items():
+        if key not in meta:
+            raise CheckpointError(f'{path}: metadata "{key}" is missing')
+        # type(...) is: a bool is not taken for an int, nor 1 for True
+        if type(meta[key]) is not kind:
+            raise CheckpointError(f'{path}: metadata "{key}" = {meta[key]!r} '
+                                  f"is not {_KIND_NAMES[kind]}")
+    unknown = sorted(set(meta) - set(_META_TYPES))
+    if unknown:
+        raise CheckpointError(f"{path}: unknown metadata "
+                              + ", ".join(f'"{k}"' for k in unknown))
+    n, nb, nbf = meta["np"], meta["nb"], meta["nbf"]
+    if not 0 <= nbf <= nb <= n:
+        raise CheckpointError(f'{path}: metadata "np" = {n}, "nb" = {nb}, '
+                              f'"nbf" = {nbf}: not 0 <= nbf <= nb <= np')
+    if meta["energy_lines"] < 0:
+        raise CheckpointError(f'{path}: metadata "energy_lines" = '
+                              f"{meta['energy_lines']} is negative")
+    for key, value in meta["options"].items():
+        if type(value) not in (int, float) or value != value:
+            raise CheckpointError(f'{path}: metadata "options" gives {key} = '
+                                  f"{value!r}, not a number")
+
+
+#: Entries every run has: one value per particle, or one value.
+_PARTICLE_ENTRIES = ("x", "z", "u", "w", "rho", "p", "mass", "te", "cs",
+                     "iflag")
+_SCALAR_ENTRIES = ("time", "dt", "dt_1", "dt_2", "dt_new", "itime", "ngrab",
+                   "ngrab_det", "nstep_dbc", "nstep_verlet", "resume_at",
+                   "output_step", "lost_count", "lost_logged", "capped")
+#: Those of them that are integers (the core's CK_INTEGER entries).
+_INTEGER_ENTRIES = frozenset({"iflag", "itime", "ngrab", "ngrab_det",
+                              "nstep_dbc", "nstep_verlet", "resume_at",
+                              "output_step", "lost_count", "lost_logged",
+                              "capped"})
+#: Integer entries the core keeps in 64 bits; the others are 32-bit.
+_LONG_ENTRIES = frozenset({"itime", "capped"})
+
+
+def _check_entries(path: Path, entries: Mapping[str, np.ndarray],
+                   meta: Mapping) -> None:
+    """Shapes, dtypes, finite values and counters in range, before any value
+    reaches the core (a NaN density there ends in a segmentation fault)."""
+    def fail(what: str):
+        raise CheckpointError(f"{path}: {what}")
+
+    for name, v in entries.items():
+        if v.ndim != 1:
+            fail(f'"{name}" has shape {v.shape}; a checkpoint entry is a '
+                 "list of values")
+        if v.dtype == np.float64:
+            bad = np.flatnonzero(~np.isfinite(v))
+            if bad.size:
+                more = f" ({bad.size} values are not)" if bad.size > 1 else ""
+                fail(f'"{name}"[{bad[0]}] = {v[bad[0]].item()!r}: not a '
+                     f"finite number{more}")
+        elif v.dtype == np.int64:
+            # they reach the core through doubles, and into 32 bits but for
+            # the step counters
+            top = 2**53 if name in _LONG_ENTRIES else 2**31
+            bad = np.flatnonzero((v < 0) | (v >= top))
+            if bad.size:
+                i = bad[0]
+                fail(f'"{name}"[{i}] = {v[i]}: '
+                     + ("negative" if v[i] < 0 else f"more than {top - 1}"))
+        else:
+            fail(f'"{name}" has dtype {v.dtype}; checkpoint entries are '
+                 "float64 or int64")
+    for name in _PARTICLE_ENTRIES + _SCALAR_ENTRIES:
+        if name not in entries:
+            fail(f'"{name}" is missing')
+        v = entries[name]
+        want = np.dtype(np.int64 if name in _INTEGER_ENTRIES else np.float64)
+        if v.dtype != want:
+            fail(f'"{name}" has dtype {v.dtype}, not {want}')
+        if name in _PARTICLE_ENTRIES and v.size != meta["np"]:
+            fail(f'"{name}" has {v.size} values for {meta["np"]} particles '
+                 '(metadata "np")')
+        if name in _SCALAR_ENTRIES and v.size != 1:
+            fail(f'"{name}" has {v.size} values, not one')
+    for name in ("iflag", "resume_at", "output_step"):
+        bad = np.flatnonzero(entries[name] > 1)
+        if bad.size:
+            fail(f'"{name}"[{bad[0]}] = {entries[name][bad[0]]}: not 0 or 1')
+    value = {name: entries[name][0].item() for name in _SCALAR_ENTRIES}
+    for name in ("time", "dt_1", "dt_2", "dt_new"):
+        if value[name] < 0:
+            fail(f'"{name}" = {value[name]!r} is negative')
+    if not value["dt"] > 0:
+        fail(f'"dt" = {value["dt"]!r}: the time step must be positive')
+    if value["lost_logged"] > value["lost_count"]:
+        fail(f'"lost_logged" = {value["lost_logged"]} is more than '
+             f'"lost_count" = {value["lost_count"]}')
+    lost = entries.get("lost_index")
+    if lost is not None and lost.size and lost.max() > meta["np"]:
+        fail(f'"lost_index" names particle {lost.max()}; there are '
+             f'{meta["np"]}')
 
 
 def simulation_from_checkpoint(cls, path: str | Path, **overrides):
@@ -162,8 +472,22 @@ def simulation_from_checkpoint(cls, path: str | Path, **overrides):
                               f"{', '.join(sorted(MAY_DIFFER))}; not "
                               f"{', '.join(bad)}")
     args = dict(ckpt.init)
+    params = inspect.signature(cls).parameters
+    unknown = sorted(set(args) - set(params))
+    missing = sorted(k for k, p in params.items() if k not in args
+                     and p.default is p.empty
+                     and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD))
+    if unknown or missing or not isinstance(args.get("options"), dict):
+        raise CheckpointError(
+            f'{ckpt.path}: metadata "init" does not fit this build\'s '
+            f"{cls.__name__} (unknown: {', '.join(unknown) or 'none'}; "
+            f"missing: {', '.join(missing) or 'none'})")
     args["options"] = {**args["options"], **overrides}
-    sim = cls(**args)
+    try:
+        sim = cls(**args)
+    except ValueError as err:
+        raise CheckpointError(f'{ckpt.path}: metadata "init" does not build '
+                              f"a run: {err}") from err
     restore_checkpoint(sim, ckpt)
     return sim
 
@@ -202,12 +526,28 @@ def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
     for name, values in ckpt.entries.items():
         if name not in target:
             problems.append(f'"{name}" is unknown to this build')
-        elif target[name][1] < 0:
+            continue
+        k, n, flags = target[name]
+        want = np.dtype(np.int64 if flags & core.CK_INTEGER else np.float64)
+        if n < 0:
             problems.append(f'"{name}" is saved but this run does not use it')
-        elif (not target[name][2] & core.CK_RESIZABLE
-              and values.size != target[name][1]):
-            problems.append(f'"{name}" has {values.size} values, this run '
-                            f'{target[name][1]}')
+        elif values.dtype != want:
+            problems.append(f'"{name}" holds {values.dtype}, this run {want}')
+        elif flags & core.CK_RESIZABLE:
+            # the core indexes these by particle once they are not empty
+            if values.size not in (0, sim.np):
+                problems.append(f'"{name}" has {values.size} values, this run '
+                                f"0 or {sim.np}")
+        elif values.size != n:
+            problems.append(f'"{name}" has {values.size} values, this run {n}')
+    ind = ckpt.entries.get("paddle_ind")
+    if ind is not None and ind.size == len(sim._paddles):
+        # the index of the piston's current frequency, into its table
+        for j, (i, pd) in enumerate(zip(ind, sim._paddles)):
+            top = max(1, np.size(pd.get("t_start", [0.0])))
+            if not 1 <= i <= top:
+                problems.append(f'"paddle_ind"[{j}] = {i}: paddle {j + 1} has '
+                                f"{top} frequencies")
     if problems:
         raise CheckpointError(f"{src}: does not fit this run (another scheme, "
                               "other physics or another version?): "
@@ -324,27 +664,88 @@ def _encode(value: Any, arrays: dict) -> Any:
                           "checkpoint (extend restart._encode)")
 
 
-def _decode(value: Any, arrays: Mapping) -> Any:
-    if not isinstance(value, dict):
+def _decode(value: Any, arrays: Mapping, src: Path, where: str) -> Any:
+    """The construction input that :func:`_encode` wrote as ``value``; an
+    entry it could not have written is a CheckpointError naming its place
+    in the metadata ``init`` (``where``)."""
+    def fail(what: str):
+        raise CheckpointError(f'{src}: metadata "init"{where}: {what}')
+
+    if value is None or isinstance(value, (bool, int, float, str)):
         return value
-    if "__array__" in value:
-        return np.array(arrays[value["__array__"]])
-    if "__dict__" in value:
-        return {_decode(k, arrays): _decode(v, arrays)
-                for k, v in value["__dict__"]}
-    if "__tuple__" in value:
-        return tuple(_decode(v, arrays) for v in value["__tuple__"])
-    if "__list__" in value:
-        return [_decode(v, arrays) for v in value["__list__"]]
-    if "__dataclass__" in value:
-        module, _, qualname = value["__dataclass__"].partition(":")
-        if module.split(".")[0] != __name__.split(".")[0]:
-            raise CheckpointError(f"checkpoint names a foreign type {module}")
+    if isinstance(value, dict) and set(value) == {"__dataclass__", "fields"}:
+        return _decode_dataclass(value["__dataclass__"], value["fields"],
+                                 arrays, src, where)
+    if not (isinstance(value, dict) and len(value) == 1):
+        fail(f"{value!r} is not a value a checkpoint holds")
+    (tag, body), = value.items()
+    if tag == "__array__":
+        if not (isinstance(body, str) and body.startswith("init/")
+                and body in arrays):
+            fail(f"names the array {body!r}, which is not in the file")
+        return np.array(arrays[body])
+    if tag in ("__tuple__", "__list__", "__dict__") and not isinstance(body,
+                                                                        list):
+        fail(f"{tag} holds a {type(body).__name__}, not a list")
+    if tag == "__tuple__":
+        return tuple(_decode(v, arrays, src, f"{where}[{i}]")
+                     for i, v in enumerate(body))
+    if tag == "__list__":
+        return [_decode(v, arrays, src, f"{where}[{i}]")
+                for i, v in enumerate(body)]
+    if tag == "__dict__":
+        out = {}
+        for i, item in enumerate(body):
+            if not (isinstance(item, list) and len(item) == 2):
+                fail(f"item {i} of a mapping is not a [key, value] pair")
+            key = _decode(item[0], arrays, src, f"{where} key {i}")
+            try:
+                hash(key)
+            except TypeError:
+                fail(f"the key {key!r} of item {i} is not hashable")
+            out[key] = _decode(item[1], arrays, src, f"{where}[{key!r}]")
+        return out
+    fail(f"unknown tag {tag!r}")
+
+
+def _decode_dataclass(name: Any, fields: Any, arrays: Mapping, src: Path,
+                      where: str) -> Any:
+    def fail(what: str):
+        raise CheckpointError(f'{src}: metadata "init"{where}: {what}')
+
+    package = __name__.split(".")[0]
+    module, _, qualname = name.partition(":") if isinstance(name, str) else (
+        "", "", "")
+    # public names only: importing a private module such as __main__
+    # would run it
+    if not (re.fullmatch(rf"{package}(\.[a-z][a-z0-9_]*)*", module)
+            and re.fullmatch(r"[A-Za-z]\w*(\.[A-Za-z]\w*)*", qualname)):
+        fail(f"names the type {name!r}, not one of {package}'s")
+    try:
         cls = importlib.import_module(module)
-        for part in qualname.split("."):
-            cls = getattr(cls, part)
-        return cls(**{k: _decode(v, arrays) for k, v in value["fields"].items()})
-    raise CheckpointError(f"unknown value in a checkpoint: {value!r}")
+    except ImportError:
+        fail(f"names the type {name!r}, whose module is not in this build")
+    for part in qualname.split("."):
+        cls = getattr(cls, part, None)
+    if not (isinstance(cls, type) and dataclasses.is_dataclass(cls)):
+        fail(f"names the type {name!r}, not a dataclass of this build")
+    if not isinstance(fields, dict):
+        fail(f"the fields of {name} are not a mapping")
+    known = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    required = {k for k, f in known.items()
+                if f.default is dataclasses.MISSING
+                and f.default_factory is dataclasses.MISSING}
+    unknown, missing = sorted(set(fields) - set(known)), sorted(
+        required - set(fields))
+    if unknown or missing:
+        fail(f"{name} has fields {', '.join(unknown) or 'none'} unknown to "
+             f"this build and lacks {', '.join(missing) or 'none'}")
+    kwargs = {k: _decode(v, arrays, src, f"{where}.{k}")
+              for k, v in fields.items()}
+    try:
+        return cls(**kwargs)
+    except ValueError as err:
+        fail(f"not a valid {name}: {err}")
 
 
 # --------------------------------------------------------------------------
