@@ -73,7 +73,7 @@ def function(name, kind_decl, options):
     for opt in options:
         lines.append(f"        case ('{opt.name}')")
         lines.append(wrap(f"            if (.not. ({condition(opt, 'value')})) &", 12))
-        lines.append(f"                why = 'must be {opt.allowed()}'")
+        lines.append(f"                why = 'must be {opt.allowed(with_names=False)}'")
     lines += ["        end select", f"    end function {name}", ""]
     return lines
 

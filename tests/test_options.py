@@ -111,3 +111,32 @@ def test_a_core_error_names_the_set_that_caused_it(tmp_path, capsys):
     assert rc == 2
     err = capsys.readouterr().err
     assert "Riemann" in err and "--set riemann=1" in err
+
+
+@pytest.mark.parametrize("name,word,code", [
+    ("kernel", "wendland", 5), ("kernel", "Cubic", 3),
+    ("algorithm", "predictor-corrector", 1), ("algorithm", "symplectic", 3),
+    ("viscosity", "SPS", 3), ("bc", "dynamic", 2), ("density_filter", "mls", 2),
+    ("eos", "tait", 1), ("riemann", "vila", 1), ("kernel_correction", "kgc", 2)])
+def test_names_stand_for_codes(name, word, code):
+    assert parse_option(name, word) == code
+
+
+def test_an_unknown_name_lists_the_names():
+    with pytest.raises(OptionError, match="wendland"):
+        parse_option("kernel", "spline")
+
+
+def test_options_command_lists_every_option_and_the_case_values(capsys):
+    assert main(["options", str(REPO / "cases" / "dambreak_box.txt")]) == 0
+    out = capsys.readouterr().out
+    for name in OPTIONS:
+        assert f"\n{name}" in "\n" + out
+    assert "kernel = 5" in out and "cfl = 0.2" in out
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out.startswith("sphysics2d 0.1.0")

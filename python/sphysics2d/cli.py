@@ -12,7 +12,8 @@ from pathlib import Path
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_LIMIT = 0, 1, 2, 3, 4
 
-from .limits import DEFAULT_MAX_PARTICLES, memory_text
+from . import __version__
+from .limits import DEFAULT_MAX_PARTICLES, memory_text, particle_limit
 from .paths import bundled_cases
 
 #: Folder of the bundled cases (installed with the package).
@@ -189,7 +190,6 @@ def _start_from_restart(sim, outdir: Path, exact: str | None,
 def cmd_run(args) -> int:
     from .casefile import CaseFileError, read_case_file
     from .core import RunLimitReached, SPHBlowUp, SPHError, set_threads, threads
-    from .limits import particle_limit
     from .outputs import (CheckpointWriter, Hdf5Writer, SphysicsWriter,
                           clean_stale_temporaries)
     from .restart import CHECKPOINT_NAME
@@ -381,6 +381,47 @@ def cmd_plot(args) -> int:
     return EXIT_OK
 
 
+def _case_options(path: Path, data_dirs) -> dict:
+    """The core options a case file or TOML case sets, by name."""
+    if path.suffix == ".toml":
+        from .case import load_case
+
+        opts, _ = load_case(path).core_options()
+        return opts
+    from .casefile import read_case_file
+    from .generator import generate
+    from .sphysics_bridge import solver_inputs
+
+    return solver_inputs(generate(read_case_file(path),
+                                  search_dirs=data_dirs))[1]
+
+
+def cmd_options(args) -> int:
+    """List every solver option: type, unit, allowed values, meaning, and
+    the value a case sets."""
+    from .options import OPTIONS
+
+    values = {}
+    if args.case:
+        try:
+            path = _resolve_case(args.case)
+            with particle_limit(args.max_particles):
+                values = _case_options(path, args.data_dir)
+        except (FileNotFoundError, ValueError) as err:
+            print(f"sphysics2d: {err}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    for opt in OPTIONS.values():
+        unit = f" [{opt.unit}]" if opt.unit else ""
+        head = f"{opt.name}{unit}"
+        if opt.name in values:
+            head += f" = {values[opt.name]:g}"
+        print(f"{head}\n    {opt.meaning}; {opt.allowed()}")
+    print("\nSet one with: sphysics2d run CASE --set NAME=VALUE; a TOML "
+          "case's own keys with dotted names (--set run.tmax=0.5, --set "
+          "numerics.dx=0.01; cases/README_toml.md).")
+    return EXIT_OK
+
+
 def cmd_cases(args) -> int:
     """List the bundled cases with a line about each."""
     import tomllib
@@ -440,6 +481,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="sphysics2d",
         description="2D SPH of water (a port of SPHysics2D v2.2).")
+    p.add_argument("--version", action="version",
+                   version=f"sphysics2d {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run a case file",
@@ -455,7 +498,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "...), hdf5 (default: both)")
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override a solver option, e.g. --set cfl=0.1 "
-                   "--set tmax=0.5 (repeatable)")
+                   "--set kernel=wendland (repeatable; `sphysics2d options` "
+                   "lists them); for a TOML case also its keys by dotted "
+                   "name, e.g. --set run.tmax=0.5")
     r.add_argument("--data-dir", action="append", metavar="DIR",
                    help="folder holding the paddle or wedge motion files "
                    "(FocusWavePaddle.dat, Benchmark_4_run30.txt) when they are "
@@ -524,6 +569,18 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--times", help="comma-separated times (s) of the snapshots")
     pl.add_argument("--case", help="the TOML case of the run (for references)")
     pl.set_defaults(func=cmd_plot)
+    op = sub.add_parser("options", help="list every solver option",
+                        description="Every solver option that --set takes: "
+                        "its unit, meaning and allowed values (names such as "
+                        "kernel=wendland stand for codes), and with CASE the "
+                        "value that case sets.")
+    op.add_argument("case", nargs="?", help="a case file or bundled case")
+    op.add_argument("--data-dir", action="append", metavar="DIR",
+                    help="folder of the case's motion files")
+    op.add_argument("--max-particles", type=_count(1, 10**12),
+                    default=DEFAULT_MAX_PARTICLES, metavar="N",
+                    help=argparse.SUPPRESS)
+    op.set_defaults(func=cmd_options)
     cs = sub.add_parser("cases", help="list the bundled cases",
                         description="List the bundled case files.")
     cs.set_defaults(func=cmd_cases)

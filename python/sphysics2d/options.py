@@ -46,9 +46,17 @@ class Option:
     hi_open: bool = False
     choices: tuple[int, ...] = ()
     special: tuple[float, ...] = ()
+    #: words a user may give instead of a code ("wendland" for 5)
+    names: tuple[tuple[str, int], ...] = ()
 
-    def allowed(self) -> str:
-        """The allowed values, in words ("> 0", "in [0, 1]", "0, 1 or 2")."""
+    def code_of(self, word: str) -> int | None:
+        """The code a name stands for (case and '-' or ' ' ignored)."""
+        key = word.strip().lower().replace("-", "_").replace(" ", "_")
+        return dict(self.names).get(key)
+
+    def allowed(self, with_names: bool = True) -> str:
+        """The allowed values, in words ("> 0", "in [0, 1]", "0, 1 or 2"),
+        and the names that stand for codes."""
         if self.choices:
             values = [str(v) for v in self.choices]
             text = ", ".join(values[:-1]) + " or " + values[-1]
@@ -65,6 +73,8 @@ class Option:
                         f"{self.hi:g}" + (")" if self.hi_open else "]"))
         if self.special:
             text += " (or " + ", ".join(f"{v:g}" for v in self.special) + ")"
+        if self.names and with_names:
+            text += "; or " + ", ".join(n for n, _ in self.names)
         return text
 
     def problem(self, value) -> str | None:
@@ -110,15 +120,23 @@ _COUNT = {"lo": 0}
 OPTIONS: dict[str, Option] = {o.name: o for o in (
     # -- the scheme --
     _int("kernel", "", "kernel: 1 Gaussian, 2 quadratic, 3 cubic spline, "
-         "5 Wendland", choices=(1, 2, 3, 5)),
+         "5 Wendland", choices=(1, 2, 3, 5),
+         names=(("gaussian", 1), ("quadratic", 2), ("cubic", 3),
+                ("wendland", 5))),
     _int("algorithm", "", "time stepping: 1 predictor-corrector, 2 Verlet, "
-         "3 symplectic, 4 Beeman", choices=(1, 2, 3, 4)),
+         "3 symplectic, 4 Beeman", choices=(1, 2, 3, 4),
+         names=(("predictor_corrector", 1), ("verlet", 2), ("symplectic", 3),
+                ("beeman", 4))),
     _int("density_filter", "", "density filter: 0 none, 1 Shepard, 2 MLS",
-         choices=(0, 1, 2)),
+         choices=(0, 1, 2),
+         names=(("none", 0), ("shepard", 1), ("mls", 2))),
     _int("ndt_filter", "steps", "steps between density filterings", **_COUNT),
     _int("viscosity", "", "viscosity: 1 artificial, 2 laminar, 3 laminar + "
-         "SPS, 4 mu(I) granular or multi-phase", choices=(1, 2, 3, 4)),
-    _int("bc", "", "boundaries: 1 repulsive, 2 dynamic", choices=(1, 2)),
+         "SPS, 4 mu(I) granular or multi-phase", choices=(1, 2, 3, 4),
+         names=(("artificial", 1), ("laminar", 2), ("sps", 3),
+                ("granular", 4))),
+    _int("bc", "", "boundaries: 1 repulsive, 2 dynamic", choices=(1, 2),
+         names=(("repulsive", 1), ("dynamic", 2))),
     _int("ndt_dbc", "steps", "steps between updates of the dynamic "
          "boundary particles' density", **_COUNT),
     _int("variable_dt", "", "1: the time step adapts (CFL); 0: fixed dt",
@@ -137,12 +155,15 @@ OPTIONS: dict[str, Option] = {o.name: o for o in (
     _int("ndt_verlet", "steps", "Verlet: steps between Euler steps",
          **_COUNT),
     _int("eos", "", "equation of state: 1 Tait, 2 ideal gas, 3 Morris",
-         choices=(1, 2, 3)),
+         choices=(1, 2, 3),
+         names=(("tait", 1), ("ideal_gas", 2), ("morris", 3))),
     _int("kernel_correction", "", "0 none, 1 kernel correction, 2 kernel "
-         "gradient correction", choices=(0, 1, 2)),
+         "gradient correction", choices=(0, 1, 2),
+         names=(("none", 0), ("kc", 1), ("kgc", 2))),
     _int("vorticity", "", "1: write the vorticity (VORT files)", **_FLAG),
     _int("riemann", "", "Riemann solver: 0 none, 1 Vila (conservative), "
-         "2 Parshikov", choices=(0, 1, 2)),
+         "2 Parshikov", choices=(0, 1, 2),
+         names=(("none", 0), ("vila", 1), ("parshikov", 2))),
     _int("tvd", "", "1: MUSCL reconstruction with the beta-minmod limiter",
          **_FLAG),
     _int("viscous_implicit", "", "1: the granular viscous term implicit in "
@@ -282,6 +303,14 @@ def parse_option(name: str, text: str, where: str | None = None,
     if opt is None:
         raise OptionError(f"{where}: unknown option; expected NAME=VALUE "
                           "with NAME one of " + ", ".join(table))
+    if opt.names:
+        code = opt.code_of(text)
+        if code is not None:
+            return code
+        if not _INT_TEXT.fullmatch(text.strip()):
+            shown = text if len(text) <= _MAX_TEXT else text[:_MAX_TEXT] + "..."
+            raise OptionError(f"{where}: {shown.strip()!r} is not a {name}: "
+                              f"must be {opt.allowed()}")
     return check_option(name, parse_number(text, opt.kind, where), where,
                         table)
 
