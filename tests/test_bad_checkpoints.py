@@ -124,9 +124,6 @@ def test_directory_named_like_the_checkpoint(saved, tmp_path, capsys):
     assert os.listdir(folder) == [CHECKPOINT_NAME] and ckpt.is_dir()
 
 
-@pytest.mark.xfail(strict=True, reason="cli._start_from_restart looks for the "
-                   "checkpoint of --restart=auto with is_file(), so a "
-                   "directory of its name starts a new run over the old one")
 def test_auto_restart_refuses_a_directory_named_like_the_checkpoint(
         saved, tmp_path, capsys):
     folder = tmp_path / "run"
@@ -138,9 +135,9 @@ def test_auto_restart_refuses_a_directory_named_like_the_checkpoint(
 def test_bit_flips_in_the_zip_directory(saved, tmp_path):
     """Flipped bits in the central directory and its end record: each file
     is refused naming it, or reads back as the checkpoint written (a field
-    nobody reads).  The first four once raised NotImplementedError (version
-    needed, strong encryption), RuntimeError (encrypted) and zlib.error
-    (compression method 8)."""
+    nobody reads).  The first four are flips that make zipfile itself raise
+    NotImplementedError (version needed, strong encryption), RuntimeError
+    (encrypted) and zlib.error (compression method 8)."""
     src = saved[1]
     raw = bytearray(src.read_bytes())
     with zipfile.ZipFile(src) as zf:

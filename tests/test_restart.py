@@ -22,7 +22,8 @@ import pytest
 from sphysics2d import cli
 from sphysics2d.casefile import parse_case_text, read_case_file
 from sphysics2d.outputs import SphysicsWriter
-from sphysics2d.restart import CHECKPOINT_NAME, CheckpointError
+from sphysics2d.restart import (CHECKPOINT_NAME, CheckpointError,
+                                save_checkpoint_arrays)
 from sphysics2d.simulation import Simulation
 from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
 
@@ -298,8 +299,8 @@ def test_exact_restart_riemann_and_floating_bodies(tmp_path, number, options):
 def _doctored(ckpt: Path, out: Path, entry: str, value) -> Path:
     data = dict(np.load(ckpt))
     data["core/" + entry] = value(data)
-    np.savez(out, **data)
-    return out
+    # under a new checksum: the checkpoint is edited on purpose
+    return save_checkpoint_arrays(out, data)
 
 
 #: (scene, entry, what the original's restart would use instead)
@@ -463,7 +464,7 @@ def test_original_restart_needs_its_files(tmp_path, capsys):
                      "-q"]) == cli.EXIT_BAD_INPUT
     assert f"{empty}/RESTART: no such file" in capsys.readouterr().err
     # RESTART names a PART file the folder does not have
-    empty.mkdir()
+    empty.mkdir(exist_ok=True)
     (empty / "RESTART").write_text("      44  0.10288456E-01       5  "
                                    "0.23415888E-03\n")
     assert cli.main(["run", str(again), "-o", str(empty),

@@ -175,7 +175,7 @@ def _start_from_restart(sim, outdir: Path, exact: str | None,
     from .restart import CHECKPOINT_NAME, restart_record_step
 
     ckpt = outdir / CHECKPOINT_NAME
-    if exact == "yes" or (exact == "auto" and ckpt.is_file()):
+    if exact == "yes" or (exact == "auto" and ckpt.exists()):
         sim.restore(ckpt)
         return f"restarted exactly from {ckpt} at t = {sim.time:.6g} s"
     if restart_run in (1, 3) or (restart_run == 2
