@@ -9,6 +9,7 @@ python_sources = files(
   'cli.py',
   'compare.py',
   'core.py',
+  'dataset.py',
   'figures.py',
   'generator.py',
   'granular_analysis.py',
