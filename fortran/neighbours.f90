@@ -13,7 +13,7 @@
 !> in two, the wrapped part carrying the shift of one period.
 module neighbours
     use kinds, only: wp, ip
-    use status, only: SPH_OK, SPH_LIMIT, set_error
+    use status, only: SPH_OK, SPH_LIMIT, SPH_BLOWUP, set_error
     implicit none
     private
     public :: cell_grid_t, grid_build, grid_ranges, grid_full_ranges, &
@@ -72,6 +72,22 @@ contains
                 zmin = min(zmin, z(i)); zmax = max(zmax, z(i))
             end if
         end do
+        if (.not. (abs(xmin) <= huge(1.0_wp) .and. abs(xmax) <= huge(1.0_wp) &
+                   .and. abs(zmin) <= huge(1.0_wp) .and. &
+                   abs(zmax) <= huge(1.0_wp)) .or. &
+            any(iflag /= 0 .and. .not. (abs(x) <= huge(1.0_wp) .and. &
+                                       abs(z) <= huge(1.0_wp)))) then
+            ! (min and max may skip a NaN; its cell index would be garbage)
+            do i = 1, np
+                if (iflag(i) /= 0 .and. .not. (abs(x(i)) <= huge(1.0_wp) &
+                    .and. abs(z(i)) <= huge(1.0_wp))) exit
+            end do
+            write (buf, '(a,i0,a,2es11.3)') 'particle ', min(i, np), &
+                ' has a position that is not finite: x, z =', x(min(i, np)), &
+                z(min(i, np))
+            call set_error(stat, errmsg, SPH_BLOWUP, trim(buf))
+            return
+        end if
         side = support / g%nsub
         g%inv_side = 1 / side
         ! a margin keeps particles off the upper edges of the grid

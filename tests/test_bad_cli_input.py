@@ -28,7 +28,7 @@ def run(args, tmp_path, capsys):
     "tmax=nan", "tmax=-1", "tmax=0", "tmax=1e999", "tmax=inf", "nu=-1",
     "eps_xsph=-1", "eps_xsph=1e30", "coef=0", "out=inf", "wall_visc=-1",
     "variable_dt=99", "periodic_x=-1", "dt_min=-1", "trec_ini=-1",
-    "rho_min_ratio=-1e308", "cfl=inf", "cfl=1e308", "cfl=1_0", "gravity=nan",
+    "rho_min_ratio=-1e308", "cfl=inf", "cfl=1e308", "cfl=11", "cfl=1_0", "gravity=nan",
     "h=inf", "h=0", "kernel=4", "kernel=5.5", "dt=0x10", "dt=", "nosuch=1",
     "tmax"])
 def test_set_nonsense_is_refused_naming_it(item, tmp_path, capsys):

@@ -12,6 +12,10 @@ from sphysics2d.simulation import Simulation
 from sphysics2d.sphysics_io import read_part_file
 
 
+#: Case1 as bundled (cases/dambreak_box.txt)
+BUNDLED_CASE1 = __import__("pathlib").Path(__file__).resolve().parents[1] / "cases" / "dambreak_box.txt"
+
+
 def case1():
     reference("Case1")          # skip cleanly where ../shared is absent
     return CASES / "Case1.txt"
@@ -77,3 +81,34 @@ def test_energy_guard_fires_where_the_scheme_creates_energy():
     sim.run()
     e1 = sim.energy()
     assert sim.finished and e1[1] + e1[2] > 1.1 * (e0[1] + e0[2])
+
+
+def test_a_nan_in_a_boundary_density_mid_run_stops_it_cleanly(tmp_path):
+    """A boundary particle's density gone NaN (the guards watch the fluid)
+    reaches the fluid's forces and then its positions: the neighbour grid
+    stops the run naming the particle, instead of indexing a cell from a
+    NaN.  In a child process, so that a crash fails only this test."""
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent(f"""
+        import numpy as np
+        from sphysics2d.core import SPHBlowUp
+        from sphysics2d.simulation import Simulation
+        sim = Simulation.from_sphysics_case({str(BUNDLED_CASE1)!r}, tmax=0.01)
+        state, iflag = sim._state.copy(order="F"), sim._iflag.copy()
+        state[4, 4] = np.nan            # rho of boundary particle 5
+        sim._core.set_state(state, iflag)
+        try:
+            sim.step(5)
+        except SPHBlowUp as err:
+            print("stopped:", err)
+        """)
+    for threads in ("1", "2"):
+        proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=300,
+                              env=dict(__import__("os").environ,
+                                       OMP_NUM_THREADS=threads))
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert proc.stdout.startswith("stopped:"), proc.stdout

@@ -2,9 +2,12 @@
 
 numpy is the only import-time dependency; the compiled core is loaded on first
 use by :mod:`sphysics2d.simulation`, so the case reader and generator work
-without it.
+without it.  ``sphysics2d.load(RUN)`` opens a run (ours or the original's)
+as an xarray Dataset.
 """
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__"]
+from .dataset import load  # noqa: E402  (numpy only; xarray when called)
+
+__all__ = ["__version__", "load"]

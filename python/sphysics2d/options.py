@@ -180,8 +180,9 @@ OPTIONS: dict[str, Option] = {o.name: o for o in (
     _real("b", "Pa", "pressure constant B of the equation of state", **_POS),
     _real("alpha", "", "artificial viscosity coefficient", **_NONNEG),
     _real("eps_xsph", "", "XSPH coefficient epsilon", lo=0.0, hi=1.0),
-    _real("cfl", "", "Courant number of the variable time step", lo=0.0,
-          hi=1.0, lo_open=True),
+    _real("cfl", "", "Courant number of the variable time step (above 1 "
+          "the schemes are expected to go unstable; the stability report "
+          "tries up to 2)", lo=0.0, hi=10.0, lo_open=True),
     _real("dt", "s", "first (or fixed) time step", **_POS),
     _real("nu", "m^2/s", "kinematic viscosity (laminar, SPS)", **_NONNEG),
     _real("wall_visc", "m^2/s", "viscosity of the repulsive walls",
