@@ -82,7 +82,7 @@ def check_against_hdf5(ds, file: Path) -> None:
             for key in g:
                 if key == "bodies":
                     continue
-                assert np.array_equal(ds[key].values[i], g[key][()]), (name, key)
+                assert np.array_equal(ds[key].values[i], g[key][()], equal_nan=True), (name, key)
         assert np.array_equal(ds.kind.values, f["kind"][()])
         energy = f["energy"][()]
         assert np.array_equal(ds.energy_time.values, energy[:, 0])
