@@ -77,4 +77,5 @@ py.install_sources(files(
   'cases/granular_collapse_lajeunesse_coarse.toml',
   'cases/dambreak_movable_bed_spinewine.toml',
   'cases/dambreak_movable_bed_spinewine_coarse.toml',
+  'cases/dambreak_fixed_bed_spinewine_coarse.toml',
 ), subdir: 'sphysics2d/cases')

@@ -50,13 +50,16 @@ def test_run_until_stops_there():
 def test_unknown_and_bad_options_are_refused():
     with pytest.raises(ValueError, match="unknown options: cfll"):
         Simulation.from_sphysics_case(CASE, cfll=0.1)
-    with pytest.raises(SPHError, match="kernel must be"):
+    # a value outside the option table's range, before the core sees it
+    with pytest.raises(ValueError, match="option 'kernel' = 4: kernel must be"):
         Simulation.from_sphysics_case(CASE, kernel=4)
-    with pytest.raises(SPHError, match="position precision"):
+    with pytest.raises(ValueError, match="position_precision must be 1 or 2"):
         Simulation.from_sphysics_case(CASE, position_precision=3)
-    with pytest.raises(SPHError, match="gamma of the equation of state "
-                       "must be below 60"):
+    with pytest.raises(ValueError, match=r"gamma must be in \(0, 60\)"):
         Simulation.from_sphysics_case(CASE, gamma=61.0)
+    # a combination the core refuses
+    with pytest.raises(SPHError, match="Riemann solver cannot be combined"):
+        Simulation.from_sphysics_case(CASE, riemann=1)
 
 
 def test_position_precision_option():

@@ -446,7 +446,9 @@ class Phase(_Table):
             if self.alpha_r is None:
                 self.alpha_r = 1.0e-6
             if self.eta_max is None:
-                self.eta_max = 50.0
+                # the value the bundled collapse and movable bed validate
+                # (50 Pa s let the collapse's plateau sink and the bed creep)
+                self.eta_max = 5000.0
             if self.mu_2 < self.mu_s:
                 raise _Invalid("mu_2", self.mu_2,
                                f"must be >= mu_s = {self.mu_s}")

@@ -14,22 +14,14 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_LIMIT = 0, 1, 2, 3, 4
 
 from . import __version__
 from .limits import DEFAULT_MAX_PARTICLES, memory_text, particle_limit
-from .paths import bundled_cases
+from .paths import bundled_cases, resolve_case
 
 #: Folder of the bundled cases (installed with the package).
 BUNDLED_CASES = bundled_cases()
 
 
 def _resolve_case(name: str) -> Path:
-    path = Path(name)
-    if path.exists():
-        return path
-    for candidate in (BUNDLED_CASES / name, BUNDLED_CASES / f"{name}.txt",
-                      BUNDLED_CASES / f"{name}.toml"):
-        if candidate.exists():
-            return candidate
-    raise FileNotFoundError(f"{name}: no such case file (nor a bundled case "
-                            f"in {BUNDLED_CASES})")
+    return resolve_case(name)
 
 
 def _parse_overrides(items, allow_case_keys: bool = False):
@@ -318,8 +310,9 @@ def cmd_compare(args) -> int:
     from .compare import compare_runs, format_report
 
     try:
-        c = compare_runs(args.ours, args.reference)
-    except FileNotFoundError as err:
+        c = compare_runs(args.ours, args.reference, time_tol=args.time_tol)
+    except (OSError, ValueError, KeyError) as err:
+        # a missing folder, or a damaged PART, DT, ENERGY or HDF5 file
         print(f"sphysics2d: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(format_report(c))
@@ -330,8 +323,9 @@ def cmd_compare(args) -> int:
     if c.energy_rms_rel is not None:
         e = float(max(c.energy_rms_rel[0], c.energy_rms_rel[1]))
         if e > args.energy_rtol:
+            lo, hi = c.energy_range
             failed.append(f"fluid energies differ by {e:.2e} RMS > "
-                          f"{args.energy_rtol:g}")
+                          f"{args.energy_rtol:g} (t = {lo:.6g} to {hi:.6g} s)")
     if failed:
         print("DIFFERENT: " + "; ".join(failed))
         return EXIT_FAILED
@@ -340,43 +334,125 @@ def cmd_compare(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .plot import picture_of_part_file
-    from .sphysics_io import read_indat
+    from .figures import frames_at, no_frame_text
+    from .plot import parse_times, part_file_kinds, picture_of_part_file
+
+    def bad(message: str) -> int:
+        print(f"sphysics2d: {message}", file=sys.stderr)
+        return EXIT_BAD_INPUT
 
     run = Path(args.run)
+    try:
+        times = parse_times(args.times) if args.times is not None else None
+        case = None
+        if args.case:
+            try:
+                path = _resolve_case(args.case)
+            except FileNotFoundError as err:
+                raise ValueError(f"--case {err}") from None
+            if path.suffix != ".toml":
+                raise ValueError(
+                    f"--case {args.case}: {path} is a SPHysics case file; "
+                    "--case takes a TOML case, whose [analysis] table says "
+                    "what the run is compared with")
+            from .case import load_case
+
+            case = load_case(path)
+    except (FileNotFoundError, ValueError) as err:
+        return bad(str(err))
+    if args.files and times is not None:
+        return bad("give PART files or --times, not both")
+    if run.suffix == ".h5" and not run.is_file():
+        return bad(f"{run}: no such run file")
     h5 = [run] if run.suffix == ".h5" else (sorted(run.glob("*.h5"))
                                             if run.is_dir() else [])
     if h5 and (run.suffix == ".h5" or not args.files):
         # an HDF5 run: the figures of figures.plot_run (phases, speed,
         # pressure at the chosen times, profiles against the references)
-        from .figures import plot_run
+        from .figures import plot_run, read_run
 
-        times = ([float(t) for t in args.times.split(",")] if args.times
-                 else None)
+        if len(h5) > 1:
+            return bad(f"{run}: {len(h5)} .h5 files; name the one to plot")
+        try:
+            r = read_run(h5[0])
+        except (OSError, KeyError, ValueError) as err:
+            return bad(f"{h5[0]}: not a run file of ours: {err}")
+        if times is not None:
+            picks, missing = frames_at(r.times, times, r.output_interval)
+            if missing:
+                print(f"sphysics2d: {no_frame_text(r.path, r.times, missing, r.output_interval)}"
+                      + ("; those are left out" if picks else ""),
+                      file=sys.stderr)
+            if not picks:
+                return EXIT_BAD_INPUT
+            # the frames' own times, so that plot_run draws exactly these
+            times = [float(r.times[i]) for i in picks]
         out = Path(args.output) if args.output else (
             (run.parent if run.suffix == ".h5" else run) / "figures")
-        case = None
-        if args.case:
-            from .case import load_case
-
-            case = load_case(args.case)
-        for p in plot_run(h5[0], out, times=times, case=case):
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            return bad(f"cannot write the figures in {out}: "
+                       f"{err.strerror or err}")
+        for p in plot_run(r.path, out, times=times, case=case):
             print(p)
         return EXIT_OK
     folder = run
     if not folder.is_dir():
-        print(f"sphysics2d: {folder}: no such run folder", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    nb = int(read_indat(folder / "INDAT")["nb"]) if (folder / "INDAT").exists() else 0
-    names = args.files or ["EPART"]
+        return bad(f"{folder}: no such run folder")
+    from .compare import output_interval, read_outputs
+    from .sphysics_io import read_part_file
+
+    try:
+        frames = {f.name: f for f in read_outputs(folder).frames}
+    except (OSError, ValueError, KeyError) as err:
+        return bad(str(err))
+    if times is not None:
+        # PART files by time (from DT or the HDF5 file)
+        known = [f for f in frames.values() if f.time is not None]
+        if not known:
+            return bad(f"{folder}: the times of its PART files are unknown "
+                       "(no DT line for each); name the files instead")
+        interval = output_interval(known)
+        picks, missing = frames_at([f.time for f in known], times, interval)
+        if missing:
+            print(f"sphysics2d: {no_frame_text(folder, [f.time for f in known], missing, interval)}"
+                  + ("; those are left out" if picks else ""),
+                  file=sys.stderr)
+        if not picks:
+            return EXIT_BAD_INPUT
+        names = [known[i].name for i in picks]
+    else:
+        names = args.files or ["EPART"]
+    out_dir = Path(args.output) if args.output else folder
+    kinds = {}
     for name in names:
         part = folder / name
         if not part.exists() and (folder / f"{name}.gz").exists():
             part = folder / f"{name}.gz"
         if not part.exists():
-            print(f"sphysics2d: {part}: no such file", file=sys.stderr)
-            return EXIT_BAD_INPUT
-        out = picture_of_part_file(part, nb, folder / f"{Path(name).stem}.png")
+            return bad(f"{part}: no such file")
+        label = name[:-3] if name.endswith(".gz") else name
+        frame = frames.get(label)
+        title = f"{folder.name}: {label}" + (
+            f", t = {frame.time:.5g} s" if frame is not None
+            and frame.time is not None else " (time unknown)")
+        try:
+            data = read_part_file(part)
+            n = len(data)
+            if n not in kinds:
+                kinds[n], where = part_file_kinds(folder, n)
+                if kinds[n] is None:
+                    print(f"sphysics2d: cannot tell the boundary particles "
+                          f"of {part} from the fluid ({where}); all are "
+                          "drawn as fluid", file=sys.stderr)
+            kind = kinds[n] if kinds[n] is not None else 0
+            out_dir.mkdir(parents=True, exist_ok=True)
+            out = picture_of_part_file(part, kind, out_dir
+                                       / f"{Path(label).name}.png", title,
+                                       data=data)
+        except (OSError, ValueError) as err:
+            return bad(f"{part}: {err}")
         print(out)
     return EXIT_OK
 
@@ -422,10 +498,26 @@ def cmd_options(args) -> int:
     return EXIT_OK
 
 
+def _case_file_descriptions() -> dict[str, str]:
+    """What each bundled SPHysics case file is, from the cases' README
+    (a case file has no room for a title)."""
+    out = {}
+    readme = BUNDLED_CASES / "README.md"
+    if readme.is_file():
+        for line in readme.read_text(encoding="utf-8").splitlines():
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if len(cells) >= 2 and cells[0].startswith("`") and \
+                    cells[0].endswith(".txt`"):
+                same = f" ({cells[2]})" if len(cells) > 2 and cells[2] else ""
+                out[cells[0].strip("`")] = cells[1] + same
+    return out
+
+
 def cmd_cases(args) -> int:
     """List the bundled cases with a line about each."""
     import tomllib
 
+    described = _case_file_descriptions()
     for path in sorted(BUNDLED_CASES.glob("*")):
         if path.suffix == ".toml":
             try:
@@ -434,7 +526,7 @@ def cmd_cases(args) -> int:
             except tomllib.TOMLDecodeError:
                 what = "(unreadable)"
         elif path.suffix == ".txt":
-            what = "SPHysics2D case file"
+            what = described.get(path.name, "SPHysics2D case file")
         else:
             continue
         print(f"{path.name:48s} {what}")
@@ -480,7 +572,10 @@ def cmd_report(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="sphysics2d",
-        description="2D SPH of water (a port of SPHysics2D v2.2).")
+        description="2D SPH of water and of water-sediment flows: a port "
+        "of SPHysics2D v2.2 (its CaseN.txt files run unchanged) with the "
+        "mu(I) granular rheology and a two-phase water-sediment model "
+        "(TOML cases).")
     p.add_argument("--version", action="version",
                    version=f"sphysics2d {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
@@ -542,12 +637,19 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("compare", help="compare two run folders",
-                       description="Frame-by-frame differences of PART/EPART "
-                       "files, DT lines and ENERGY series between two run "
-                       "folders (ours or the original's); exit status 1 "
+                       description="Differences of the particle fields, DT "
+                       "records and ENERGY series between two runs (folders "
+                       "of PART/EPART files, ours or the original's, or of "
+                       "our HDF5 file only), at the frames whose times agree "
+                       "and over the time range both cover; exit status 1 "
                        "beyond the tolerances.")
-    c.add_argument("ours")
-    c.add_argument("reference")
+    c.add_argument("ours", help="run folder or its .h5 file")
+    c.add_argument("reference", help="run folder or its .h5 file")
+    c.add_argument("--time-tol", type=_positive_real, default=None,
+                   metavar="SECONDS",
+                   help="frames are compared when their times differ by at "
+                   "most this (default: the largest time step the runs "
+                   "record, at most a quarter of the output interval)")
     c.add_argument("--rtol", type=float, default=1e-4,
                    help="largest allowed difference of a particle field, "
                    "relative to the field's largest magnitude (default 1e-4)")
@@ -565,9 +667,16 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("files", nargs="*",
                     help="PART_nnnn or EPART pictures instead (default EPART "
                     "when the folder has no .h5 file)")
-    pl.add_argument("-o", "--output", help="folder for the figures")
-    pl.add_argument("--times", help="comma-separated times (s) of the snapshots")
-    pl.add_argument("--case", help="the TOML case of the run (for references)")
+    pl.add_argument("-o", "--output", help="folder for the figures (default "
+                    "RUN/figures; the run folder for PART pictures)")
+    pl.add_argument("--times", metavar="T1,T2,...",
+                    help="comma-separated times (s) of the snapshots: the "
+                    "frame nearest each, if within half an output interval "
+                    "(the times without one are named; exit status 2 when "
+                    "none has one)")
+    pl.add_argument("--case", help="the TOML case of the run (a file or a "
+                    "bundled case's name), whose [analysis] table gives the "
+                    "references")
     pl.set_defaults(func=cmd_plot)
     op = sub.add_parser("options", help="list every solver option",
                         description="Every solver option that --set takes: "
@@ -588,7 +697,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="accuracy and stability reports",
                         description="accuracy: a ladder of resolutions of "
                         "reference problems (hydrostatic tank, dam-break front "
-                        "against Koshizuka & Oka, Poiseuille flow) with the "
+                        "against Koshizuka & Oka, Poiseuille flow, the "
+                        "original's Case1, the granular collapse's runout and "
+                        "final height against Lajeunesse's law) with the "
                         "error and the wall time of each run; writes "
                         "accuracy.md and accuracy.png.  stability: stiff and "
                         "extreme scenes, each bounded, each ending stable or "

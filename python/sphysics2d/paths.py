@@ -35,3 +35,19 @@ def shared_dir() -> Path:
         if (candidate / "data").is_dir():
             return candidate
     return _HERE.parents[2] / "shared"
+
+
+def resolve_case(name: str | os.PathLike) -> Path:
+    """A case file by path or by the name of a bundled case (with or
+    without its suffix): ``"dambreak_box"`` is ``cases/dambreak_box.txt``."""
+    path = Path(name)
+    if path.exists():
+        return path
+    folder = bundled_cases()
+    if path.parent == Path("."):
+        for candidate in (folder / path.name, folder / f"{path.name}.txt",
+                          folder / f"{path.name}.toml"):
+            if candidate.is_file():
+                return candidate
+    raise FileNotFoundError(f"{name}: no such case file (nor a bundled case "
+                            f"in {folder}; sphysics2d cases lists them)")

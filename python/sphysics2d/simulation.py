@@ -256,7 +256,8 @@ class Simulation:
     @classmethod
     def from_sphysics_case(cls, case, search_dirs=None,
                            **overrides) -> "Simulation":
-        """A run from an original SPHysics2D ``CaseN.txt`` (path or parsed case).
+        """A run from an original SPHysics2D ``CaseN.txt`` (a path, the name
+        of a bundled case such as ``"dambreak_box"``, or a parsed case).
 
         The generator runs in Python (see :mod:`sphysics2d.generator`); the
         solver starts from the values the original solver would read back from
@@ -266,10 +267,11 @@ class Simulation:
         """
         from .casefile import read_case_file
         from .generator import generate
+        from .paths import resolve_case
         from .sphysics_bridge import check_solver_support, solver_inputs
 
         if isinstance(case, (str, Path)):
-            case = read_case_file(case)
+            case = read_case_file(resolve_case(case))
         check_solver_support(case)
         gen = generate(case, search_dirs=search_dirs)
         particles, options, gates, extras = solver_inputs(gen)
