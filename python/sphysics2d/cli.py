@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import shlex
 import sys
@@ -11,6 +12,10 @@ import time
 from pathlib import Path
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_LIMIT = 0, 1, 2, 3, 4
+
+#: The command's messages (stderr, "sphysics2d: ..."): -q warnings and
+#: errors only, -v also debugging detail.
+log = logging.getLogger("sphysics2d")
 
 from . import __version__
 from .limits import DEFAULT_MAX_PARTICLES, memory_text, particle_limit
@@ -128,6 +133,9 @@ class _Progress:
 
     def __call__(self, sim, event: str) -> None:
         now = time.perf_counter()
+        if event in ("part", "detail"):
+            log.debug(f"{event} frame {sim.clock['ngrab' if event == 'part' else 'ngrab_det']:.0f} "
+                      f"at t = {sim.time:.6g} s, step {sim.itime}")
         if self.bar is not None:
             self.bar.n = min(sim.time, self.t_end)
             self.bar.set_postfix_str(f"step {sim.itime}, dt {sim.dt:.2e} s",
@@ -146,9 +154,9 @@ class _Progress:
         eta = (f", about {wall * left / done:.0f} s to go" if done > 0
                else "")
         frac = 100 * min(sim.time / self.t_end, 1.0) if self.t_end > 0 else 100
-        print(f"sphysics2d: t = {sim.time:.5g} of {self.t_end:.5g} s "
-              f"({frac:.0f} %), step {sim.itime}, dt {sim.dt:.3g} s, "
-              f"{wall:.0f} s of wall time{eta}", file=sys.stderr, flush=True)
+        log.info(f"t = {sim.time:.5g} of {self.t_end:.5g} s ({frac:.0f} %), "
+                 f"step {sim.itime}, dt {sim.dt:.3g} s, {wall:.0f} s of wall "
+                 f"time{eta}")
 
     def close(self) -> None:
         """End the bar's line, so that what follows starts a line of its own."""
@@ -219,22 +227,24 @@ def cmd_run(args) -> int:
         stale = clean_stale_temporaries(outdir)
         how = _start_from_restart(sim, outdir, exact, restart_run)
     except SPHError as err:
-        print(f"sphysics2d: {_with_sets(err, args.set)}", file=sys.stderr)
+        log.error(_with_sets(err, args.set))
         return EXIT_BAD_INPUT
     except (CaseFileError, FileNotFoundError, ValueError) as err:
-        print(f"sphysics2d: {err}", file=sys.stderr)
+        log.error(str(err))
         return EXIT_BAD_INPUT
-    if stale and not args.quiet:
-        print(f"sphysics2d: removed {len(stale)} temporary file(s) of an "
-              f"interrupted run from {outdir}", file=sys.stderr)
-    if how and not args.quiet:
-        print(f"sphysics2d: {how}", file=sys.stderr)
+    if stale:
+        log.info("removed %d temporary file(s) of an interrupted run from %s",
+                 len(stale), outdir)
+    if how:
+        log.info(how)
+    log.debug("case %s: %d particles (%d boundary, %d of them fixed); "
+              "options %s", path, sim.np, sim.nb, sim.nbf, sim.options)
     itime0 = sim.itime
     formats = {f.strip() for f in args.format.split(",") if f.strip()}
     unknown = formats - {"sphysics", "hdf5"}
     if unknown:
-        print(f"sphysics2d: unknown output format(s) {sorted(unknown)}; "
-              "use sphysics, hdf5", file=sys.stderr)
+        log.error(f"unknown output format(s) {sorted(unknown)}; "
+                  "use sphysics, hdf5")
         return EXIT_BAD_INPUT
     if "sphysics" in formats:
         sim.writers.append(SphysicsWriter(outdir))
@@ -247,10 +257,10 @@ def cmd_run(args) -> int:
         sim.writers.append(CheckpointWriter(checkpoint))
     tmax = sim.options["tmax"]
     t_end = min(args.until, tmax) if args.until else tmax
-    if args.until and args.until > tmax and not args.quiet:
-        print(f"sphysics2d: --until {args.until:g} is past the case's tmax "
-              f"= {tmax:g} s; the run ends at tmax (extend it with --set "
-              f"tmax=...)", file=sys.stderr)
+    if args.until and args.until > tmax:
+        log.warning(f"--until {args.until:g} is past the case's tmax = "
+                    f"{tmax:g} s; the run ends at tmax (extend it with --set "
+                    "tmax=...)")
     progress = _Progress(t_end, sim.time, sys.stderr.isatty() and not args.quiet,
                          None if args.quiet else args.progress_every)
     start = time.perf_counter()
@@ -271,17 +281,17 @@ def cmd_run(args) -> int:
                 words += ["--set", item]
             resume = (" Continue it exactly with: "
                       + shlex.join(words + ["--restart"]))
-        print(f"sphysics2d: {err}\nThe outputs written before it are "
-              f"intact in {outdir}.{resume}", file=sys.stderr)
+        log.warning(f"{err}\nThe outputs written before it are intact in "
+                    f"{outdir}.{resume}")
         return EXIT_LIMIT
     except SPHBlowUp as err:
         sim.close()
-        print(f"sphysics2d: run stopped: {err}\nThe outputs written "
-              f"before it are intact in {outdir}.", file=sys.stderr)
+        log.error(f"run stopped: {err}\nThe outputs written before it are "
+                  f"intact in {outdir}.")
         return EXIT_BLOWUP
     except SPHError as err:
         sim.close()
-        print(f"sphysics2d: {err}", file=sys.stderr)
+        log.error(str(err))
         return EXIT_FAILED
     wall = time.perf_counter() - start
     cpu = time.process_time() - cpu0
@@ -380,7 +390,9 @@ def cmd_plot(args) -> int:
         if times is not None:
             picks, missing = frames_at(r.times, times, r.output_interval)
             if missing:
-                print(f"sphysics2d: {no_frame_text(r.path, r.times, missing, r.output_interval)}"
+                text = no_frame_text(r.path, r.times, missing,
+                                     r.output_interval)
+                print(f"sphysics2d: {text}"
                       + ("; those are left out" if picks else ""),
                       file=sys.stderr)
             if not picks:
@@ -416,7 +428,9 @@ def cmd_plot(args) -> int:
         interval = output_interval(known)
         picks, missing = frames_at([f.time for f in known], times, interval)
         if missing:
-            print(f"sphysics2d: {no_frame_text(folder, [f.time for f in known], missing, interval)}"
+            text = no_frame_text(folder, [f.time for f in known], missing,
+                                 interval)
+            print(f"sphysics2d: {text}"
                   + ("; those are left out" if picks else ""),
                   file=sys.stderr)
         if not picks:
@@ -633,7 +647,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="when the output is not a terminal (a batch job's "
                    "log), a progress line every this many seconds of wall "
                    "time (default 60); a terminal gets a progress bar")
-    r.add_argument("-q", "--quiet", action="store_true", help="no progress or summary")
+    r.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress or summary: warnings and errors only")
+    r.add_argument("-v", "--verbose", action="count", default=0,
+                   help="also the case's particle counts and options, and "
+                   "each output frame")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("compare", help="compare two run folders",
@@ -714,8 +732,23 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _setup_logging(level: int) -> None:
+    """Messages to stderr as ``sphysics2d: ...``, at ``level``."""
+    logger = logging.getLogger("sphysics2d")
+    for handler in list(logger.handlers):
+        logger.removeHandler(handler)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("sphysics2d: %(message)s"))
+    logger.addHandler(handler)
+    logger.setLevel(level)
+    logger.propagate = False
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    quiet, verbose = getattr(args, "quiet", False), getattr(args, "verbose", 0)
+    _setup_logging(logging.WARNING if quiet else
+                   logging.DEBUG if verbose else logging.INFO)
     return args.func(args)
 
 
