@@ -24,5 +24,6 @@ python_sources = files(
   'simulation.py',
   'sphysics_bridge.py',
   'sphysics_io.py',
+  'vtkhdf.py',
 )
 py.install_sources(python_sources, subdir: 'sphysics2d')
