@@ -23,6 +23,7 @@ as ``case=``.
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -65,6 +66,55 @@ class RunFile:
 
     def nearest(self, t: float) -> int:
         return int(np.argmin(np.abs(self.times - t)))
+
+    @property
+    def output_interval(self) -> float | None:
+        """The run's interval between frames: its ``out`` option, else the
+        median spacing of the frames."""
+        out = self.options.get("out")
+        if isinstance(out, (int, float)) and out > 0:
+            return float(out)
+        gaps = np.diff(np.unique(self.times))
+        gaps = gaps[gaps > 0]
+        return float(np.median(gaps)) if len(gaps) else None
+
+
+def frames_at(times: np.ndarray, wanted: Sequence[float],
+              interval: float | None) -> tuple[list[int], list[float]]:
+    """The frames nearest the ``wanted`` times, each only when within half
+    an output ``interval`` of it (any distance for a run of one frame).
+
+    Returns the frame indices (each once, in the order asked) and the times
+    that have no frame.
+    """
+    times = np.asarray(times, dtype=float)
+    picks, missing = [], []
+    if len(times) == 0:
+        return picks, list(wanted)
+    # a little over half, so that a time half-way between two frames has one
+    reach = 0.5 * interval * (1 + 1e-9) if interval else np.inf
+    for t in wanted:
+        i = int(np.argmin(np.abs(times - t)))
+        if abs(times[i] - t) > reach:
+            missing.append(t)
+        elif i not in picks:
+            picks.append(i)
+    return picks, missing
+
+
+def no_frame_text(where, times, missing: Sequence[float],
+                  interval: float | None) -> str:
+    """What :func:`frames_at` found no frame for, and what the run has."""
+    times = np.asarray(times, dtype=float)
+    if len(times) == 0:
+        have = "it has no frame"
+    elif interval:
+        have = (f"it has frames from t = {times.min():.6g} to "
+                f"{times.max():.6g} s, every {interval:.6g} s")
+    else:
+        have = f"it has one frame, at t = {times[0]:.6g} s"
+    return (f"{where}: no frame within half an output interval of t = "
+            + ", ".join(f"{t:g}" for t in missing) + f" s ({have})")
 
 
 def read_run(path: str | Path) -> RunFile:
@@ -305,9 +355,12 @@ def plot_run(run: str | Path, out_dir: str | Path, *,
     out_dir : path
         Where the PNG files go (created).
     times : sequence of float, optional
-        Snapshot times (default the case's ``[analysis] times``, else six
-        frames spread over the run); the frame nearest each time is drawn,
-        and the last frame is always added (the final deposit).
+        Snapshot times: the frame nearest each is drawn when it lies within
+        half an output interval (:func:`frames_at`); the times without one
+        are named in a warning, and a ValueError says so when none is left.
+        By default the case's ``[analysis] times`` (those past the run's end
+        are left out), else six frames spread over the run.  The last frame
+        is always added (the final deposit).
     case : Case or path, optional
         The case, when the file's parameters do not hold its ``analysis``.
 
@@ -323,13 +376,20 @@ def plot_run(run: str | Path, out_dir: str | Path, *,
     scene = analysis.get("scene", "none")
     if times is None:
         times = analysis.get("times") or list(np.linspace(r.times[0], r.times[-1], 6))
-    picks = []
-    for t in times:
-        if t > r.times[-1] + 1e-9:
-            continue
-        i = r.nearest(t)
-        if i not in picks:
-            picks.append(i)
+        picks = []
+        for t in times:
+            if t > r.times[-1] + 1e-9:
+                continue
+            i = r.nearest(t)
+            if i not in picks:
+                picks.append(i)
+    else:
+        picks, missing = frames_at(r.times, times, r.output_interval)
+        if missing:
+            text = no_frame_text(r.path, r.times, missing, r.output_interval)
+            if not picks:
+                raise ValueError(text)
+            warnings.warn(text, stacklevel=2)
     last = len(r.times) - 1
     if last not in picks:
         picks.append(last)
