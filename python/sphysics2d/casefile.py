@@ -25,16 +25,34 @@ Departures, chosen to turn silent misreads into clear errors: a line that
 ends before all its values were found raises :class:`CaseFileError` (Fortran
 would take the missing values from the next line, which shifts every later
 answer); so does a line with more comma-separated numbers than the read
-wants, empty values (``1,,2``) and a ``/`` terminator. Choices are checked
-against what the original accepts (kernel 1, 2, 3 or 5, ...) and so are the
-combinations that make the original stop (Riemann solver with artificial
-viscosity, ...).
+wants, empty values (``1,,2``, also after the last value read) and a ``/``
+terminator. Choices are checked against what the original accepts (kernel 1,
+2, 3 or 5, ...) and so are the combinations that make the original stop
+(Riemann solver with artificial viscosity, ...).
+
+Numbers must be ones the original can hold: a real beyond the double range
+(``1e999``), or beyond the single precision (about 3.4e38) for the many
+answers the original reads into ``REAL`` variables, is refused, and so is
+an integer outside the 32-bit ``INTEGER`` range. Answers with a physical
+range (spacings, lengths, periods, slopes, the smoothing-length
+coefficient, ...) are checked against it, as the original holds them (a
+positive ``REAL`` that rounds to 0 in single precision is not positive).
+
+Lines end at LF (a CR before it is dropped), as the original's Fortran
+reads them: a lone CR, a form feed or a NEL (byte 0x85) inside a comment
+does not start a new answer. A case file must be a regular file of at most
+:data:`MAX_CASE_FILE_BYTES` without NUL bytes.
 """
 
 from __future__ import annotations
 
+import math
+import os
 import re
+import stat
+import struct
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 from typing import Any, Iterator, Literal
 
@@ -56,6 +74,8 @@ __all__ = [
     "SolitaryWave",
     "read_case_file",
     "parse_case_text",
+    "read_text_file",
+    "MAX_CASE_FILE_BYTES",
 ]
 
 
@@ -538,6 +558,39 @@ _REAL_RE = re.compile(
     r"(?:(?P<letter>[eEdDqQ])(?P<exp1>[+-]?\d+)|(?P<exp2>[+-]\d+))?\Z")
 _REPEAT_RE = re.compile(r"(\d+)\*(.*)\Z", re.S)
 
+#: Variables the original declares DOUBLE PRECISION (``precision_xz.gen2D``
+#: and a few locals); every other real answer goes into a default ``REAL``.
+_DOUBLE_VARIABLES = frozenset({
+    "dx", "dz", "XXmin", "XXmax", "YYmin", "YYmax", "ZZmin", "ZZmax",
+    "Xwall", "Zwall", "dxW", "dzW", "xp", "zp", "Xcen", "Zcen", "Radius"})
+
+# Exact bounds of single-precision rounding (nearest, ties to even): from
+# the midpoint between the largest float32 and 2**128 on a value becomes
+# inf; up to half the smallest subnormal it becomes 0.
+_REAL4_OVERFLOW = Fraction(2**128 - 2**103)
+_REAL4_ZERO = Fraction(1, 2**150)
+_INT32_MIN, _INT32_MAX = -2**31, 2**31 - 1
+
+#: Longest number accepted: far beyond any digits a case file needs, and
+#: short enough for exact decimal arithmetic on it (Python's int() refuses
+#: more than 4300 digits).
+_MAX_NUMBER_CHARS = 1000
+
+
+def _real4_overflows(text: str, value: float) -> bool:
+    """Whether the decimal ``text`` (float64 ``value``) is inf in float32."""
+    return abs(value) >= 3.4e38 and abs(Fraction(text)) >= _REAL4_OVERFLOW
+
+
+def _as_real4(value: float) -> float:
+    """``value`` (within the float32 range) rounded to float32."""
+    return struct.unpack("f", struct.pack("f", value))[0]
+
+
+def _real4_is_zero(text: str, value: float) -> bool:
+    """Whether the decimal ``text`` (float64 ``value``) rounds to 0 in float32."""
+    return value == 0 or (abs(value) < 1e-44 and abs(Fraction(text)) <= _REAL4_ZERO)
+
 
 def _normalise_real(token: str) -> str | None:
     """Fortran real text -> Python float text, or None if not a real."""
@@ -597,12 +650,22 @@ def _split_record(text: str) -> Iterator[tuple[str, str]]:
         previous_was_value = True
 
 
+def _split_lines(text: str) -> list[str]:
+    """Records as the original's Fortran reads them: ended by LF, one CR
+    before it dropped (str.splitlines would also end a record at a lone CR,
+    a form feed, NEL or a Unicode line separator inside a comment)."""
+    records = text.split("\n")
+    if records[-1] == "":
+        records.pop()
+    return [r[:-1] if r.endswith("\r") else r for r in records]
+
+
 class _LineReader:
     """Hands out one answer line per Fortran ``read(*,*)``."""
 
     def __init__(self, text: str, path: Path) -> None:
         self.path = path
-        self.records = text.splitlines()
+        self.records = _split_lines(text)
         self.next_index = 0
 
     def error(self, reason: str, line: int | None) -> CaseFileError:
@@ -642,11 +705,13 @@ class _LineReader:
         for token, sep in tokens_iter:
             if len(tokens) >= count:
                 # The read is complete; Fortran ignores the rest of the line,
-                # but another comma-separated number means a wrong count.
-                if sep == "," and token and _is_number(token):
+                # but another comma-separated number (or an empty value
+                # between commas, as in 1,,2) means a wrong count.
+                if sep == "," and (token == "" or _is_number(token)):
                     raise self.error(
-                        f"expected {expected}, but the line holds more values: "
-                        f"{record.strip()!r}", line_no)
+                        f"expected {expected}, but the line holds more values"
+                        f"{' (an empty one between commas)' if token == '' else ''}"
+                        f": {record.strip()!r}", line_no)
                 break
             if token == "/":
                 raise self.error(
@@ -676,6 +741,11 @@ class _LineReader:
         values: list[Any] = []
         texts: list[str] = []
         for (name, kind), token in zip(spec, tokens):
+            if kind != "str" and len(token) > _MAX_NUMBER_CHARS:
+                raise self.error(
+                    f"{name} ({what}) must be a number of at most "
+                    f"{_MAX_NUMBER_CHARS} characters; got {token[:40]!r}... "
+                    f"({len(token)} characters)", line_no)
             if kind == "int":
                 if not _INT_RE.match(token):
                     hint = ("a number without a decimal point"
@@ -683,14 +753,29 @@ class _LineReader:
                     raise self.error(
                         f"{name} ({what}) must be an integer; got {token!r} "
                         f"(expected {hint})", line_no)
-                values.append(int(token))
+                value = int(token)
+                if not _INT32_MIN <= value <= _INT32_MAX:
+                    raise self.error(
+                        f"{name} ({what}) = {token!r} does not fit the original's "
+                        f"INTEGER (32 bits, at most {_INT32_MAX})", line_no)
+                values.append(value)
                 texts.append(token.lstrip("+"))
             elif kind == "real":
                 norm = _normalise_real(token)
                 if norm is None:
                     raise self.error(
                         f"{name} ({what}) must be a number; got {token!r}", line_no)
-                values.append(float(norm))
+                value = float(norm)
+                if not math.isfinite(value):
+                    raise self.error(
+                        f"{name} ({what}) = {token!r} overflows: it is beyond the "
+                        "largest double-precision number (about 1.8e308)", line_no)
+                if name not in _DOUBLE_VARIABLES and _real4_overflows(norm, value):
+                    raise self.error(
+                        f"{name} ({what}) = {token!r} overflows the single precision "
+                        "(REAL, at most about 3.4e38) the original reads it into",
+                        line_no)
+                values.append(value)
                 texts.append(norm)
             else:
                 if len(token) > 40:
@@ -739,6 +824,8 @@ class _CaseParser:
     def __init__(self, text: str, path: Path) -> None:
         self.reader = _LineReader(text, path)
         self.path = path
+        # (id of holder, attribute) of the answers read into a REAL
+        self._single: set[tuple[int, str]] = set()
 
     # -- primitive reads ---------------------------------------------------
 
@@ -747,9 +834,11 @@ class _CaseParser:
         """Read one line into ``holder``; fields are (attribute, original, kind)."""
         values, texts, line = self.reader.read(
             [(orig, kind) for _, orig, kind in fields], what)
-        for (attr, _, _), value, text in zip(fields, values, texts):
+        for (attr, orig, kind), value, text in zip(fields, values, texts):
             holder.lines[attr] = line
             holder.texts[attr] = text
+            if kind == "real" and orig not in _DOUBLE_VARIABLES:
+                self._single.add((id(holder), attr))
         return values
 
     def _one(self, holder: _Answers, attr: str, orig: str, kind: Kind,
@@ -772,14 +861,20 @@ class _CaseParser:
         return self._choice(holder, attr, orig, what, _NO_YES)
 
     def _check(self, ok: bool, holder: _Answers, attr: str, what: str,
-               expectation: str) -> None:
+               expectation: str, note: str = "") -> None:
         if not ok:
             raise self.reader.error(
-                f"{what} must be {expectation}; got {holder.texts[attr]!r}",
+                f"{what} must be {expectation}; got {holder.texts[attr]!r}{note}",
                 holder.lines[attr])
 
     def _positive(self, holder: _Answers, attr: str, what: str) -> None:
-        self._check(getattr(holder, attr) > 0, holder, attr, what, "positive")
+        value = getattr(holder, attr)
+        if (value > 0 and (id(holder), attr) in self._single
+                and _real4_is_zero(holder.texts[attr], value)):
+            # the original holds it as 0 and divides by it
+            self._check(False, holder, attr, what, "positive",
+                        " (0 in the single precision the original reads it into)")
+        self._check(value > 0, holder, attr, what, "positive")
 
     def _non_negative(self, holder: _Answers, attr: str, what: str) -> None:
         self._check(getattr(holder, attr) >= 0, holder, attr, what, "zero or positive")
@@ -894,6 +989,17 @@ class _CaseParser:
         self._pair(c, ("dx", "dz"), ("dx", "dz"), "particle spacing dx, dz")
         self._positive(c, "dx", "spacing dx")
         self._positive(c, "dz", "spacing dz")
+        # a spacing beyond the box leaves no particle on its walls
+        self._check(c.dx <= c.box_lx, c, "dx", "spacing dx",
+                    f"at most the box length LX = {c.texts['box_lx']!r}")
+        self._check(c.dz <= c.box_lz, c, "dz", "spacing dz",
+                    f"at most the box height LZ = {c.texts['box_lz']!r}")
+
+    def _floor_slope(self, c: SphysicsCase, what: str) -> None:
+        # at 90 degrees (in single precision) tan(beta) is huge and of
+        # either sign: the floor is a wall
+        self._check(abs(_as_real4(c.slope_deg)) < 90, c, "slope_deg", what,
+                    "between -90 and 90 degrees (exclusive)")
 
     def _parse_periodic(self, c: SphysicsCase) -> None:
         values = self._read(c, [("periodic", "i_periodicOBs(1)", "int"),
@@ -915,6 +1021,7 @@ class _CaseParser:
         self._parse_domain(c)
         c.slope_deg = self._one(c, "slope_deg", "beta_deg", "real",
                                 "inclination of the floor in X (beta)")
+        self._floor_slope(c, "inclination of the floor beta")
         self._parse_periodic(c)
         while self._flag(c, "walls_end" if c.walls else "add_wall", "iopt_addwall",
                          "add a wall inside the box") == 1:
@@ -981,6 +1088,12 @@ class _CaseParser:
                 self._range(o, "z_min", "z_max", "obstacle Z range")
                 o.slope_deg = self._one(o, "slope_deg", "slope", "real",
                                         "obstacle slope in X (degrees)")
+                # the original places the sides with 1/tan(slope)
+                self._check(_as_real4(o.slope_deg) % 180 != 0, o, "slope_deg",
+                            "obstacle slope (90 = vertical sides)",
+                            "an inclination, not a multiple of 180 degrees "
+                            "(horizontal sides: the original divides by "
+                            "tan(slope) = 0)")
             else:
                 n_trapezoids += 1
                 o = TrapezoidObstacle(corners=[])
@@ -994,9 +1107,23 @@ class _CaseParser:
                                         (f"z{i}", f"z_trapezoid({i})", "real")],
                                     f"(x,z) {name} of trapezoid")
                     o.corners.append((xz[0], xz[1]))
+                self._trapezoid_order(o, names)
             o.lines["shape"] = shape_holder.lines["shape"]
             o.texts["shape"] = shape_holder.texts["shape"]
             c.obstacles.append(o)
+
+    def _trapezoid_order(self, o: TrapezoidObstacle, names: tuple[str, ...]) -> None:
+        # the slopes of the faces divide by x differences; a face running
+        # backwards has no particle
+        xs = [_as_real4(x) for x, _ in o.corners]   # REAL in the original
+        for i, strict in ((1, True), (2, False), (3, True)):
+            if xs[i] > xs[i - 1] or (not strict and xs[i] == xs[i - 1]):
+                continue
+            relation = "right of" if strict else "at or right of"
+            raise self.reader.error(
+                f"trapezoid corners: x of the {names[i]} ({o.texts[f'x{i + 1}']!r}) "
+                f"must be {relation} x of the {names[i - 1]} "
+                f"({o.texts[f'x{i}']!r})", o.lines[f"x{i + 1}"])
 
     def _parse_wavemaker(self) -> Wavemaker:
         m = Wavemaker(paddle_type=0, x_paddle_centre=0.0, z_min=0.0, z_max=0.0,
@@ -1010,6 +1137,13 @@ class _CaseParser:
                                      "paddle still water level")
             m.flap_length = self._one(m, "flap_length", "flap_length", "real",
                                       "flap length (pivot depth under the bed)")
+            # the flap's motion divides by the pivot's depth below the SWL
+            if not _as_real4(m.flap_length) + _as_real4(m.paddle_swl) > 0:
+                raise self.reader.error(
+                    "flap_length + paddle_SWL (the depth of the flap's pivot "
+                    f"below the still water) must be positive; got "
+                    f"{m.texts['flap_length']!r} + {m.texts['paddle_swl']!r}",
+                    m.lines["flap_length"])
         elif m.paddle_type == 3:
             m.paddle_file = self._one(m, "paddle_file", "paddle_fileName", "str",
                                       "file of the prescribed paddle motion")
@@ -1032,6 +1166,8 @@ class _CaseParser:
                 f.stroke = self._one(f, "stroke", "stroke", "real",
                                      "wavemaker stroke = 2*amplitude")
             f.period = self._one(f, "period", "Period", "real", "wave period")
+            if m.paddle_type in (1, 2):   # (a prescribed motion has none)
+                self._positive(f, "period", "wave period")
             f.phase = self._one(f, "phase", "Phase", "real", "wave phase")
             f.t_initial = self._one(f, "t_initial", "twinitial", "real",
                                     "start time of the frequency")
@@ -1131,8 +1267,13 @@ class _CaseParser:
         c.flat_length = self._one(c, "flat_length", "vlx1", "real",
                                   "length of the flat bed before the beach")
         self._non_negative(c, "flat_length", "flat bed length vlx1")
+        # (both REAL) the flat bed ends inside the tank, where the beach starts
+        self._check(_as_real4(c.flat_length) <= _as_real4(c.box_lx), c, "flat_length",
+                    "flat bed length vlx1", f"at most the length LX = "
+                    f"{c.texts['box_lx']!r}")
         c.slope_deg = self._one(c, "slope_deg", "beta_deg", "real",
                                 "slope of the beach in degrees (beta)")
+        self._floor_slope(c, "slope of the beach beta")
         self._parse_periodic(c)
         assert c.periodic is not None
         if c.periodic[0] == 1 or c.periodic[2] == 1:
@@ -1180,14 +1321,25 @@ class _CaseParser:
                                     "block-top elevation above SWL")
         w.specific_weight = self._one(w, "specific_weight", "specificWeight", "real",
                                       "specific weight of the wedge")
+        self._positive(w, "specific_weight", "specific weight of the wedge")
         values = self._read(w, [("length", "block_length", "real"),
                                 ("height", "block_height", "real"),
                                 ("width", "block_width", "real")],
                             "block length, height, width")
         w.length, w.height, w.width = values
+        self._positive(w, "length", "block length")
+        self._positive(w, "height", "block height")
         if c.boundary == 1:
             self._pair(w, ("dx_wedge", "dz_wedge"), ("dxW", "dzW"),
                        "wedge discretisation dxW, dzW")
+            self._positive(w, "dx_wedge", "wedge spacing dxW")
+            self._positive(w, "dz_wedge", "wedge spacing dzW")
+        # the wedge is placed along the beach with divisions by tan(beta)
+        if not _as_real4(c.slope_deg) > 0:
+            raise self.reader.error(
+                "a sliding wedge slides down the beach: the slope of the beach "
+                f"must be positive; got {c.texts['slope_deg']!r} (the wedge is "
+                f"added on line {c.lines['add_sliding_wedge']})", c.lines["slope_deg"])
         return w
 
     def _parse_solitary_wave(self) -> SolitaryWave:
@@ -1246,6 +1398,67 @@ class _CaseParser:
             self._check(c.tvd in (0, 1), c, "tvd", "TVD flag iTVD", "0 (no) or 1 (yes)")
 
 
+#: Largest case file read. The original's case files are 2 to 5 kB; this
+#: holds a hand-made case of some 100 000 particles of initial condition 1
+#: (two short lines each), and refuses at once a device, a log or a data
+#: file given by mistake (/dev/zero would otherwise be read for ever).
+MAX_CASE_FILE_BYTES = 4 * 2**20
+
+
+def _size_text(n: int) -> str:
+    return f"{n / 2**20:.3g} MiB" if n >= 2**20 else f"{n / 1024:.3g} KiB"
+
+
+def read_text_file(path: str | Path, max_bytes: int, what: str) -> str:
+    """The text of a small input file, read as the original reads it.
+
+    Refuses (:class:`CaseFileError` naming the file) what is not a regular
+    file, a file of more than ``max_bytes`` (reading no more than that) and
+    NUL bytes (a binary or UTF-16 file). UTF-8 is decoded, other bytes as
+    Latin-1 (old Windows files): only ASCII matters to the values.
+
+    Parameters
+    ----------
+    path : str or Path
+    max_bytes : int
+    what : str
+        What the file is, for messages ("case file", ...).
+    """
+    path = Path(path)
+    try:
+        info = os.stat(path)
+        if not stat.S_ISREG(info.st_mode):
+            mode = info.st_mode
+            kind = ("a directory" if stat.S_ISDIR(mode)
+                    else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                    else "a pipe or socket")
+            raise CaseFileError(f"the {what} is not a regular file ({kind})", path)
+        if info.st_size > max_bytes:
+            raise CaseFileError(
+                f"the {what} is too large: {_size_text(info.st_size)} (at most "
+                f"{_size_text(max_bytes)})", path)
+        with open(path, "rb") as handle:
+            # the size may be unknown (/proc) or grow: read one byte more
+            raw = handle.read(max_bytes + 1)
+    except OSError as exc:
+        raise CaseFileError(f"cannot read the {what}: {exc.strerror or exc}",
+                            path) from exc
+    if len(raw) > max_bytes:
+        raise CaseFileError(f"the {what} is too large: more than "
+                            f"{_size_text(max_bytes)}", path)
+    nul = raw.find(b"\0")
+    if nul >= 0:
+        line = raw.count(b"\n", 0, nul) + 1
+        column = nul - (raw.rfind(b"\n", 0, nul) + 1) + 1
+        raise CaseFileError(
+            f"NUL byte (0x00) at column {column}: not a text file (a binary "
+            "file, or UTF-16 text: save it as ASCII or UTF-8)", path, line)
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        return raw.decode("latin-1")
+
+
 def parse_case_text(text: str, source: str | Path = "<case>") -> SphysicsCase:
     """Parse the text of a case file.
 
@@ -1265,6 +1478,14 @@ def parse_case_text(text: str, source: str | Path = "<case>") -> SphysicsCase:
     CaseFileError
         If the file is malformed or asks for something the original rejects.
     """
+    nul = text.find("\0")
+    if nul >= 0:
+        raise CaseFileError("NUL character: not a text file", source,
+                            text.count("\n", 0, nul) + 1)
+    if "\r" in text and "\n" not in text:
+        # (it would be read as one line, its first answer only)
+        raise CaseFileError("lines end in CR only (old Mac text): the original "
+                            "reads lines ending in LF or CR LF", source, 1)
     return _CaseParser(text, Path(source)).parse()
 
 
@@ -1282,17 +1503,10 @@ def read_case_file(path: str | Path) -> SphysicsCase:
     Raises
     ------
     CaseFileError
-        If the file cannot be read, is malformed, or asks for an option the
+        If the file cannot be read, is not a regular text file of at most
+        :data:`MAX_CASE_FILE_BYTES`, is malformed, or asks for an option the
         original generator rejects.
     """
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise CaseFileError(f"cannot read the case file: {exc.strerror or exc}",
-                            path) from exc
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        text = raw.decode("latin-1")  # old Windows case files
-    return parse_case_text(text, path)
+    return parse_case_text(read_text_file(path, MAX_CASE_FILE_BYTES, "case file"),
+                           path)

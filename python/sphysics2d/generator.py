@@ -17,8 +17,12 @@ Riemann-solver INDAT lines and the original's position-check stop. The
 ideal-gas EoS, the external geometry (INI_POS_VEL) and Antifer bodies raise
 :class:`~sphysics2d.casefile.UnsupportedFeature` naming the case-file line;
 answers whose result in the original is undefined (unset variables) raise
-:class:`~sphysics2d.casefile.CaseFileError`. Each element of the original
-is one method of :class:`_Builder`.
+:class:`~sphysics2d.casefile.CaseFileError`, and so do counts that its
+32-bit INTEGERs cannot hold, divisions by values that are 0 in single
+precision and particles its position check cannot place, naming the
+case-file line. A scene larger than :func:`sphysics2d.limits.max_particles`
+is refused from :func:`estimate_particle_count` before any particle is
+made. Each element of the original is one method of :class:`_Builder`.
 
 Arithmetic precision
 --------------------
@@ -42,9 +46,11 @@ from the case-file text directly to float32, like gfortran's ``strtof``.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import math
+import re
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
@@ -55,9 +61,12 @@ import numpy as np
 from .casefile import (CaseFileError, Drop, FillRegion, FloatingBody, Gate,
                        RectangularObstacle, SetParticle, SlidingWedge, SolitaryWave,
                        SphysicsCase, TrapezoidObstacle, UnsupportedFeature, Wall,
-                       Wavemaker)
+                       Wavemaker, _MAX_NUMBER_CHARS, _Answers, _normalise_real,
+                       _split_lines, read_text_file)
+from .limits import check_particle_count
 
-__all__ = ["GeneratedCase", "generate", "unsupported_features"]
+__all__ = ["GeneratedCase", "generate", "unsupported_features",
+           "estimate_particle_count"]
 
 
 # --------------------------------------------------------------------------
@@ -65,9 +74,17 @@ __all__ = ["GeneratedCase", "generate", "unsupported_features"]
 # --------------------------------------------------------------------------
 
 
+# from here on a value rounds to inf in float32 (the midpoint between the
+# largest float32 and 2**128; ties go to the even 2**128)
+_R4_INF_FROM = 2.0**128 - 2.0**103
+
+
 def _r4(value: float) -> float:
     """Round to float32 (a Fortran ``REAL`` assignment), returned as float."""
-    return float(np.float32(value))
+    if -_R4_INF_FROM < value < _R4_INF_FROM:
+        return float(np.float32(value))
+    # an overflow (inf, as the original gets) or NaN, without numpy's warning
+    return math.copysign(math.inf, value) if value == value else value
 
 
 def _real4_from_text(text: str) -> float:
@@ -76,9 +93,11 @@ def _real4_from_text(text: str) -> float:
     Going through float64 first could round twice; the exact decimal value
     decides between the float32 neighbours instead.
     """
-    approx = np.float32(float(text))
-    if not np.isfinite(approx):
-        return float(approx)
+    value = float(text)
+    if value == 0.0 or not abs(value) < _R4_INF_FROM:
+        # below half the smallest double (0 in float32 too) or an overflow
+        return _r4(value)
+    approx = np.float32(value)
     exact = Fraction(text)
     candidates = (np.nextafter(approx, np.float32(-np.inf)), approx,
                   np.nextafter(approx, np.float32(np.inf)))
@@ -131,8 +150,23 @@ def _tanf(angle: float) -> float:
     return _libm("tanf", angle)
 
 
+class _CountOverflow(ArithmeticError):
+    """A count (NINT or INT of a length over a spacing) that the original's
+    32-bit INTEGER cannot hold, or of an infinite or NaN value.  The
+    builder turns it into a CaseFileError naming the answer it came from."""
+
+    def __init__(self, value: float) -> None:
+        super().__init__(value)
+        self.value = value
+
+
+_INT32_LIMIT = 2.0**31
+
+
 def _nint(value: float) -> int:
     """Fortran ``NINT``: nearest integer, halves away from zero."""
+    if not -_INT32_LIMIT <= value < _INT32_LIMIT:
+        raise _CountOverflow(value)
     floor = math.floor(value)
     fraction = value - floor
     if fraction > 0.5 or (fraction == 0.5 and value > 0):
@@ -157,6 +191,8 @@ _CLEARANCE_TRAPEZOID = _r4(0.75)  # z_clearanceFactor above trapezoids
 
 def _int(value: float) -> int:
     """Fortran ``INT``: truncation towards zero."""
+    if not -_INT32_LIMIT < value < _INT32_LIMIT:
+        raise _CountOverflow(value)
     return int(value)
 
 
@@ -473,6 +509,40 @@ class _Builder:
         self.region: tuple[float, float, float, float] | None = None
         self.correct_pb = False
         self.nbf = self.nbfm = self.nb = 0
+        # (first, last particle, answers, field, what) of each element, to
+        # name the case-file line of a particle in messages
+        self.origins: list[tuple[int, int, _Answers, str, str]] = []
+
+    @contextlib.contextmanager
+    def element(self, holder: _Answers, name: str, what: str) -> Any:
+        """Build one element of the case; a count too large for the
+        original's INTEGER becomes a CaseFileError naming the element's
+        largest value (what overflows is a length over a spacing)."""
+        first = self.particles.count + 1
+        try:
+            yield
+        except _CountOverflow as exc:
+            fields = [k for k in holder.texts if holder is not self.case
+                      or holder.lines.get(k) == holder.lines.get(name)]
+            culprit = max(fields, key=lambda k: _magnitude(holder.texts[k]),
+                          default=name)
+            raise CaseFileError(
+                f"{what}: {culprit} = {holder.texts.get(culprit)!r} with the spacing "
+                f"dx, dz = {self.case.texts['dx']}, {self.case.texts['dz']} needs "
+                f"a count of {exc.value:.3g} steps, beyond the 32-bit INTEGER of "
+                "the original", self.case.source, holder.lines.get(culprit)) from None
+        self.origins.append((first, self.particles.count, holder, name, what))
+
+    def origin(self, n: int) -> tuple[int | None, str, _Answers | None]:
+        """Line, description and answers of the element that made particle
+        ``n``; the line is that of its largest value (a particle goes astray
+        with a coordinate, a spacing or a rate far too large)."""
+        for first, last, holder, name, what in self.origins:
+            if first <= n <= last:
+                if holder is not self.case and holder.texts:
+                    name = max(holder.texts, key=lambda k: _magnitude(holder.texts[k]))
+                return holder.lines.get(name), what, holder
+        return None, "the case", None
 
     # -- the two geometries -------------------------------------------------
 
@@ -484,64 +554,80 @@ class _Builder:
 
     def build_box(self) -> None:
         case, tan_b = self.case, self.tan_beta
-        if self.periodic[0] != 1:
-            self.boundaries_left()
-            self.boundaries_right(0, self.n_x, tan_b)
-        if self.periodic[2] != 1:
-            self.boundaries_bottom(0, self.n_x, tan_b, inclined=self.beta > 0.0)
+        with self.element(case, "box_lx", "the box walls"):
+            if self.periodic[0] != 1:
+                self.boundaries_left()
+                self.boundaries_right(0, self.n_x, tan_b)
+            if self.periodic[2] != 1:
+                self.boundaries_bottom(0, self.n_x, tan_b, inclined=self.beta > 0.0)
         for wall in case.walls:
-            self.wall(wall)
+            with self.element(wall, "x_wall", "the wall"):
+                self.wall(wall)
         self.add_obstacles()
         self.nbf = self.particles.count
         for paddle in case.wavemakers:
-            self.wavemaker(paddle)
+            with self.element(paddle, "paddle_type", "the wavemaker"):
+                self.wavemaker(paddle)
         # the BOX wavemaker loop ends with iopt_wavemaker = 0, so fill_part
         # never keeps its fluid off a BOX paddle
         self.fill_avoids_paddle = False
         for gate in case.gates:
-            self.gate(gate)
+            with self.element(gate, "x_gate", "the gate"):
+                self.gate(gate)
         self.nbfm = self.particles.count
         for body in case.floating_bodies:
-            self.floating_square(body)
+            with self.element(body, "body_type", "the floating body"):
+                self.floating_square(body)
         self.nb = self.particles.count
         if case.initial_condition == 1:
             for particle in case.set_particles:
-                self.set_particle(particle)
+                with self.element(particle, "x", "the set of particles"):
+                    self.set_particle(particle)
         elif case.initial_condition == 3:
             assert case.drop is not None
-            self.drop(case.drop)
+            with self.element(case.drop, "x_centre", "the drop"):
+                self.drop(case.drop)
         else:
             self.correct_pb = case.correct_boundary_pressure == 1
             for region in case.fill_regions:
-                self.fill_region(region, self.beta)
+                with self.element(region, "x_min", "the fluid region"):
+                    self.fill_region(region, self.beta)
         self.boundary_state()
 
     def build_beach(self) -> None:
         case, tan_b = self.case, self.tan_beta
         with_paddle = case.wavemaker_replaces_left_wall == 1
-        if not with_paddle:
-            self.boundaries_left()
-        self.boundaries_right(self.n_flat, self.n_x, tan_b)
-        self.boundaries_bottom(0, self.n_flat, 0.0, inclined=False)
-        if self.beta > 0.0:
-            self.boundaries_bottom(self.n_flat, self.n_x, tan_b, inclined=True)
+        with self.element(case, "box_lx", "the beach walls"):
+            if not with_paddle:
+                self.boundaries_left()
+            self.boundaries_right(self.n_flat, self.n_x, tan_b)
+            self.boundaries_bottom(0, self.n_flat, 0.0, inclined=False)
+            if self.beta > 0.0:
+                self.boundaries_bottom(self.n_flat, self.n_x, tan_b, inclined=True)
         self.add_obstacles()
         self.nbf = self.particles.count
         for paddle in case.wavemakers:
-            self.wavemaker(paddle)
+            with self.element(paddle, "paddle_type", "the wavemaker"):
+                self.wavemaker(paddle)
         self.fill_avoids_paddle = with_paddle
         for gate in case.gates:
-            self.gate(gate)
+            with self.element(gate, "x_gate", "the gate"):
+                self.gate(gate)
         if case.sliding_wedge is not None:
-            self.sliding_wedge(case.sliding_wedge)
+            with self.element(case.sliding_wedge, "top_above_swl", "the sliding wedge"):
+                self.sliding_wedge(case.sliding_wedge)
         self.nbfm = self.particles.count
         for body in case.floating_bodies:
-            self.floating_square(body)
+            with self.element(body, "body_type", "the floating body"):
+                self.floating_square(body)
         self.nb = self.particles.count
         for region in case.fill_regions:
-            self.fill_region(region, self.beta if region.region == "inclined" else 0.0)
+            with self.element(region, "x_min", "the fluid region"):
+                self.fill_region(region,
+                                 self.beta if region.region == "inclined" else 0.0)
         if case.solitary_wave is not None:
-            self.solitary_wave(case.solitary_wave)
+            with self.element(case.solitary_wave, "x_min", "the solitary wave"):
+                self.solitary_wave(case.solitary_wave)
         if self.region is None:
             raise CaseFileError(
                 "a BEACH without water: the original then corrects the boundary "
@@ -624,10 +710,12 @@ class _Builder:
         for obstacle in self.case.obstacles:
             if isinstance(obstacle, RectangularObstacle):
                 self.obstacle_shape = 1
-                self.rectangular_obstacle(obstacle)
+                with self.element(obstacle, "shape", "the obstacle"):
+                    self.rectangular_obstacle(obstacle)
             else:
                 self.obstacle_shape = 2
-                self.trapezoid(obstacle)
+                with self.element(obstacle, "shape", "the trapezoid"):
+                    self.trapezoid(obstacle)
 
     def rectangular_obstacle(self, o: RectangularObstacle) -> None:
         """``subroutine obstacle``: a block on the lattice dx/ndens (dx1,
@@ -645,7 +733,13 @@ class _Builder:
             cot = 0.0
             x_top = _r4(_ONE_01 * xx_max)
         else:
-            cot = _r4(1.0 / _tanf(slope))
+            tan_slope = _tanf(slope)
+            cot = _r4(1.0 / tan_slope) if tan_slope != 0.0 else math.inf
+            if not math.isfinite(cot):   # (a slope at the end of float32's range)
+                raise CaseFileError(
+                    f"obstacle slope {t['slope_deg']!r} gives 1/tan(slope) = {cot:g} "
+                    "in single precision: sides too close to horizontal for the "
+                    "original to place", self.case.source, o.lines.get("slope_deg"))
             k_max = _nint(zz_max / dz1)
             x_top = _r4(_ONE_01 * (xx_max + _r4(_r4(k_max * dx1) * cot)))
         n_ini, n_end = _nint(xx_min / dx1), _nint(xx_max / dx1)
@@ -667,10 +761,13 @@ class _Builder:
         if self.bc == 2:
             for i in range(n_ini, n_end + 1):
                 zz_inf, l_ini, l_end = column_base(i)
-                for k in range(l_ini, l_end + 1):
-                    on_outline = i in (n_ini, n_end) or k in (l_ini, l_end)
-                    if o.kind == 2 and not on_outline:
-                        continue
+                ks: range | tuple[int, ...] = range(l_ini, l_end + 1)
+                if o.kind == 2 and i not in (n_ini, n_end):
+                    # an outline: inside columns keep their two ends only
+                    # (the same particles in the same order, without a loop
+                    # over the inside that a fine ndens makes long)
+                    ks = (ks[0], ks[-1]) if len(ks) > 1 else tuple(ks)
+                for k in ks:
                     parts.add(x_at(i, k, l_ini), _r4(zz_inf + _r4((k - l_ini) * dz1)))
                     x1 = x_at(i, k, l_ini, 0.5)
                     z1 = _r4(zz_inf + _r4(_r4(k - l_ini - 0.5) * dz1))
@@ -724,24 +821,37 @@ class _Builder:
                 _mark_line_ends(parts, start, parts.count)
             return x1, z1
 
-        slope_up = _r4(_r4(zs[1] - zs[0]) / _r4(xs[1] - xs[0]))
+        slope_up = self._face_slope(o, xs, zs, 0)
         _, z_end = face(_nint(xs[0] / dx), _nint(xs[1] / dx),
                         lambda x1: zs[0] + (x1 - xs[0]) * slope_up)
         z_last = _r4(z_end)
         x_end, _ = face(_nint(xs[1] / dx), _nint(xs[2] / dx), lambda x1: z_last)
         x_top_finish = _r4(x_end)
-        slope_down = _r4(_r4(zs[3] - zs[2]) / _r4(xs[3] - xs[2]))
+        slope_down = self._face_slope(o, xs, zs, 2)
         face(_nint(xs[2] / dx), _nint(xs[3] / dx),
              lambda x1: z_last + (x1 - x_top_finish) * slope_down)
         self.obstacles.append({"shape": "trapezoid", "corners": list(zip(xs, zs)),
                                "first": first, "last": parts.count})
+
+    def _face_slope(self, o: TrapezoidObstacle, xs: list[float], zs: list[float],
+                    i: int) -> float:
+        """Slope (REAL) of the face from corner i to corner i+1."""
+        run = _r4(xs[i + 1] - xs[i])
+        if run == 0.0:   # distinct as read, equal in single precision
+            raise CaseFileError(
+                f"trapezoid corners {i + 1} and {i + 2} have the same x in single "
+                f"precision ({o.texts[f'x{i + 1}']!r}, {o.texts[f'x{i + 2}']!r}): "
+                "the original divides by their difference", self.case.source,
+                o.lines.get(f"x{i + 2}"))
+        return _r4(_r4(zs[i + 1] - zs[i]) / run)
 
     # -- moving boundaries ----------------------------------------------------
 
     def _find_file(self, name: str, line: int | None) -> Path:
         for folder in self.search_dirs:
             candidate = folder / name
-            if candidate.is_file():
+            # (a device or pipe of that name is refused when read)
+            if candidate.exists() and not candidate.is_dir():
                 return candidate
         where = ", ".join(str(d) for d in self.search_dirs)
         raise CaseFileError(f"paddle motion file {name!r} not found (looked in {where})",
@@ -752,15 +862,14 @@ class _Builder:
         the whole table as the solver reads it (time, x, u)."""
         assert m.paddle_file is not None
         path = self._find_file(m.paddle_file, m.lines.get("paddle_file"))
-        rows = []
-        for line in path.read_text().splitlines():
-            fields = line.replace(",", " ").split()
-            if len(fields) >= 3:
-                rows.append([_real4_from_text(f.replace("d", "e").replace("D", "e"))
-                             for f in fields[:3]])
+        owner = (f"the paddle motion of {self.case.source.name}:"
+                 f"{m.lines.get('paddle_file')}")
+        records = _motion_records(path, owner)
+        rows = [_motion_values(path, line, text, ("time", "x", "u"), owner)
+                for line, text in records]
         if not rows:
-            raise CaseFileError(f"paddle motion file {path} holds no 'time x u' line",
-                                self.case.source, m.lines.get("paddle_file"))
+            raise CaseFileError(f"empty: expected lines of 'time x u' ({owner})",
+                                path, 1)
         self.paddle_motion = np.array(rows, dtype=np.float64)
         return rows[0][1]
 
@@ -873,6 +982,11 @@ class _Builder:
         length = _real4_from_text(t["length"])
         height = _real4_from_text(t["height"])
         bslope = self.tan_beta
+        if not bslope > 0.0:   # (a slope below float32's range)
+            raise CaseFileError(
+                f"slope of the beach {self.case.texts['slope_deg']!r}: tan(beta) is "
+                "0 in single precision, and the wedge is placed along the beach by "
+                "dividing by it", self.case.source, self.case.lines.get("slope_deg"))
         x_beach_start = _r4((_int(self.vlx1 / self.dx) + 1) * self.dx)
         shoreline = _r4(x_beach_start + _r4(k.h_swl / bslope))
         block_top = _r4(k.h_swl + big_delta)
@@ -941,6 +1055,17 @@ class _Builder:
         zc = _r4(_r4(z_bl + _r4(0.5 * z_size)) + z_shift)
         inertia = _r4(inertia + _r4(mass * _r4(_r4(x_shift * x_shift)
                                                + _r4(z_shift * z_shift))))
+        # what the solver integrates must exist in single precision
+        for value, quantity, name in ((density, "density rho0 x specific weight",
+                                       "specific_weight"),
+                                      (mass, "mass", "x_size"),
+                                      (inertia, "moment of inertia", "x_size"),
+                                      (xc, "centre x", "x_bottom_left"),
+                                      (zc, "centre z", "x_bottom_left")):
+            if not math.isfinite(value):
+                raise CaseFileError(
+                    f"the floating body's {quantity} overflows single precision "
+                    f"({name} = {t[name]!r})", self.case.source, body.lines.get(name))
         cos_a, sin_a = _libm("cosf", angle), _libm("sinf", angle)
         n_start = _nint(x_bl / dx) + 1
         n_finish = _nint(_r4(x_bl + x_size) / dx) + 1
@@ -1018,6 +1143,13 @@ class _Builder:
         k = self.k
         rho0_g = _r4(k.rho0 * _G)
         base = 1.0 + rho0_g * (z_top - z) / k.B           # double
+        if not base > 0.0:
+            case = self.case
+            raise CaseFileError(
+                f"the sound speed coefficient coef = {case.texts['sound_speed_coef']!r} "
+                f"gives B = {k.B:g}: too small for the fluid's depth (the Tait "
+                f"density at z = {z:g} under a surface at {z_top:g} is undefined)",
+                case.source, case.lines.get("sound_speed_coef"))
         rho = _r4(k.rho0 * math.pow(base, k.expont))
         p = _r4(k.B * _r4(_powf(_r4(rho / k.rho0), k.gamma) - 1.0))
         mass = _r4(_r4(self.vnorm_mass * rho) * self.dx * self.dz)
@@ -1215,6 +1347,12 @@ class _Builder:
         zz_max = self.region[3]
         d3 = _r4(_r4(depth * depth) * depth)
         vlong = _r4(math.sqrt(_r4(_r4(_r4(0.75) * d3) / amplitude)))
+        if not 0.0 < vlong < math.inf:
+            raise CaseFileError(
+                f"solitary wave depth {t['depth']!r} and amplitude "
+                f"{t['amplitude']!r} give a wave length sqrt(0.75 D^3 / A) of "
+                f"{vlong:g} in single precision (the original divides by it)",
+                self.case.source, s.lines.get("depth"))
         n_ini, n_end = _nint(xx_min / dx), _nint(xx_max / dx)
         l_ini, l_end = _nint(zz_min / dz), 0
         for i in range(n_ini, n_end + 1):
@@ -1321,6 +1459,17 @@ def _constants(case: SphysicsCase) -> _Constants:
     dx, dz = float(text["dx"]), float(text["dz"])
     coefficient = _real4_from_text(text["h_coefficient"])
     h = _r4(coefficient * math.sqrt(dx * dx + dz * dz))
+    # the original divides by B (densities) and by h (its checking grid)
+    if not 0.0 < b < math.inf:
+        raise CaseFileError(
+            f"the sound speed coefficient coef = {text['sound_speed_coef']!r} and "
+            f"h_SWL = {text['h_swl']!r} give B = coef^2 rho0 g h_SWL / 7 = {b:g} "
+            "in single precision", case.source, case.lines.get("sound_speed_coef"))
+    if not 0.0 < h < math.inf:
+        raise CaseFileError(
+            f"the smoothing length coefficient {text['h_coefficient']!r} and dx, dz "
+            f"= {text['dx']}, {text['dz']} give h = {h:g} in single precision",
+            case.source, case.lines.get("h_coefficient"))
     return _Constants(rho0=rho0, gamma=gamma, expont=expont, B=b, c0=c0,
                       h_swl=h_swl, coef=coef, h=h)
 
@@ -1346,49 +1495,280 @@ _NPLINK_MAX = 50    # particles per 2h cell the original's check can hold
 _NCT_MAX = 400000   # cells of its checking grid
 
 
-def _position_check(case: SphysicsCase, parts: _Particles, h: float, vlx: float,
-                    vlz: float) -> None:
-    """``position_check``: the original bins every particle into cells of
-    side 2h (REAL arithmetic, grid from -4h) and stops, after writing INDAT
-    but before IPART, when a cell would hold more than 50 particles or a
-    particle lies left of or below the grid."""
+def _magnitude(text: str) -> float:
+    """|value| of an answer's text, -1 for one that is not a number."""
+    try:
+        return abs(float(text))
+    except ValueError:
+        return -1.0
+
+
+def _ratio(length: float, step: float) -> float:
+    """|length| / step, inf for a step that is 0 (an underflow)."""
+    return abs(length) / step if step > 0.0 else math.inf
+
+
+def _above_floor(columns: float, rows: float, climb: float) -> float:
+    """Lattice points of ``columns`` columns of ``rows`` rows above a floor
+    that climbs ``climb`` rows a column (from the first column's bottom)."""
+    m = columns if not rows / climb < columns else math.ceil(rows / climb)
+    return m * rows - climb * m * (m - 1) / 2
+
+
+def _particle_estimate(case: SphysicsCase) -> list[tuple[float, int | None, str]]:
+    """An upper estimate of the particles (and of the generator's loop
+    steps) of every element of the case, from its geometry alone:
+    (count, case-file line, what)."""
+    t = case.texts
+    dx, dz = float(t["dx"]), float(t["dz"])
+    vlx, vlz = _real4_from_text(t["box_lx"]), _real4_from_text(t["box_lz"])
+    beta = _r4(_r4(_real4_from_text(t["slope_deg"]) * _PI) / 180.0)
+    tan_b = _tanf(beta)
+    layers = 2 if case.boundary == 2 else 1
+    lattice = 2 if case.lattice == 2 else 1
+    h_swl = _real4_from_text(t["h_swl"])
+    nx, nz = _ratio(vlx, dx), _ratio(vlz, dz)
+    periodic = case.periodic or (0, 0, 0)
+    items: list[tuple[float, int | None, str]] = []
+
+    def add(count: float, holder: _Answers, name: str, what: str) -> None:
+        if holder is not case and holder.texts:   # its largest value's line
+            name = max(holder.texts, key=lambda k: _magnitude(holder.texts[k]))
+        items.append((count, holder.lines.get(name), what))
+
+    def rise(run: float, tan: float) -> float:
+        # how many dz the floor climbs (or drops) over ``run`` steps of dx
+        return 0.0 if tan == 0.0 else _ratio(run * dx * tan, dz)
+
+    walls = 0.0
+    if case.geometry == 2:
+        n_flat = _ratio(_real4_from_text(t["flat_length"]), dx)
+        if case.wavemaker_replaces_left_wall != 1:
+            walls += nz + 1
+        walls += nz + rise(nx - n_flat, tan_b) + 2
+        walls += n_flat + 2 + abs(nx - n_flat) + 2
+    else:
+        if periodic[0] != 1:
+            walls += (nz + 1) + (nz + rise(nx, tan_b) + 2)
+        if periodic[2] != 1:
+            walls += nx + 2
+    add(walls * layers, case, "box_lx", "the walls of the box")
+    for wall in case.walls:
+        add(2 * (_ratio(wall.z_wall, dz) + rise(_ratio(wall.x_wall, dx), tan_b) + 2),
+            wall, "x_wall", "a wall")
+    for o in case.obstacles:
+        if isinstance(o, RectangularObstacle):
+            dx1, dz1 = _r4(dx / o.ndens), _r4(dz / o.ndens)
+            ni = _ratio(o.x_max - o.x_min, dx1) + 2
+            nk = _ratio(o.z_max - o.z_min, dz1) + 2
+            if case.boundary == 1:
+                count = 2 * (ni + nk)
+            else:
+                count = 2 * ni * nk if o.kind == 1 else 4 * (ni + nk)
+            add(count, o, "shape", "an obstacle")
+        else:
+            xs = [x for x, _ in o.corners]
+            add((_ratio(max(xs) - min(xs), dx) + 4) * layers, o, "shape",
+                "a trapezoid")
+    for m in case.wavemakers:
+        add((_ratio(m.z_max - m.z_min, dz) + 2) * layers, m, "z_min", "a wavemaker")
+    for g in case.gates:
+        add((_ratio(g.z_max - g.z_min, dz) + 2) * 2, g, "z_min", "a gate")
+    w = case.sliding_wedge
+    if w is not None:
+        dxw, dzw = ((w.dx_wedge or 0.0, w.dz_wedge or 0.0) if case.boundary == 1
+                    else (dx, dz))
+        add((_ratio(w.height, dzw) + _ratio(w.length, dxw) + 6) * layers, w,
+            "length", "the sliding wedge")
+    for b in case.floating_bodies:
+        add(2 * (_ratio(b.x_size or 0.0, dx) + _ratio(b.z_size or 0.0, dz) + 4), b,
+            "x_size", "a floating body")
+    if case.set_particles:
+        add(float(len(case.set_particles)), case, "set_particle_count",
+            "the set of particles")
+    if case.drop is not None:
+        d = case.drop
+        add((_ratio(2 * d.radius, dx) + 2) * (_ratio(2 * d.radius, dz) + 2) * lattice,
+            d, "radius", "the drop")
+    for r in case.fill_regions:
+        tan_r = 0.0 if r.region == "flat" else tan_b
+        columns = _ratio(r.x_max - r.x_min, dx) + 2
+        # rows from the lowest floor (or 0) to the surface, capped at h_SWL
+        top = min(r.z_max + dz, h_swl)
+        bottom = min(0.0, -rise(columns, tan_r) * dz) if tan_r < 0.0 else 0.0
+        rows = _ratio(top - bottom, dz) + 3 if top > bottom else 0.0
+        # on a rising floor only the points above it are fluid (all the
+        # staggered ones with dynamic boundaries)
+        above = _above_floor(columns, rows, rise(1.0, tan_r)) if tan_r > 0.0 else (
+            columns * rows)
+        staggered = 0.0 if lattice == 1 else (columns * rows if case.boundary == 2
+                                              else above)
+        add(above + staggered, r, "x_min", "a fluid region")
+    sw = case.solitary_wave
+    if sw is not None:
+        columns = _ratio(sw.x_max - sw.x_min, dx) + 2
+        rows = _ratio(min(sw.z_min, 0.0), dz) + 2 if sw.z_min < dz else 0.0
+        add(2 * columns * rows, sw, "x_min", "the solitary wave")
+    return items
+
+
+def estimate_particle_count(case: SphysicsCase) -> float:
+    """An upper estimate (within about a factor of 2) of the particles
+    :func:`generate` makes for ``case``, from its geometry alone; inf when
+    a spacing is too fine to count with."""
+    return math.fsum(count for count, _, _ in _particle_estimate(case))
+
+
+def _check_scene_size(case: SphysicsCase) -> None:
+    """Refuse at once, before any particle is made, a scene larger than
+    :func:`sphysics2d.limits.max_particles` allows."""
+    items = _particle_estimate(case)
+    total = math.fsum(count for count, _, _ in items)
+    t = case.texts
+    where = f"{case.where('dx')}: dx, dz = {t['dx']}, {t['dz']}"
+    count, line, what = max(items, key=lambda item: (item[0] if item[0] == item[0]
+                                                     else math.inf))
+    if line is not None and line != case.lines.get("dx") and count > 0.5 * total:
+        where += f" ({what}, line {line}, makes most of them)"
+    try:
+        check_particle_count(total, where)
+    except ValueError as exc:
+        # the same text, as a CaseFileError naming the dx line
+        reason = str(exc)[len(f"{case.where('dx')}: "):]
+        raise CaseFileError(reason, case.source, case.lines.get("dx")) from None
+
+
+def _checking_grid(case: SphysicsCase, h: float) -> tuple[float, float, int]:
+    """The cells of side 2h of the original's ``position_check`` (REAL
+    arithmetic, grid from -4h): 1/(2h), the grid's start and ncx.  The
+    original stops when the domain needs too many of them; that depends on
+    h and the box only, so it is checked before any particle is made."""
+    vlx = _real4_from_text(case.texts["box_lx"])
+    vlz = _real4_from_text(case.texts["box_lz"])
     one_over_2h = _r4(1.0 / _r4(2.0 * h))
     grid_min = _r4(0.0 - _r4(4.0 * h))
-    ncx = _int(_r4(_r4(vlx - grid_min) * one_over_2h)) + 1
-    ncz = _int(_r4(_r4(vlz - grid_min) * one_over_2h)) + 1
+    ncx_real = _r4(_r4(vlx - grid_min) * one_over_2h)
+    ncz_real = _r4(_r4(vlz - grid_min) * one_over_2h)
+    if not ncx_real * ncz_real < _NCT_MAX:
+        raise CaseFileError(
+            f"the domain needs {ncx_real * ncz_real:.6g} cells of side 2h; the "
+            f"original's position check stops above {_NCT_MAX} (h = {h:.6g} from "
+            f"the coefficient {case.texts['h_coefficient']!r}, LX, LZ = "
+            f"{case.texts['box_lx']}, {case.texts['box_lz']})", case.source,
+            case.lines.get("h_coefficient"))
+    ncx = _int(ncx_real) + 1
+    ncz = _int(ncz_real) + 1
     if ncx * ncz >= _NCT_MAX:
         raise CaseFileError(f"the domain needs {ncx * ncz} cells of side 2h; the "
                             f"original's position check stops above {_NCT_MAX}",
-                            case.source)
+                            case.source, case.lines.get("h_coefficient"))
+    return one_over_2h, grid_min, ncx
+
+
+def _position_check(case: SphysicsCase, builder: _Builder, h: float) -> None:
+    """``position_check``: the original bins every particle into cells of
+    side 2h and stops, after writing INDAT but before IPART, when a cell
+    would hold more than 50 particles or a particle lies left of or below
+    the grid."""
+    one_over_2h, grid_min, ncx = _checking_grid(case, h)
+    parts = builder.particles
+
+    def refuse(n: int, x: float, z: float, reason: str,
+               dense: bool = False) -> CaseFileError:
+        line, what, holder = builder.origin(n)
+        if dense and isinstance(holder, RectangularObstacle):
+            line = holder.lines.get("ndens")   # what makes it dense
+        return CaseFileError(f"particle {n} of {what} at ({x:g}, {z:g}) {reason}",
+                             case.source, line)
+
     counts: dict[int, int] = {}
     for n, (x, z) in enumerate(zip(parts.x, parts.z), start=1):
-        icell = _int(_r4(_r4(x - grid_min) * one_over_2h)) + 1
-        kcell = _int(_r4(_r4(z - grid_min) * one_over_2h)) + 1
+        try:
+            icell = _int(_r4(_r4(x - grid_min) * one_over_2h)) + 1
+            kcell = _int(_r4(_r4(z - grid_min) * one_over_2h)) + 1
+        except _CountOverflow:
+            raise refuse(n, x, z, "is too far from the domain for the original's "
+                         "checking grid (its cell number overflows)") from None
         cell = icell + (kcell - 1) * ncx
         if cell < 1:
-            raise CaseFileError(f"particle {n} at ({x:g}, {z:g}) is outside the "
-                                "original's checking grid (it stops)", case.source)
+            raise refuse(n, x, z, "is outside the original's checking grid (it "
+                         "stops)")
         counts[cell] = counts.get(cell, 0) + 1
         if counts[cell] > _NPLINK_MAX:
-            raise CaseFileError(
-                f"more than {_NPLINK_MAX} particles in one cell of side 2h around "
-                f"particle {n} at ({x:g}, {z:g}): the original stops in its "
-                "position check (nplink_max); use a coarser obstacle (ndens)",
-                case.source)
+            raise refuse(n, x, z, f"makes more than {_NPLINK_MAX} particles in one "
+                         "cell of side 2h: the original stops in its position "
+                         "check (nplink_max); use a coarser obstacle (ndens)",
+                         dense=True)
 
 
-def _read_wedge_motion(search_dirs: list[Path]) -> np.ndarray | None:
+#: Largest motion table read: FocusWavePaddle.dat (Case7, 20 000 rows) is
+#: 0.5 MB; a table a hundred times longer still fits.
+MAX_MOTION_FILE_BYTES = 64 * 2**20
+
+
+def _motion_records(path: Path, owner: str) -> list[tuple[int, str]]:
+    """The non-blank lines (number, text) of a motion table; lines end at
+    LF, as the original's Fortran reads them."""
+    text = read_text_file(path, MAX_MOTION_FILE_BYTES, f"motion file of {owner}")
+    return [(n, line) for n, line in enumerate(_split_lines(text), start=1)
+            if line.strip(" \t\r\f\v")]
+
+
+def _motion_values(path: Path, line: int, text: str, names: tuple[str, ...],
+                   owner: str) -> list[float]:
+    """The first ``len(names)`` values of a list-directed record, as REAL;
+    what the original's read would misread or fail on is refused, naming
+    the file, the line and the value."""
+    tokens = text.replace(",", " ").split()
+    expected = f"{len(names)} numbers ({', '.join(names)})"
+    if len(tokens) < len(names):
+        raise CaseFileError(f"expected {expected}, found {len(tokens)}: "
+                            f"{text.strip()!r} ({owner})", path, line)
+    values = []
+    for name, token in zip(names, tokens):
+        norm = (_normalise_real(token) if len(token) <= _MAX_NUMBER_CHARS
+                else None)
+        if norm is None:
+            raise CaseFileError(f"{name} must be a number; got {token[:40]!r} "
+                                f"({owner})", path, line)
+        value = _real4_from_text(norm)
+        if not math.isfinite(value):
+            raise CaseFileError(f"{name} = {token!r} overflows the single precision "
+                                f"(REAL) the original reads it into ({owner})",
+                                path, line)
+        values.append(value)
+    return values
+
+
+def _read_wedge_motion(case: SphysicsCase, search_dirs: list[Path]
+                       ) -> np.ndarray | None:
     """``Benchmark_4_run30.txt`` as the solver reads it: a count, then
-    "time x" with x in cm, converted to m in REAL."""
+    "time x" with x in cm, converted to m in REAL; None if not found."""
     for folder in search_dirs:
         path = folder / "Benchmark_4_run30.txt"
-        if path.is_file():
+        if path.exists() and not path.is_dir():
             break
     else:
         return None
-    tokens = path.read_text().replace(",", " ").split()
-    count = int(tokens[0])
-    values = [_real4_from_text(v) for v in tokens[1:1 + 2 * count]]
+    owner = (f"the sliding wedge of {case.source.name}:"
+             f"{case.lines.get('add_sliding_wedge')}")
+    records = _motion_records(path, owner)
+    if not records:
+        raise CaseFileError(f"empty: expected the number of rows on the first line "
+                            f"({owner})", path, 1)
+    line, text = records[0]
+    token = (text.replace(",", " ").split() or [""])[0]
+    count = int(token) if re.fullmatch(r"[+-]?\d{1,10}", token) else 0
+    if count < 1:
+        raise CaseFileError(f"the number of rows must be a whole number >= 1; "
+                            f"got {token!r} ({owner})", path, line)
+    if len(records) - 1 < count:
+        last = records[-1][0]
+        raise CaseFileError(f"the file ends after {len(records) - 1} of the "
+                            f"{count} rows its line {line} announces ({owner})",
+                            path, last + 1)
+    values = [_motion_values(path, n, row, ("time", "x"), owner)
+              for n, row in records[1:1 + count]]
     table = np.array(values, dtype=np.float64).reshape(-1, 2)
     hundredth = _r4(0.01)
     table[:, 1] = [_r4(x * hundredth) for x in table[:, 1]]
@@ -1419,8 +1799,10 @@ def generate(case: SphysicsCase,
         For the first option (in file order) not built yet; its message
         lists the others.
     CaseFileError
-        For answers whose result in the original is undefined, and for a
-        missing paddle motion file.
+        For answers whose result in the original is undefined, for a scene
+        of more particles than :func:`sphysics2d.limits.max_particles`
+        (refused before any is made), and for a missing or malformed motion
+        file (naming its line).
     """
     found = unsupported_features(case)
     if found:
@@ -1429,13 +1811,21 @@ def generate(case: SphysicsCase,
         dirs = [Path(case.source).parent, Path.cwd()]
     else:
         dirs = [Path(d) for d in search_dirs]
+    _check_scene_size(case)
     k = _constants(case)
-    builder = _Builder(case, k, dirs)
-    builder.build()
+    _checking_grid(case, k.h)
+    try:
+        builder = _Builder(case, k, dirs)
+        builder.build()
+    except _CountOverflow as exc:   # (each element names its own line)
+        raise CaseFileError(
+            f"dx, dz = {case.texts['dx']}, {case.texts['dz']}: a count of "
+            f"{exc.value:.3g} spacings does not fit the 32-bit INTEGER of the "
+            "original", case.source, case.lines.get("dx")) from None
     parts = builder.particles
     n_total = parts.count
     warnings = list(builder.warnings)
-    _position_check(case, parts, k.h, builder.vlx, builder.vlz)
+    _position_check(case, builder, k.h)
 
     def real4(name: str) -> float:
         return _real4_from_text(case.texts[name])
@@ -1504,7 +1894,7 @@ def generate(case: SphysicsCase,
     normals = builder.normals() if case.boundary == 1 else (None,) * 4
     wedge_motion = None
     if builder.wedge is not None:
-        wedge_motion = _read_wedge_motion(dirs)
+        wedge_motion = _read_wedge_motion(case, dirs)
         if wedge_motion is None:
             warnings.append("Benchmark_4_run30.txt (the wedge motion the solver reads) "
                             "was not found in " + ", ".join(map(str, dirs)))
@@ -1512,15 +1902,16 @@ def generate(case: SphysicsCase,
         iopt_wavemaker = case.wavemaker_replaces_left_wall or 0
     else:
         iopt_wavemaker = 1 if case.wavemakers else 0
+    columns = {key: np.array(getattr(parts, key), dtype=np.float64)
+               for key in ("x", "z", "u", "w", "rho", "p", "mass")}
+    for key, values in columns.items():
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:   # (a velocity, pressure or mass beyond single precision)
+            line, what, _ = builder.origin(int(bad[0]) + 1)
+            raise CaseFileError(f"particle {bad[0] + 1} of {what} would have "
+                                f"{key} = {values[bad[0]]:g}", case.source, line)
     return GeneratedCase(
-        case=case, source=case.source,
-        x=np.array(parts.x, dtype=np.float64),
-        z=np.array(parts.z, dtype=np.float64),
-        u=np.array(parts.u, dtype=np.float64),
-        w=np.array(parts.w, dtype=np.float64),
-        rho=np.array(parts.rho, dtype=np.float64),
-        p=np.array(parts.p, dtype=np.float64),
-        mass=np.array(parts.mass, dtype=np.float64),
+        case=case, source=case.source, **columns,
         np_total=n_total, nb=builder.nb, nbf=builder.nbf, nbfm=builder.nbfm,
         indat=indat, gates=builder.gates, matlabin=matlabin,
         iopt_obstacle=1 if case.obstacles else 0,

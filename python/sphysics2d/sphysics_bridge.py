@@ -125,7 +125,8 @@ def solver_inputs(gen):
     if wedge and getattr(gen, "wedge_motion", None) is None:
         raise CaseFileError("the sliding wedge needs its motion file "
                             "Benchmark_4_run30.txt beside the case file (or in a "
-                            "folder given with --data-dir)", gen.source)
+                            "folder given with --data-dir)", gen.source,
+                            gen.case.lines.get("add_sliding_wedge"))
     if wedge:
         extras["wedges"] = [dict(first=int(wedge["first"]), last=int(wedge["last"]),
                                  slope=float(wedge["bslope"]),
