@@ -48,7 +48,7 @@ def test_case1_values():
     assert (c.dt, c.variable_dt, c.cfl_number) == (0.0001, 1, 0.2)
     assert (c.riemann_solver, c.tvd, c.beta_lim, c.xz_precision) == (0, 0, 0.0, 1)
     assert c.lines["box_lx"] == 17 and c.lines["dx"] == 18
-    assert c.where("ndt_dbc_perform") == "Case1.txt:14"
+    assert c.where("ndt_dbc_perform") == f"{c.source}:14"
     assert c.texts["box_lx"] == "4.0"
 
 
@@ -177,6 +177,15 @@ def _write(tmp_path: Path, lines: list[str], name: str = "Case1.txt") -> Path:
     return path
 
 
+def _short(err: CaseFileError) -> str:
+    """The message with the case file's folder left out (it names the
+    path as given)."""
+    msg = str(err)
+    folder = str(Path(err.path).parent) + "/" if err.path else ""
+    assert not folder or msg.startswith(folder), msg
+    return msg[len(folder):]
+
+
 def _error(tmp_path, lines, name="Case1.txt") -> CaseFileError:
     with pytest.raises(CaseFileError) as info:
         read_case_file(_write(tmp_path, lines, name))
@@ -187,7 +196,7 @@ def test_out_of_range_kernel(tmp_path, case_lines):
     lines = case_lines(1)
     lines[1] = "4  kernel"
     err = _error(tmp_path, lines)
-    assert str(err) == ("Case1.txt:2: kernel must be one of 1 (Gaussian), "
+    assert _short(err) == ("Case1.txt:2: kernel must be one of 1 (Gaussian), "
                         "2 (quadratic), 3 (cubic spline), 5 (Wendland); got '4'")
     assert (err.line, Path(err.path).name) == (2, "Case1.txt")
     assert isinstance(err, ValueError)
@@ -198,7 +207,7 @@ def test_out_of_range_kernel(tmp_path, case_lines):
 def test_truncated_file(tmp_path, case_lines):
     lines = case_lines(1)[:30]
     err = _error(tmp_path, lines)
-    assert str(err).startswith("Case1.txt:31: unexpected end of file")
+    assert _short(err).startswith("Case1.txt:31: unexpected end of file")
     assert "tmax, out" in str(err)
 
 
@@ -206,7 +215,7 @@ def test_non_number(tmp_path, case_lines):
     lines = case_lines(1)
     lines[17] = "0.03,abc   Spacing dx,dz?"
     err = _error(tmp_path, lines)
-    assert str(err).startswith("Case1.txt:18: dz")
+    assert _short(err).startswith("Case1.txt:18: dz")
     assert "'abc'" in str(err)
 
 
@@ -222,11 +231,11 @@ def test_too_few_values_on_a_line(tmp_path, case_lines):
     lines = case_lines(1)
     lines[16] = "4.0      Box dimension LX only"
     err = _error(tmp_path, lines)
-    assert str(err).startswith("Case1.txt:17: vlz")
+    assert _short(err).startswith("Case1.txt:17: vlz")
     assert "'Box'" in str(err)
     lines[16] = "4.0"
     err = _error(tmp_path, lines)
-    assert str(err).startswith("Case1.txt:17: expected 2 values (vlx, vlz")
+    assert _short(err).startswith("Case1.txt:17: expected 2 values (vlx, vlz")
     assert "found 1 ('4.0')" in str(err)
 
 
@@ -234,7 +243,7 @@ def test_too_many_values_on_a_line(tmp_path, case_lines):
     lines = case_lines(1)
     lines[17] = "0.03,0.03,0.03   three spacings"
     err = _error(tmp_path, lines)
-    assert str(err).startswith("Case1.txt:18: expected 2 values (dx, dz")
+    assert _short(err).startswith("Case1.txt:18: expected 2 values (dx, dz")
     assert "more values" in str(err)
 
 
@@ -242,7 +251,7 @@ def test_negative_spacing(tmp_path, case_lines):
     lines = case_lines(1)
     lines[17] = "-0.03,0.03"
     err = _error(tmp_path, lines)
-    assert str(err) == "Case1.txt:18: spacing dx must be positive; got '-0.03'"
+    assert _short(err) == "Case1.txt:18: spacing dx must be positive; got '-0.03'"
 
 
 def test_empty_value_and_slash(tmp_path, case_lines):

@@ -43,6 +43,10 @@ def test_a_log_gets_progress_lines_and_the_summary_its_own(tmp_path):
     assert lines and all("of 0.01 s" in ln and "step" in ln for ln in lines)
     summary = proc.stdout.strip().splitlines()
     assert len(summary) == 1 and summary[0].startswith("dambreak_box: 5123 particles")
+    # and the run's summary file beside its outputs
+    import json
+    record = json.loads((tmp_path / "r" / "run_summary.json").read_text())
+    assert record["status"] == "finished" and record["options"]["kernel"]["name"] == "wendland"
 
 
 def test_until_past_tmax_is_said(tmp_path):

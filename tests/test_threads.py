@@ -158,6 +158,7 @@ def test_run_command_takes_the_thread_count(tmp_path, capsys):
     assert frames[0].keys() == frames[1].keys()
     for k in frames[0]:
         assert np.array_equal(frames[0][k], frames[1][k]), k
-    assert cli.main(["run", case, "-o", str(tmp_path / "bad"),
-                     "--threads", "0"]) == cli.EXIT_BAD_INPUT
-    assert "threads must be at least 1, not 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as stop:     # refused by the option parser
+        cli.main(["run", case, "-o", str(tmp_path / "bad"), "--threads", "0"])
+    assert stop.value.code == cli.EXIT_BAD_INPUT
+    assert "--threads: 0: must be 1 to 1024" in capsys.readouterr().err

@@ -131,7 +131,8 @@ class UnsupportedFeature(CaseFileError):
 def _location(path: str | Path | None, line: int | None) -> str:
     if path is None:
         return "" if line is None else f"line {line}: "
-    name = Path(path).name
+    # the path as the user gave it: a file of that name may be in many folders
+    name = str(path)
     return f"{name}: " if line is None else f"{name}:{line}: "
 
 
@@ -543,7 +544,7 @@ class SphysicsCase(_Answers):
         """
         holder = self if element is None else element
         line = holder.lines.get(name)
-        return f"{self.source.name}:{line}" if line else self.source.name
+        return f"{self.source}:{line}" if line else str(self.source)
 
 
 # --------------------------------------------------------------------------

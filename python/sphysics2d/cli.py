@@ -190,8 +190,8 @@ def _start_from_restart(sim, outdir: Path, exact: str | None,
 def cmd_run(args) -> int:
     from .casefile import CaseFileError, read_case_file
     from .core import RunLimitReached, SPHBlowUp, SPHError, set_threads, threads
-    from .outputs import (CheckpointWriter, Hdf5Writer, SphysicsWriter,
-                          clean_stale_temporaries)
+    from .outputs import (CheckpointWriter, Hdf5Writer, RunSummaryWriter,
+                          SphysicsWriter, clean_stale_temporaries)
     from .restart import CHECKPOINT_NAME
     from .simulation import Simulation
 
@@ -241,20 +241,26 @@ def cmd_run(args) -> int:
               "options %s", path, sim.np, sim.nb, sim.nbf, sim.options)
     itime0 = sim.itime
     formats = {f.strip() for f in args.format.split(",") if f.strip()}
-    unknown = formats - {"sphysics", "hdf5"}
-    if unknown:
-        log.error(f"unknown output format(s) {sorted(unknown)}; "
-                  "use sphysics, hdf5")
+    unknown = formats - {"sphysics", "hdf5", "vtkhdf"}
+    if unknown or not formats:
+        log.error(f"--format {args.format!r}: unknown output format(s) "
+                  f"{sorted(unknown)}; use sphysics, hdf5, vtkhdf")
         return EXIT_BAD_INPUT
     if "sphysics" in formats:
         sim.writers.append(SphysicsWriter(outdir))
     if "hdf5" in formats:
         sim.writers.append(Hdf5Writer(outdir / f"{path.stem}.h5",
                                       case_summary | {"case_file": str(path)}))
+    if "vtkhdf" in formats:
+        from .vtkhdf import VtkHdfWriter
+
+        sim.writers.append(VtkHdfWriter(outdir / f"{path.stem}.vtkhdf"))
     checkpoint = None
     if not args.no_checkpoint:
         checkpoint = outdir / CHECKPOINT_NAME
         sim.writers.append(CheckpointWriter(checkpoint))
+    # what ran, how long it took and how it ended (run_summary.json)
+    sim.writers.append(RunSummaryWriter(outdir, case_file=path))
     tmax = sim.options["tmax"]
     t_end = min(args.until, tmax) if args.until else tmax
     if args.until and args.until > tmax:
@@ -313,6 +319,20 @@ def cmd_run(args) -> int:
         msg += f"; picture {pic}"
     if not args.quiet:
         print(msg)
+    return EXIT_OK
+
+
+def cmd_convert(args) -> int:
+    """A run folder (ours or the original's) as one VTKHDF file."""
+    from .vtkhdf import convert_run
+
+    try:
+        out = convert_run(args.run, args.output)
+    except (ValueError, OSError) as err:
+        log.error(str(err))
+        return EXIT_BAD_INPUT
+    if not args.quiet:
+        print(f"wrote {out}")
     return EXIT_OK
 
 
@@ -602,9 +622,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--output", help="output folder (default runs/CASE)")
     r.add_argument("--until", type=_positive_real, default=None,
                    help="stop at this time (s) instead of the case's tmax")
-    r.add_argument("--format", default="sphysics,hdf5",
+    r.add_argument("--format", default="sphysics,hdf5,vtkhdf",
                    help="comma-separated outputs: sphysics (PART, DT, ENERGY, "
-                   "...), hdf5 (default: both)")
+                   "... as the original writes them), hdf5 (every frame and "
+                   "the parameters in NAME.h5; sphysics2d.load opens it as "
+                   "an xarray Dataset), vtkhdf (NAME.vtkhdf for ParaView, "
+                   "its time slider walking the frames); default: all three")
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="override a solver option, e.g. --set cfl=0.1 "
                    "--set kernel=wendland (repeatable; `sphysics2d options` "
@@ -696,6 +719,19 @@ def build_parser() -> argparse.ArgumentParser:
                     "bundled case's name), whose [analysis] table gives the "
                     "references")
     pl.set_defaults(func=cmd_plot)
+    cv = sub.add_parser("convert", help="a run as one file for ParaView",
+                        description="Write RUN/NAME.vtkhdf (Kitware's VTKHDF, "
+                        "which ParaView opens with its time slider) from a "
+                        "run's HDF5 file or, without one, from its "
+                        "PART_nnnn/EPART files: ours or the original "
+                        "SPHysics2D's.")
+    cv.add_argument("run", help="run folder, or its .h5 file")
+    cv.add_argument("--to", choices=["vtkhdf"], default="vtkhdf",
+                    help="the format (vtkhdf)")
+    cv.add_argument("-o", "--output", help="output file (default "
+                    "RUN/NAME.vtkhdf)")
+    cv.add_argument("-q", "--quiet", action="store_true")
+    cv.set_defaults(func=cmd_convert)
     op = sub.add_parser("options", help="list every solver option",
                         description="Every solver option that --set takes: "
                         "its unit, meaning and allowed values (names such as "

@@ -205,9 +205,8 @@ OPTIONS: dict[str, Option] = {o.name: o for o in (
     _real("trec_ini", "s", "time of the first PART file", **_NONNEG),
     _real("dtrec_det", "s", "interval between detailed outputs (0: none)",
           **_NONNEG),
-    _real("t_sta_det", "s", "start of the detailed outputs", **_NONNEG),
-    _real("t_end_det", "s", "end of the detailed outputs (-1: none)",
-          **_NONNEG, special=(-1.0,)),
+    _real("t_sta_det", "s", "start of the detailed outputs"),
+    _real("t_end_det", "s", "end of the detailed outputs (-1: none)"),
     # -- runtime guards --
     _real("rho_min_ratio", "", "stop when a fluid density falls below this "
           "fraction of rho0", lo=0.0, hi=1.0, hi_open=True),
@@ -226,14 +225,14 @@ OPTIONS: dict[str, Option] = {o.name: o for o in (
     _real("i0", "", "mu(I): reference inertial number", **_POS),
     _real("grain_d", "m", "grain diameter", **_POS),
     _real("grain_rho", "kg/m^3", "grain density", **_POS),
-    _real("alpha_r", "Pa", "regularisation pressure of mu(I)", **_POS),
+    _real("alpha_r", "1/s", "regularisation strain rate of mu(I)", **_POS),
     _real("eta_max", "Pa s", "viscosity cap of mu(I)", **_POS),
     _real("c_nu", "", "viscous time step factor: dt <= c_nu h^2 / nu_max",
           **_POS),
     _real("interface_k", "", "Grenier's interface coefficient K",
           **_NONNEG),
-    _real("beta_lim", "", "beta of the beta-minmod limiter (TVD)", lo=1.0,
-          hi=2.0),
+    _real("beta_lim", "", "beta of the beta-minmod limiter (TVD; the core "
+          "takes 1 to 2 when TVD is on)"),
     _real("density_diffusion", "", "delta-SPH density diffusion delta",
           lo=0.0, hi=1.0),
     _real("implicit_tol", "", "relative tolerance of the implicit solve",
@@ -254,8 +253,8 @@ REAL_OPTIONS = tuple(k for k, o in OPTIONS.items() if o.kind is float)
 
 #: A number as a case file or a command line writes it: no underscores,
 #: no hexadecimal, no "nan" or "inf".
-_REAL_TEXT = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eEdD][+-]?\d+)?")
-_INT_TEXT = re.compile(r"[+-]?\d+")
+_REAL_TEXT = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eEdD][+-]?[0-9]+)?")
+_INT_TEXT = re.compile(r"[+-]?[0-9]+")
 #: No option needs more digits than this; longer text is a slip.
 _MAX_TEXT = 64
 

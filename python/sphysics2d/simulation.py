@@ -265,9 +265,10 @@ class Simulation:
         ``tmax=0.5``.  ``search_dirs``: folders where the paddle and wedge
         motion files are looked for after the case file's own folder.
         """
-        from .casefile import read_case_file
+        from .casefile import CaseFileError, read_case_file
         from .generator import generate
         from .paths import resolve_case
+        from .sphysics_bridge import case_answer_line
         from .sphysics_bridge import check_solver_support, solver_inputs
 
         if isinstance(case, (str, Path)):
@@ -275,6 +276,14 @@ class Simulation:
         check_solver_support(case)
         gen = generate(case, search_dirs=search_dirs)
         particles, options, gates, extras = solver_inputs(gen)
+        for key, value in options.items():
+            # a value of the case outside the option table: name its line
+            if key not in overrides and options_table.OPTIONS[key].problem(value):
+                source = case_answer_line(case, key)
+                raise CaseFileError(
+                    f"the case sets {key} = {value!r}: {key} "
+                    f"{options_table.OPTIONS[key].problem(value)}",
+                    source[0], source[1])
         options.update(overrides)
         name = Path(str(getattr(gen, "source", "case"))).stem or "case"
         return cls(particles, nb=gen.nb, nbf=gen.nbf, options=options,

@@ -49,6 +49,15 @@ _REAL_MAP = {"h": "h", "rho0": "rho0", "gamma": "gamma", "B": "b",
              "t_sta_det": "t_sta_det", "t_end_det": "t_end_det"}
 
 
+def case_answer_line(case, option: str) -> tuple:
+    """(path, line) of the case file's answer that sets core option
+    ``option`` (line None where the generator derives the value)."""
+    names = {dst: src for src, dst in {**_INT_MAP, **_REAL_MAP}.items()}
+    attr = names.get(option, option).lower()
+    line = case.lines.get(attr) if hasattr(case, "lines") else None
+    return getattr(case, "source", None), line
+
+
 def solver_inputs(gen):
     """Particles, core options and gates of a generated SPHysics case."""
     indat = gen.indat
