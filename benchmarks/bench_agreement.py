@@ -13,7 +13,8 @@ original's surface then); and the floating bodies' centres (mean of their
 particles) at those files.  The tests check Cases 1 and 2 whole, Case7 to
 0.45 s and Case8 to 0.81 s; this prints the rest (minutes per case).
 
-    python benchmarks/bench_agreement.py [Case3 Case4 Case7 ...]
+    python benchmarks/bench_agreement.py [Case3 Case4 Case7 ...] [--until T]
+    python benchmarks/bench_agreement.py --quick    # Case1 to 0.02 s
 """
 
 from __future__ import annotations
@@ -24,11 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
+from benchlib import SHARED, add_quick, print_machine, reference_missing
 from sphysics2d.casefile import UnsupportedFeature
 from sphysics2d.simulation import Simulation
 from sphysics2d.sphysics_io import read_energy
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 REFERENCE = SHARED / "reference"
 CASES = SHARED / "sphysics" / "cases"
 ORIGINAL_NS = {"Case1": 1668, "Case2": 1716, "Case3": 1114, "Case4": 1216,
@@ -120,8 +121,20 @@ def original_steps(folder: Path) -> tuple[int, int]:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("cases", nargs="*", default=list(ORIGINAL_NS))
+    ap.add_argument("cases", nargs="*", help="default: " + ", ".join(ORIGINAL_NS))
+    ap.add_argument("--until", type=float, default=None,
+                    help="stop here (default: each case's tmax); the energies "
+                         "are compared over the time run")
+    add_quick(ap)
     args = ap.parse_args(argv)
+    args.cases = args.cases or (["Case1"] if args.quick else list(ORIGINAL_NS))
+    if args.quick:
+        args.until = 0.02
+    print_machine()
+    why = reference_missing("reference")
+    if why:
+        print(f"not run: the original's outputs are needed ({why})")
+        return
     head = (f"{'case':6s} {'np':>6s} {'steps':>7s} {'original':>8s} "
             f"{'KE RMS':>8s} {'PE RMS':>8s} {'TE RMS':>8s} {'CPU s':>7s} "
             f"{'ns/ps':>6s} {'original':>8s}")
@@ -140,14 +153,18 @@ def main(argv=None):
         sim.writers.append(rec)
         rec.energy(sim, [sim.energy()])
         t0 = time.process_time()
-        sim.run()
+        sim.run(until=args.until)
         cpu = time.process_time() - t0
         ours, ref = np.array(rec.lines), read_energy(folder / "ENERGY")
+        ref = ref[ref[:, 0] <= sim.time + 1e-9]
         errs = [rms_error(ours, ref, c) for c in (1, 2, 3)]
         ns = 1e9 * cpu / (sim.itime * sim.np)
         steps_ref, last = original_steps(folder)
-        steps = rec.itime.get(last, sim.itime)      # both at that PART file
-        print(f"{name:6s} {sim.np:6d} {steps:7d} {steps_ref:8d} "
+        if last in rec.itime:
+            steps = rec.itime[last]                  # both at that PART file
+        else:                                        # stopped before it
+            steps, steps_ref = sim.itime, "-"
+        print(f"{name:6s} {sim.np:6d} {steps:7d} {steps_ref!s:>8} "
               + " ".join(f"{100 * e:7.3f}%" for e in errs)
               + f" {cpu:7.1f} {ns:6.0f} {ORIGINAL_NS[name]:8d}", flush=True)
         if sim.nb > sim.nbf:          # moving boundaries: surface and bodies

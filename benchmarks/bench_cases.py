@@ -9,6 +9,7 @@ the original), and the original's figure on this machine kind from
     python benchmarks/bench_cases.py            # all seven cases for 0.3 s
     python benchmarks/bench_cases.py --full     # to each case's tmax
     python benchmarks/bench_cases.py --threads 2
+    python benchmarks/bench_cases.py --quick    # a check that it runs
 
 One thread unless --threads says otherwise: the original runs on one, and
 the speed-up column compares CPU time (with threads, CPU exceeds wall).
@@ -17,26 +18,26 @@ the speed-up column compares CPU time (with threads, CPU exceeds wall).
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
 from pathlib import Path
 
+from benchlib import SHARED, add_quick, print_machine
 from sphysics2d import core
 from sphysics2d.casefile import UnsupportedFeature
 from sphysics2d.simulation import Simulation
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 ORIGINAL_NS = {"Case1": 1668, "Case2": 1716, "Case3": 1114, "Case4": 1216,
                "Case6": 2507, "Case7": 2455, "Case8": 1714}
 BUNDLED = {"Case1": "dambreak_box.txt", "Case2": "dambreak_wet_bed_gate.txt"}
 
 
-def case_path(name: str) -> Path:
+def case_path(name: str) -> Path | None:
     p = SHARED / "sphysics" / "cases" / f"{name}.txt"
     if p.exists():
         return p
-    return Path(__file__).resolve().parents[1] / "cases" / BUNDLED[name]
+    if name in BUNDLED:
+        return Path(__file__).resolve().parents[1] / "cases" / BUNDLED[name]
+    return None
 
 
 def measure(name: str, until: float | None):
@@ -57,17 +58,24 @@ def main(argv=None):
     ap.add_argument("--full", action="store_true", help="run to tmax")
     ap.add_argument("--threads", type=int, default=1,
                     help="threads (default 1)")
+    add_quick(ap)
     args = ap.parse_args(argv)
+    if args.quick:
+        args.until, args.full = 0.002, False
     core.set_threads(args.threads)
-    print(f"machine: {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} cores; threads used: {core.threads()[0]}; core "
-          "flags: -O3 -march=native -fopenmp (meson release build)")
+    print_machine()
+    print(f"threads used: {core.threads()[0]}; to t = "
+          f"{'tmax' if args.full else args.until} s")
     head = (f"{'case':6s} {'np':>6s} {'steps':>7s} {'t_end':>7s} {'wall s':>8s} "
             f"{'CPU s':>8s} {'ns/ps wall':>11s} {'ns/ps CPU':>10s} "
             f"{'original':>9s} {'speed-up':>9s}")
     print(head)
     print("-" * len(head))
     for name in args.cases:
+        if case_path(name) is None:
+            print(f"{name:6s} not run: its case file is in ../shared/sphysics/cases, "
+                  "which is absent")
+            continue
         try:
             sim, wall, cpu, ns_wall, ns_cpu = measure(name, None if args.full
                                                       else args.until)

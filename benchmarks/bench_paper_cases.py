@@ -10,7 +10,7 @@ projected wall time to the case's tmax at the time step the run has
 reached, and ``--full`` runs them to the end.
 
     python benchmarks/bench_paper_cases.py [CASE ...] [--steps 300] [--full]
-        [--threads N]
+        [--threads N] [--quick]
 
 e.g. ``granular_collapse_lajeunesse --full`` runs the collapse to 1 s (about
 6 minutes).
@@ -22,6 +22,7 @@ import argparse
 import time
 from pathlib import Path
 
+from benchlib import add_quick, print_machine
 from sphysics2d import core
 from sphysics2d.case import load_case
 
@@ -38,8 +39,13 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--threads", type=int, default=1)
+    add_quick(ap)
     args = ap.parse_args(argv)
+    warm = WARM_STEPS
+    if args.quick:
+        args.steps, args.full, warm = 2, False, 1
     core.set_threads(args.threads)
+    print_machine()
     print(f"threads: {core.threads()[0]}, wall time")
     for name in args.cases:
         if name not in PAPER:
@@ -62,7 +68,7 @@ def main(argv=None):
         else:
             # the first steps allocate and start the implicit solve cold:
             # the rate is taken after WARM_STEPS of them
-            sim.step(WARM_STEPS)
+            sim.step(warm)
             t1 = time.perf_counter()
             sim.step(args.steps)
             wall = time.perf_counter() - t0

@@ -15,27 +15,30 @@ Then the water-only scene against the fastest variant of itself: the core
 built without the optional physics (meson -Doptional_physics=false: the
 branches of the laminar, SPS, kernel-correction, Riemann, mu(I) and
 multi-phase terms are compile-time false and dropped).  The script builds
-that core once into a cache folder (meson and ninja needed), and runs the
-two alternately, --repeat times each, in fresh processes; it prints the
-fastest run of each and their ratio.
+that core once into a cache folder (a wheel built by pip, which fetches
+meson and ninja into its own build environment; rebuilt when a source file
+changes), and runs the two alternately, --repeat times each, in fresh
+processes; it prints the fastest run of each and their ratio.
 
-    python benchmarks/bench_pays_nothing.py [--until 0.2] [--repeat 3]
+    python benchmarks/bench_pays_nothing.py [--until 0.2] [--repeat 3] [--quick]
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
+import zipfile
 from pathlib import Path
 
 import sphysics2d
+from benchlib import ROOT, add_quick, print_machine
 
-ROOT = Path(__file__).resolve().parents[1]
 CASE = ROOT / "cases" / "dambreak_box.txt"
 LEAN_CACHE = Path(tempfile.gettempdir()) / "sphysics2d-lean"
 
@@ -73,25 +76,47 @@ def run_child(opts, until, env=None):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def lean_package(cache: Path) -> Path:
-    """A folder holding the sphysics2d package with the water-only core."""
-    build, pkg = cache / "build", cache / "pkg" / "sphysics2d"
-    if not (build / "build.ninja").exists():
-        subprocess.run(["meson", "setup", str(build), str(ROOT),
-                        "-Doptional_physics=false", "--buildtype=release"],
-                       check=True, capture_output=True)
-    # always: ninja rebuilds what the sources changed (a cached core older
-    # than the Python files beside it would not match their API)
-    subprocess.run(["ninja", "-C", str(build)], check=True,
-                   capture_output=True)
-    so = sorted(build.glob("_core*.so"))
-    if pkg.exists():
-        shutil.rmtree(pkg)
-    pkg.mkdir(parents=True)
-    for f in (ROOT / "python" / "sphysics2d").glob("*.py"):
-        shutil.copy(f, pkg / f.name)
-    shutil.copy(so[0], pkg / so[0].name)
-    return pkg.parent
+def source_digest() -> str:
+    """A digest of everything the package is built from: a cached water-only
+    build older than the sources beside it would not match their API."""
+    h = hashlib.sha256()
+    files = [ROOT / "meson.build", ROOT / "meson.options", ROOT / "pyproject.toml"]
+    for folder in ("fortran", "python"):
+        files += sorted(p for p in (ROOT / folder).rglob("*")
+                        if p.is_file() and p.suffix in (".f90", ".py", ".build", ".txt"))
+    for f in files:
+        if f.exists():
+            h.update(f.relative_to(ROOT).as_posix().encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def lean_package(cache: Path) -> Path | None:
+    """A folder holding the sphysics2d package with the water-only core
+    (None, saying why, when it cannot be built)."""
+    pkg = cache / source_digest()
+    if (pkg / "sphysics2d").is_dir():
+        return pkg
+    wheels = cache / "wheel"
+    shutil.rmtree(wheels, ignore_errors=True)
+    print("building the water-only core (pip wheel, about a minute) ...", flush=True)
+    out = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
+                          "--wheel-dir", str(wheels), str(ROOT),
+                          "-Csetup-args=-Doptional_physics=false"],
+                         capture_output=True, text=True)
+    built = sorted(wheels.glob("sphysics2d-*.whl"))
+    if out.returncode != 0 or not built:
+        tail = "\n".join((out.stderr or out.stdout).splitlines()[-15:])
+        print(f"the water-only core could not be built (pip exit {out.returncode}):"
+              f"\n{tail}")
+        return None
+    tmp = cache / (pkg.name + ".part")
+    shutil.rmtree(tmp, ignore_errors=True)
+    with zipfile.ZipFile(built[0]) as wheel:
+        wheel.extractall(tmp)
+    tmp.rename(pkg)
+    shutil.rmtree(wheels, ignore_errors=True)
+    return pkg
 
 
 def main(argv=None):
@@ -100,7 +125,11 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--lean-cache", type=Path, default=LEAN_CACHE,
                     help="folder for the water-only build")
+    add_quick(ap)
     args = ap.parse_args(argv)
+    if args.quick:
+        args.until, args.repeat = 0.003, 1
+    print_machine()
     rows = []
     for name, opts in VARIANTS.items():
         rows.append((name, run_child(opts, args.until)))
@@ -116,7 +145,10 @@ def main(argv=None):
               f"{r['core_kb']:8.0f} {r['optional_kb']:18.0f} {r['rss_mb']:12.1f}")
 
     # the water-only scene, full core against the water-only core
-    lean_env = dict(os.environ, PYTHONPATH=str(lean_package(args.lean_cache)))
+    lean_dir = lean_package(args.lean_cache)
+    if lean_dir is None:
+        return
+    lean_env = dict(os.environ, PYTHONPATH=str(lean_dir))
     full_env = dict(os.environ, PYTHONPATH=str(Path(sphysics2d.__file__).parents[1]))
     full, lean = [], []
     for _ in range(args.repeat):

@@ -11,7 +11,7 @@ the implicit viscous solve of the mu(I) cases, the sorting into cells and
 the time integration stay serial, which bounds the gain (Amdahl).
 
     python benchmarks/bench_threads.py [CASE ...] [--threads N] [--steps S]
-        [--repeat R]
+        [--repeat R] [--quick]
 
 CASE: an original SPHysics case (Case1 .. Case8, from ../shared) or a
 bundled TOML case (granular_collapse_lajeunesse,
@@ -25,6 +25,7 @@ import os
 import time
 from pathlib import Path
 
+from benchlib import add_quick, print_machine
 from sphysics2d import core
 from sphysics2d.case import load_case
 from sphysics2d.simulation import Simulation
@@ -46,10 +47,11 @@ def build(name: str):
     return load_case(ROOT / "cases" / f"{name}.toml").to_simulation()
 
 
-def ns_per_particle_step(name: str, threads: int, steps: int) -> float:
+def ns_per_particle_step(name: str, threads: int, steps: int,
+                         warm: int = 20) -> float:
     core.set_threads(threads)
     sim = build(name)
-    sim.step(20)
+    sim.step(warm)
     t0 = time.perf_counter()
     sim.step(steps)
     return 1e9 * (time.perf_counter() - t0) / (steps * sim.np)
@@ -57,17 +59,23 @@ def ns_per_particle_step(name: str, threads: int, steps: int) -> float:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("cases", nargs="*", default=list(DEFAULT))
+    ap.add_argument("cases", nargs="*", help="default: " + ", ".join(DEFAULT))
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1,
                     help="the N beside one thread (default: the cores)")
     ap.add_argument("--steps", type=int, default=None,
                     help="timed steps per run (default: per case)")
     ap.add_argument("--repeat", type=int, default=3)
+    add_quick(ap)
     args = ap.parse_args(argv)
+    warm = 20
+    args.cases = args.cases or (["Case1"] if args.quick else list(DEFAULT))
+    if args.quick:
+        args.steps, args.repeat, warm = 3, 1, 2
     n, with_openmp = core.threads()
     if not with_openmp:
         ap.error("this core was built without OpenMP (-Dopenmp=disabled)")
-    print(f"{os.cpu_count()} cores; one thread against {args.threads}, "
+    print_machine()
+    print(f"one thread against {args.threads}, "
           f"fastest of {args.repeat} alternating runs, ns per particle-step "
           "(wall)")
     head = (f"{'case':32s} {'np':>7s} {'steps':>6s} {'1 thread':>9s} "
@@ -78,8 +86,8 @@ def main(argv=None):
         steps = args.steps or DEFAULT.get(name, 100)
         one, many = [], []
         for _ in range(args.repeat):
-            one.append(ns_per_particle_step(name, 1, steps))
-            many.append(ns_per_particle_step(name, args.threads, steps))
+            one.append(ns_per_particle_step(name, 1, steps, warm))
+            many.append(ns_per_particle_step(name, args.threads, steps, warm))
         np_ = build(name).np
         print(f"{name:32s} {np_:7d} {steps:6d} {min(one):9.0f} "
               f"{min(many):10.0f} {min(one) / min(many):8.2f}x")

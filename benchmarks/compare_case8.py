@@ -9,7 +9,7 @@ some 90 s on one core), writes our outputs to a folder, and prints:
 * the final Floating_Bodies.RESTART of both runs;
 * steps, particles lost, CPU ns per particle-step beside the original's.
 
-    python benchmarks/compare_case8.py [-o OUTDIR] [--until T]
+    python benchmarks/compare_case8.py [-o OUTDIR] [--until T] [--quick]
 
 The test suite runs the first 0.81 s (tests/test_floating_bodies.py); this
 is the whole run, too long for CI.  Never asserts.
@@ -23,12 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
+from benchlib import SHARED, add_quick, print_machine, reference_missing
 from sphysics2d.outputs import SphysicsWriter
 from sphysics2d.simulation import Simulation
 from sphysics2d.sphysics_io import (read_dt, read_energy, read_floating_bodies,
                                     read_part_file)
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 ORIGINAL_NS = 1714          # ../shared/reference/README.md, Case8
 ENERGY_COLUMNS = ("fluid kinetic", "fluid potential", "fluid thermal",
                   "boundary kinetic", "boundary potential", "boundary thermal")
@@ -47,7 +47,15 @@ def main(argv=None):
     ap.add_argument("-o", "--outdir", default="runs/case8_full")
     ap.add_argument("--until", type=float, default=None,
                     help="stop here (default: the case's tmax)")
+    add_quick(ap)
     args = ap.parse_args(argv)
+    if args.quick:
+        args.until = 0.02
+    print_machine()
+    why = reference_missing("reference", "Case8")
+    if why:
+        print(f"not run: the original's outputs are needed ({why})")
+        return
     ref = SHARED / "reference" / "Case8"
     out = Path(args.outdir)
     sim = Simulation.from_sphysics_case(next(ref.glob("Case*.txt")))
@@ -76,10 +84,10 @@ def main(argv=None):
             print(f"  {name:19s} {100 * rms:7.3f} %")
     for t0, t1 in ((0, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, 3.1)):
         m = (e_ref[:, 0] >= t0) & (e_ref[:, 0] < t1)
-        if m.any():
+        scale = np.sqrt(np.mean(e_ref[:, 1] ** 2))
+        if m.any() and scale > 0:
             ours = np.interp(e_ref[m, 0], e_ours[:, 0], e_ours[:, 1])
-            rms = np.sqrt(np.mean((ours - e_ref[m, 1]) ** 2)) / np.sqrt(
-                np.mean(e_ref[:, 1] ** 2))
+            rms = np.sqrt(np.mean((ours - e_ref[m, 1]) ** 2)) / scale
             print(f"    fluid kinetic over [{t0}, {t1}) s: {100 * rms:.3f} %")
 
     c = sim.clock

@@ -257,6 +257,9 @@ def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8
 
 
 LADDERS = {
+    # one coarse rung of each problem: checks that the report runs
+    "smoke": {"dam": (0.08,), "tank": (0.05,), "poiseuille": (8,),
+              "collapse": (0.007,)},
     "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
                 "poiseuille": (8, 10, 14, 20),
                 "collapse": (0.007, 0.006, 0.005, 0.0035)},

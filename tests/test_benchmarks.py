@@ -1,0 +1,60 @@
+"""Every script in benchmarks/ runs, in its quick mode, after the README's
+install exactly as written (no meson on PATH, no activated venv).
+
+The figures of a quick run are not measurements and are not checked; what
+is checked is that the script ends cleanly and prints its machine line and
+its table.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from refpaths import REFERENCE
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "benchmarks"
+
+# script -> (extra arguments, a line the table must contain, needs ../shared)
+SCRIPTS = {
+    "bench_cases.py": ([], "ns/ps CPU", False),
+    "bench_threads.py": ([], "speed-up", False),
+    "bench_paper_cases.py": ([], "to tmax (s)", False),
+    "bench_pays_nothing.py": (["--lean-cache", "{tmp}/lean"], "full / water-only:",
+                              False),
+    "bench_agreement.py": ([], "KE RMS", True),
+    "compare_case8.py": (["-o", "{tmp}/case8"], "ENERGY, RMS difference", True),
+    "bench_accuracy.py": (["-o", "{tmp}/accuracy"], "accuracy.md", False),
+}
+
+
+def test_every_benchmark_is_listed():
+    scripts = {p.name for p in BENCH.glob("*.py") if p.name != "benchlib.py"}
+    assert scripts == set(SCRIPTS) | ({"bench_sweep.py"} & scripts)
+
+
+@pytest.mark.parametrize("script", sorted(SCRIPTS))
+def test_benchmark_quick(script, tmp_path):
+    extra, expect, needs_shared = SCRIPTS[script]
+    if needs_shared and not REFERENCE.is_dir():
+        pytest.skip(f"needs the original's outputs in {REFERENCE}")
+    if script == "bench_threads.py":
+        from sphysics2d import core
+        if not core.threads()[1]:
+            pytest.skip("core built without OpenMP")
+    # PATH without the venv's bin: the script must not rely on an activated venv
+    env = dict(os.environ, PATH="/usr/bin:/bin", OMP_NUM_THREADS="1")
+    args = [a.format(tmp=tmp_path) for a in extra]
+    out = subprocess.run([sys.executable, str(BENCH / script), "--quick", *args],
+                         cwd=tmp_path, env=env, capture_output=True, text=True,
+                         timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.startswith("machine: "), out.stdout[:500]
+    assert "commit" in out.stdout.splitlines()[0]
+    assert expect in out.stdout, out.stdout[-3000:]
+    assert "Traceback" not in out.stderr
