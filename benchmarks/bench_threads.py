@@ -10,8 +10,13 @@ Only the pair sweep runs on threads (fortran/forces.f90, compute_rates);
 the implicit viscous solve of the mu(I) cases, the sorting into cells and
 the time integration stay serial, which bounds the gain (Amdahl).
 
+Then the same with another process busy on one core (a loop in a second
+Python process): one thread, N threads throughout, and N threads with the
+thread chooser a run uses by default (sphysics2d.thread_policy: it times
+one thread against N now and then and goes on with the faster).
+
     python benchmarks/bench_threads.py [CASE ...] [--threads N] [--steps S]
-        [--repeat R] [--quick]
+        [--repeat R] [--window S] [--no-loaded] [--quick]
 
 CASE: an original SPHysics case (Case1 .. Case8, from ../shared) or a
 bundled TOML case (granular_collapse_lajeunesse,
@@ -22,6 +27,8 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -48,13 +55,34 @@ def build(name: str):
 
 
 def ns_per_particle_step(name: str, threads: int, steps: int,
-                         warm: int = 20) -> float:
+                         warm: int = 20, adaptive: bool = False,
+                         window: float | None = None) -> float:
+    """Wall ns per particle-step over `steps` steps (or, with `window`,
+    over as many steps as fill that many seconds), after `warm` steps."""
     core.set_threads(threads)
     sim = build(name)
+    sim.adaptive_threads = adaptive
     sim.step(warm)
-    t0 = time.perf_counter()
-    sim.step(steps)
-    return 1e9 * (time.perf_counter() - t0) / (steps * sim.np)
+    t0, done = time.perf_counter(), 0
+    while True:
+        sim.step(steps)
+        done += steps
+        if window is None or time.perf_counter() - t0 >= window:
+            break
+    return 1e9 * (time.perf_counter() - t0) / (done * sim.np)
+
+
+class BusyCore:
+    """Another process holding one core for as long as it is open."""
+
+    def __enter__(self):
+        self.proc = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        time.sleep(0.2)
+        return self
+
+    def __exit__(self, *exc):
+        self.proc.kill()
+        self.proc.wait()
 
 
 def main(argv=None):
@@ -65,21 +93,31 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=None,
                     help="timed steps per run (default: per case)")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--window", type=float, default=4.0,
+                    help="seconds timed per run with another process busy "
+                         "(the thread chooser needs a few probes)")
+    ap.add_argument("--no-loaded", action="store_true",
+                    help="skip the runs with another process busy")
     add_quick(ap)
     args = ap.parse_args(argv)
     warm = 20
     args.cases = args.cases or (["Case1"] if args.quick else list(DEFAULT))
     if args.quick:
-        args.steps, args.repeat, warm = 3, 1, 2
+        args.steps, args.repeat, warm, args.window = 3, 1, 2, 0.3
     n, with_openmp = core.threads()
     if not with_openmp:
         ap.error("this core was built without OpenMP (-Dopenmp=disabled)")
     print_machine()
-    print(f"one thread against {args.threads}, "
-          f"fastest of {args.repeat} alternating runs, ns per particle-step "
-          "(wall)")
-    head = (f"{'case':32s} {'np':>7s} {'steps':>6s} {'1 thread':>9s} "
-            f"{str(args.threads) + ' threads':>10s} {'speed-up':>9s}")
+    print(f"one thread against {args.threads}, fastest of {args.repeat} "
+          "alternating runs, ns per particle-step (wall)")
+    print(f"  idle: {args.threads} threads throughout (no thread chooser)")
+    print(f"  loaded: another process busy on one core; {args.threads} "
+          "threads throughout, and with the thread chooser (the default of "
+          "a run)")
+    head = (f"{'case':32s} {'np':>7s} {'1 thread':>9s} "
+            f"{str(args.threads) + ' threads':>10s} {'speed-up':>9s} | "
+            f"{'loaded: 1':>10s} {str(args.threads) + ' fixed':>8s} "
+            f"{'chooser':>8s} {'chooser/1':>10s}")
     print(head)
     print("-" * len(head))
     for name in args.cases:
@@ -88,9 +126,22 @@ def main(argv=None):
         for _ in range(args.repeat):
             one.append(ns_per_particle_step(name, 1, steps, warm))
             many.append(ns_per_particle_step(name, args.threads, steps, warm))
-        np_ = build(name).np
-        print(f"{name:32s} {np_:7d} {steps:6d} {min(one):9.0f} "
-              f"{min(many):10.0f} {min(one) / min(many):8.2f}x")
+        line = (f"{name:32s} {build(name).np:7d} {min(one):9.0f} "
+                f"{min(many):10.0f} {min(one) / min(many):8.2f}x |")
+        if not args.no_loaded:
+            l_one, l_many, l_auto = [], [], []
+            with BusyCore():
+                for _ in range(args.repeat):
+                    l_one.append(ns_per_particle_step(
+                        name, 1, steps, warm, window=args.window))
+                    l_many.append(ns_per_particle_step(
+                        name, args.threads, steps, warm, window=args.window))
+                    l_auto.append(ns_per_particle_step(
+                        name, args.threads, steps, warm, adaptive=True,
+                        window=args.window))
+            line += (f" {min(l_one):10.0f} {min(l_many):8.0f} "
+                     f"{min(l_auto):8.0f} {min(l_one) / min(l_auto):9.2f}x")
+        print(line, flush=True)
     core.set_threads(n)
 
 

@@ -54,3 +54,23 @@ def test_until_past_tmax_is_said(tmp_path):
                    "tmax=0.002", "--no-checkpoint", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "--until 99 is past the case's tmax = 0.002 s" in proc.stderr
+
+
+def test_threads_chosen_by_speed_unless_fixed(tmp_path):
+    import json
+    from sphysics2d.core import threads
+    if not threads()[1]:
+        pytest.skip("core built without OpenMP")
+    for extra, adaptive in (((), True), (("--fixed-threads",), False)):
+        out = tmp_path / ("fixed" if extra else "chosen")
+        proc = run_cli("-o", str(out), "--until", "0.01", "--threads", "2",
+                       "--no-checkpoint", *extra, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+        record = json.loads((out / "run_summary.json").read_text())
+        assert record["threads"] == 2
+        choice = record["thread_choice"]
+        assert choice["max"] == 2 and choice["adaptive"] is adaptive
+        if adaptive:    # both counts were timed
+            assert set(choice["seconds_on"]) == {"1", "2"}
+        else:
+            assert set(choice["seconds_on"]) <= {"2"}

@@ -20,6 +20,8 @@ import pytest
 
 from refpaths import CASES
 from sphysics2d import core
+from sphysics2d.thread_policy import (SPIN_COUNT, ThreadGovernor,
+                                       configure_openmp_environment)
 from sphysics2d.case import load_case
 from sphysics2d.simulation import Simulation
 from test_option_matrix import simulation as box_simulation
@@ -41,6 +43,7 @@ def states_on_threads(make, steps):
     for n in THREADS:
         core.set_threads(n)
         sim = make()
+        sim.adaptive_threads = False        # exactly n threads throughout
         sim.step(steps)
         out.append((np.column_stack([sim.x, sim.z, sim.u, sim.w, sim.rho,
                                      sim.p]), sim.time))
@@ -66,8 +69,11 @@ def test_core_has_openmp_and_takes_the_count():
 
 
 def test_zero_threads_is_refused():
-    with pytest.raises(core.SPHError, match="threads must be at least 1, not 0"):
+    with pytest.raises(ValueError, match="from 1 to 1024, not 0"):
         core.set_threads(0)
+    # the core refuses it too, when called past the Python check
+    with pytest.raises(core.SPHError, match="1 to 1024, not 0"):
+        core.check(*core._api.set_threads(0))
 
 
 BOX_SCENES = {
@@ -162,3 +168,86 @@ def test_run_command_takes_the_thread_count(tmp_path, capsys):
         cli.main(["run", case, "-o", str(tmp_path / "bad"), "--threads", "0"])
     assert stop.value.code == cli.EXIT_BAD_INPUT
     assert "--threads: 0: must be 1 to 1024" in capsys.readouterr().err
+
+
+def test_thread_count_changing_mid_run_keeps_the_bits():
+    """The thread chooser may switch between one thread and all of them
+    between any two steps: a run that switches every few steps ends with
+    the bits of a run on one thread."""
+    make = lambda: box_simulation(2)
+    core.set_threads(1)
+    ref = make()
+    ref.adaptive_threads = False
+    ref.step(60)
+    core.set_threads(2)
+    sim = make()
+    sim.adaptive_threads = False
+    for k in range(12):
+        core.set_threads(1 + k % 2)
+        sim.step(5)
+    assert sim.time == ref.time
+    assert np.array_equal(sim.state_array(), ref.state_array())
+
+
+class FakeClock:
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        return self.t
+
+
+def drive(gov, clock, seconds_per_step, stretches):
+    """Run `stretches` stretches through the governor, each as long as it
+    asks, at the given speed per thread count; the thread counts used."""
+    used = []
+    for _ in range(stretches):
+        span = gov.before()
+        n = gov._current
+        steps = max(int(span / seconds_per_step[n]), 1)
+        clock.t += steps * seconds_per_step[n]
+        gov.after(steps, steps * seconds_per_step[n])
+        used.append(n)
+    return used
+
+
+def test_governor_keeps_all_threads_when_they_are_faster():
+    clock, calls = FakeClock(), []
+    gov = ThreadGovernor(2, calls.append, clock=clock)
+    used = drive(gov, clock, {1: 1e-3, 2: 0.6e-3}, 6)
+    # a probe (one thread, then two), a period on two threads, a probe ...
+    assert used == [1, 2, 2, 1, 2, 2]
+    assert gov.chosen == 2
+    gov.finish()
+    assert calls[-1] == 2
+
+
+def test_governor_falls_back_to_one_thread_on_a_loaded_machine():
+    clock, calls = FakeClock(), []
+    gov = ThreadGovernor(2, calls.append, clock=clock, period=5.0)
+    used = drive(gov, clock, {1: 1e-3, 2: 4e-3}, 3)
+    assert used == [1, 2, 1] and gov.chosen == 1
+    # the load goes away: the next probe, after `period`, finds it
+    used = drive(gov, clock, {1: 1e-3, 2: 0.5e-3}, 4)
+    assert used[:3] == [1, 2, 2] and gov.chosen == 2
+    assert gov.summary()["seconds_on"]["1"] > 0
+    gov.finish()
+    assert calls[-1] == 2
+
+
+def test_governor_with_one_thread_does_nothing():
+    calls = []
+    gov = ThreadGovernor(1, calls.append)
+    assert gov.before() == float("inf")
+    gov.after(10, 1.0)
+    gov.finish()
+    assert calls == [] and not gov.active
+
+
+def test_openmp_barrier_spin_is_short_unless_the_user_chose():
+    env = {}
+    configure_openmp_environment(env)
+    assert env == {"GOMP_SPINCOUNT": SPIN_COUNT}
+    env = {"OMP_WAIT_POLICY": "active"}
+    configure_openmp_environment(env)
+    assert env == {"OMP_WAIT_POLICY": "active"}

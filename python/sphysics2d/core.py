@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _core
+from .thread_policy import configure_openmp_environment
+
+configure_openmp_environment()   # read by the OpenMP runtime as it loads
+from . import _core  # noqa: E402
 
 _api = _core.api
 

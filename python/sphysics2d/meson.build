@@ -24,6 +24,7 @@ python_sources = files(
   'simulation.py',
   'sphysics_bridge.py',
   'sphysics_io.py',
+  'thread_policy.py',
   'vtkhdf.py',
 )
 py.install_sources(python_sources, subdir: 'sphysics2d')

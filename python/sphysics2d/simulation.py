@@ -18,6 +18,7 @@ import numpy as np
 
 from . import core
 from . import options as options_table
+from .thread_policy import ThreadGovernor
 
 #: Particle kinds returned by :attr:`Simulation.kind`.
 FIXED_BOUNDARY, MOVING_BOUNDARY, FLUID = 0, 1, 2
@@ -228,6 +229,10 @@ class Simulation:
         self._n_energy = 0
         #: set by a restore: how the writers continue their files
         self._resume: dict | None = None
+        #: with more than one thread, run each stretch on one thread or on
+        #: all of them, whichever was measured faster (thread_policy)
+        self.adaptive_threads = True
+        self._governor: ThreadGovernor | None = None
 
     #: The most cells the core's neighbour grid has (MAX_CELLS in
     #: fortran/neighbours.f90; its cells are h wide).
@@ -460,14 +465,50 @@ class Simulation:
             self._start_writers()
         start_steps = self.itime
         wall0 = time.perf_counter()
-        # with a user limit or progress reports, come back to Python every
-        # so often: a number of steps sized from the wall time of the last
-        # ones (a pause between steps changes nothing in the results)
+        governor = self._thread_governor()
+        try:
+            self._drive_loop(limits, callback, start_steps, wall0, governor)
+        finally:
+            governor.finish()
+
+    def thread_summary(self) -> dict:
+        """The threads of the runs so far: the most the sweep may use,
+        whether the chooser was on, wall seconds on each count, and its
+        last choice."""
+        if self._governor is None:
+            n, openmp = core.threads()
+            return {"max": n, "adaptive": False, "seconds_on": {},
+                    "last_choice": n}
+        return self._governor.summary()
+
+    def _thread_governor(self) -> ThreadGovernor:
+        """The run's thread chooser, kept across calls while the process's
+        thread count stays what it was."""
+        n, openmp = core.threads()
+        adaptive = bool(openmp and self.adaptive_threads)
+        g = self._governor
+        if g is None or g.n_max != n or g.adaptive != adaptive:
+            self._governor = ThreadGovernor(n, core.set_threads,
+                                            adaptive=adaptive)
+        return self._governor
+
+    def _drive_loop(self, limits, callback, start_steps, wall0, governor):
+        # with a user limit, progress reports or the thread chooser, come
+        # back to Python every so often: a number of steps sized from the
+        # wall time of the last ones (a pause between steps changes nothing
+        # in the results)
         every = limits.check_every()
-        chunk = 2**62 if every is None else 10
-        if limits.step_limit is not None:
-            chunk = min(chunk, 200)
+        seconds_per_step = None
         while True:
+            span = min(math.inf if every is None else every, governor.before())
+            if math.isinf(span):
+                chunk = 2**62
+            elif seconds_per_step is None:
+                chunk = 10
+            else:
+                chunk = int(min(max(span / seconds_per_step, 1), 100_000))
+            if limits.step_limit is not None:
+                chunk = min(chunk, 200)
             done_steps = self.itime - start_steps   # the clock is synced
             remaining = limits.max_steps - done_steps
             if limits.step_limit is not None:
@@ -492,6 +533,11 @@ class Simulation:
                     w.stopped(self, str(err))
                 raise
             self._sync()
+            took = time.perf_counter() - call_start
+            steps = self.itime - call_steps
+            governor.after(steps, took)
+            if steps > 0:
+                seconds_per_step = took / steps
             if len(lines):
                 self._n_energy += len(lines)
                 for w in self.writers:
@@ -516,15 +562,8 @@ class Simulation:
                         callback(self, "done")
                 return
             elif event == core.EV_PAUSE:
-                if every is not None:
-                    took = time.perf_counter() - call_start
-                    steps = max(self.itime - call_steps, 1)
-                    chunk = int(min(max(every * steps / max(took, 1e-9), 1),
-                                    100_000))
-                    if limits.step_limit is not None:
-                        chunk = min(chunk, 200)
-                    if callback and limits.progress_every:
-                        callback(self, "progress")
+                if every is not None and callback and limits.progress_every:
+                    callback(self, "progress")
                 done_steps = self.itime - start_steps
                 if self.time < limits.until and done_steps < limits.max_steps:
                     continue       # a chunk of a limited run: check, go on
