@@ -269,6 +269,7 @@ def cmd_run(args) -> int:
                     "tmax=...)")
     progress = _Progress(t_end, sim.time, sys.stderr.isatty() and not args.quiet,
                          None if args.quiet else args.progress_every)
+    sim.adaptive_threads = not getattr(args, "fixed_threads", False)
     start = time.perf_counter()
     cpu0 = time.process_time()
     try:
@@ -663,8 +664,13 @@ def build_parser() -> argparse.ArgumentParser:
                    f"{memory_text(DEFAULT_MAX_PARTICLES)} of memory)")
     r.add_argument("--threads", type=_count(1, 1024), default=None,
                    metavar="N",
-                   help="threads of the pair sweep (default: OMP_NUM_THREADS, "
-                   "else every core); the results are the same for any N")
+                   help="most threads of the pair sweep (default: "
+                   "OMP_NUM_THREADS, else every core); the run times one "
+                   "thread against N now and then and uses the faster "
+                   "(--fixed-threads: N throughout); the results are the "
+                   "same for any N")
+    r.add_argument("--fixed-threads", action="store_true",
+                   help="run on exactly --threads threads throughout")
     r.add_argument("--progress-every", type=_positive_real, default=60.0,
                    metavar="SECONDS",
                    help="when the output is not a terminal (a batch job's "
