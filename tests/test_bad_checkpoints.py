@@ -497,3 +497,29 @@ def test_sigkill_then_restart_gives_the_uninterrupted_run(tmp_path):
         for key in ("energy", "kind"):
             assert np.array_equal(fa[key][()], fb[key][()]), key
         assert "stopped" not in fb.attrs
+
+
+def test_unreadable_hdf5_part_file_is_kept_aside_on_restart(tmp_path, capsys):
+    """A run killed while HDF5 wrote leaves a NAME.h5.part that h5py may
+    not open: the restart keeps it aside as NAME.h5.part.unreadable, says
+    so, starts the HDF5 file again at the restart, and ends with the same
+    original-format files as an uninterrupted run."""
+    h5py = pytest.importorskip("h5py")
+    path = write_case(tmp_path, dam_break_text())
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert cli.main(["run", str(path), "-o", str(a), "-q"]) == cli.EXIT_OK
+    assert cli.main(["run", str(path), "-o", str(b), "-q", "--max-steps",
+                     "40"]) == cli.EXIT_LIMIT
+    # the file a kill mid-write leaves (the stopped run closed small.h5;
+    # a restart reopens it as small.h5.part)
+    (b / "small.h5").write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 64)
+    capsys.readouterr()
+    assert cli.main(["run", str(path), "-o", str(b), "-q",
+                     "--restart"]) == cli.EXIT_OK
+    assert "small.h5.part could not be read" in capsys.readouterr().err
+    assert (b / "small.h5.part.unreadable").is_file()
+    assert_same_files(a, b)
+    with h5py.File(b / "small.h5") as f:
+        first = f["frames"][sorted(f["frames"])[0]]
+        assert first.attrs["label"] == "restart"
+        assert len(f["frames"]) >= 2

@@ -50,6 +50,7 @@ from __future__ import annotations
 import datetime
 import functools
 import json
+import logging
 import math
 import os
 import re
@@ -520,8 +521,22 @@ class Hdf5Writer(Writer):
         if not self.partial_path.is_file():
             self.start(sim, label="restart")
             return
-        self._file = f = h5py.File(self.partial_path, "a")
-        frames = f["frames"]
+        try:
+            self._file = f = h5py.File(self.partial_path, "a")
+            frames, _ = f["frames"], f["energy"]
+        except (OSError, KeyError) as err:
+            # cut off mid-write (a killed run): keep it aside, start again
+            if self._file is not None:
+                self._file.close()
+                self._file = None
+            kept = self.partial_path.with_name(self.partial_path.name + ".unreadable")
+            os.replace(self.partial_path, kept)
+            logging.getLogger("sphysics2d").warning(
+                f"{self.partial_path} could not be read ({err}); kept as "
+                f"{kept.name}, and the run's HDF5 file starts again at the "
+                "restart (its earlier frames are in the PART files)")
+            self.start(sim, label="restart")
+            return
         for name in sorted(frames):
             if int(name) >= state["h5_frames"]:
                 del frames[name]
