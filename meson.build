@@ -78,4 +78,5 @@ py.install_sources(files(
   'cases/dambreak_movable_bed_spinewine.toml',
   'cases/dambreak_movable_bed_spinewine_coarse.toml',
   'cases/dambreak_fixed_bed_spinewine_coarse.toml',
+  'cases/sweep_example.toml',
 ), subdir: 'sphysics2d/cases')

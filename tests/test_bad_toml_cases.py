@@ -23,7 +23,9 @@ CASES = Path(__file__).resolve().parents[1] / "cases"
 FIXED = CASES / "dambreak_fixed_bed_spinewine_coarse.toml"
 MOVABLE = CASES / "dambreak_movable_bed_spinewine_coarse.toml"
 COLLAPSE = CASES / "granular_collapse_lajeunesse_coarse.toml"
-BUNDLED = sorted(CASES.glob("*.toml"))
+#: the bundled TOML cases (not the sweep files beside them)
+BUNDLED = sorted(p for p in CASES.glob("*.toml")
+                 if not p.name.startswith("sweep_"))
 
 
 def changed(source: Path | str, old: str, new: str) -> str:

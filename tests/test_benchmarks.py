@@ -30,12 +30,13 @@ SCRIPTS = {
     "bench_agreement.py": ([], "KE RMS", True),
     "compare_case8.py": (["-o", "{tmp}/case8"], "ENERGY, RMS difference", True),
     "bench_accuracy.py": (["-o", "{tmp}/accuracy"], "accuracy.md", False),
+    "bench_sweep.py": (["-o", "{tmp}/sweep"], "speed-up", False),
 }
 
 
 def test_every_benchmark_is_listed():
     scripts = {p.name for p in BENCH.glob("*.py") if p.name != "benchlib.py"}
-    assert scripts == set(SCRIPTS) | ({"bench_sweep.py"} & scripts)
+    assert scripts == set(SCRIPTS)
 
 
 @pytest.mark.parametrize("script", sorted(SCRIPTS))

@@ -556,8 +556,11 @@ def cmd_cases(args) -> int:
     for path in sorted(BUNDLED_CASES.glob("*")):
         if path.suffix == ".toml":
             try:
-                run = tomllib.loads(path.read_text()).get("run", {})
-                what = run.get("description", "")
+                data = tomllib.loads(path.read_text())
+                what = data.get("run", {}).get("description", "")
+                if "sweep" in data:
+                    what = ("sweep file (sphysics2d sweep): "
+                            + data["sweep"].get("description", ""))
             except tomllib.TOMLDecodeError:
                 what = "(unreadable)"
         elif path.suffix == ".txt":
@@ -596,11 +599,98 @@ def cmd_report(args) -> int:
             print(f"{r.problem:38s} dx {r.dx:8.4g}  {r.np:6d} particles  "
                   f"{r.wall:7.2f} s  error {100 * r.error:6.2f} %", flush=True)
 
-    results = run_accuracy("full" if args.full else "reduced", progress=show)
+    map_jobs = None
+    if args.workers or args.scheduler:
+        import functools
+
+        from .sweep import map_tasks
+
+        map_jobs = functools.partial(map_tasks, scheduler=args.scheduler,
+                                     workers=args.workers,
+                                     connect_timeout=args.connect_timeout)
+    from .sweep import SweepDependencyError, SweepError
+
+    try:
+        results = run_accuracy("full" if args.full else "reduced",
+                               progress=show, map_jobs=map_jobs)
+    except SweepDependencyError as err:
+        print(f"sphysics2d: {err}", file=sys.stderr)
+        return EXIT_FAILED
+    except SweepError as err:
+        print(f"sphysics2d: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     md, png = write_report(results, args.output)
     for k, v in observed_orders(results).items():
         print(f"observed order, {k}: {v:.2f}")
     print(f"wrote {md} and {png}")
+    return EXIT_OK
+
+
+def cmd_sweep(args) -> int:
+    """The runs of a sweep file on a Dask cluster, and their table."""
+    import signal
+
+    from .sweep import SweepDependencyError, SweepError, run
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        table = run(args.sweep, output=args.output, scheduler=args.scheduler,
+                    workers=args.workers, retries=args.retries,
+                    connect_timeout=args.connect_timeout, sets=args.set,
+                    progress=not args.quiet,
+                    progress_every=args.progress_every)
+    except SweepDependencyError as err:
+        log.error(str(err))
+        return EXIT_FAILED
+    except SweepError as err:
+        log.error(str(err))
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        log.warning("the same command continues the sweep: the finished runs "
+                    "are kept, the others go on from their checkpoints")
+        return 130
+    except OSError as err:
+        log.error(f"sweep {args.sweep}: {err}")
+        return EXIT_FAILED
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    if not args.quiet:
+        counts = table["status"].value_counts()
+        print(f"{len(table)} runs: " + ", ".join(
+            f"{n} {status}" for status, n in counts.items())
+            + f"; table {table.attrs.get('output', '.')}/results.csv")
+    return EXIT_OK
+
+
+def cmd_plot_sweep(args) -> int:
+    """A figure of a sweep's results table."""
+    import re
+
+    from .sweep import SweepDependencyError, SweepError, plot_results
+
+    xs = [x.strip() for x in args.x.split(",") if x.strip()]
+    table = Path(args.results)
+    folder = table if table.is_dir() else table.parent
+    name = re.sub(r"[^A-Za-z0-9_.=+-]+", "_",
+                  f"{args.y}_vs_{'_'.join(xs)}"
+                  + (f"_by_{args.hue}" if args.hue else "")) + ".png"
+    try:
+        out = plot_results(table, xs, args.y, args.output or folder / name,
+                           hue=args.hue,
+                           status=None if args.all else "finished")
+    except SweepDependencyError as err:
+        log.error(str(err))
+        return EXIT_FAILED
+    except SweepError as err:
+        log.error(str(err))
+        return EXIT_BAD_INPUT
+    except OSError as err:
+        log.error(f"cannot write the figure: {err}")
+        return EXIT_BAD_INPUT
+    print(out)
     return EXIT_OK
 
 
@@ -769,8 +859,83 @@ def build_parser() -> argparse.ArgumentParser:
                     help="folder for the report (default ./report)")
     rp.add_argument("--full", action="store_true",
                     help="the longer ladder (minutes to an hour)")
+    rp.add_argument("--workers", type=_count(1, 4096), default=None,
+                    metavar="N", help="accuracy: run the ladder's runs on a "
+                    "Dask LocalCluster of N single-threaded worker processes "
+                    "(pip install 'sphysics2d[sweep]'); default: one after "
+                    "another in this process")
+    rp.add_argument("--scheduler", metavar="ADDRESS",
+                    help="accuracy: run them on the Dask scheduler at "
+                    "ADDRESS instead")
+    rp.add_argument("--connect-timeout", type=_positive_real, default=10.0,
+                    metavar="SECONDS", help=argparse.SUPPRESS)
     rp.add_argument("-q", "--quiet", action="store_true")
     rp.set_defaults(func=cmd_report)
+
+    sw = sub.add_parser("sweep", help="run a study of many runs on Dask",
+                        description="Run the variants of a sweep file (a "
+                        "base case, the settings to vary as a grid, a zip of "
+                        "lists or explicit variants, the quantities to "
+                        "extract) on a dask.distributed cluster: by default "
+                        "a LocalCluster of one single-threaded worker "
+                        "process per core.  Each run has its own folder "
+                        "(named from its parameters and a hash) in the "
+                        "output folder, beside results.csv and "
+                        "results.parquet (one row a run: parameters, "
+                        "quantities, status, reason, wall time).  Run the "
+                        "same command again to continue a stopped sweep: "
+                        "finished runs are kept, the others go on from "
+                        "their checkpoints.  docs/sweeps.md gives the file's "
+                        "keys.  Needs pip install 'sphysics2d[sweep]'.")
+    sw.add_argument("sweep", help="the sweep file (TOML)")
+    sw.add_argument("-o", "--output", help="folder of the runs and the table "
+                    "(default: the file's [sweep] output, else runs/NAME)")
+    sw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="a running Dask scheduler, e.g. tcp://host:8786 "
+                    "(dask-jobqueue, dask-scheduler, ...); default: the "
+                    "file's [sweep] scheduler, else a LocalCluster here")
+    sw.add_argument("--workers", type=_count(1, 4096), default=None,
+                    metavar="N", help="worker processes of the LocalCluster "
+                    "(default: the file's, else one per core)")
+    sw.add_argument("--retries", type=_count(0, 100), default=None,
+                    metavar="N", help="times a run whose process crashed or "
+                    "whose worker died is tried again, from its checkpoint "
+                    "(default: the file's, else 1)")
+    sw.add_argument("--connect-timeout", type=_positive_real, default=None,
+                    metavar="SECONDS", help="how long to wait for the "
+                    "scheduler to answer (default 10)")
+    sw.add_argument("--set", action="append", metavar="NAME=VALUE",
+                    help="a setting added to every run, as sphysics2d run "
+                    "--set takes it (repeatable; it changes the runs' "
+                    "folders)")
+    sw.add_argument("--progress-every", type=_positive_real, default=30.0,
+                    metavar="SECONDS", help="a progress line (runs done, "
+                    "running, failed, time to go) at least this often "
+                    "(default 30); one at each run's end too")
+    sw.add_argument("-q", "--quiet", action="store_true",
+                    help="no progress (the sweep's sweep.log has it)")
+    sw.set_defaults(func=cmd_sweep)
+
+    ps = sub.add_parser("plot-sweep", help="a figure of a sweep's table",
+                        description="Plot a quantity of a sweep's table "
+                        "against one parameter, one line per value of "
+                        "another (--hue), or against two parameters as a "
+                        "map (--x P1,P2).  Only the finished runs are drawn "
+                        "unless --all.")
+    ps.add_argument("results", help="results.csv or results.parquet, or the "
+                    "sweep's folder")
+    ps.add_argument("--x", required=True, metavar="P[,P2]",
+                    help="the parameter (column) along x; two, "
+                    "comma-separated, for a map")
+    ps.add_argument("--y", required=True, metavar="Q",
+                    help="the quantity (column) drawn")
+    ps.add_argument("--hue", metavar="R", help="one line per value of this "
+                    "column")
+    ps.add_argument("--all", action="store_true",
+                    help="also the rows whose run did not finish")
+    ps.add_argument("-o", "--output", help="the PNG file (default: beside "
+                    "the table, named from the columns)")
+    ps.set_defaults(func=cmd_plot_sweep)
     return p
 
 

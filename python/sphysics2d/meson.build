@@ -24,6 +24,7 @@ python_sources = files(
   'simulation.py',
   'sphysics_bridge.py',
   'sphysics_io.py',
+  'sweep.py',
   'thread_policy.py',
   'vtkhdf.py',
 )

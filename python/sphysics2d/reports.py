@@ -269,22 +269,43 @@ LADDERS = {
 }
 
 
-def run_accuracy(ladder: str = "reduced", progress=None) -> list[Result]:
-    """Every problem over its ladder of resolutions."""
+def _run_job(job):
+    fn, arg = job
+    return fn(arg)
+
+
+def run_accuracy(ladder: str = "reduced", progress=None,
+                 map_jobs=None) -> list[Result]:
+    """Every problem over its ladder of resolutions.
+
+    ``map_jobs(fn, jobs, progress=...)``, e.g.
+    :func:`sphysics2d.sweep.map_tasks` on a Dask cluster, runs the runs
+    (one a task) instead of this process, one after another; the results
+    come in the same order either way."""
+    import functools
+
     lad = LADDERS[ladder]
     jobs = ([(dam_break_front, dx) for dx in lad["dam"]]
             + [(hydrostatic_tank, dx) for dx in lad["tank"]]
             + [(poiseuille, n) for n in lad["poiseuille"]]
             + [(granular_collapse, dx) for dx in lad["collapse"]]
-            + [(lambda dx: granular_collapse(dx, aspect=0.4), dx)
+            + [(functools.partial(granular_collapse, aspect=0.4), dx)
                for dx in lad["collapse"]])
     out = []
-    for fn, arg in jobs:
-        got = fn(arg)
+
+    def take(got):
+        if isinstance(got, BaseException):
+            raise got
         for r in (got if isinstance(got, list) else [got]):
             out.append(r)
             if progress:
                 progress(r)
+
+    if map_jobs is None:
+        for job in jobs:
+            take(_run_job(job))
+    else:
+        map_jobs(_run_job, jobs, progress=take)
     orig = original_case1_front()
     if orig is not None:
         out.append(orig)
