@@ -4,8 +4,8 @@ and the pieces of the granular numerics one at a time (the implicit viscous
 step against the explicit one, the div(eta grad v^T) term, the hydrostatic
 part of the delta-SPH diffusion).
 
-Numbers measured when these tests were written (README, "Two-phase model and
-granular rheology"): Bagnold H = 1 cm, dx = 1 mm, 25 deg: L2 0.093 at 1.5 s,
+Numbers measured (docs/validation/granular.md, docs/design.md): Bagnold
+H = 1 cm, dx = 1 mm, 25 deg: L2 0.093 at 1.5 s,
 steady to 0.7 % over the last 0.25 s; collapse dx = 2.5 mm at 0.6 s: final
 height 0.979 H0, runout 0.123 m.
 """
@@ -189,7 +189,8 @@ def test_coarse_collapse_keeps_its_plateau():
     deposit stops, both sides alike, mass conserved; the runout within the
     range of the scaling laws (0.118 m Lube, 0.142 m Lajeunesse, 0.157 m
     mu(I) continuum).  Measured: 0.979 H0, 0.123 m (-13 % of 0.142 m at
-    this resolution; 0.129 m, -9.5 %, at dx = 1.41 mm; README)."""
+    this resolution; 0.129 m, -9.5 %, at dx = 1.41 mm;
+    docs/validation/granular.md)."""
     L0, H0, dx = 0.0705, round(0.56 * 0.0705, 6), 0.0025
     sim = granular_column(L0, H0, dx, tmax=0.6, out=0.6).to_simulation()
     mass0 = float(np.sum(sim.mass))

@@ -4,8 +4,8 @@ through the two-phase core, to t = 0.75 s, against the physical proxies of
 bed (cases/dambreak_fixed_bed_spinewine_coarse.toml).
 
 Coarse (dx = 0.02 m, 18 particles over the 0.35 m depth): the checks are
-the ones a coarse run can meet, stated with each.  Finer runs are in the
-README's two-phase section.
+the ones a coarse run can meet, stated with each.  Finer runs are in
+docs/validation/movable_bed.md.
 """
 
 from pathlib import Path
@@ -89,10 +89,10 @@ def test_front_follows_the_fixed_bed_front(movable, fixed_fronts):
     this resolution the surge over the eroding bed is a particle or two
     thick, and sand breaks through it).  The sand takes momentum from the
     surge: measured 0.47, 0.61 and 0.51 of Ritter, 1.0, 0.98 and 0.74 of
-    the fixed bed's front (the issue's band, 60-100 % of Ritter, is met at
-    0.5 s only; README "Two-phase model").  Before the bed held its
-    strength (eta_max 50 Pa s, the initial water column's pore pressure
-    held fixed) it was 0.45 and 0.48 of Ritter at 0.25 and 0.5 s."""
+    the fixed bed's front (the target band, 60-100 % of Ritter, is met at
+    0.5 s only; docs/validation/movable_bed.md).  With eta_max 50 Pa s and
+    the initial water column's pore pressure held fixed the front is at
+    0.45 and 0.48 of Ritter at 0.25 and 0.5 s (docs/design.md)."""
     sim, frames, _, _ = movable
     water = np.asarray(sim.phase) == 1
     for t, (x, z) in frames.items():

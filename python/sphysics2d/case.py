@@ -350,7 +350,7 @@ class Numerics(_Table):
     implicit_viscosity: bool | None = _key(None, bool, optional=True)
     #: relative residual of that solve, in the norm of its preconditioner
     #: (the collapse's velocities within 6e-9 m/s of a converged solve;
-    #: its runout moves less than with round-off: README)
+    #: its runout moves less than with round-off: docs/design.md)
     implicit_tol: float = _key(1.0e-8, float, _range(0, 1, lo_open=True,
                                                      hi_open=True))
     #: relaxation factor of its SSOR preconditioner, in (0, 2)

@@ -38,8 +38,8 @@ positions are computed in REAL and stored in DOUBLE), normals. Mixed
 expressions are evaluated left to right, a single-precision partial result
 being promoted to double when it meets a double operand. This module
 mirrors each expression: :func:`_r4` rounds to float32, single operations
-on two float32 values are done in float64 and rounded (exact for +, -, *,
-/, sqrt), and ``powf``/``tanf``/``cosf``/``sinf``/``coshf``/``pow`` come
+on two float32 values are done in float64 and rounded (exact for ``+``,
+``-``, ``*``, ``/``, ``sqrt``), and ``powf``/``tanf``/``cosf``/``sinf``/``coshf``/``pow`` come
 from the C math library, as in the original. Values read into ``REAL`` variables are rounded
 from the case-file text directly to float32, like gfortran's ``strtof``.
 """

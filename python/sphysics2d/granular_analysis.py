@@ -119,12 +119,12 @@ def surface_profile(x, z, mask=None, *, edges=None, width: float | None = None,
 def runout(x, z, mask=None, *, x_centre: float = 0.0, z_floor: float = 0.0,
            min_height: float = 0.0, side: str = "both",
            max_gap: float | None = None) -> float:
-    """Largest distance |x - x_centre| of the selected particles that lie
+    """Largest distance ``|x - x_centre|`` of the selected particles that lie
     more than ``min_height`` above the floor.
 
     ``min_height`` (a fraction of a spacing up to one spacing) leaves out
     single grains rolling ahead on the floor.  ``max_gap``: the deposit ends
-    at the first gap along |x - x_centre| wider than this (a few grains
+    at the first gap along ``|x - x_centre|`` wider than this (a few grains
     thrown ahead of the front, detached from it, do not count); None: no
     such cut.  ``side`` = "right" or "left" measures one side only; "both"
     gives the larger (a symmetric release should give both the same: see

@@ -43,7 +43,7 @@ neither the HDF5 file nor the PART files hold them):
                            mu(I) and multi-phase scenes
 ``effective_pressure``     p - P_back (Pa), with backpressure: the
                            intergranular pressure mu(I) sees
-``inertial_number``        I = |gamma_dot| d / sqrt(p' / rho_s) of granular
+``inertial_number``        I = ``|gamma_dot|`` d / sqrt(p' / rho_s) of granular
                            particles (p' the effective pressure); NaN
                            elsewhere and where p' <= 0
 ``solid_concentration``    the multi-phase scenes' kernel-weighted share of
