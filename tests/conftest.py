@@ -13,7 +13,8 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 #: Hypothesis profiles: "quick" for the default run, "long" (thousands of
-#: examples) with ``pytest --slow``, which also runs the tests marked slow.
+#: examples) with ``pytest --fuzz-long``, which also runs the tests marked
+#: fuzz_long.
 settings.register_profile("quick", max_examples=25, deadline=None,
                           derandomize=True,
                           suppress_health_check=[HealthCheck.too_slow])
@@ -22,21 +23,30 @@ settings.register_profile("long", max_examples=2000, deadline=None,
 
 
 def pytest_addoption(parser):
-    parser.addoption("--slow", action="store_true",
-                     help="also run the slow tier (the long fuzz runs)")
+    parser.addoption("--fuzz-long", action="store_true",
+                     help="the long fuzz campaign: thousands of malformed "
+                          "inputs of each kind, fresh seeds (an hour or more)")
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "slow: the long tier, run with --slow")
-    settings.load_profile("long" if config.getoption("--slow") else "quick")
+    # the tiers: the default run is every test but the long fuzz campaign
+    # (what CI runs); `-m "not slow"` leaves out the validation runs too
+    # (a few minutes, for quick work); --fuzz-long adds the campaign
+    config.addinivalue_line(
+        "markers", "slow: a validation run of a minute or more (deselect "
+                   "with -m 'not slow')")
+    config.addinivalue_line(
+        "markers", "fuzz_long: the long fuzz campaign, run with --fuzz-long")
+    settings.load_profile("long" if config.getoption("--fuzz-long") else "quick")
 
 
 def pytest_collection_modifyitems(config, items):
-    if config.getoption("--slow"):
+    if config.getoption("--fuzz-long"):
         return
-    skip = pytest.mark.skip(reason="the long tier: run with pytest --slow")
+    skip = pytest.mark.skip(reason="the long fuzz campaign: run with "
+                                   "pytest --fuzz-long")
     for item in items:
-        if "slow" in item.keywords:
+        if "fuzz_long" in item.keywords:
             item.add_marker(skip)
 
 REPO = Path(__file__).resolve().parents[1]

@@ -10,7 +10,7 @@ that run the compiled core do so in a child process under a memory limit
 and a timeout, so that a crash fails the test instead of the test run.
 
 The default run takes a few dozen examples of each property (the same ones
-every time); ``pytest --slow`` takes thousands, with fresh seeds.
+every time); ``pytest --fuzz-long`` takes thousands, with fresh seeds.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ FUZZ_MAX_PARTICLES = 300_000
 
 
 def examples(quick: int) -> int:
-    """``quick`` examples in the default run, thousands under ``--slow``
+    """``quick`` examples in the default run, thousands under ``--fuzz-long``
     (its Hypothesis profile is loaded before this module is imported)."""
     return quick if settings.default.max_examples < 1000 else max(50 * quick,
                                                                  2000)
@@ -283,7 +283,7 @@ def test_damaged_checkpoint_restarts_or_is_refused_in_a_child(
 
 
 # ------------------------------------------------------------ the long tier
-@pytest.mark.slow
+@pytest.mark.fuzz_long
 @given(data=st.data())
 @settings(max_examples=300)
 def test_long_mutated_case_files_in_a_child(tmp_path_factory, data):
@@ -291,7 +291,7 @@ def test_long_mutated_case_files_in_a_child(tmp_path_factory, data):
         tmp_path_factory, data)
 
 
-@pytest.mark.slow
+@pytest.mark.fuzz_long
 @given(options=st.lists(cli_option, min_size=1, max_size=4))
 @settings(max_examples=300)
 def test_long_command_line_options_in_a_child(tmp_path_factory, options):
@@ -299,7 +299,7 @@ def test_long_command_line_options_in_a_child(tmp_path_factory, options):
         tmp_path_factory, options)
 
 
-@pytest.mark.slow
+@pytest.mark.fuzz_long
 @given(data=st.data())
 @settings(max_examples=300)
 def test_long_damaged_checkpoints_in_a_child(tmp_path_factory, checkpoint_bytes,
