@@ -246,7 +246,8 @@ def test_a_deep_dotted_key_is_refused_before_parsing():
 
 def test_dots_in_strings_comments_and_numbers_are_not_keys():
     text = changed(FIXED, 'description = "Spinewine & Zech 2007 flume, dam '
-                   'break over a fixed bed (control)"',
+                   'break over a fixed bed (the control of the movable bed), '
+                   'dx = 2 cm"',
                    'description = "' + "a." * 50 + '"  # ' + "b." * 50)
     text = changed(text, "times = [0.25, 0.5, 0.75, 1.0]",
                    "times = [" + ", ".join(["0.5"] * 60) + "]")

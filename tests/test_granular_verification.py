@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from sphysics2d.builder import lattice
-from sphysics2d.core import SPHError
+from sphysics2d.options import OptionError
 from sphysics2d.granular_analysis import deposit_height, runout_sides
 from sphysics2d.scenes import (GLASS_BEADS_LAJEUNESSE, bagnold_error,
                                bagnold_velocity, granular_column,
@@ -118,7 +118,7 @@ def test_implicit_solve_does_not_depend_on_its_preconditioner():
     assert speed > 1e-3
     for other in fields[1:]:
         assert np.abs(other[:, 2:4] - fields[0][:, 2:4]).max() < 1e-6 * speed
-    with pytest.raises(SPHError, match="implicit_omega"):
+    with pytest.raises(OptionError, match=r"implicit_omega must be in \(0, 2\)"):
         inclined_layer(25.0, 0.01, 0.001, tmax=0.02, implicit_omega=2.0)
 
 

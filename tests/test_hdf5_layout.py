@@ -135,8 +135,18 @@ def test_format_and_versions(water):
 @pytest.mark.skipif(shutil.which("git") is None
                     or not (REPO / ".git").exists(),
                     reason="the source tree is not a git checkout")
-def test_git_revision_of_a_checkout():
-    assert re.fullmatch(r"[0-9a-f]{40}|[0-9a-f]{64}", git_revision() or "")
+def test_git_revision_of_a_checkout_and_of_an_installed_copy():
+    """The commit when the package is imported from the repository's own
+    python/ folder; None for an installed copy (a wheel in a virtual
+    environment, even one inside the checkout, is not that revision)."""
+    import sphysics2d
+    from conftest import REPO
+
+    package = Path(sphysics2d.__file__).resolve().parent
+    if package == (REPO / "python" / "sphysics2d").resolve() and (REPO / ".git").exists():
+        assert re.fullmatch(r"[0-9a-f]{40}|[0-9a-f]{64}", git_revision() or "")
+    else:
+        assert git_revision() is None
 
 
 def test_energy_columns_are_named_and_hold_what_they_say(water):

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sphysics2d.core import SPHError
+from sphysics2d.options import OptionError
 from sphysics2d.simulation import FLUID, Simulation
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "dambreak_box.txt"
@@ -75,7 +75,7 @@ def test_ideal_gas_pressure():
     np.testing.assert_allclose(sim.p, 1.2 * 0.4 * 2.5e5, rtol=1e-12)
     np.testing.assert_allclose(sim.field("cs"), np.sqrt(1.4 * 1.2e5 / 1.2),
                                rtol=1e-12)
-    with pytest.raises(SPHError, match="equation of state"):
+    with pytest.raises(OptionError, match="eos must be 1, 2 or 3"):
         Simulation(dict(x=pts[:, 0], z=pts[:, 1], u=np.zeros(n), w=np.zeros(n),
                         rho=rho, mass=rho * 1e-4), nb=0, nbf=0,
                    options=dict(h=0.013, b=1.0, rho0=1.2, eos=5, tmax=0.001,
@@ -98,7 +98,7 @@ def test_kernel_correction_normalises_xsph(reference_run):
     deep = fluid & (np.asarray(sim.z) > 0.2) & (np.asarray(sim.z) < 0.6) \
         & (np.asarray(sim.x) > 0.2) & (np.asarray(sim.x) < 0.8)
     assert np.median(total[deep]) == pytest.approx(1.0, abs=0.02)
-    with pytest.raises(SPHError, match="kernel correction"):
+    with pytest.raises(OptionError, match="kernel_correction must be 0, 1 or 2"):
         Simulation.from_sphysics_case(CASE, kernel_correction=3, tmax=0.01)
 
 
