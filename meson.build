@@ -41,7 +41,7 @@ if get_option('native')
 endif
 
 # Threads (OpenMP): the pair sweep runs its chunks of cell rows or columns
-# on all cores (`compute_rates` in fortran/forces.f90); the sums are added
+# on all cores (`compute_rates` in fortran/sweep/sweep.f90); the sums are added
 # in the same order for any number of threads, so the results do not
 # depend on it.  -Dopenmp=disabled builds the serial core.
 omp_dep = dependency('openmp', language: 'fortran',

@@ -9,7 +9,7 @@
 module boundaries
     use kinds, only: wp, ip
     use particles, only: particles_t
-    use forces, only: wall_t
+    use sweep, only: wall_t
     implicit none
     private
     public :: domain_t, lost_log_t, domain_init, check_limits, LOST_LOG_CAP, &

@@ -8,8 +8,8 @@ module config
     use status, only: SPH_OK, SPH_VALUE_ERROR, set_error
     use kernels, only: kernel_t, kernel_init, kernel_valid
     use eos, only: eos_t
-    use forces, only: force_params_t, VISC_ARTIFICIAL, VISC_LAMINAR, &
-                      VISC_SPS, VISC_GRANULAR, BC_REPULSIVE, FP_MAX_PHASES
+    use sweep_plan, only: force_params_t, VISC_ARTIFICIAL, VISC_LAMINAR, &
+                          VISC_SPS, VISC_GRANULAR, BC_REPULSIVE, FP_MAX_PHASES
     use rheology, only: granular_t
     use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
     use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV

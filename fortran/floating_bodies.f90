@@ -22,11 +22,11 @@
 !>   as an acceleration (the original adds both to ax: its units are mixed,
 !>   kept here so that Case8 runs as the original).  The sweep gives the
 !>   sum of both as accelerations (the pairs with moving boundary particles
-!>   included, see `forces`); `body_forces` takes the pressure part out
+!>   included, see `sweep`); `body_forces` takes the pressure part out
 !>   again and puts it back times the mass.
 !> - repulsive (Monaghan) boundaries, `monaghanBC_FloatingBodies`: minus
 !>   the repulsive and wall-viscous forces the particle exerts on the fluid
-!>   (accumulated by the sweep, `forces`), and the contact forces against
+!>   (accumulated by the sweep, `sweep`), and the contact forces against
 !>   fixed boundary particles and other bodies: a repulsion along the wall
 !>   normal that stiffens sharply within 0.4 h, and Coulomb friction
 !>   between parallel faces (static below a sliding speed of 1e-4 c0,
@@ -46,8 +46,8 @@ module floating_bodies
     use particles, only: particles_t
     use kernels, only: kernel_eval
     use neighbours, only: grid_full_ranges, MAX_FULL_RANGES
-    use forces, only: force_params_t, rates_t, sweep_work_t, wall_t, &
-                      BC_REPULSIVE
+    use sweep_plan, only: force_params_t, BC_REPULSIVE
+    use sweep, only: rates_t, sweep_work_t, wall_t
     use boundaries, only: wall_links_t, update_normals, domain_t
     implicit none
     private

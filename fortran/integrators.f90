@@ -35,9 +35,10 @@ module integrators
                       BC_DALRYMPLE, BC_REPULSIVE
     use eos, only: tait_pressure, tait_sound_speed, eos_pressure, &
                    eos_sound_speed, EOS_TAIT
-    use forces, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
-                      wall_t, VISC_SPS, VISC_GRANULAR, implicit_viscous_step, &
-                      implicit_work_bytes, sweep_scratch_bytes
+    use sweep_plan, only: VISC_SPS, VISC_GRANULAR
+    use sweep, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
+                     wall_t, implicit_viscous_step, implicit_work_bytes, &
+                     sweep_scratch_bytes
     use rheology, only: granular_viscosity, strain_rate_magnitude
     use pore_pressure, only: column_pore_pressure
     use filters, only: density_filter

@@ -24,7 +24,9 @@ core_sources = [build_options_src, option_table_src] + files(
   'particles.f90',
   'neighbours.f90',
   'stiff_solver.f90',
-  'forces.f90',
+  'sweep/sweep_plan.f90',
+  'sweep/pair_loops.f90',
+  'sweep/sweep.f90',
   'filters.f90',
   'config.f90',
   'bodies.f90',
@@ -39,5 +41,6 @@ api_source = files('api.f90')
 
 sphcore = static_library('sphcore', core_sources,
   fortran_args: core_args,
+  include_directories: include_directories('terms'),
   dependencies: omp_dep,
   pic: true)

@@ -3,7 +3,7 @@
 !> Order as in SPHysics: 1..nbf fixed boundary particles, nbf+1..nb moving
 !> boundary particles (gate, paddle, ...), nb+1..np fluid.  Keeping that
 !> order lets object ranges stay contiguous; the force sweep works on a
-!> cell-sorted copy (see `forces`).
+!> cell-sorted copy (see `sweep`).
 module particles
     use kinds, only: wp, ip
     implicit none

@@ -15,7 +15,7 @@ module solver
                            update_eos, sim_prepare
     use boundaries, only: domain_init
     use config, only: config_finalise, BC_REPULSIVE
-    use forces, only: VISC_GRANULAR
+    use sweep_plan, only: VISC_GRANULAR
     use floating_bodies, only: body_set_prepare
     use riemann, only: RIEMANN_NONE
     implicit none

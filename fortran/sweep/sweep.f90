@@ -17,28 +17,18 @@
 !>   fluid particle along the wall normal and add the wall viscosity
 !>   (`repulsive_terms`); the boundary particles themselves do not evolve.
 !>
-!> Each kind of scene has one pair loop that does the pressure, continuity,
-!> energy and XSPH terms together with the physics of that kind: each
-!> pair's gathers and scatters, not its arithmetic, set a loop's cost
-!> (README "Speed").  `pair_terms`: SPHysics' water with Monaghan's
-!> artificial viscosity (a zero coefficient when it is not chosen);
-!> `laminar_pair_terms`, `sps_pair_terms`: the laminar term (Lo & Shao,
-!> model.md eq. 4), the SPS stress (eq. 5) and the velocity gradients; the
-!> Riemann solvers (`riemann_pairs`); `granular_pair_terms`: mu(I), with
-!> the density diffusion, velocity gradients and transpose stress;
-!> `two_phase_pair_terms`: the multi-phase terms (model.md 3).  The rest
-!> (the mu(I) viscous pair coefficients, kernel-correction sums,
-!> vorticity, ...) are separate loops that only the scenes using them run,
-!> on arrays only those scenes allocate.
+!> Each kind of scene has one pair loop (`pair_loops`) that does the
+!> pressure, continuity, energy and XSPH terms together with the physics
+!> of that kind, from the pair terms written once in `terms/pair_terms.inc`;
+!> the Riemann solvers have theirs in `riemann`.  This module is the
+!> machinery around them.
 !>
 !> Shape of the sweep: the particles are gathered into cell order; for each
 !> particle the candidates of its half stencil (contiguous ranges, see
 !> `neighbours`) are compacted into a batch of true neighbours, the kernel
-!> is evaluated on the batch in one call, and each physics loop runs over
-!> the batch with SIMD reductions.  Only about half of the candidates are
-!> neighbours, so the physics is never computed for the rest.  The loops
-!> take plain array arguments: through derived-type components gfortran
-!> reloads the array descriptors inside the loop and cannot vectorise it.
+!> is evaluated on the batch in one call, and the scene's pair loop runs
+!> over the batch with SIMD reductions.  Only about half of the candidates
+!> are neighbours, so the physics is never computed for the rest.
 !>
 !> Threads: the sorted particles are cut into chunks of whole cell rows or
 !> columns (`plan_chunks`), and a pair's sums go to its two particles,
@@ -53,7 +43,7 @@
 !> of atomics or per-thread copies of the sums (a reduction over threads
 !> would make the last bits depend on their number, and a copy of every
 !> sum per thread costs memory traffic the sweep cannot spare).
-module forces
+module sweep
     use threads, only: max_threads, thread_index
     use kinds, only: wp, ip
     use status, only: SPH_OK
@@ -61,29 +51,23 @@ module forces
     use particles, only: particles_t
     use neighbours, only: cell_grid_t, grid_build, grid_ranges, MAX_RANGES
     use build_options, only: OPTIONAL_PHYSICS
-    use rheology, only: granular_t, granular_viscosity
-    use riemann, only: riemann_t, RIEMANN_NONE, RIEMANN_VILA, &
-                       RIEMANN_PARSHIKOV, NSLOPE, VILA_SCRATCH, vila_terms, &
-                       parshikov_terms
+    use riemann, only: RIEMANN_NONE, RIEMANN_VILA, NSLOPE, VILA_SCRATCH, &
+                       vila_terms, parshikov_terms
+    use sweep_plan, only: force_params_t, VISC_SPS, VISC_GRANULAR, &
+                          VISC_ARTIFICIAL, VISC_LAMINAR, BC_REPULSIVE
+    use pair_loops, only: water_loop, laminar_loop, sps_loop, &
+                          two_phase_loop, granular_loop, tensile_loop, &
+                          tensile_coefficients, granular_viscous_loop, &
+                          granular_pair_coefficients, sps_stress_loop, &
+                          vorticity_loop, kernel_sum_loop, gradient_loop
     use stiff_solver, only: stiff_system_t, system_reserve, &
                             system_reserve_entries, ssor_conjugate_gradients, &
                             system_bytes
     implicit none
     private
-    public :: force_params_t, rates_t, sweep_work_t, wall_t, rates_alloc, &
-              compute_rates, implicit_viscous_step, implicit_work_bytes, &
-              sweep_scratch_bytes, &
-              VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
-              VISC_GRANULAR, BC_REPULSIVE, BC_DYNAMIC, FP_MAX_PHASES
+    public :: rates_t, sweep_work_t, wall_t, rates_alloc, compute_rates, &
+              implicit_viscous_step, implicit_work_bytes, sweep_scratch_bytes
 
-    integer(ip), parameter :: FP_MAX_PHASES = 4    !< phases of a scene
-    integer(ip), parameter :: VISC_ARTIFICIAL = 1  !< Monaghan (1992)
-    integer(ip), parameter :: VISC_LAMINAR = 2     !< Lo & Shao (2002)
-    integer(ip), parameter :: VISC_SPS = 3         !< laminar + SPS
-    !> mu(I) granular fluid: per-particle apparent viscosity (`rheology`)
-    integer(ip), parameter :: VISC_GRANULAR = 4
-    integer(ip), parameter :: BC_REPULSIVE = 1     !< Monaghan & Kos
-    integer(ip), parameter :: BC_DYNAMIC = 2       !< Dalrymple
     !> skin of the pair list kept between a step's two evaluations, as a
     !> fraction of 2h (`compute_rates`)
     real(wp), parameter :: LIST_SKIN = 0.05_wp
@@ -91,66 +75,6 @@ module forces
     !> for any thread count to balance, few enough that their lists stay
     !> long
     integer(ip), parameter :: SWEEP_CHUNKS = 64
-
-    !> What the sweep computes, fixed at initialisation.
-    type :: force_params_t
-        type(kernel_t) :: kernel
-        integer(ip) :: viscosity = VISC_ARTIFICIAL
-        integer(ip) :: bc = BC_DYNAMIC
-        real(wp) :: alpha = 0        !< artificial viscosity coefficient
-        real(wp) :: nu = 0           !< kinematic viscosity (laminar, SPS)
-        real(wp) :: eta2 = 0         !< (0.1 h)^2, keeps 1/r^2 finite
-        logical :: gradients = .false.   !< velocity gradients wanted
-        !> kernel correction (SPHysics i_kernelcorrection = 1): the Shepard
-        !> sum that normalises XSPH
-        logical :: kernel_sums = .false.
-        ! -- multi-phase scenes (model.md 3) --
-        logical :: multiphase = .false.
-        real(wp) :: interface_k = 0      !< Grenier K
-        logical :: owen = .true.         !< Owen viscosity, water-sediment
-        !> 2: viscous terms and strain rates of wall pairs see the wall
-        !> mirror the fluid velocity (no-slip, Morris et al. 1997); 1: the
-        !> wall particles' own velocity (SPHysics)
-        real(wp) :: wall_factor = 1
-        !> delta-SPH density diffusion, delta h (0: off; `diffusion_terms`)
-        real(wp) :: delta_hc = 0
-        real(wp) :: rho0 = 1000      !< reference density (Tait)
-        real(wp) :: gamma = 7        !< Tait exponent
-        !> multi-phase density diffusion (`two_phase_pair_terms`), per
-        !> phase: delta h c0, the hydrostatic density slope g rho' / c0^2
-        !> (rho' the weight its own EOS carries: less the pore water's where
-        !> the backpressure carries that), rho0 and gamma - 2
-        real(wp) :: ph_dhc(FP_MAX_PHASES) = 0, ph_grc2(FP_MAX_PHASES) = 0, &
-                    ph_rho0(FP_MAX_PHASES) = 1
-        integer(ip) :: ph_gexp(FP_MAX_PHASES) = 5
-        !> mu(I): the granular viscous term implicit in the velocity
-        !> (`implicit_viscous_step`); the sweep then only collects its pair
-        !> coefficients (`granular_pairs`)
-        logical :: viscous_implicit = .false.
-        !> mu(I): also div(eta grad v^T), the part of the stress divergence
-        !> the laminar term leaves out (`granular_pair_terms`), from the
-        !> particles' eta grad v^T / rho^2 of the last evaluation
-        logical :: granular_full = .false.
-        !> single-phase mu(I) scenes: the material, for the basal friction
-        !> of wall pairs (`wall_viscosity`)
-        type(granular_t) :: material
-        ! -- repulsive boundaries (SPHysics guide 2.4.2) --
-        real(wp) :: wall_visc = 0    !< visc_wall
-        real(wp) :: h_swl = 1        !< still water depth
-        real(wp) :: c0 = 0           !< reference sound speed
-        real(wp) :: gravity = 9.81_wp
-        real(wp) :: inv_beta = 0     !< 10 / coef
-        !> Riemann solver of fluid-fluid pairs (`riemann`); none by default
-        type(riemann_t) :: rs
-        !> kernel gradient correction (SPHysics i_kernelcorrection = 2):
-        !> each side of a pair takes its own corrected gradient L_i grad W
-        logical :: kgc = .false.
-        ! -- floating bodies (see the module doc and `floating_bodies`) --
-        logical :: floating = .false.
-        !> factor of the repulsive wall force: the original's vnorm_mass in
-        !> a scene with floating bodies (1 SC, 0.5 BCC lattice), else 1
-        real(wp) :: repulsion_scale = 1
-    end type force_params_t
 
     !> Normals of repulsive boundary particles (original order, 1..nb).
     type :: wall_t
@@ -387,14 +311,8 @@ contains
         end do
         if (OPTIONAL_PHYSICS .and. fused_viscous(fp)) then
             if (.not. allocated(work%rt)) allocate (work%rt(pt%np))
-            if (fp%kernel%tensile) then
-                do s = 1, n
-                    work%rt(s) = merge(0.01_wp * work%pr(s), &
-                                       0.2_wp * abs(work%pr(s)), work%p(s) > 0)
-                end do
-            else
-                work%rt(1:n) = 0
-            end if
+            call tensile_coefficients(fp%kernel%tensile, n, work%pr, work%p, &
+                                      work%rt)
         end if
         if (fp%viscosity == VISC_GRANULAR) then
             do s = 1, n
@@ -833,7 +751,7 @@ contains
             call riemann_pairs(work, b, fp, s, nbat, gxj, gzj, visc_dt)
         else if (OPTIONAL_PHYSICS .and. fused_viscous(fp) .and. &
                  fp%viscosity == VISC_SPS) then
-            call sps_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+            call sps_loop(fp, s, nbat, work%u, work%w, work%rho, &
                                 work%pr, work%rt, work%m, work%fl, work%txx, &
                                 work%txz, work%tzz, work%ax, work%az, &
                                 work%ar, work%ux, work%wx, work%ate, &
@@ -842,7 +760,7 @@ contains
                                 b%wb, b%gxi, b%gzi, gxj, gzj, acc, &
                                 visc_dt)
         else if (OPTIONAL_PHYSICS .and. fused_viscous(fp)) then
-            call laminar_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+            call laminar_loop(fp, s, nbat, work%u, work%w, work%rho, &
                                     work%pr, work%rt, work%m, work%ax, &
                                     work%az, work%ar, work%ux, work%wx, &
                                     work%ate, b%jb, b%dxb, b%dzb, &
@@ -850,9 +768,9 @@ contains
                                     gxj, gzj, acc, visc_dt)
         else if (OPTIONAL_PHYSICS .and. fp%multiphase) then
             acc = 0
-            call tensile_terms(fp, s, nbat, work%pr, work%p, b%jb, &
+            call tensile_loop(fp, s, nbat, work%pr, work%p, b%jb, &
                                b%wb, b%tb)
-            call two_phase_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+            call two_phase_loop(fp, s, nbat, work%u, work%w, work%rho, &
                                       work%irho, work%p, work%m, work%fl, &
                                       work%ph, work%rref, work%sed, &
                                       work%nuw, work%eta, work%conc, &
@@ -864,9 +782,9 @@ contains
                                       acc, visc_dt)
         else if (OPTIONAL_PHYSICS .and. fp%viscosity == VISC_GRANULAR) then
             acc = 0
-            call tensile_terms(fp, s, nbat, work%pr, work%p, b%jb, &
+            call tensile_loop(fp, s, nbat, work%pr, work%p, b%jb, &
                                b%wb, b%tb)
-            call granular_pair_terms(fp, s, nbat, work%u, work%w, work%rho, &
+            call granular_loop(fp, s, nbat, work%u, work%w, work%rho, &
                                      work%pr, work%m, work%fl, work%bxx, &
                                      work%bxz, work%bzx, work%bzz, work%ax, &
                                      work%az, work%ar, work%ux, work%wx, &
@@ -875,7 +793,7 @@ contains
                                      b%rr2b, b%wb, b%fb, b%tb, &
                                      acc, visc_dt)
         else
-            call pair_terms(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
+            call water_loop(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                             work%p, work%m, work%cs, work%ax, work%az, &
                             work%ar, work%ux, work%wx, work%ate, b%jb, &
                             b%dxb, b%dzb, b%rr2b, b%wb, b%gxi, &
@@ -993,45 +911,29 @@ contains
         else if (fp%viscosity == VISC_GRANULAR .and. fp%viscous_implicit) then
             call granular_pairs(work, b, ch, fp, s, nbat)
         else if (fp%viscosity == VISC_GRANULAR) then
-            call granular_terms(s, nbat, fp, work%u, work%w, work%rho, &
+            call granular_viscous_loop(s, nbat, fp, work%u, work%w, work%rho, &
                                 work%m, work%fl, work%eta, work%p, work%gam, &
                                 work%ax, work%az, work%ate, b%jb, &
                                 b%rr2b, b%fb, acc)
-        else if (fp%viscosity /= VISC_ARTIFICIAL .and. &
-                 fp%rs%solver == RIEMANN_NONE .and. .not. fused_viscous(fp)) then
-            call laminar_terms(s, nbat, fp%nu, fp%eta2, work%u, work%w, &
-                               work%rho, work%m, work%ax, work%az, &
-                               work%ate, b%jb, b%dxb, b%dzb, &
-                               b%rr2b, b%gxi, b%gzi, gxj, &
-                               gzj, acc)
-        end if
-        ! (mu(I) scenes, single- or multi-phase, have their density
-        ! diffusion and velocity gradients in their pair loop)
-        if (fp%delta_hc > 0 .and. fp%viscosity /= VISC_GRANULAR) then
-            call diffusion_terms(s, nbat, fp%delta_hc * fp%c0, &
-                                 fp%gravity * fp%rho0 / fp%c0**2, fp%rho0, &
-                                 nint(fp%gamma) - 2, fp%eta2, work%rho, work%m, &
-                                 work%fl, work%fl, work%ar, b%jb, &
-                                 b%dzb, b%rr2b, b%fb, acc)
         end if
         if (fp%viscosity == VISC_SPS .and. .not. fused_viscous(fp)) then
-            call sps_terms(s, nbat, work%u, work%w, work%m, work%txx, &
+            call sps_stress_loop(s, nbat, work%u, work%w, work%m, work%txx, &
                            work%txz, work%tzz, work%ax, work%az, work%ate, &
                            b%jb, b%gxi, b%gzi, gxj, &
                            gzj, acc)
         end if
         if (vort) then
-            call vorticity_terms(s, nbat, work%u, work%w, work%rho, &
+            call vorticity_loop(s, nbat, work%u, work%w, work%rho, &
                                  work%m, work%fl, work%vt, b%jb, &
                                  b%gxi, b%gzi, gxj, gzj)
         end if
         if (fp%kernel_sums) then
-            call kernel_sum_terms(s, nbat, work%rho, work%m, work%fl, work%sw, &
+            call kernel_sum_loop(s, nbat, work%rho, work%m, work%fl, work%sw, &
                                   b%jb, b%wb)
         end if
         if (fp%gradients .and. fp%viscosity /= VISC_GRANULAR .and. .not. &
             (fused_viscous(fp) .and. fp%viscosity == VISC_SPS)) then
-            call gradient_terms(s, nbat, fp%wall_factor, work%u, work%w, &
+            call gradient_loop(s, nbat, fp%wall_factor, work%u, work%w, &
                                 work%rho, work%m, work%fl, work%gxx, &
                                 work%gxz, work%gzx, work%gzz, b%jb, &
                                 b%gxi, b%gzi, gxj, gzj)
@@ -1245,97 +1147,7 @@ contains
         nbat = n
     end subroutine split_walls
 
-    !> Pressure, continuity, XSPH, thermal energy and Monaghan's artificial
-    !> viscosity for sorted particle s and the nbat neighbours of its batch.
-    !> (gxi, gzi): the kernel gradient as particle s sees it, (gxj, gzj) as
-    !> its neighbour does; the same arrays unless the gradient is corrected.
-    subroutine pair_terms(fp, s, nbat, u, w, rho, pr, p, m, cs, ax, az, ar, &
-                          ux, wx, ate, jb, dxb, dzb, rr2b, wb, gxi, gzi, gxj, &
-                          gzj, tb, acc, visc_dt)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), p(*), m(*), cs(*)
-        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*)
-        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
-        real(wp), intent(inout) :: wb(*), tb(*)
-        real(wp), intent(inout) :: acc(6), visc_dt
-        integer(ip) :: k, j
-        real(wp) :: ui, wi, rhoi, pri, mi, csi
-        real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
-        real(wp) :: dux, duz, dot, rhobar_inv, visc, coef, dfu, dfu_j, &
-                    inv_r2, eta2, ah
-        call tensile_terms(fp, s, nbat, pr, p, jb, wb, tb)
-        ui = u(s); wi = w(s); rhoi = rho(s)
-        pri = pr(s); mi = m(s); csi = cs(s)
-        eta2 = fp%eta2
-        ! zero unless the artificial viscosity is chosen
-        ah = merge(-fp%alpha * 0.5_wp * fp%kernel%h, 0.0_wp, &
-                   fp%viscosity == VISC_ARTIFICIAL)
-        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
-        vdt = visc_dt
-        !$omp simd private(j, dux, duz, dot, rhobar_inv, &
-        !$omp& visc, coef, dfu, dfu_j, inv_r2) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
-        !$omp& reduction(max:vdt)
-        do k = 1, nbat
-            j = jb(k)
-            dux = ui - u(j)
-            duz = wi - w(j)
-            dot = dxb(k) * dux + dzb(k) * duz
-            inv_r2 = 1 / (rr2b(k) + eta2)
-            vdt = max(vdt, dot * inv_r2)
-            rhobar_inv = 2 / (rhoi + rho(j))
-            ! Monaghan artificial viscosity, acting on approaching pairs
-            ! (a merge of plain operands: a merge of expressions blocks SIMD)
-            visc = ah * (csi + cs(j)) * merge(dot, 0.0_wp, dot <= 0) &
-                   * inv_r2 * rhobar_inv
-            coef = pri + pr(j) + tb(k) + visc
-            axi = axi - m(j) * coef * gxi(k)
-            azi = azi - m(j) * coef * gzi(k)
-            ax(j) = ax(j) + mi * coef * gxj(k)
-            az(j) = az(j) + mi * coef * gzj(k)
-            dfu = gxi(k) * dux + gzi(k) * duz
-            dfu_j = gxj(k) * dux + gzj(k) * duz
-            ari = ari + m(j) * dfu
-            ar(j) = ar(j) + mi * dfu_j
-            atei = atei + m(j) * 0.5_wp * coef * dfu
-            ate(j) = ate(j) + mi * 0.5_wp * coef * dfu_j
-            call xsph_pair(dux, duz, mi, m(j), wb(k), rhobar_inv, &
-                           uxi, wxi, ux(j), wx(j))
-        end do
-        acc = [axi, azi, ari, uxi, wxi, atei]
-        visc_dt = vdt
-    end subroutine pair_terms
 
-    !> Monaghan's (2000) tensile correction with SPHysics' factors for the
-    !> batch of sorted particle s: (R_i + R_j) (W / W(dp))^4, to be added to
-    !> the pressure term (pr = P / rho^2); zero for kernels without it.
-    subroutine tensile_terms(fp, s, nbat, pr, p, jb, wb, tb)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: pr(*), p(*), wb(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(out) :: tb(*)
-        integer(ip) :: k, j
-        real(wp) :: ra, rb, fab, inv_wdp
-        if (.not. fp%kernel%tensile) then
-            tb(1:nbat) = 0
-            return
-        end if
-        ra = merge(0.01_wp * pr(s), 0.2_wp * abs(pr(s)), p(s) > 0)
-        inv_wdp = fp%kernel%one_over_wdp
-        !$omp simd private(j, fab, rb)
-        do k = 1, nbat
-            j = jb(k)
-            fab = wb(k) * inv_wdp
-            fab = fab * fab
-            fab = fab * fab
-            rb = merge(0.01_wp * pr(j), 0.2_wp * abs(pr(j)), p(j) > 0)
-            tb(k) = (ra + rb) * fab
-        end do
-    end subroutine tensile_terms
 
     !> Whether `viscous_pair_terms` takes the viscous scene's pair terms:
     !> laminar or SPS viscosity of a single-phase scene without a Riemann
@@ -1347,367 +1159,9 @@ contains
                         .not. fp%multiphase .and. fp%rs%solver == RIEMANN_NONE
     end function fused_viscous
 
-    !> `pair_terms` and `laminar_terms` in one loop over the batch, for
-    !> sorted particle s: the same sums (to round-off), the terms of each
-    !> side added together before they go to the neighbour.  With about 9
-    !> neighbours per particle (h / dx = 0.92) the loops' set-up and tails
-    !> and their scattered updates per pair cost more than the arithmetic.
-    !> rt: each particle's tensile coefficient (`sweep_work_t`).
-    subroutine laminar_pair_terms(fp, s, nbat, u, w, rho, pr, rt, m, ax, az, &
-                                  ar, ux, wx, ate, jb, dxb, dzb, rr2b, wb, &
-                                  gxi, gzi, gxj, gzj, acc, visc_dt)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), rt(*), m(*)
-        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*)
-        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
-        real(wp), intent(inout) :: acc(6), visc_dt
-        integer(ip) :: k, j
-        real(wp) :: ui, wi, rhoi, pri, mi, rti, axi, azi, ari, uxi, wxi, &
-                    atei, vdt, dux, duz, dot, inv_r2, rhobar_inv, fab, coef, &
-                    dfu, dfu_j, lc, lam, lam_j, q, inv_wdp, two_nu
-        ui = u(s); wi = w(s); rhoi = rho(s); pri = pr(s); mi = m(s)
-        rti = rt(s)
-        inv_wdp = fp%kernel%one_over_wdp
-        two_nu = 2 * fp%nu
-        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
-        vdt = visc_dt
-        !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, fab, &
-        !$omp& coef, dfu, dfu_j, lc, lam, lam_j, q) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
-        !$omp& reduction(max:vdt)
-        do k = 1, nbat
-            j = jb(k)
-            dux = ui - u(j)
-            duz = wi - w(j)
-            dot = dxb(k) * dux + dzb(k) * duz
-            inv_r2 = 1 / (rr2b(k) + fp%eta2)
-            vdt = max(vdt, dot * inv_r2)
-            rhobar_inv = 2 / (rhoi + rho(j))
-            fab = wb(k) * inv_wdp
-            fab = fab * fab
-            fab = fab * fab
-            coef = pri + pr(j) + (rti + rt(j)) * fab
-            dfu = gxi(k) * dux + gzi(k) * duz
-            dfu_j = gxj(k) * dux + gzj(k) * duz
-            ! laminar: 4 nu / ((rho_i + rho_j)(r^2 + eta^2)) r.gradW
-            lc = two_nu * rhobar_inv * inv_r2
-            lam = lc * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
-            lam_j = lc * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
-            q = -0.5_wp * (dux * dux + duz * duz)
-            axi = axi + m(j) * (lam * dux - coef * gxi(k))
-            azi = azi + m(j) * (lam * duz - coef * gzi(k))
-            ax(j) = ax(j) + mi * (coef * gxj(k) - lam_j * dux)
-            az(j) = az(j) + mi * (coef * gzj(k) - lam_j * duz)
-            ari = ari + m(j) * dfu
-            ar(j) = ar(j) + mi * dfu_j
-            atei = atei + m(j) * (0.5_wp * coef * dfu + lam * q)
-            ate(j) = ate(j) + mi * (0.5_wp * coef * dfu_j + lam_j * q)
-            call xsph_pair(dux, duz, mi, m(j), wb(k), rhobar_inv, &
-                           uxi, wxi, ux(j), wx(j))
-        end do
-        acc = [axi, azi, ari, uxi, wxi, atei]
-        visc_dt = vdt
-    end subroutine laminar_pair_terms
 
-    !> `laminar_pair_terms` with `sps_terms` and `gradient_terms` in the
-    !> same loop (10 scattered updates per pair instead of 16).
-    subroutine sps_pair_terms(fp, s, nbat, u, w, rho, pr, rt, m, fl, txx, &
-                              txz, tzz, ax, az, ar, ux, wx, ate, gxx, gxz, &
-                              gzx, gzz, jb, dxb, dzb, rr2b, wb, gxi, gzi, &
-                              gxj, gzj, acc, visc_dt)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), rt(*), m(*), fl(*)
-        real(wp), intent(in) :: txx(*), txz(*), tzz(*)
-        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
-        real(wp), intent(inout) :: gxx(*), gxz(*), gzx(*), gzz(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*)
-        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
-        real(wp), intent(inout) :: acc(6), visc_dt
-        integer(ip) :: k, j
-        real(wp) :: ui, wi, rhoi, pri, mi, rti, vi, axi, azi, ari, uxi, wxi, &
-                    atei, vdt, sxx, sxz, szx, szz, dux, duz, dot, inv_r2, &
-                    rhobar_inv, fab, coef, dfu, dfu_j, lc, lam, lam_j, q, &
-                    cxx, cxz, czz, fx, fz, fxj, fzj, vj, f, fux, fuz, &
-                    inv_wdp, two_nu, wf1
-        ui = u(s); wi = w(s); rhoi = rho(s); pri = pr(s); mi = m(s)
-        rti = rt(s)
-        inv_wdp = fp%kernel%one_over_wdp
-        two_nu = 2 * fp%nu
-        wf1 = fp%wall_factor - 1
-        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
-        vdt = visc_dt
-        vi = mi / rhoi
-        sxx = 0; sxz = 0; szx = 0; szz = 0
-        !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, fab, &
-        !$omp& coef, dfu, dfu_j, lc, lam, lam_j, q, cxx, cxz, czz, fx, fz, &
-        !$omp& fxj, fzj, vj, f, fux, fuz) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, &
-        !$omp& szz) reduction(max:vdt)
-        do k = 1, nbat
-            j = jb(k)
-            dux = ui - u(j)
-            duz = wi - w(j)
-            dot = dxb(k) * dux + dzb(k) * duz
-            inv_r2 = 1 / (rr2b(k) + fp%eta2)
-            vdt = max(vdt, dot * inv_r2)
-            rhobar_inv = 2 / (rhoi + rho(j))
-            fab = wb(k) * inv_wdp
-            fab = fab * fab
-            fab = fab * fab
-            coef = pri + pr(j) + (rti + rt(j)) * fab
-            dfu = gxi(k) * dux + gzi(k) * duz
-            dfu_j = gxj(k) * dux + gzj(k) * duz
-            lc = two_nu * rhobar_inv * inv_r2
-            lam = lc * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
-            lam_j = lc * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
-            q = -0.5_wp * (dux * dux + duz * duz)
-            ! SPS stress: (tau_i/rho_i^2 + tau_j/rho_j^2).gradW
-            cxx = txx(s) + txx(j)
-            cxz = txz(s) + txz(j)
-            czz = tzz(s) + tzz(j)
-            fx = cxx * gxi(k) + cxz * gzi(k)
-            fz = cxz * gxi(k) + czz * gzi(k)
-            fxj = cxx * gxj(k) + cxz * gzj(k)
-            fzj = cxz * gxj(k) + czz * gzj(k)
-            axi = axi + m(j) * (lam * dux - coef * gxi(k) + fx)
-            azi = azi + m(j) * (lam * duz - coef * gzi(k) + fz)
-            ax(j) = ax(j) + mi * (coef * gxj(k) - lam_j * dux - fxj)
-            az(j) = az(j) + mi * (coef * gzj(k) - lam_j * duz - fzj)
-            ari = ari + m(j) * dfu
-            ar(j) = ar(j) + mi * dfu_j
-            atei = atei + m(j) * (0.5_wp * (coef * dfu - dux * fx &
-                                            - duz * fz) + lam * q)
-            ate(j) = ate(j) + mi * (0.5_wp * (coef * dfu_j - dux * fxj &
-                                              - duz * fzj) + lam_j * q)
-            call xsph_pair(dux, duz, mi, m(j), wb(k), rhobar_inv, &
-                           uxi, wxi, ux(j), wx(j))
-            ! velocity gradients (no-slip walls: the wall side mirrors
-            ! the fluid velocity)
-            vj = m(j) / rho(j)
-            f = 1 + wf1 * (1 - fl(s) * fl(j))
-            fux = f * dux
-            fuz = f * duz
-            call gradient_pair(fux, fuz, vi, vj, gxi(k), gzi(k), gxj(k), &
-                               gzj(k), sxx, sxz, szx, szz, gxx(j), gxz(j), &
-                               gzx(j), gzz(j))
-        end do
-        gxx(s) = gxx(s) + sxx
-        gxz(s) = gxz(s) + sxz
-        gzx(s) = gzx(s) + szx
-        gzz(s) = gzz(s) + szz
-        acc = [axi, azi, ari, uxi, wxi, atei]
-        visc_dt = vdt
-    end subroutine sps_pair_terms
 
-    !> Laminar viscosity (Lo & Shao 2002, model.md eq. 4):
-    !> sum_j m_j 4 nu r.gradW / ((rho_i + rho_j)(r^2 + eta^2)) v_ij, with
-    !> r.gradW = F r^2; and its thermal energy term.
-    subroutine laminar_terms(s, nbat, nu, eta2, u, w, rho, m, ax, az, ate, &
-                             jb, dxb, dzb, rr2b, gxi, gzi, gxj, gzj, acc)
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: nu, eta2
-        real(wp), intent(in) :: u(*), w(*), rho(*), m(*)
-        real(wp), intent(inout) :: ax(*), az(*), ate(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), gxi(*), gzi(*), &
-                                gxj(*), gzj(*)
-        real(wp), intent(inout) :: acc(6)
-        integer(ip) :: k, j
-        real(wp) :: axi, azi, atei, lam, lam_j, dux, duz, q, c
-        axi = 0; azi = 0; atei = 0
-        !$omp simd private(j, lam, lam_j, dux, duz, q, c) &
-        !$omp& reduction(+:axi, azi, atei)
-        do k = 1, nbat
-            j = jb(k)
-            dux = u(s) - u(j)
-            duz = w(s) - w(j)
-            ! r.gradW as each side sees it (F r^2 unless corrected)
-            c = 4 * nu / ((rho(s) + rho(j)) * (rr2b(k) + eta2))
-            lam = c * (dxb(k) * gxi(k) + dzb(k) * gzi(k))
-            lam_j = c * (dxb(k) * gxj(k) + dzb(k) * gzj(k))
-            q = -0.5_wp * (dux * dux + duz * duz)
-            axi = axi + m(j) * lam * dux
-            azi = azi + m(j) * lam * duz
-            ax(j) = ax(j) - m(s) * lam_j * dux
-            az(j) = az(j) - m(s) * lam_j * duz
-            atei = atei + m(j) * lam * q
-            ate(j) = ate(j) + m(s) * lam_j * q
-        end do
-        acc(1) = acc(1) + axi
-        acc(2) = acc(2) + azi
-        acc(6) = acc(6) + atei
-    end subroutine laminar_terms
 
-    !> All the pair terms of a multi-phase scene (model.md 3) for sorted
-    !> particle s and its batch, in one loop: each pair's fields are
-    !> gathered and its sums scattered once.  (As four loops, the
-    !> single-phase pair terms, these, the density diffusion and the
-    !> velocity gradients, with about fifteen divisions per pair, the
-    !> movable bed took 30 % longer; see README.)
-    !> - continuity in Grenier's form rho_i sum_j V_j v_ij.gradW (eq. 8),
-    !>   which stays right across a density jump;
-    !> - the pressure term in the multi-fluid form (P_i + P_j)/(rho_i rho_j)
-    !>   of Grenier et al. (2009), whom the paper cites for eq. 8-9, in
-    !>   place of the P_i/rho_i^2 + P_j/rho_j^2 the paper prints in eq. 9:
-    !>   with the printed form the sand-water interface (density ratio 1.9)
-    !>   of the coarse movable-bed case blows up at t = 0.12 s, with this
-    !>   one it runs (docs: README "Two-phase model"); Monaghan's tensile
-    !>   correction for the kernels that ask for it;
-    !> - the interface term R_ij = K |(rho_H - rho_L)/(rho_H + rho_L)|
-    !>   |P_i + P_j| / (rho_i rho_j) for pairs of different phases (eq. 10;
-    !>   the paper's sign would make it negative, the term is a repulsion
-    !>   that keeps the phases apart);
-    !> - viscosity with the dynamic viscosity eta of each particle (rho nu
-    !>   for water, mu(I) for sediment): the harmonic mean within a phase
-    !>   (eq. 17; for water it is exactly the laminar term), and for
-    !>   water-sediment pairs Owen's mixture viscosity nu_w / (1 + C rho_s /
-    !>   rho_w) with the pair's mean solid concentration C (eq. 18, as
-    !>   printed), or the harmonic mean when Owen is off;
-    !> - the thermal energy rate and the XSPH sums of `pair_terms`;
-    !> - delta-SPH density diffusion between fluid particles of one phase,
-    !>   with that phase's constants (`diffusion_terms`; the density jump
-    !>   at an interface is real);
-    !> - the velocity gradients of `gradient_terms` (for the strain rate);
-    !> - the sums of the solid concentration C_i = sum_j delta_j W_ij /
-    !>   sum_j W_ij over fluid neighbours (eq. 19), for the next evaluation.
-    !> irho: each particle's 1 / rho.
-    subroutine two_phase_pair_terms(fp, s, nbat, u, w, rho, irho, p, m, fl, &
-                                    ph, rref, sed, nuw, eta, conc, ax, az, &
-                                    ar, ux, wx, ate, cw, cd, gxx, gxz, gzx, &
-                                    gzz, jb, dxb, dzb, rr2b, wb, fb, tb, acc, &
-                                    visc_dt)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), rho(*), irho(*), p(*), m(*), &
-                                fl(*), ph(*), rref(*), sed(*), nuw(*), &
-                                eta(*), conc(*)
-        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), &
-                                   ate(*), cw(*), cd(*), gxx(*), gxz(*), &
-                                   gzx(*), gzz(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*)
-        !> in: the tensile terms (zero without the correction); out: the
-        !> implicit step's share of each pair's viscous factor (lam: m_j
-        !> lam v_ij is the pair's viscous acceleration): lam for a pair that
-        !> touches the sediment when the step is implicit, else 0
-        real(wp), intent(inout) :: tb(*)
-        real(wp), intent(inout) :: acc(6), visc_dt
-        integer(ip) :: k, j, kp, gexp
-        real(wp) :: axi, azi, ari, uxi, wxi, atei, cwi, cdi, sxx, sxz, szx, &
-                    szz, vdt, dux, duz, gx, gz, dot, dfu, inv_r2, rhobar_inv, &
-                    vi, vj, psum, diff, pres, ei, ej, harm, wallf, visc_geom, &
-                    lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, &
-                    dug, dwg
-        real(wp) :: kk, eta2, ows, vexp, dhc, grc2, rho0d
-        kk = fp%interface_k
-        eta2 = fp%eta2
-        ows = merge(1.0_wp, 0.0_wp, fp%owen)
-        ! 0: the viscous term of the sediment's pairs is left to
-        ! `implicit_viscous_step`
-        vexp = merge(0.0_wp, 1.0_wp, fp%viscous_implicit)
-        ! density diffusion: the constants of particle s's phase (a pair
-        ! takes part only within one phase); none for a boundary particle
-        dhc = 0; grc2 = 0; rho0d = 1; gexp = 0
-        if (fp%delta_hc > 0 .and. fl(s) > 0.5_wp) then
-            kp = nint(ph(s))
-            dhc = fp%ph_dhc(kp); grc2 = fp%ph_grc2(kp)
-            rho0d = fp%ph_rho0(kp); gexp = fp%ph_gexp(kp)
-        end if
-        vi = m(s) * irho(s)
-        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
-        cwi = 0; cdi = 0; sxx = 0; sxz = 0; szx = 0; szz = 0
-        vdt = visc_dt
-        !$omp simd private(j, dux, duz, gx, gz, dot, dfu, inv_r2, &
-        !$omp& rhobar_inv, vj, psum, diff, pres, ei, ej, harm, wallf, &
-        !$omp& visc_geom, lam_h, rs, rw, lam_o, lam, e, cont, psi, pw, dug, &
-        !$omp& dwg) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, cwi, cdi, sxx, &
-        !$omp& sxz, szx, szz) reduction(max:vdt)
-        do k = 1, nbat
-            j = jb(k)
-            dux = u(s) - u(j)
-            duz = w(s) - w(j)
-            gx = fb(k) * dxb(k)
-            gz = fb(k) * dzb(k)
-            dot = dxb(k) * dux + dzb(k) * duz
-            inv_r2 = 1 / (rr2b(k) + eta2)
-            vdt = max(vdt, dot * inv_r2)
-            rhobar_inv = 2 / (rho(s) + rho(j))
-            vj = m(j) * irho(j)
-            dfu = gx * dux + gz * duz
-            ! 1 for two fluid particles of different phases
-            diff = fl(s) * fl(j) * merge(1.0_wp, 0.0_wp, ph(s) /= ph(j))
-            ! the multi-fluid pressure term with Grenier's R_ij
-            psum = p(s) + p(j)
-            pres = (psum + diff * kk * abs(rref(s) - rref(j)) &
-                    / (rref(s) + rref(j)) * abs(psum)) * irho(s) * irho(j) &
-                   + tb(k)
-            ! a boundary side takes the viscosity of the fluid side, and
-            ! (no-slip walls) mirrors the fluid velocity
-            wallf = 1 + (fp%wall_factor - 1) * (1 - fl(s) * fl(j))
-            ei = fl(s) * eta(s) + (1 - fl(s)) * eta(j)
-            ej = fl(j) * eta(j) + (1 - fl(j)) * eta(s)
-            harm = 2 * ei * ej / (ei + ej + tiny(1.0_wp))
-            visc_geom = fb(k) * rr2b(k) * inv_r2 * wallf
-            lam_h = 2 * harm * irho(s) * irho(j) * visc_geom
-            ! Owen between water and sediment: 4 nu_w,ij / (1 + C rho_s /
-            ! rho_w) / (rho_i + rho_j), with one division
-            rs = sed(s) * rref(s) + sed(j) * rref(j)
-            rw = max((1 - sed(s)) * rref(s) + (1 - sed(j)) * rref(j), &
-                     1.0e-30_wp)
-            lam_o = 2 * (nuw(s) + nuw(j)) * rw * rhobar_inv * visc_geom &
-                    / (rw + 0.5_wp * (conc(s) + conc(j)) * rs)
-            lam = diff * ows * lam_o + (1 - diff * ows) * lam_h
-            ! with the implicit step, only the pairs that touch the
-            ! sediment go to it; the others (water-water, water-wall:
-            ! sigma ~ 1e-6) stay explicit here
-            tb(k) = (1 - vexp) * min(1.0_wp, sed(s) + sed(j)) * lam
-            lam = lam - tb(k)
-            ! momentum: pressure and explicit viscosity
-            axi = axi - m(j) * (pres * gx - lam * dux)
-            azi = azi - m(j) * (pres * gz - lam * duz)
-            ax(j) = ax(j) + m(s) * (pres * gx - lam * dux)
-            az(j) = az(j) + m(s) * (pres * gz - lam * duz)
-            e = 0.5_wp * (pres * dfu - lam * (dux * dux + duz * duz))
-            atei = atei + m(j) * e
-            ate(j) = ate(j) + m(s) * e
-            ! density diffusion within a phase: psi = rho_s - rho_j less
-            ! its hydrostatic part, with the factor (rho0 / rho_ij)^(gamma - 2)
-            pw = int_power(rho0d * rhobar_inv, gexp)
-            psi = (rho(s) - rho(j)) + dzb(k) * grc2 * pw
-            cont = 2 * dhc * fl(s) * fl(j) * (1 - merge(1.0_wp, 0.0_wp, &
-                   ph(s) /= ph(j))) * psi * fb(k) * rr2b(k) * inv_r2
-            ! continuity (Grenier) with the diffusion
-            ari = ari + vj * (rho(s) * dfu + cont)
-            ar(j) = ar(j) + vi * (rho(j) * dfu - cont)
-            ! XSPH
-            call xsph_pair(dux, duz, m(s), m(j), wb(k), rhobar_inv, &
-                           uxi, wxi, ux(j), wx(j))
-            ! velocity gradients (the wall side mirrored as for viscosity)
-            dug = wallf * dux
-            dwg = wallf * duz
-            call gradient_pair(dug, dwg, vi, vj, gx, gz, gx, gz, sxx, sxz, &
-                               szx, szz, gxx(j), gxz(j), gzx(j), gzz(j))
-            ! solid concentration sums
-            cwi = cwi + fl(j) * wb(k)
-            cdi = cdi + fl(j) * sed(j) * wb(k)
-            cw(j) = cw(j) + fl(s) * wb(k)
-            cd(j) = cd(j) + fl(s) * sed(s) * wb(k)
-        end do
-        acc = acc + [axi, azi, ari, uxi, wxi, atei]
-        cw(s) = cw(s) + cwi
-        cd(s) = cd(s) + cdi
-        gxx(s) = gxx(s) + sxx
-        gxz(s) = gxz(s) + sxz
-        gzx(s) = gzx(s) + szx
-        gzz(s) = gzz(s) + szz
-        visc_dt = vdt
-    end subroutine two_phase_pair_terms
 
     !> Room in a chunk's implicit pairs for `nbat` more.
     subroutine reserve_pairs(ch, nbat)
@@ -1794,40 +1248,6 @@ contains
         ch%npair = ch%npair + nbat
     end subroutine granular_pairs
 
-    !> The coefficients of `granular_pairs` for one batch: a vectorised pass
-    !> with the harmonic mean, then the few wall pairs again with
-    !> `wall_viscosity` (as `granular_terms`).
-    subroutine granular_pair_coefficients(fp, s, nbat, jb, fl, eta, m, rho, &
-                                          p, gam, fb, rr2b, vpi, vpj, vpk)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, nbat, jb(*)
-        real(wp), intent(in) :: fl(*), eta(*), m(*), rho(*), p(*), gam(*), &
-                                fb(*), rr2b(*)
-        integer(ip), intent(out) :: vpi(*), vpj(*)
-        real(wp), intent(out) :: vpk(*)
-        integer(ip) :: k, j
-        real(wp) :: ej, g
-        !$omp simd private(j, ej, g)
-        do k = 1, nbat
-            j = jb(k)
-            ej = eta(j) + tiny(1.0_wp)
-            ! -m_i m_j 2 eta_ij / (rho_i rho_j) F r^2 / (r^2 + eta^2), with
-            ! eta_ij = 2 eta_i eta_j / (eta_i + eta_j), one division
-            g = -4 * m(s) * m(j) * eta(s) * ej * fb(k) * rr2b(k) &
-                / ((eta(s) + ej) * rho(s) * rho(j) * (rr2b(k) + fp%eta2))
-            vpi(k) = s
-            vpj(k) = j
-            vpk(k) = g
-        end do
-        do k = 1, nbat
-            j = jb(k)
-            if (fl(s) * fl(j) > 0.5_wp) cycle
-            ! no-slip walls: the wall side mirrors the fluid velocity
-            vpk(k) = -m(s) * m(j) * 2 * wall_viscosity(fp, s, j, fl, p, gam) &
-                     / (rho(s) * rho(j)) * fb(k) * rr2b(k) &
-                     / (rr2b(k) + fp%eta2) * fp%wall_factor
-        end do
-    end subroutine granular_pair_coefficients
 
     !> The granular viscous term over a step dt, implicit in the velocity
     !> where it is stiff: solves m_i u_i + dt sum_j kappa_ij (u_i - u_j) =
@@ -2060,425 +1480,16 @@ contains
                   iv%fill(n), iv%fill_up(n), iv%fluid(n))
     end subroutine implicit_reserve
 
-    !> Viscous term of a mu(I) granular fluid: the laminar term with the
-    !> pair viscosity eta_ij = 2 eta_i eta_j / (eta_i + eta_j) (model.md
-    !> eq. 17) in place of rho nu:
-    !> sum_j m_j 2 eta_ij / (rho_i rho_j) r.gradW / (r^2 + eta^2) v_ij.
-    !> Against a boundary particle the viscosity is `wall_viscosity` (a
-    !> wall as rough as the material, at the wall's normal stress).
-    subroutine granular_terms(s, nbat, fp, u, w, rho, m, fl, eta, p, gam, ax, &
-                              az, ate, jb, rr2b, fb, acc)
-        integer(ip), intent(in) :: s, nbat
-        type(force_params_t), intent(in) :: fp
-        real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*), eta(*), &
-                                p(*), gam(*)
-        real(wp), intent(inout) :: ax(*), az(*), ate(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: rr2b(*), fb(*)
-        real(wp), intent(inout) :: acc(6)
-        integer(ip) :: k, j
-        real(wp) :: axi, azi, atei, lam, dux, duz, e, eij, f, both
-        axi = 0; azi = 0; atei = 0
-        ! pass 1 (vectorised): the pairs of two granular particles, with the
-        ! harmonic mean; pass 2: the few wall pairs, with `wall_viscosity`
-        !$omp simd private(j, lam, dux, duz, e, eij, both) &
-        !$omp& reduction(+:axi, azi, atei)
-        do k = 1, nbat
-            j = jb(k)
-            both = fl(s) * fl(j)
-            eij = both * 2 * eta(s) * eta(j) / (eta(s) + eta(j) + tiny(1.0_wp))
-            dux = u(s) - u(j)
-            duz = w(s) - w(j)
-            lam = 2 * eij / (rho(s) * rho(j)) * fb(k) * rr2b(k) &
-                  / (rr2b(k) + fp%eta2)
-            e = -0.5_wp * lam * (dux * dux + duz * duz)
-            axi = axi + m(j) * lam * dux
-            azi = azi + m(j) * lam * duz
-            ax(j) = ax(j) - m(s) * lam * dux
-            az(j) = az(j) - m(s) * lam * duz
-            atei = atei + m(j) * e
-            ate(j) = ate(j) + m(s) * e
-        end do
-        do k = 1, nbat
-            j = jb(k)
-            if (fl(s) * fl(j) > 0.5_wp) cycle
-            eij = wall_viscosity(fp, s, j, fl, p, gam)
-            ! no-slip walls: the wall side mirrors the fluid velocity
-            f = fp%wall_factor
-            dux = f * (u(s) - u(j))
-            duz = f * (w(s) - w(j))
-            lam = 2 * eij / (rho(s) * rho(j)) * fb(k) * rr2b(k) &
-                  / (rr2b(k) + fp%eta2)
-            e = -0.5_wp * lam * (dux * dux + duz * duz)
-            axi = axi + m(j) * lam * dux
-            azi = azi + m(j) * lam * duz
-            ax(j) = ax(j) - m(s) * lam * dux
-            az(j) = az(j) - m(s) * lam * duz
-            atei = atei + m(j) * e
-            ate(j) = ate(j) + m(s) * e
-        end do
-        acc(1) = acc(1) + axi
-        acc(2) = acc(2) + azi
-        acc(6) = acc(6) + atei
-    end subroutine granular_terms
 
-    !> Viscosity of a granular-wall pair: mu(I) of the granular particle's
-    !> strain rate and pressure, that pressure taken at least half the
-    !> wall particle's (both clipped at zero).  A wall particle carries
-    !> the weight of what lies on it; a single layer of grains on it has
-    !> half that weight per area at its centre, but the SPH pressure of a
-    !> thin layer under a free surface falls to zero, and with it the
-    !> friction: the foot of a collapse then slid on the floor for ever.
-    !> Under a thick layer the granular particle's own pressure is the
-    !> larger and acts alone, as in the harmonic-mean term.
-    pure real(wp) function wall_viscosity(fp, s, j, fl, p, gam) result(eta_w)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, j
-        real(wp), intent(in) :: fl(*), p(*), gam(*)
-        integer(ip) :: a, b
-        a = merge(s, j, fl(s) > 0.5_wp)   ! the granular side
-        b = merge(j, s, fl(s) > 0.5_wp)   ! the wall side
-        eta_w = granular_viscosity(fp%material, gam(a), &
-                                   max(p(a), 0.5_wp * p(b), 0.0_wp))
-    end function wall_viscosity
 
-    !> The pair terms of a single-phase mu(I) scene for sorted particle s and
-    !> its batch, in one loop (each pair's fields gathered and its sums
-    !> scattered once; as four loops the collapse took 13 % longer, README):
-    !> `pair_terms` (pressure with the tensile term tb,
-    !> continuity, thermal energy, XSPH; no artificial viscosity), the
-    !> delta-SPH density diffusion (`diffusion_terms`), the velocity
-    !> gradients (`gradient_terms`) and the transpose part of the stress:
-    !>
-    !> div(eta grad v^T), the part of the granular stress divergence
-    !> div(eta (grad v + grad v^T)) that the laminar term div(eta grad v)
-    !> leaves out, component a: d_b (eta d_a v_b), as sum_j m_j (B_i /
-    !> rho_i^2 + B_j / rho_j^2)_ab d_b W_ij with B_ab = eta d_a v_b of each
-    !> particle (held as B / rho^2: bxx, bxz, bzx, bzz) from the last
-    !> evaluation (zero for granular_form 1).  With a uniform viscosity and
-    !> a divergence-free flow it vanishes; with the viscosity of mu(I),
-    !> which follows the pressure and the strain rate, it does not: without
-    !> it a spreading (extensional) flow feels half of its stress.  Against
-    !> a boundary particle the granular side's B acts on both sides (the
-    !> stress continues into the wall).  The laminar term keeps the
-    !> particle-scale (zig-zag) velocity modes damped, which a divergence
-    !> of SPH gradients alone does not see.
-    !>
-    !> The viscous term itself is `granular_pairs` (implicit) or
-    !> `granular_terms`.
-    subroutine granular_pair_terms(fp, s, nbat, u, w, rho, pr, m, fl, bxx, &
-                                   bxz, bzx, bzz, ax, az, ar, ux, wx, ate, &
-                                   gxx, gxz, gzx, gzz, jb, dxb, dzb, rr2b, &
-                                   wb, fb, tb, acc, visc_dt)
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), m(*), fl(*), &
-                                bxx(*), bxz(*), bzx(*), bzz(*)
-        real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), &
-                                   ate(*), gxx(*), gxz(*), gzx(*), gzz(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*), fb(*), tb(*)
-        real(wp), intent(inout) :: acc(6), visc_dt
-        integer(ip) :: k, j, gexp
-        real(wp) :: axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, szz, vdt, &
-                    dux, duz, gx, gz, dot, inv_r2, rhobar_inv, coef, dfu, &
-                    ws, wj, tx, tz, psi, cont, vi, vj, wallf, dug, dwg, &
-                    ftx, ftz
-        real(wp) :: eta2, dhc, grc2, rho0, wf1
-        eta2 = fp%eta2
-        wf1 = fp%wall_factor - 1
-        dhc = 0; grc2 = 0; rho0 = fp%rho0; gexp = nint(fp%gamma) - 2
-        if (fp%delta_hc > 0) then
-            dhc = fp%delta_hc * fp%c0
-            grc2 = fp%gravity * fp%rho0 / fp%c0**2
-        end if
-        vi = m(s) / rho(s)
-        axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
-        sxx = 0; sxz = 0; szx = 0; szz = 0
-        vdt = visc_dt
-        !$omp simd private(j, dux, duz, gx, gz, dot, inv_r2, rhobar_inv, &
-        !$omp& coef, dfu, ws, wj, tx, tz, psi, cont, vj, wallf, dug, dwg, &
-        !$omp& ftx, ftz) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, &
-        !$omp& szz) reduction(max:vdt)
-        do k = 1, nbat
-            j = jb(k)
-            dux = u(s) - u(j)
-            duz = w(s) - w(j)
-            gx = fb(k) * dxb(k)
-            gz = fb(k) * dzb(k)
-            dot = dxb(k) * dux + dzb(k) * duz
-            inv_r2 = 1 / (rr2b(k) + eta2)
-            vdt = max(vdt, dot * inv_r2)
-            rhobar_inv = 2 / (rho(s) + rho(j))
-            vj = m(j) / rho(j)
-            coef = pr(s) + pr(j) + tb(k)
-            dfu = gx * dux + gz * duz
-            ! the transpose stress: weights of the two sides 1 and 1
-            ! between granular particles, 2 and 0 against a boundary one
-            ws = fl(s) * (2 - fl(j))
-            wj = fl(j) * (2 - fl(s))
-            tx = (ws * bxx(s) + wj * bxx(j)) * gx &
-                 + (ws * bxz(s) + wj * bxz(j)) * gz
-            tz = (ws * bzx(s) + wj * bzx(j)) * gx &
-                 + (ws * bzz(s) + wj * bzz(j)) * gz
-            ftx = coef * gx - tx
-            ftz = coef * gz - tz
-            axi = axi - m(j) * ftx
-            azi = azi - m(j) * ftz
-            ax(j) = ax(j) + m(s) * ftx
-            az(j) = az(j) + m(s) * ftz
-            atei = atei + m(j) * 0.5_wp * (coef * dfu - dux * tx - duz * tz)
-            ate(j) = ate(j) + m(s) * 0.5_wp * (coef * dfu - dux * tx - duz * tz)
-            ! continuity with the density diffusion between fluid particles
-            psi = (rho(s) - rho(j)) + dzb(k) * grc2 &
-                  * int_power(2 * rho0 / (rho(s) + rho(j)), gexp)
-            cont = 2 * dhc * fl(s) * fl(j) * psi * fb(k) * rr2b(k) * inv_r2
-            ari = ari + m(j) * dfu + cont * vj
-            ar(j) = ar(j) + m(s) * dfu - cont * vi
-            ! XSPH
-            call xsph_pair(dux, duz, m(s), m(j), wb(k), rhobar_inv, &
-                           uxi, wxi, ux(j), wx(j))
-            ! velocity gradients (no-slip walls: the wall side mirrors the
-            ! fluid velocity)
-            wallf = 1 + wf1 * (1 - fl(s) * fl(j))
-            dug = wallf * dux
-            dwg = wallf * duz
-            call gradient_pair(dug, dwg, vi, vj, gx, gz, gx, gz, sxx, sxz, &
-                               szx, szz, gxx(j), gxz(j), gzx(j), gzz(j))
-        end do
-        acc = acc + [axi, azi, ari, uxi, wxi, atei]
-        gxx(s) = gxx(s) + sxx
-        gxz(s) = gxz(s) + sxz
-        gzx(s) = gzx(s) + szx
-        gzz(s) = gzz(s) + szz
-        visc_dt = vdt
-    end subroutine granular_pair_terms
 
-    !> delta-SPH density diffusion between two fluid particles (Molteni &
-    !> Colagrossi 2009) without its hydrostatic part (Fourtakas et al.
-    !> 2019): d rho_i / dt += delta h c0 sum_j V_j psi_ij r_ij.grad_i W /
-    !> (r^2 + eta^2), psi_ij = 2 [(rho_i - rho_j) - (rho_i - rho_j)_H], the
-    !> hydrostatic difference of the -z gravity, (rho_i - rho_j)_H =
-    !> (z_j - z_i) g rho0 / c0^2 (rho0 / rho_ij)^(gamma - 2): the slope
-    !> d rho / dz = -rho g / c^2 of the Tait equation at the pair's mean
-    !> density (boundary pairs take no part).  It damps the
-    !> acoustic noise of the pressure and the noise of rows of particles
-    !> sliding over each other, which a mu(I) material feels directly (its
-    !> strength is mu p); a material at rest in hydrostatic balance sees
-    !> none of it.  `dhc`: delta h c0, `grc2`: g rho0 / c0^2, `gexp`:
-    !> gamma - 2.
-    subroutine diffusion_terms(s, nbat, dhc, grc2, rho0, gexp, eta2, rho, m, &
-                               fl, ph, ar, jb, dzb, rr2b, fb, acc)
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: dhc, grc2, rho0, eta2
-        !> the nearest integer (`int_power`): a real power per pair cost a
-        !> tenth of the sweep; the factor is within 1 % of 1 (|rho / rho0 -
-        !> 1| < 1e-2) and the exponent's rounding moves it by less than
-        !> 0.5 % of that
-        integer(ip), intent(in) :: gexp
-        !> ph: each particle's phase label; only pairs of one phase take part
-        !> (a single-phase scene passes fl, all its fluid one label)
-        real(wp), intent(in) :: rho(*), m(*), fl(*), ph(*)
-        real(wp), intent(inout) :: ar(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: dzb(*), rr2b(*), fb(*)
-        real(wp), intent(inout) :: acc(6)
-        integer(ip) :: k, j
-        real(wp) :: ari, psi, c
-        ari = 0
-        !$omp simd private(j, psi, c) reduction(+:ari)
-        do k = 1, nbat
-            j = jb(k)
-            ! rho_s - rho_j less its hydrostatic part (z_j - z_s) g / c^2 rho
-            psi = (rho(s) - rho(j)) + dzb(k) * grc2 &
-                  * int_power(2 * rho0 / (rho(s) + rho(j)), gexp)
-            c = 2 * dhc * fl(s) * fl(j) * merge(1.0_wp, 0.0_wp, ph(j) == ph(s)) &
-                * psi * fb(k) * rr2b(k) / (rr2b(k) + eta2)
-            ari = ari + c * m(j) / rho(j)
-            ar(j) = ar(j) - c * m(s) / rho(s)
-        end do
-        acc(3) = acc(3) + ari
-    end subroutine diffusion_terms
 
-    !> x**n for |n| < 64 (config limits gamma), as libgcc's __powidf2
-    !> computes it (the same product of squares, so the same value), but
-    !> inlined and without branches: called per pair, the library's power
-    !> kept the diffusion loop scalar (14 % of the collapse's sweep).
-    elemental real(wp) function int_power(x, n) result(y)
-        real(wp), intent(in) :: x
-        integer(ip), intent(in) :: n
-        real(wp) :: b
-        integer(ip) :: a
-        a = abs(n)
-        b = x
-        y = merge(b, 1.0_wp, btest(a, 0))
-        b = b * b
-        y = y * merge(b, 1.0_wp, btest(a, 1))
-        b = b * b
-        y = y * merge(b, 1.0_wp, btest(a, 2))
-        b = b * b
-        y = y * merge(b, 1.0_wp, btest(a, 3))
-        b = b * b
-        y = y * merge(b, 1.0_wp, btest(a, 4))
-        b = b * b
-        y = y * merge(b, 1.0_wp, btest(a, 5))
-        if (n < 0) y = 1 / y
-    end function int_power
 
-    !> The SPS stress term: sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2).gradW,
-    !> with tau/rho^2 as SPHysics holds it (tau over density of the previous
-    !> evaluation, see `integrators`).
-    subroutine sps_terms(s, nbat, u, w, m, txx, txz, tzz, ax, az, ate, jb, &
-                         gxi, gzi, gxj, gzj, acc)
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), m(*), txx(*), txz(*), tzz(*)
-        real(wp), intent(inout) :: ax(*), az(*), ate(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
-        real(wp), intent(inout) :: acc(6)
-        integer(ip) :: k, j
-        real(wp) :: axi, azi, atei, cxx, cxz, czz, fx, fz, fxj, fzj, dux, duz
-        axi = 0; azi = 0; atei = 0
-        !$omp simd private(j, cxx, cxz, czz, fx, fz, fxj, fzj, dux, duz) &
-        !$omp& reduction(+:axi, azi, atei)
-        do k = 1, nbat
-            j = jb(k)
-            cxx = txx(s) + txx(j)
-            cxz = txz(s) + txz(j)
-            czz = tzz(s) + tzz(j)
-            fx = cxx * gxi(k) + cxz * gzi(k)
-            fz = cxz * gxi(k) + czz * gzi(k)
-            fxj = cxx * gxj(k) + cxz * gzj(k)
-            fzj = cxz * gxj(k) + czz * gzj(k)
-            dux = u(s) - u(j)
-            duz = w(s) - w(j)
-            axi = axi + m(j) * fx
-            azi = azi + m(j) * fz
-            ax(j) = ax(j) - m(s) * fxj
-            az(j) = az(j) - m(s) * fzj
-            atei = atei - m(j) * 0.5_wp * (dux * fx + duz * fz)
-            ate(j) = ate(j) - m(s) * 0.5_wp * (dux * fxj + duz * fzj)
-        end do
-        acc(1) = acc(1) + axi
-        acc(2) = acc(2) + azi
-        acc(6) = acc(6) + atei
-    end subroutine sps_terms
 
-    !> Vorticity of fluid particles, SPHysics' curl: the y component
-    !> omega_y = du/dz - dw/dx (y into the page), by
-    !> sum_j (m_j / rho_i) ((w_i - w_j) dW/dx - (u_i - u_j) dW/dz) over fluid
-    !> neighbours (note m_j / rho_i, as the original).
-    subroutine vorticity_terms(s, nbat, u, w, rho, m, fl, vt, jb, gxi, gzi, &
-                               gxj, gzj)
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*)
-        real(wp), intent(inout) :: vt(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
-        integer(ip) :: k, j
-        real(wp) :: vi, c, cj, both
-        vi = 0
-        !$omp simd private(j, c, cj, both) reduction(+:vi)
-        do k = 1, nbat
-            j = jb(k)
-            both = fl(s) * fl(j)
-            c = both * ((w(s) - w(j)) * gxi(k) - (u(s) - u(j)) * gzi(k))
-            cj = both * ((w(s) - w(j)) * gxj(k) - (u(s) - u(j)) * gzj(k))
-            vi = vi + c * m(j) / rho(s)
-            vt(j) = vt(j) + cj * m(s) / rho(j)
-        end do
-        vt(s) = vt(s) + vi
-    end subroutine vorticity_terms
 
-    !> The Shepard sums of SPHysics' kernel correction: sum_j V_j W_ij over
-    !> fluid neighbours j, for both sides of each pair.
-    subroutine kernel_sum_terms(s, nbat, rho, m, fl, sw, jb, wb)
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: rho(*), m(*), fl(*)
-        real(wp), intent(inout) :: sw(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: wb(*)
-        integer(ip) :: k, j
-        real(wp) :: si
-        si = 0
-        !$omp simd private(j) reduction(+:si)
-        do k = 1, nbat
-            j = jb(k)
-            si = si + fl(j) * wb(k) * m(j) / rho(j)
-            sw(j) = sw(j) + fl(s) * wb(k) * m(s) / rho(s)
-        end do
-        sw(s) = sw(s) + si
-    end subroutine kernel_sum_terms
 
-    !> One pair's XSPH sums: (dux, duz) = v_i - v_j, masses mi, mj, the
-    !> kernel w and rb = 2 / (rho_i + rho_j); (uxi, wxi) i's sums, (uxj,
-    !> wxj) j's entries.  One body for the five pair loops; elemental, so it
-    !> inlines into their SIMD loops.
-    elemental subroutine xsph_pair(dux, duz, mi, mj, w, rb, uxi, wxi, uxj, &
-                                   wxj)
-        real(wp), intent(in) :: dux, duz, mi, mj, w, rb
-        real(wp), intent(inout) :: uxi, wxi, uxj, wxj
-        real(wp) :: mjw, miw
-        mjw = mj * w * rb
-        miw = mi * w * rb
-        uxi = uxi - dux * mjw
-        wxi = wxi - duz * mjw
-        uxj = uxj + dux * miw
-        wxj = wxj + duz * miw
-    end subroutine xsph_pair
 
-    !> One pair's share of the velocity-gradient sums of `gradient_terms`:
-    !> (dux, duz) = v_i - v_j (wall side mirrored), V = m / rho, the kernel
-    !> gradient as i sees it (gxi, gzi) and as j does (gxj, gzj); s_ab is
-    !> i's sum, g_ab j's entry.  One body for the four pair loops that
-    !> gather the gradients; elemental, so it inlines into their SIMD loops.
-    elemental subroutine gradient_pair(dux, duz, vi, vj, gxi, gzi, gxj, gzj, &
-                                       sxx, sxz, szx, szz, gxx, gxz, gzx, gzz)
-        real(wp), intent(in) :: dux, duz, vi, vj, gxi, gzi, gxj, gzj
-        real(wp), intent(inout) :: sxx, sxz, szx, szz, gxx, gxz, gzx, gzz
-        sxx = sxx - dux * vj * gxi
-        sxz = sxz - dux * vj * gzi
-        szx = szx - duz * vj * gxi
-        szz = szz - duz * vj * gzi
-        gxx = gxx - dux * vi * gxj
-        gxz = gxz - dux * vi * gzj
-        gzx = gzx - duz * vi * gxj
-        gzz = gzz - duz * vi * gzj
-    end subroutine gradient_pair
 
-    !> Velocity gradients by the SPH sum du_a/dx_b = sum_j V_j (u_a,j -
-    !> u_a,i) dW/dx_b (model.md eq. 6-7), V_j = m_j / rho_j.
-    subroutine gradient_terms(s, nbat, wall_factor, u, w, rho, m, fl, gxx, &
-                              gxz, gzx, gzz, jb, gxi, gzi, gxj, gzj)
-        integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: wall_factor
-        real(wp), intent(in) :: u(*), w(*), rho(*), m(*), fl(*)
-        real(wp), intent(inout) :: gxx(*), gxz(*), gzx(*), gzz(*)
-        integer(ip), intent(in) :: jb(*)
-        real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
-        integer(ip) :: k, j
-        real(wp) :: sxx, sxz, szx, szz, dux, duz, vi, vj, f
-        sxx = 0; sxz = 0; szx = 0; szz = 0
-        vi = m(s) / rho(s)
-        !$omp simd private(j, dux, duz, vj, f) &
-        !$omp& reduction(+:sxx, sxz, szx, szz)
-        do k = 1, nbat
-            j = jb(k)
-            vj = m(j) / rho(j)
-            ! no-slip walls: the wall side mirrors the fluid velocity
-            f = 1 + (wall_factor - 1) * (1 - fl(s) * fl(j))
-            dux = f * (u(s) - u(j))
-            duz = f * (w(s) - w(j))
-            call gradient_pair(dux, duz, vi, vj, gxi(k), gzi(k), gxj(k), &
-                               gzj(k), sxx, sxz, szx, szz, gxx(j), gxz(j), &
-                               gzx(j), gzz(j))
-        end do
-        gxx(s) = gxx(s) + sxx
-        gxz(s) = gxz(s) + sxz
-        gzx(s) = gzx(s) + szx
-        gzz(s) = gzz(s) + szz
-    end subroutine gradient_terms
 
     !> Repulsive boundary force on the fluid particle of each fluid-boundary
     !> pair, and the wall viscosity (SPHysics guide eq. 2.12-2.16).
@@ -2573,4 +1584,4 @@ contains
             work%az(a) = work%az(a) + temp * duz
         end do
     end subroutine repulsive_terms
-end module forces
+end module sweep
