@@ -8,8 +8,9 @@ module config
     use status, only: SPH_OK, SPH_VALUE_ERROR, set_error
     use kernels, only: kernel_t, kernel_init, kernel_valid
     use eos, only: eos_t
-    use sweep_plan, only: force_params_t, VISC_ARTIFICIAL, VISC_LAMINAR, &
-                          VISC_SPS, VISC_GRANULAR, BC_REPULSIVE, FP_MAX_PHASES
+    use sweep_plan, only: force_params_t, plan_sweep, VISC_ARTIFICIAL, &
+                          VISC_LAMINAR, VISC_SPS, VISC_GRANULAR, &
+                          BC_REPULSIVE, FP_MAX_PHASES
     use rheology, only: granular_t
     use filters, only: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS
     use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV
@@ -552,6 +553,7 @@ contains
             c%fp%wall_visc = 0
             c%fp%kernel_sums = .false.
         end if
+        call plan_sweep(c%fp)
     end subroutine config_finalise
 
     !> The combinations the Riemann solvers run with (SPHysics2D's own

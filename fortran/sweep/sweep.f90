@@ -53,8 +53,9 @@ module sweep
     use build_options, only: OPTIONAL_PHYSICS
     use riemann, only: RIEMANN_NONE, RIEMANN_VILA, NSLOPE, VILA_SCRATCH, &
                        vila_terms, parshikov_terms
-    use sweep_plan, only: force_params_t, VISC_SPS, VISC_GRANULAR, &
-                          VISC_ARTIFICIAL, VISC_LAMINAR, BC_REPULSIVE
+    use sweep_plan, only: force_params_t, BC_REPULSIVE, SWEEP_WATER, &
+                          SWEEP_LAMINAR, SWEEP_SPS, SWEEP_RIEMANN, &
+                          SWEEP_RIEMANN_SPS, SWEEP_GRANULAR, SWEEP_TWO_PHASE
     use pair_loops, only: water_loop, laminar_loop, sps_loop, &
                           two_phase_loop, granular_loop, tensile_loop, &
                           tensile_coefficients, granular_viscous_loop, &
@@ -265,8 +266,6 @@ contains
         integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list
         real(wp) :: visc_dt
         logical :: vort
-        logical :: sps
-        sps = fp%viscosity == VISC_SPS
         vort = .false.
         if (present(vorticity)) vort = vorticity
         stat = SPH_OK
@@ -294,8 +293,7 @@ contains
             if (stat /= SPH_OK) return
         end if
         n = work%grid%n
-        call ensure_work(work, pt%np, sps, fp%gradients, &
-                         fp%viscosity == VISC_GRANULAR)
+        call ensure_work(work, pt%np, fp%sps, fp%gradients, fp%granular)
         do s = 1, n
             i = work%grid%order(s)
             work%x(s) = pt%x(i)
@@ -309,12 +307,13 @@ contains
             work%cs(s) = pt%cs(i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
-        if (OPTIONAL_PHYSICS .and. fused_viscous(fp)) then
+        if (OPTIONAL_PHYSICS .and. (fp%kind == SWEEP_LAMINAR .or. &
+                                    fp%kind == SWEEP_SPS)) then
             if (.not. allocated(work%rt)) allocate (work%rt(pt%np))
             call tensile_coefficients(fp%kernel%tensile, n, work%pr, work%p, &
                                       work%rt)
         end if
-        if (fp%viscosity == VISC_GRANULAR) then
+        if (fp%granular) then
             do s = 1, n
                 work%eta(s) = eta(work%grid%order(s))
             end do
@@ -325,8 +324,7 @@ contains
                 work%gam(s) = gam(work%grid%order(s))
             end do
         end if
-        if (fp%viscosity == VISC_GRANULAR .and. .not. fp%multiphase .and. &
-            .not. allocated(work%bxx)) then
+        if (fp%kind == SWEEP_GRANULAR .and. .not. allocated(work%bxx)) then
             ! (zero for the laminar form, granular_form 1: the pair loop
             ! takes them as it takes the full form's)
             allocate (work%bxx(pt%np), work%bxz(pt%np), work%bzx(pt%np), &
@@ -380,7 +378,7 @@ contains
         end if
         if (fp%rs%solver /= RIEMANN_NONE) call gather_riemann(work, fp, pt%np, &
                                                            r, vol, energy, slopes)
-        if (sps) then
+        if (fp%sps) then
             do s = 1, n
                 i = work%grid%order(s)
                 work%txx(s) = tau(1, i)
@@ -691,7 +689,8 @@ contains
         !> 2: the list's (`compute_rates`)
         integer(ip), intent(in) :: list_mode
         type(wall_t), intent(in), optional :: wall
-        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall, nl
+        integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall, nl, &
+                       kind
         real(wp) :: acc(6), shift(MAX_RANGES)
         !> the j side's kernel gradients: the i side's unless corrected (one
         !> call site per term keeps them inlined, which was 8 % on Case3)
@@ -745,62 +744,85 @@ contains
         else
             gxj => b%gxi; gzj => b%gzi
         end if
-        if (OPTIONAL_PHYSICS .and. fp%rs%solver /= RIEMANN_NONE) then
-            ! the solver adds its own sums; acc takes the optional terms'
+        ! the water-only build has one kind, and the compiler drops the rest
+        kind = fp%kind
+        if (.not. OPTIONAL_PHYSICS) kind = SWEEP_WATER
+        select case (kind)
+        case (SWEEP_RIEMANN, SWEEP_RIEMANN_SPS)
+            ! the solver adds its own sums; acc takes the SPS stress
             acc = 0
             call riemann_pairs(work, b, fp, s, nbat, gxj, gzj, visc_dt)
-        else if (OPTIONAL_PHYSICS .and. fused_viscous(fp) .and. &
-                 fp%viscosity == VISC_SPS) then
-            call sps_loop(fp, s, nbat, work%u, work%w, work%rho, &
-                                work%pr, work%rt, work%m, work%fl, work%txx, &
-                                work%txz, work%tzz, work%ax, work%az, &
-                                work%ar, work%ux, work%wx, work%ate, &
-                                work%gxx, work%gxz, work%gzx, work%gzz, &
-                                b%jb, b%dxb, b%dzb, b%rr2b, &
-                                b%wb, b%gxi, b%gzi, gxj, gzj, acc, &
-                                visc_dt)
-        else if (OPTIONAL_PHYSICS .and. fused_viscous(fp)) then
-            call laminar_loop(fp, s, nbat, work%u, work%w, work%rho, &
-                                    work%pr, work%rt, work%m, work%ax, &
-                                    work%az, work%ar, work%ux, work%wx, &
-                                    work%ate, b%jb, b%dxb, b%dzb, &
-                                    b%rr2b, b%wb, b%gxi, b%gzi, &
-                                    gxj, gzj, acc, visc_dt)
-        else if (OPTIONAL_PHYSICS .and. fp%multiphase) then
+            if (kind == SWEEP_RIEMANN_SPS) then
+                call sps_stress_loop(s, nbat, work%u, work%w, work%m, &
+                                     work%txx, work%txz, work%tzz, work%ax, &
+                                     work%az, work%ate, b%jb, b%gxi, b%gzi, &
+                                     gxj, gzj, acc)
+                call gradient_loop(s, nbat, fp%wall_factor, work%u, work%w, &
+                                   work%rho, work%m, work%fl, work%gxx, &
+                                   work%gxz, work%gzx, work%gzz, b%jb, &
+                                   b%gxi, b%gzi, gxj, gzj)
+            end if
+        case (SWEEP_SPS)
+            call sps_loop(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
+                          work%rt, work%m, work%fl, work%txx, work%txz, &
+                          work%tzz, work%ax, work%az, work%ar, work%ux, &
+                          work%wx, work%ate, work%gxx, work%gxz, work%gzx, &
+                          work%gzz, b%jb, b%dxb, b%dzb, b%rr2b, b%wb, b%gxi, &
+                          b%gzi, gxj, gzj, acc, visc_dt)
+        case (SWEEP_LAMINAR)
+            call laminar_loop(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
+                              work%rt, work%m, work%ax, work%az, work%ar, &
+                              work%ux, work%wx, work%ate, b%jb, b%dxb, b%dzb, &
+                              b%rr2b, b%wb, b%gxi, b%gzi, gxj, gzj, acc, &
+                              visc_dt)
+        case (SWEEP_TWO_PHASE)
             acc = 0
-            call tensile_loop(fp, s, nbat, work%pr, work%p, b%jb, &
-                               b%wb, b%tb)
+            call tensile_loop(fp, s, nbat, work%pr, work%p, b%jb, b%wb, b%tb)
             call two_phase_loop(fp, s, nbat, work%u, work%w, work%rho, &
-                                      work%irho, work%p, work%m, work%fl, &
-                                      work%ph, work%rref, work%sed, &
-                                      work%nuw, work%eta, work%conc, &
-                                      work%ax, work%az, work%ar, work%ux, &
-                                      work%wx, work%ate, work%cw, work%cd, &
-                                      work%gxx, work%gxz, work%gzx, &
-                                      work%gzz, b%jb, b%dxb, b%dzb, &
-                                      b%rr2b, b%wb, b%fb, b%tb, &
-                                      acc, visc_dt)
-        else if (OPTIONAL_PHYSICS .and. fp%viscosity == VISC_GRANULAR) then
+                                work%irho, work%p, work%m, work%fl, work%ph, &
+                                work%rref, work%sed, work%nuw, work%eta, &
+                                work%conc, work%ax, work%az, work%ar, &
+                                work%ux, work%wx, work%ate, work%cw, &
+                                work%cd, work%gxx, work%gxz, work%gzx, &
+                                work%gzz, b%jb, b%dxb, b%dzb, b%rr2b, b%wb, &
+                                b%fb, b%tb, acc, visc_dt)
+            if (fp%viscous_implicit) call multiphase_pairs(work, b, ch, s, nbat)
+        case (SWEEP_GRANULAR)
             acc = 0
-            call tensile_loop(fp, s, nbat, work%pr, work%p, b%jb, &
-                               b%wb, b%tb)
+            call tensile_loop(fp, s, nbat, work%pr, work%p, b%jb, b%wb, b%tb)
             call granular_loop(fp, s, nbat, work%u, work%w, work%rho, &
-                                     work%pr, work%m, work%fl, work%bxx, &
-                                     work%bxz, work%bzx, work%bzz, work%ax, &
-                                     work%az, work%ar, work%ux, work%wx, &
-                                     work%ate, work%gxx, work%gxz, work%gzx, &
-                                     work%gzz, b%jb, b%dxb, b%dzb, &
-                                     b%rr2b, b%wb, b%fb, b%tb, &
-                                     acc, visc_dt)
-        else
+                               work%pr, work%m, work%fl, work%bxx, work%bxz, &
+                               work%bzx, work%bzz, work%ax, work%az, &
+                               work%ar, work%ux, work%wx, work%ate, &
+                               work%gxx, work%gxz, work%gzx, work%gzz, b%jb, &
+                               b%dxb, b%dzb, b%rr2b, b%wb, b%fb, b%tb, acc, &
+                               visc_dt)
+            if (fp%viscous_implicit) then
+                call granular_pairs(work, b, ch, fp, s, nbat)
+            else
+                call granular_viscous_loop(s, nbat, fp, work%u, work%w, &
+                                           work%rho, work%m, work%fl, &
+                                           work%eta, work%p, work%gam, &
+                                           work%ax, work%az, work%ate, b%jb, &
+                                           b%rr2b, b%fb, acc)
+            end if
+        case default
             call water_loop(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
                             work%p, work%m, work%cs, work%ax, work%az, &
                             work%ar, work%ux, work%wx, work%ate, b%jb, &
                             b%dxb, b%dzb, b%rr2b, b%wb, b%gxi, &
                             b%gzi, gxj, gzj, b%tb, acc, visc_dt)
+        end select
+        ! the sums only some scenes ask for, in arrays only they allocate
+        if (OPTIONAL_PHYSICS .and. vort) then
+            call vorticity_loop(s, nbat, work%u, work%w, work%rho, work%m, &
+                                work%fl, work%vt, b%jb, b%gxi, b%gzi, gxj, &
+                                gzj)
         end if
-        if (OPTIONAL_PHYSICS) call optional_terms(work, b, ch, fp, s, nbat, &
-                                                  vort, gxj, gzj, acc)
+        if (OPTIONAL_PHYSICS .and. fp%kernel_sums) then
+            call kernel_sum_loop(s, nbat, work%rho, work%m, work%fl, work%sw, &
+                                 b%jb, b%wb)
+        end if
         work%ax(s) = work%ax(s) + acc(1)
         work%az(s) = work%az(s) + acc(2)
         work%ar(s) = work%ar(s) + acc(3)
@@ -893,52 +915,6 @@ contains
         end do
     end subroutine kgc_matrices
 
-    !> The terms of the optional physics for sorted particle s and its batch
-    !> (viscosity models, SPS, vorticity, kernel-correction sums, velocity
-    !> gradients); absent from the water-only build.
-    subroutine optional_terms(work, b, ch, fp, s, nbat, vort, gxj, gzj, acc)
-        type(sweep_work_t), intent(inout) :: work
-        type(batch_t), intent(in) :: b
-        type(chunk_t), intent(inout) :: ch
-        type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: s, nbat
-        logical, intent(in) :: vort
-        real(wp), intent(in) :: gxj(*), gzj(*)   !< j side's kernel gradients
-        real(wp), intent(inout) :: acc(6)
-        if (fp%multiphase) then
-            ! (its pair terms are `two_phase_pair_terms`)
-            if (fp%viscous_implicit) call multiphase_pairs(work, b, ch, s, nbat)
-        else if (fp%viscosity == VISC_GRANULAR .and. fp%viscous_implicit) then
-            call granular_pairs(work, b, ch, fp, s, nbat)
-        else if (fp%viscosity == VISC_GRANULAR) then
-            call granular_viscous_loop(s, nbat, fp, work%u, work%w, work%rho, &
-                                work%m, work%fl, work%eta, work%p, work%gam, &
-                                work%ax, work%az, work%ate, b%jb, &
-                                b%rr2b, b%fb, acc)
-        end if
-        if (fp%viscosity == VISC_SPS .and. .not. fused_viscous(fp)) then
-            call sps_stress_loop(s, nbat, work%u, work%w, work%m, work%txx, &
-                           work%txz, work%tzz, work%ax, work%az, work%ate, &
-                           b%jb, b%gxi, b%gzi, gxj, &
-                           gzj, acc)
-        end if
-        if (vort) then
-            call vorticity_loop(s, nbat, work%u, work%w, work%rho, &
-                                 work%m, work%fl, work%vt, b%jb, &
-                                 b%gxi, b%gzi, gxj, gzj)
-        end if
-        if (fp%kernel_sums) then
-            call kernel_sum_loop(s, nbat, work%rho, work%m, work%fl, work%sw, &
-                                  b%jb, b%wb)
-        end if
-        if (fp%gradients .and. fp%viscosity /= VISC_GRANULAR .and. .not. &
-            (fused_viscous(fp) .and. fp%viscosity == VISC_SPS)) then
-            call gradient_loop(s, nbat, fp%wall_factor, work%u, work%w, &
-                                work%rho, work%m, work%fl, work%gxx, &
-                                work%gxz, work%gzx, work%gzz, b%jb, &
-                                b%gxi, b%gzi, gxj, gzj)
-        end if
-    end subroutine optional_terms
 
     !> The Riemann solver's terms of sorted particle s and its batch; they
     !> replace `pair_terms` and the laminar viscosity (`riemann`).
@@ -1149,15 +1125,6 @@ contains
 
 
 
-    !> Whether `viscous_pair_terms` takes the viscous scene's pair terms:
-    !> laminar or SPS viscosity of a single-phase scene without a Riemann
-    !> solver.
-    pure logical function fused_viscous(fp)
-        type(force_params_t), intent(in) :: fp
-        fused_viscous = (fp%viscosity == VISC_LAMINAR .or. &
-                         fp%viscosity == VISC_SPS) .and. &
-                        .not. fp%multiphase .and. fp%rs%solver == RIEMANN_NONE
-    end function fused_viscous
 
 
 

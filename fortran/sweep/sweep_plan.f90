@@ -4,11 +4,14 @@ module sweep_plan
     use kinds, only: wp, ip
     use kernels, only: kernel_t
     use rheology, only: granular_t
-    use riemann, only: riemann_t
+    use riemann, only: riemann_t, RIEMANN_NONE
     implicit none
     private
-    public :: force_params_t, VISC_ARTIFICIAL, VISC_LAMINAR, VISC_SPS, &
-              VISC_GRANULAR, BC_REPULSIVE, BC_DYNAMIC, FP_MAX_PHASES
+    public :: force_params_t, plan_sweep, VISC_ARTIFICIAL, VISC_LAMINAR, &
+              VISC_SPS, VISC_GRANULAR, BC_REPULSIVE, BC_DYNAMIC, &
+              FP_MAX_PHASES, SWEEP_WATER, SWEEP_LAMINAR, SWEEP_SPS, &
+              SWEEP_RIEMANN, SWEEP_RIEMANN_SPS, SWEEP_GRANULAR, &
+              SWEEP_TWO_PHASE
     integer(ip), parameter :: FP_MAX_PHASES = 4    !< phases of a scene
     integer(ip), parameter :: VISC_ARTIFICIAL = 1  !< Monaghan (1992)
     integer(ip), parameter :: VISC_LAMINAR = 2     !< Lo & Shao (2002)
@@ -18,8 +21,27 @@ module sweep_plan
     integer(ip), parameter :: BC_REPULSIVE = 1     !< Monaghan & Kos
     integer(ip), parameter :: BC_DYNAMIC = 2       !< Dalrymple
 
+    ! The kinds of sweep, one per kind of scene: which pair loop each
+    ! pair of fluid particles goes through (`sweep_particle`).
+    !> SPHysics' water: Monaghan's artificial viscosity
+    integer(ip), parameter :: SWEEP_WATER = 1
+    !> laminar viscosity (Lo & Shao 2002)
+    integer(ip), parameter :: SWEEP_LAMINAR = 2
+    !> laminar viscosity, SPS stress and velocity gradients
+    integer(ip), parameter :: SWEEP_SPS = 3
+    !> a Riemann solver (with its laminar viscosity)
+    integer(ip), parameter :: SWEEP_RIEMANN = 4
+    !> a Riemann solver, the SPS stress and velocity gradients
+    integer(ip), parameter :: SWEEP_RIEMANN_SPS = 5
+    !> single-phase mu(I): its loop and the viscous term (implicit or not)
+    integer(ip), parameter :: SWEEP_GRANULAR = 6
+    !> the multi-phase terms (model.md 3)
+    integer(ip), parameter :: SWEEP_TWO_PHASE = 7
+
     !> What the sweep computes, fixed at initialisation.
     type :: force_params_t
+        !> the kind of sweep (SWEEP_*, `plan_sweep`)
+        integer(ip) :: kind = SWEEP_WATER
         type(kernel_t) :: kernel
         integer(ip) :: viscosity = VISC_ARTIFICIAL
         integer(ip) :: bc = BC_DYNAMIC
@@ -27,6 +49,9 @@ module sweep_plan
         real(wp) :: nu = 0           !< kinematic viscosity (laminar, SPS)
         real(wp) :: eta2 = 0         !< (0.1 h)^2, keeps 1/r^2 finite
         logical :: gradients = .false.   !< velocity gradients wanted
+        logical :: sps = .false.         !< SPS stress (tau of each particle)
+        !> each particle's apparent viscosity eta (mu(I) and multi-phase)
+        logical :: granular = .false.
         !> kernel correction (SPHysics i_kernelcorrection = 1): the Shepard
         !> sum that normalises XSPH
         logical :: kernel_sums = .false.
@@ -77,4 +102,25 @@ module sweep_plan
         !> a scene with floating bodies (1 SC, 0.5 BCC lattice), else 1
         real(wp) :: repulsion_scale = 1
     end type force_params_t
+contains
+
+    !> The kind of sweep of a scene and the flags that follow from its
+    !> viscosity, set once its options are (`config_finalise`).
+    pure subroutine plan_sweep(fp)
+        type(force_params_t), intent(inout) :: fp
+        fp%sps = fp%viscosity == VISC_SPS
+        fp%granular = fp%viscosity == VISC_GRANULAR
+        if (fp%rs%solver /= RIEMANN_NONE) then
+            fp%kind = merge(SWEEP_RIEMANN_SPS, SWEEP_RIEMANN, fp%sps)
+        else if (fp%multiphase) then
+            fp%kind = SWEEP_TWO_PHASE
+        else
+            select case (fp%viscosity)
+            case (VISC_LAMINAR); fp%kind = SWEEP_LAMINAR
+            case (VISC_SPS); fp%kind = SWEEP_SPS
+            case (VISC_GRANULAR); fp%kind = SWEEP_GRANULAR
+            case default; fp%kind = SWEEP_WATER
+            end select
+        end if
+    end subroutine plan_sweep
 end module sweep_plan
