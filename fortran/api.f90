@@ -9,7 +9,7 @@ module api
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, set_error
     use particles, only: NFIELD, F_X, F_Z, F_U, F_W, F_RHO, F_P, F_MASS, F_TE
-    use integrators, only: simulation_t, sim_allocate, sim_memory
+    use simulation, only: simulation_t, sim_allocate, sim_memory
     use config, only: config_set_int, config_set_real, phase_set_real, &
                       phase_set_int
     use bodies, only: gate_t, paddle_t, wedge_t

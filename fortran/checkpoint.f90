@@ -35,7 +35,8 @@ module checkpoint
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, set_error
     use config, only: BC_REPULSIVE
-    use integrators, only: simulation_t, update_eos, riemann_reset
+    use simulation, only: simulation_t
+    use time_schemes, only: update_eos, riemann_reset
     use boundaries, only: update_normals
     implicit none
     private

@@ -10,9 +10,9 @@
 module solver
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_BLOWUP, set_error
-    use integrators, only: simulation_t, take_step, apply_density_filter, &
-                           refresh_pore_pressure, &
-                           update_eos, sim_prepare
+    use simulation, only: simulation_t
+    use time_schemes, only: take_step, apply_density_filter, &
+                            refresh_pore_pressure, update_eos, sim_prepare
     use boundaries, only: domain_init
     use config, only: config_finalise, BC_REPULSIVE
     use sweep_plan, only: VISC_GRANULAR

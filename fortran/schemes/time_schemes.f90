@@ -1,4 +1,4 @@
-!> The simulation object and the time-stepping schemes of SPHysics2D.
+!> The time-stepping schemes of SPHysics2D.
 !>
 !> The schemes of SPHysics2D:
 !> - predictor-corrector (i_algorithm = 1): half steps from the old state
@@ -25,130 +25,34 @@
 !> the next step uses), not by the one just taken, exactly as SPHysics2D
 !> does; the difference is at most one dt over a run, and keeping it makes
 !> the DT and PART times match the original's.
-module integrators
+module time_schemes
     use, intrinsic :: iso_fortran_env, only: real32
-    use kinds, only: wp, ip, i8
+    use kinds, only: wp, ip
     use status, only: SPH_OK
-    use particles, only: particles_t, particles_alloc
+    use simulation, only: simulation_t
     use config, only: config_t, pore_water_density, ALG_SYMPLECTIC, &
                       ALG_VERLET, ALG_BEEMAN, &
                       BC_DALRYMPLE, BC_REPULSIVE
     use eos, only: tait_pressure, tait_sound_speed, eos_pressure, &
                    eos_sound_speed, EOS_TAIT
     use sweep_plan, only: VISC_SPS, VISC_GRANULAR
-    use sweep, only: rates_t, sweep_work_t, rates_alloc, compute_rates, &
-                     wall_t, implicit_viscous_step, implicit_work_bytes, &
-                     sweep_scratch_bytes
+    use sweep, only: rates_alloc, compute_rates
+    use implicit_viscous, only: implicit_viscous_step
     use rheology, only: granular_viscosity, strain_rate_magnitude
     use pore_pressure, only: column_pore_pressure
     use filters, only: density_filter
-    use neighbours, only: cell_grid_t
-    use bodies, only: gate_t, move_gates, paddle_t, move_paddle, wedge_t, &
-                      move_wedge
-    use boundaries, only: domain_t, lost_log_t, check_limits, wall_links_t, &
-                          update_normals
+    use bodies, only: move_gates, move_paddle, move_wedge
+    use boundaries, only: check_limits, update_normals
     use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV, NSLOPE
-    use floating_bodies, only: body_set_t, body_forces, body_time_step, &
-                               move_bodies, body_set_bytes
+    use floating_bodies, only: body_forces, body_time_step, move_bodies
     implicit none
     private
-    public :: simulation_t, sim_allocate, take_step, apply_density_filter, &
-              update_eos, sim_prepare, sim_memory, riemann_reset, &
-              refresh_pore_pressure
+    public :: take_step, apply_density_filter, update_eos, sim_prepare, &
+              riemann_reset, refresh_pore_pressure
 
-    !> Everything one run owns.
-    type :: simulation_t
-        type(config_t) :: cfg
-        type(particles_t) :: pt
-        real(wp), allocatable :: x0(:), z0(:), u0(:), w0(:), rho_old(:), &
-                                 te0(:)
-        real(wp), allocatable :: xdot(:), zdot(:), udot(:), wdot(:)
-        !> Verlet: the state one step back; Beeman: the rates of the last two
-        !> steps (allocated only for these schemes)
-        real(wp), allocatable :: um1(:), wm1(:), rhom1(:), tem1(:)
-        real(wp), allocatable :: udotm1(:), wdotm1(:), rdotm1(:), udoto(:), &
-                                 wdoto(:), rdoto(:)
-        integer(ip) :: nstep_verlet = 0
-        !> this step ends with a PART file (for the i_vort vorticity)
-        logical :: output_step = .false.
-        type(rates_t) :: rates
-        type(sweep_work_t) :: work
-        !> SPS stress over density (xx, xz, zz), SPS scenes only
-        real(wp), allocatable :: tau(:, :)
-        !> granular scenes only: apparent dynamic viscosity of each particle
-        real(wp), allocatable :: eta(:)
-        !> granular_form 2: eta grad v^T / rho^2 (xx, xz, zx, zz)
-        real(wp), allocatable :: btr(:, :)
-        !> single-phase granular scenes: |gamma_dot| of each particle from
-        !> the last evaluation (the basal friction of wall pairs)
-        real(wp), allocatable :: gam(:)
-        !> implicit granular viscosity: the velocity changes of each
-        !> particle's last two solves (its next first guess)
-        real(wp), allocatable :: vcorr(:, :)
-        !> multi-phase scenes only: phase of each particle (0 boundary),
-        !> per phase its rho0, sediment flag and water viscosity, and the
-        !> backpressure of each particle (if on)
-        integer(ip), allocatable :: phase(:)
-        real(wp), allocatable :: phase_rho0(:), phase_sediment(:), &
-                                 phase_nu(:), p_back(:)
-        !> Riemann solvers only: particle volumes (Parshikov: m / rho at
-        !> each evaluation); with TVD the gradients of the last evaluation
-        real(wp), allocatable :: vol(:), slopes_lag(:, :)
-        !> Vila's conservative form only: mass, momentum and total energy
-        !> of each particle volume (V rho, V rho u, V rho w, V E), total
-        !> energy per volume E, and the step's starting values
-        real(wp), allocatable :: vmass(:), vmx(:), vmz(:), ven(:), etot(:)
-        real(wp), allocatable :: vol0(:), vmass0(:), vmx0(:), vmz0(:), ven0(:)
-        !> repulsive boundaries only: wall links and normals
-        type(wall_links_t) :: links
-        type(wall_t) :: wall
-        type(cell_grid_t) :: filter_grid
-        type(domain_t) :: domain
-        type(gate_t), allocatable :: gates(:)
-        type(paddle_t), allocatable :: paddles(:)
-        type(wedge_t), allocatable :: wedges(:)
-        !> floating bodies (nothing allocated in a scene without them)
-        type(body_set_t) :: bodies
-        type(lost_log_t) :: lost
-        ! -- clock and counters, as SPHysics keeps them --
-        real(wp) :: time = 0, dt = 0
-        real(wp) :: dt_1 = 0, dt_2 = 0, dt_new = 0   !< last time-step test
-        !> granular scenes: the explicit viscous limit c_nu h^2 / nu_max
-        real(wp) :: dt_visc = huge(1.0_wp)
-        real(wp) :: eta_peak = 0     !< largest viscosity seen (Pa s)
-        !> energy guard: datum (lowest fluid z at the start), initial
-        !> mechanical energy above it
-        real(wp) :: e_datum = 0, e_initial = 0
-        integer(i8) :: capped = 0    !< particle-evaluations at eta_max
-        !> implicit granular viscosity: iterations of the last solve and the
-        !> most of any solve (-1 once a solve has not converged)
-        integer(ip) :: cg_iters = 0, cg_iters_max = 0
-        !> the evaluation in progress is the second of a two-stage step
-        !> (predictor-corrector, symplectic, Vila's): the sweep may take the
-        !> pairs of the first (`compute_rates`)
-        logical :: half_step_eval = .false.
-        integer(i8) :: itime = 0       !< steps taken
-        integer(ip) :: ngrab = 0       !< PART files due so far
-        integer(ip) :: ngrab_det = 0   !< DETPART files due so far
-        real(wp) :: grab_e = 0, tdetail = 0
-        integer(ip) :: nstep_dbc = 0
-        integer(ip) :: resume_at = 0   !< where `advance` resumes
-        logical :: initialised = .false.
-    end type simulation_t
 
 contains
 
-    !> Allocate the state and work arrays of np particles.
-    subroutine sim_allocate(sim, np, nb, nbf)
-        type(simulation_t), intent(inout) :: sim
-        integer(ip), intent(in) :: np, nb, nbf
-        call particles_alloc(sim%pt, np, nb, nbf)
-        allocate (sim%x0(np), sim%z0(np), sim%u0(np), sim%w0(np), &
-                  sim%rho_old(np), sim%te0(np), source=0.0_wp)
-        allocate (sim%xdot(np), sim%zdot(np), sim%udot(np), sim%wdot(np), &
-                  source=0.0_wp)
-        allocate (sim%gates(0), sim%paddles(0), sim%wedges(0))
-    end subroutine sim_allocate
 
     !> The end-of-step moves of all boundaries that move: the prescribed
     !> ones (`move_objects`, positions stored at the run's precision), then
@@ -197,78 +101,6 @@ contains
                          sim%links, sim%wall, sim%cfg%h)
     end subroutine move_floating
 
-    !> Bytes of the arrays this simulation has allocated (state, work,
-    !> and whatever its physics asked for), by group: 1 particles and
-    !> integrator, 2 rates, 3 sweep work, 4 optional physics (SPS stress,
-    !> viscosities, phases, backpressure, wall normals, scheme history).
-    pure function sim_memory(sim) result(bytes)
-        type(simulation_t), intent(in) :: sim
-        real(wp) :: bytes(4)
-        bytes = 0
-        associate (pt => sim%pt, r => sim%rates, w => sim%work)
-            bytes(1) = nbytes(pt%x) + nbytes(pt%z) + nbytes(pt%u) &
-                + nbytes(pt%w) + nbytes(pt%rho) + nbytes(pt%p) &
-                + nbytes(pt%mass) + nbytes(pt%te) + nbytes(pt%cs) &
-                + 4.0_wp * size(pt%iflag) + nbytes(sim%x0) + nbytes(sim%z0) &
-                + nbytes(sim%u0) + nbytes(sim%w0) + nbytes(sim%rho_old) &
-                + nbytes(sim%te0) + nbytes(sim%xdot) + nbytes(sim%zdot) &
-                + nbytes(sim%udot) + nbytes(sim%wdot)
-            bytes(2) = nbytes(r%ax) + nbytes(r%az) + nbytes(r%ar) &
-                + nbytes(r%ux) + nbytes(r%wx) + nbytes(r%ate) &
-                + nbytes(r%dudx) + nbytes(r%dudz) + nbytes(r%dwdx) &
-                + nbytes(r%dwdz) + nbytes(r%conc) + nbytes(r%swab) &
-                + nbytes(r%vort)
-            bytes(3) = nbytes(w%x) + nbytes(w%z) + nbytes(w%u) + nbytes(w%w) &
-                + nbytes(w%rho) + nbytes(w%pr) + nbytes(w%p) + nbytes(w%m) &
-                + nbytes(w%cs) + nbytes(w%fl) + nbytes(w%ax) + nbytes(w%az) &
-                + nbytes(w%ar) + nbytes(w%ux) + nbytes(w%wx) + nbytes(w%ate) &
-                + nbytes(w%txx) + nbytes(w%txz) + nbytes(w%tzz) &
-                + nbytes(w%gxx) + nbytes(w%gxz) + nbytes(w%gzx) &
-                + nbytes(w%gzz) + nbytes(w%eta) + nbytes(w%sw) + nbytes(w%vt) &
-                + nbytes(w%ph) + nbytes(w%rref) + nbytes(w%sed) &
-                + nbytes(w%nuw) + nbytes(w%conc) + nbytes(w%cw) &
-                + nbytes(w%cd) + nbytes(w%irho) + nbytes(w%bxx) + nbytes(w%bxz) &
-                + nbytes(w%bzx) + nbytes(w%bzz) + sweep_scratch_bytes(w)
-            if (allocated(w%grid%cell_end)) bytes(3) = bytes(3) + 4.0_wp &
-                * (size(w%grid%cell_end) + size(w%grid%order) &
-                   + size(w%grid%cell_of) + size(w%grid%pcell))
-            bytes(4) = nbytes(sim%um1) + nbytes(sim%wm1) + nbytes(sim%rhom1) &
-                + nbytes(sim%tem1) + nbytes(sim%udotm1) + nbytes(sim%wdotm1) &
-                + nbytes(sim%rdotm1) + nbytes(sim%udoto) + nbytes(sim%wdoto) &
-                + nbytes(sim%rdoto) + nbytes(sim%eta) &
-                + nbytes(sim%phase_rho0) + nbytes(sim%phase_sediment) &
-                + nbytes(sim%phase_nu) + nbytes(sim%p_back) &
-                + nbytes(sim%wall%xn) + nbytes(sim%wall%zn) &
-                + nbytes(sim%wall%xt) + nbytes(sim%wall%zt) &
-                + nbytes(sim%wall%delta_back) + nbytes(sim%wall%delta_fwd) &
-                + nbytes(sim%vol) + nbytes(sim%vmass) + nbytes(sim%vmx) &
-                + nbytes(sim%vmz) + nbytes(sim%ven) + nbytes(sim%etot) &
-                + nbytes(sim%vol0) + nbytes(sim%vmass0) + nbytes(sim%vmx0) &
-                + nbytes(sim%vmz0) + nbytes(sim%ven0) + nbytes(r%av) &
-                + nbytes(w%en) + nbytes(w%vol) + nbytes(w%av)
-            if (allocated(sim%slopes_lag)) bytes(4) = bytes(4) + 8.0_wp &
-                * (size(sim%slopes_lag) + size(r%slopes))
-            if (allocated(w%sl)) bytes(4) = bytes(4) + 8.0_wp &
-                * (size(w%sl) + size(w%gs))
-            if (allocated(sim%tau)) bytes(4) = bytes(4) + 8.0_wp * size(sim%tau)
-            if (allocated(sim%btr)) bytes(4) = bytes(4) + 8.0_wp * size(sim%btr)
-            bytes(4) = bytes(4) + nbytes(sim%gam)
-            bytes(3) = bytes(3) + nbytes(w%gam)
-            if (allocated(sim%vcorr)) bytes(4) = bytes(4) + 8.0_wp &
-                * size(sim%vcorr)
-            bytes(3) = bytes(3) + implicit_work_bytes(w%iv)
-            if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
-                                                 * size(sim%phase)
-            bytes(4) = bytes(4) + body_set_bytes(sim%bodies)
-            if (allocated(w%el)) bytes(3) = bytes(3) + nbytes(w%el)
-        end associate
-    contains
-        pure real(wp) function nbytes(a)
-            real(wp), allocatable, intent(in) :: a(:)
-            nbytes = 0
-            if (allocated(a)) nbytes = 8.0_wp * size(a)
-        end function nbytes
-    end function sim_memory
 
     !> Allocate what the chosen physics needs (after the options are final):
     !> the rates, the SPS stress, the wall normals.  Nothing else is.
@@ -1133,4 +965,4 @@ contains
         if (stat /= SPH_OK) return
         call update_eos(sim, sim%pt%nb + 1, sim%pt%np)
     end subroutine apply_density_filter
-end module integrators
+end module time_schemes
