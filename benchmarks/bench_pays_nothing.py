@@ -7,7 +7,7 @@ the same particles), each in a fresh process so that its peak memory is its
 own.  Prints ns per particle-step and the peak resident memory of the
 process; the water-only line is the baseline the others are compared with,
 and the water-only scene allocates none of the arrays of the others (see
-`sim_prepare` in fortran/integrators.f90: SPS stress, gradients,
+`sim_prepare` in fortran/schemes/time_schemes.f90: SPS stress, gradients,
 viscosities, phases, concentration, wall normals are allocated only when
 used).
 
@@ -83,7 +83,7 @@ def source_digest() -> str:
     files = [ROOT / "meson.build", ROOT / "meson.options", ROOT / "pyproject.toml"]
     for folder in ("fortran", "python"):
         files += sorted(p for p in (ROOT / folder).rglob("*")
-                        if p.is_file() and p.suffix in (".f90", ".py", ".build", ".txt"))
+                        if p.is_file() and p.suffix in (".f90", ".inc", ".in", ".py", ".build", ".txt"))
     for f in files:
         if f.exists():
             h.update(f.relative_to(ROOT).as_posix().encode())

@@ -6,7 +6,7 @@ window of steps is timed; the runs alternate between one thread and N
 drift falls on both alike.  The fields are the same to the last bit on any
 number of threads (tests/test_threads.py), so only the time differs.
 
-Only the pair sweep runs on threads (fortran/forces.f90, compute_rates);
+Only the pair sweep runs on threads (fortran/sweep/sweep.f90, compute_rates);
 the implicit viscous solve of the mu(I) cases, the sorting into cells and
 the time integration stay serial, which bounds the gain (Amdahl).
 

@@ -1,45 +1,54 @@
 # The numerical core, compiled once; the extension and Fortran tests link it.
+# Its folders: docs/fortran_map.md.
 build_conf = configuration_data()
 build_conf.set('OPTIONAL_PHYSICS',
                get_option('optional_physics') ? '.true.' : '.false.')
-build_options_src = configure_file(input: 'build_options.f90.in',
+build_options_src = configure_file(input: 'core/build_options.f90.in',
                                    output: 'build_options.f90',
                                    configuration: build_conf)
 # each option's allowed values, from the one table the Python side and the
 # docs read (python/sphysics2d/options.py)
 option_table_src = custom_target('option_table',
-  input: ['gen_option_table.py',
+  input: ['core/gen_option_table.py',
           meson.project_source_root() / 'python/sphysics2d/options.py'],
   output: 'option_table.f90',
   command: [py, '@INPUT0@', '@INPUT1@', '@OUTPUT@'])
 core_sources = [build_options_src, option_table_src] + files(
-  'kinds.f90',
-  'status.f90',
-  omp_dep.found() ? 'threads_openmp.f90' : 'threads_serial.f90',
-  'kernels.f90',
-  'eos.f90',
-  'riemann.f90',
-  'rheology.f90',
-  'pore_pressure.f90',
-  'particles.f90',
-  'neighbours.f90',
-  'stiff_solver.f90',
+  # core: kinds, error codes, threads, the particles, the options
+  'core/kinds.f90',
+  'core/status.f90',
+  omp_dep.found() ? 'core/threads_openmp.f90' : 'core/threads_serial.f90',
+  'core/particles.f90',
+  # models: kernels and the material laws
+  'models/kernels.f90',
+  'models/eos.f90',
+  'models/rheology.f90',
+  'models/pore_pressure.f90',
+  # terms: what one pair of particles contributes (pair_terms.inc is
+  # included by sweep/pair_loops.f90)
+  'terms/riemann.f90',
+  # sweep: neighbours, the sweep's plan, its pair loops and machinery
+  'sweep/neighbours.f90',
   'sweep/sweep_plan.f90',
   'sweep/pair_loops.f90',
   'sweep/sweep.f90',
+  'schemes/linear_solve.f90',
   'schemes/implicit_viscous.f90',
-  'filters.f90',
-  'config.f90',
-  'bodies.f90',
-  'boundaries.f90',
-  'floating_bodies.f90',
+  'schemes/filters.f90',
+  'core/config.f90',
+  # geometry: walls, prescribed motions, floating bodies
+  'geometry/moving_boundaries.f90',
+  'geometry/boundaries.f90',
+  'geometry/floating_bodies.f90',
+  # schemes: the simulation object, the stepping schemes, the run loop
   'schemes/simulation.f90',
   'schemes/time_schemes.f90',
-  'solver.f90',
-  'checkpoint.f90',
-  'api.f90',
+  'schemes/run_loop.f90',
+  # io: checkpoints; api: the surface f2py wraps
+  'io/checkpoint.f90',
+  'api/api.f90',
 )
-api_source = files('api.f90')
+api_source = files('api/api.f90')
 
 sphcore = static_library('sphcore', core_sources,
   fortran_args: core_args,

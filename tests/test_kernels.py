@@ -1,4 +1,4 @@
-"""Kernels of the core (fortran/kernels.f90) through the api."""
+"""Kernels of the core (fortran/models/kernels.f90) through the api."""
 
 import numpy as np
 import pytest

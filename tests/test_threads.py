@@ -2,7 +2,7 @@
 number of threads.
 
 The sweep runs chunks of whole cell rows or columns, the odd chunks at
-once and then the even ones (``plan_chunks`` in fortran/forces.f90); the
+once and then the even ones (``plan_chunks`` in fortran/sweep/sweep.f90); the
 chunks come from the grid, never from the thread count, so every
 particle's sums are added in the same order (and the lists the chunks
 make are read in chunk order).  Each scene here runs the same steps on 1,

@@ -4,7 +4,7 @@
 module implicit_viscous
     use kinds, only: wp, ip
     use sweep, only: sweep_work_t
-    use stiff_solver, only: system_reserve, system_reserve_entries, &
+    use linear_solve, only: system_reserve, system_reserve_entries, &
                             ssor_conjugate_gradients
     implicit none
     private
@@ -15,7 +15,7 @@ contains
     !> The granular viscous term over a step dt, implicit in the velocity
     !> where it is stiff: solves m_i u_i + dt sum_j kappa_ij (u_i - u_j) =
     !> m_i u*_i (u*: the velocity after the other forces) by conjugate
-    !> gradients (module stiff_solver) on the pairs of the last
+    !> gradients (module linear_solve) on the pairs of the last
     !> sweep (`granular_pairs`, `multiphase_pairs`).  The matrix is
     !> symmetric positive definite (the masses plus a graph Laplacian of
     !> kappa >= 0); u and w are solved together.  A capped viscosity

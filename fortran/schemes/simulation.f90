@@ -8,7 +8,7 @@ module simulation
     use sweep, only: rates_t, sweep_work_t, wall_t, implicit_work_bytes, &
                      sweep_scratch_bytes
     use neighbours, only: cell_grid_t
-    use bodies, only: gate_t, paddle_t, wedge_t
+    use moving_boundaries, only: gate_t, paddle_t, wedge_t
     use boundaries, only: domain_t, lost_log_t, wall_links_t
     use floating_bodies, only: body_set_t, body_set_bytes
     implicit none

@@ -41,7 +41,7 @@ module time_schemes
     use rheology, only: granular_viscosity, strain_rate_magnitude
     use pore_pressure, only: column_pore_pressure
     use filters, only: density_filter
-    use bodies, only: move_gates, move_paddle, move_wedge
+    use moving_boundaries, only: move_gates, move_paddle, move_wedge
     use boundaries, only: check_limits, update_normals
     use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV, NSLOPE
     use floating_bodies, only: body_forces, body_time_step, move_bodies

@@ -627,7 +627,7 @@ contains
 
     !> The SPS stress term alone (scenes whose other terms are a Riemann
     !> solver's), with tau / rho^2 as SPHysics holds it (of the previous
-    !> evaluation, see `integrators`).
+    !> evaluation, see `time_schemes`).
     subroutine sps_stress_loop(s, nbat, u, w, m, txx, txz, tzz, ax, az, ate, &
                                jb, gxi, gzi, gxj, gzj, acc)
         integer(ip), intent(in) :: s, nbat

@@ -61,7 +61,7 @@ module sweep
                           tensile_coefficients, granular_viscous_loop, &
                           granular_pair_coefficients, sps_stress_loop, &
                           vorticity_loop, kernel_sum_loop, gradient_loop
-    use stiff_solver, only: stiff_system_t, system_bytes
+    use linear_solve, only: stiff_system_t, system_bytes
     implicit none
     private
     public :: rates_t, sweep_work_t, wall_t, rates_alloc, compute_rates, &
@@ -159,7 +159,7 @@ module sweep
         real(wp), allocatable :: x(:), z(:), u(:), w(:), rho(:), pr(:), &
                                  p(:), m(:), cs(:)
         real(wp), allocatable :: fl(:)   !< 1 for fluid, 0 for boundary
-        !> `viscous_pair_terms`: each particle's tensile coefficient R
+        !> `laminar_loop`, `sps_loop`: each particle's tensile coefficient R
         !> (Monaghan 2000; 0 for kernels without the correction)
         real(wp), allocatable :: rt(:)
         !> floating bodies, dynamic boundaries: 0 for fixed boundary
@@ -915,7 +915,7 @@ contains
 
 
     !> The Riemann solver's terms of sorted particle s and its batch; they
-    !> replace `pair_terms` and the laminar viscosity (`riemann`).
+    !> replace `water_loop` and the laminar viscosity (`riemann`).
     subroutine riemann_pairs(work, b, fp, s, nbat, gxj, gzj, visc_dt)
         type(sweep_work_t), intent(inout) :: work
         type(batch_t), intent(inout) :: b
@@ -1146,7 +1146,7 @@ contains
         call move_alloc(rtmp, ch%vpk)
     end subroutine reserve_pairs
 
-    !> The implicit form of the viscous part of `two_phase_pair_terms` (the
+    !> The implicit form of the viscous part of `two_phase_loop` (the
     !> harmonic-mean and Owen viscosities, no-slip walls included): the
     !> implicit share of its pair factors lam (in the batch's tb; nonzero for
     !> the pairs that touch the sediment) as coefficients kappa = -m_i m_j lam
@@ -1191,7 +1191,7 @@ contains
         dsum(s) = dsum(s) + acc
     end subroutine add_kappa_sums
 
-    !> The implicit form of `granular_terms`: for each pair of the batch the
+    !> The implicit form of `granular_viscous_loop`: for each pair of the batch the
     !> coefficient kappa = -m_i m_j 2 eta_ij / (rho_i rho_j) r.gradW /
     !> (r^2 + eta^2) f >= 0 (f the no-slip factor of wall pairs), appended
     !> to the sweep's pair list for `implicit_viscous_step`.

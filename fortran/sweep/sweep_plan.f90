@@ -63,11 +63,11 @@ module sweep_plan
         !> mirror the fluid velocity (no-slip, Morris et al. 1997); 1: the
         !> wall particles' own velocity (SPHysics)
         real(wp) :: wall_factor = 1
-        !> delta-SPH density diffusion, delta h (0: off; `diffusion_terms`)
+        !> delta-SPH density diffusion, delta h (0: off; `diffusion_pair`)
         real(wp) :: delta_hc = 0
         real(wp) :: rho0 = 1000      !< reference density (Tait)
         real(wp) :: gamma = 7        !< Tait exponent
-        !> multi-phase density diffusion (`two_phase_pair_terms`), per
+        !> multi-phase density diffusion (`two_phase_loop`), per
         !> phase: delta h c0, the hydrostatic density slope g rho' / c0^2
         !> (rho' the weight its own EOS carries: less the pore water's where
         !> the backpressure carries that), rho0 and gamma - 2
@@ -79,7 +79,7 @@ module sweep_plan
         !> coefficients (`granular_pairs`)
         logical :: viscous_implicit = .false.
         !> mu(I): also div(eta grad v^T), the part of the stress divergence
-        !> the laminar term leaves out (`granular_pair_terms`), from the
+        !> the laminar term leaves out (`granular_loop`), from the
         !> particles' eta grad v^T / rho^2 of the last evaluation
         logical :: granular_full = .false.
         !> single-phase mu(I) scenes: the material, for the basal friction

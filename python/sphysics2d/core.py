@@ -20,7 +20,7 @@ FIELDS = ("x", "z", "u", "w", "rho", "p", "mass", "te")
 #: Status codes (fortran/status.f90).
 SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, SPH_BLOWUP, SPH_LIMIT = range(5)
 
-#: Events returned by ``advance`` (fortran/solver.f90).
+#: Events returned by ``advance`` (fortran/schemes/run_loop.f90).
 EV_PART, EV_DETAIL, EV_DONE, EV_PAUSE, EV_FLUSH = range(1, 6)
 
 #: Checkpoint entry flags and sizes (fortran/checkpoint.f90).
@@ -33,7 +33,7 @@ CLOCK_FIELDS = ("time", "dt", "dt_1", "dt_2", "dt_new", "itime", "ngrab",
                 "dt_visc", "eta_peak", "eta_capped", "cg_iters",
                 "cg_iters_max")
 
-#: Columns of ``get_floating_bodies`` (fortran/floating_bodies.f90,
+#: Columns of ``get_floating_bodies`` (fortran/geometry/floating_bodies.f90,
 #: body_state): the body and the rates of its last move.
 BODY_FIELDS = ("first", "last", "mass", "inertia", "x_size", "z_size",
                "density", "specific_weight", "friction", "x_centre",

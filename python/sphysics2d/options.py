@@ -4,8 +4,8 @@ Every way an option enters a run reads this table: ``sphysics2d run --set``
 (:func:`parse_option`), the :class:`~sphysics2d.simulation.Simulation`
 constructor that every case reader and the checkpoint loader go through
 (:func:`check_option`), the Fortran core's own check of each value it is
-handed (``fortran/option_table.f90``, generated from this table at build
-time by ``fortran/gen_option_table.py``) and the option list of the docs
+handed (``option_table.f90``, generated from this table at build
+time by ``fortran/core/gen_option_table.py``) and the option list of the docs
 (``docs/options.md``, :func:`markdown_table`; a test keeps it in step).
 So the four cannot disagree.
 

@@ -201,7 +201,7 @@ KIND_LEGEND = {0: "fixed boundary", 1: "moving boundary", 2: "fluid"}
 #: Phase labels where a case does not name its phases (sphysics2d.case).
 PHASE_LEGEND = {0: "boundary", 1: "water", 2: "granular"}
 
-#: The ENERGY columns (fortran/solver.f90 energy_record): name, units,
+#: The ENERGY columns (fortran/schemes/run_loop.f90 energy_record): name, units,
 #: meaning.  Energies are per metre of span, as the masses.
 ENERGY_COLUMNS = (
     ("time", "s", "simulated time"),
@@ -428,7 +428,7 @@ def granular_fields(sim, material=None) -> dict[str, np.ndarray]:
     """The granular fields of a frame that the core offers for ``sim``:
     ``eta`` (the core's), ``p_eff`` (p less the backpressure) and
     ``inertial_number`` (from the core's velocity gradients, as
-    fortran/rheology.f90 defines it); empty for a scene without a mu(I)
+    fortran/models/rheology.f90 defines it); empty for a scene without a mu(I)
     material."""
     from .core import SPHError
 
@@ -694,7 +694,7 @@ class CheckpointWriter(Writer):
 RUN_SUMMARY_NAME = "run_summary.json"
 RUN_SUMMARY_FORMAT_VERSION = 1
 
-#: The name a runtime guard's message gives (fortran/solver.f90
+#: The name a runtime guard's message gives (fortran/schemes/run_loop.f90
 #: check_guards: 'guard "density": step ...').
 _GUARD = re.compile(r'guard "([^"]+)"')
 #: The user limits of Simulation.run (simulation.py _check_limits).

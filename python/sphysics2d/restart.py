@@ -7,7 +7,7 @@ Two ways to continue a run, which differ in what they promise:
   then renamed) under a SHA-256 checksum of its arrays and metadata,
   holding every array and counter the core carries from one step to the
   next in double precision (the list is
-  ``fortran/checkpoint.f90``: particle state, the schemes' history, lagged
+  ``fortran/io/checkpoint.f90``: particle state, the schemes' history, lagged
   SPS stress and granular viscosity, wall normals, moving objects, lost
   particles, every clock and counter), the inputs that built the run and the
   writers' counters.  :func:`restore_checkpoint` puts it back into a new

@@ -7,7 +7,7 @@
 !> It resumes where it returned on the next call.  After every step the
 !> runtime guards check the state; a tripped guard stops with a message
 !> that names it, the step, the time and the worst particle.
-module solver
+module run_loop
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_BLOWUP, set_error
     use simulation, only: simulation_t
@@ -394,4 +394,4 @@ contains
             end if
         end associate
     end subroutine check_guards
-end module solver
+end module run_loop

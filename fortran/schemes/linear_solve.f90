@@ -8,7 +8,7 @@
 !> The system's arrays live in `stiff_system_t` and are kept from one step
 !> to the next, grown when a step needs more: allocating them at every step
 !> cost 5 % of the granular collapse in page faults.
-module stiff_solver
+module linear_solve
     use kinds, only: wp, ip
     implicit none
     private
@@ -225,4 +225,4 @@ contains
             end do
         end subroutine apply
     end subroutine pcg
-end module stiff_solver
+end module linear_solve

@@ -13,7 +13,7 @@
 !> piston-flap hinged flap_length below the bed, x = xc + (1 + (z - d)/
 !> (d + l)) S/2 cos(w t), 3 piston following a table of (t, x, u).  The
 !> wedge (`movingWedge`) slides down its slope along a table of (t, x).
-module bodies
+module moving_boundaries
     use kinds, only: wp, ip
     use particles, only: particles_t
     implicit none
@@ -171,4 +171,4 @@ contains
             end if
         end do
     end subroutine move_wedge
-end module bodies
+end module moving_boundaries

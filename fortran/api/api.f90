@@ -12,10 +12,10 @@ module api
     use simulation, only: simulation_t, sim_allocate, sim_memory
     use config, only: config_set_int, config_set_real, phase_set_real, &
                       phase_set_int
-    use bodies, only: gate_t, paddle_t, wedge_t
+    use moving_boundaries, only: gate_t, paddle_t, wedge_t
     use floating_bodies, only: floating_body_t, body_state, body_restart, &
                                N_BODY_STATE
-    use solver, only: sim_initialise, advance_sim => advance, energy_record
+    use run_loop, only: sim_initialise, advance_sim => advance, energy_record
     use kernels, only: kernel_t, kernel_init, kernel_w, kernel_f, kernel_valid
     use rheology, only: granular_t, inertial_number, friction_coefficient, &
                         granular_viscosity

@@ -25,7 +25,7 @@
 !> The entries are listed once, in `ckpt_visit`.  An array or counter that
 !> a new feature carries between steps must be added there, or restarts
 !> stop being exact (tests/test_restart.py runs every scheme both ways).
-!> This is a module of its own, beside `integrators`, so that the stepping
+!> This is a module of its own, beside `time_schemes`, so that the stepping
 !> code stays as it is.
 !>
 !> `resume_from_output` is the original's restart instead (SPHysics2D
