@@ -44,11 +44,13 @@ core_sources = [build_options_src, option_table_src] + files(
   'schemes/simulation.f90',
   'schemes/time_schemes.f90',
   'schemes/run_loop.f90',
-  # io: checkpoints; api: the surface f2py wraps
+  # io: checkpoints; api: the surface f2py wraps, and the tests' probes
   'io/checkpoint.f90',
   'api/api.f90',
+  'api/testing.f90',
 )
-api_source = files('api/api.f90')
+# the modules f2py wraps: the API and the tests' probes
+api_source = files('api/api.f90', 'api/testing.f90')
 
 sphcore = static_library('sphcore', core_sources,
   fortran_args: core_args,

@@ -283,7 +283,7 @@ def test_granular_fields_at_every_frame(collapse):
         gamma = np.sqrt(2 * grads["dudx"]**2 + 2 * grads["dwdz"]**2
                         + (grads["dudz"] + grads["dwdx"])**2)
         o = sim.options
-        core_i, _, _ = _core.api.granular_values(
+        core_i, _, _ = _core.testing.granular_values(
             gamma, np.asarray(sim.p, dtype=float), o["mu_s"], o["mu_2"],
             o["i0"], o["grain_d"], o["grain_rho"], o["alpha_r"], eta_max)
         stored = last["inertial_number"][()]

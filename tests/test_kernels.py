@@ -10,7 +10,7 @@ KERNELS = {1: "gaussian", 2: "quadratic", 3: "cubic", 5: "wendland"}
 
 
 def values(kid, h, r):
-    w, f, w0, stat, errmsg = _core.api.kernel_values(kid, h, np.asarray(r, float))
+    w, f, w0, stat, errmsg = _core.testing.kernel_values(kid, h, np.asarray(r, float))
     assert stat == 0, errmsg
     return w, f, w0
 
@@ -51,6 +51,6 @@ def test_compact_support_and_self_value(kid):
 
 
 def test_bad_kernel_is_refused():
-    *_, stat, errmsg = _core.api.kernel_values(4, 0.1, np.array([0.1]))
+    *_, stat, errmsg = _core.testing.kernel_values(4, 0.1, np.array([0.1]))
     assert stat != 0
     assert "kernel" in _message(errmsg)

@@ -11,7 +11,7 @@ MU_S, MU_2, I0, D, RHO_S, ALPHA, ETA_MAX = 0.38, 0.64, 0.279, 1.15e-3, 2500.0, 1
 
 
 def granular(g, p, eta_max=ETA_MAX):
-    i, mu, eta = _core.api.granular_values(np.atleast_1d(np.asarray(g, float)),
+    i, mu, eta = _core.testing.granular_values(np.atleast_1d(np.asarray(g, float)),
                                            np.atleast_1d(np.asarray(p, float)),
                                            MU_S, MU_2, I0, D, RHO_S, ALPHA, eta_max)
     return i, mu, eta

@@ -36,7 +36,7 @@ def solve(left, right, s0=0.0, eos=1, rho0=RHO0, b=B, gamma=GAMMA,
     n = len(left)
     sl = np.asarray(slopes, float)
     sl = np.resize(sl, (n, 3))
-    out = _core.api.riemann_values(eos, rho0, b, gamma, *left.T, *right.T,
+    out = _core.testing.riemann_values(eos, rho0, b, gamma, *left.T, *right.T,
                                    np.full(n, s0), 1.5, sl[:, 0], sl[:, 1],
                                    sl[:, 2])
     return [np.asarray(v) for v in out]

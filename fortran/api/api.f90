@@ -9,18 +9,14 @@ module api
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, set_error
     use particles, only: NFIELD, F_X, F_Z, F_U, F_W, F_RHO, F_P, F_MASS, F_TE
-    use simulation, only: simulation_t, sim_allocate, sim_memory
+    use simulation, only: simulation_t, sim_allocate, sim_memory, NCLOCK, &
+                          CLOCK_NAMES, clock_value
     use config, only: config_set_int, config_set_real, phase_set_real, &
                       phase_set_int
     use moving_boundaries, only: gate_t, paddle_t, wedge_t
     use floating_bodies, only: floating_body_t, body_state, body_restart, &
                                N_BODY_STATE
     use run_loop, only: sim_initialise, advance_sim => advance, energy_record
-    use kernels, only: kernel_t, kernel_init, kernel_w, kernel_f, kernel_valid
-    use rheology, only: granular_t, inertial_number, friction_coefficient, &
-                        granular_viscosity
-    use eos, only: eos_t
-    use riemann, only: hllc_state, limit_slopes
     use checkpoint, only: ckpt_visit, resume_from_output, CK_QUERY, CK_GET, &
                           CK_PUT
     use threads, only: HAVE_THREADS, max_threads, set_max_threads
@@ -28,10 +24,10 @@ module api
     private
     public :: create, destroy, set_int, set_real, add_gate, set_state, &
               get_state, initialise, advance, get_clock, get_lost, &
-              energy_now, nfield_expected, kernel_values, set_wall_links, &
-              set_phases, set_phase_real, set_phase_int, set_backpressure, &
-              granular_values, get_field, add_paddle, add_wedge, memory_bytes, &
-              riemann_values, checkpoint_query, checkpoint_get, &
+              energy_now, nfield_expected, set_wall_links, clock_size, &
+              clock_name, set_phases, set_phase_real, set_phase_int, &
+              set_backpressure, get_field, add_paddle, add_wedge, &
+              memory_bytes, checkpoint_query, checkpoint_get, &
               checkpoint_put, restart_from_output, add_floating_body, &
               get_floating_bodies, set_floating_body, set_threads, get_threads
 
@@ -254,45 +250,7 @@ contains
         end associate
     end subroutine set_backpressure
 
-    !> mu(I) values for tests: inertial number, friction coefficient and
-    !> apparent viscosity at strain rates g and pressures p.
-    subroutine granular_values(n, g, p, mu_s, mu_2, i0, d, rho_s, alpha_r, &
-                               eta_max, inertial, mu, eta)
-        integer(c_int), intent(in) :: n
-        real(c_double), intent(in) :: g(n), p(n)
-        real(c_double), intent(in) :: mu_s, mu_2, i0, d, rho_s, alpha_r, eta_max
-        real(c_double), intent(out) :: inertial(n), mu(n), eta(n)
-        type(granular_t) :: m
-        m = granular_t(mu_s, mu_2, i0, d, rho_s, alpha_r, eta_max)
-        inertial = inertial_number(m, real(g, wp), real(p, wp))
-        mu = friction_coefficient(m, inertial_number(m, real(g, wp), &
-                                                     real(p, wp)))
-        eta = granular_viscosity(m, real(g, wp), real(p, wp))
-    end subroutine granular_values
 
-    !> The pair Riemann solver's state for tests: HLLC between left and
-    !> right states (density, normal and tangential velocity, total energy
-    !> per volume) on the ray s0, for EOS eos_kind (1 Tait, 2 ideal gas,
-    !> 3 Morris) with rho0, B, gamma; and the beta-minmod limited increments
-    !> (li, lj) of slopes (a, b) and pair differences d.
-    subroutine riemann_values(n, eos_kind, rho0, b, gamma, rl, ul, wl, el, &
-                              rr, ur, wr, er, s0, beta, a, bb, d, ra, ua, wa, &
-                              ea, li, lj)
-        integer(c_int), intent(in) :: n, eos_kind
-        real(c_double), intent(in) :: rho0, b, gamma, beta
-        real(c_double), intent(in), dimension(n) :: rl, ul, wl, el, rr, ur, &
-                                                    wr, er, s0, a, bb, d
-        real(c_double), intent(out), dimension(n) :: ra, ua, wa, ea, li, lj
-        type(eos_t) :: e
-        integer(ip) :: k
-        e = eos_t(int(eos_kind, ip), real(rho0, wp), real(b, wp), &
-                  real(gamma, wp), nint(gamma), sqrt(gamma * b / rho0))
-        do k = 1, n
-            call hllc_state(e, rl(k), ul(k), wl(k), el(k), rr(k), ur(k), &
-                            wr(k), er(k), s0(k), ra(k), ua(k), wa(k), ea(k))
-        end do
-        call limit_slopes(real(beta, wp), a, bb, d, li, lj)
-    end subroutine riemann_values
 
     !> A derived field of the last evaluation, by name: cs, eta (apparent
     !> viscosity), dudx, dudz, dwdx, dwdz (velocity gradients), conc (solid
@@ -669,33 +627,35 @@ contains
         stat = st
     end subroutine advance
 
-    !> Clock and counters: time, dt, dt_1, dt_2, dt_new, itime, ngrab,
-    !> ngrab_det, lost count, h, c0, B, zmax_ini, container xmin xmax zmin,
-    !> dt_visc, eta_peak, capped (granular scenes), and the iterations of
-    !> the last implicit viscous solve and the most of any (-1: one did not
-    !> converge).
-    subroutine get_clock(handle, info, stat, errmsg)
-        integer(c_int), intent(in) :: handle
-        real(c_double), intent(out) :: info(21)
+    !> The clock and counters (`CLOCK_NAMES` in `simulation`), the first n
+    !> of them in the order `clock_name` gives.
+    subroutine get_clock(handle, n, info, stat, errmsg)
+        integer(c_int), intent(in) :: handle, n
+        real(c_double), intent(out) :: info(n)
         integer(c_int), intent(out) :: stat
         character(len=512), intent(out) :: errmsg
+        integer :: k
         errmsg = ''
         info = 0
         if (.not. valid(handle, stat, errmsg)) return
-        associate (sim => slots(handle)%sim)
-            info(1) = sim%time; info(2) = sim%dt
-            info(3) = sim%dt_1; info(4) = sim%dt_2; info(5) = sim%dt_new
-            info(6) = real(sim%itime, wp); info(7) = sim%ngrab
-            info(8) = sim%ngrab_det; info(9) = sim%lost%count
-            info(10) = sim%cfg%h; info(11) = sim%cfg%eos%c0
-            info(12) = sim%cfg%b; info(13) = sim%domain%zmax_ini
-            info(14) = sim%domain%xmin; info(15) = sim%domain%xmax
-            info(16) = sim%domain%zmin
-            info(17) = sim%dt_visc; info(18) = sim%eta_peak
-            info(19) = real(sim%capped, wp)
-            info(20) = sim%cg_iters; info(21) = sim%cg_iters_max
-        end associate
+        do k = 1, min(int(n), NCLOCK)
+            info(k) = clock_value(slots(handle)%sim, CLOCK_NAMES(k))
+        end do
     end subroutine get_clock
+
+    !> How many entries the clock has.
+    subroutine clock_size(n)
+        integer(c_int), intent(out) :: n
+        n = NCLOCK
+    end subroutine clock_size
+
+    !> The name of clock entry k (1..clock_size), blank past the last.
+    subroutine clock_name(k, name)
+        integer(c_int), intent(in) :: k
+        character(len=16), intent(out) :: name
+        name = ''
+        if (k >= 1 .and. k <= NCLOCK) name = CLOCK_NAMES(k)
+    end subroutine clock_name
 
     !> The lost particles not yet returned (at most cap of them).
     subroutine get_lost(handle, cap, idx, t, x, z, n, stat, errmsg)
@@ -761,29 +721,6 @@ contains
         with_openmp = merge(1_c_int, 0_c_int, HAVE_THREADS)
     end subroutine get_threads
 
-    !> W(r) and F(r) = W'(r)/r of kernel `id` for smoothing length h, and
-    !> W(0); for tests and tools.
-    subroutine kernel_values(id, h, n, r, w, f, w0, stat, errmsg)
-        integer(c_int), intent(in) :: id, n
-        real(c_double), intent(in) :: h
-        real(c_double), intent(in) :: r(n)
-        real(c_double), intent(out) :: w(n), f(n), w0
-        integer(c_int), intent(out) :: stat
-        character(len=512), intent(out) :: errmsg
-        type(kernel_t) :: k
-        errmsg = ''
-        stat = SPH_OK
-        w = 0; f = 0; w0 = 0
-        if (.not. kernel_valid(int(id, ip)) .or. .not. h > 0) then
-            call set_error(stat, errmsg, SPH_VALUE_ERROR, &
-                           'kernel must be 1, 2, 3 or 5 and h positive')
-            return
-        end if
-        k = kernel_init(int(id, ip), real(h, wp))
-        w = kernel_w(k, real(r, wp))
-        f = kernel_f(k, real(r, wp))
-        w0 = k%w0
-    end subroutine kernel_values
 
     ! ---------------------------------------------------------------------
     ! Checkpoint and restart (see the `checkpoint` module)

@@ -13,7 +13,22 @@ module simulation
     use floating_bodies, only: body_set_t, body_set_bytes
     implicit none
     private
-    public :: simulation_t, sim_allocate, sim_memory
+    public :: simulation_t, sim_allocate, sim_memory, clock_value, NCLOCK, &
+              CLOCK_NAMES
+
+    !> The clock and counters a caller can read (`clock_value`): time, dt;
+    !> the last time-step test (dt_1, dt_2, dt_new); steps taken, PART and
+    !> DETPART files due, particles lost; h, c0, B; the container (zmax_ini,
+    !> xmin, xmax, zmin); granular scenes: the explicit viscous limit, the
+    !> largest viscosity seen, particle-evaluations at eta_max; the
+    !> iterations of the last implicit viscous solve and the most of any
+    !> (-1: one did not converge).
+    integer, parameter :: NCLOCK = 21
+    character(len=16), parameter :: CLOCK_NAMES(NCLOCK) = [character(len=16) &
+        :: 'time', 'dt', 'dt_1', 'dt_2', 'dt_new', 'itime', 'ngrab', &
+        'ngrab_det', 'lost', 'h', 'c0', 'B', 'zmax_ini', 'xmin_container', &
+        'xmax_container', 'zmin_container', 'dt_visc', 'eta_peak', &
+        'eta_capped', 'cg_iters', 'cg_iters_max']
 
     !> Everything one run owns.
     type :: simulation_t
@@ -181,4 +196,34 @@ contains
             if (allocated(a)) nbytes = 8.0_wp * size(a)
         end function nbytes
     end function sim_memory
+
+    !> Clock entry `name` (one of `CLOCK_NAMES`; 0 for any other name).
+    pure real(wp) function clock_value(sim, name) result(v)
+        type(simulation_t), intent(in) :: sim
+        character(len=*), intent(in) :: name
+        select case (trim(name))
+        case ('time'); v = sim%time
+        case ('dt'); v = sim%dt
+        case ('dt_1'); v = sim%dt_1
+        case ('dt_2'); v = sim%dt_2
+        case ('dt_new'); v = sim%dt_new
+        case ('itime'); v = real(sim%itime, wp)
+        case ('ngrab'); v = sim%ngrab
+        case ('ngrab_det'); v = sim%ngrab_det
+        case ('lost'); v = sim%lost%count
+        case ('h'); v = sim%cfg%h
+        case ('c0'); v = sim%cfg%eos%c0
+        case ('B'); v = sim%cfg%b
+        case ('zmax_ini'); v = sim%domain%zmax_ini
+        case ('xmin_container'); v = sim%domain%xmin
+        case ('xmax_container'); v = sim%domain%xmax
+        case ('zmin_container'); v = sim%domain%zmin
+        case ('dt_visc'); v = sim%dt_visc
+        case ('eta_peak'); v = sim%eta_peak
+        case ('eta_capped'); v = real(sim%capped, wp)
+        case ('cg_iters'); v = sim%cg_iters
+        case ('cg_iters_max'); v = sim%cg_iters_max
+        case default; v = 0
+        end select
+    end function clock_value
 end module simulation

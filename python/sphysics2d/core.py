@@ -14,24 +14,28 @@ from . import _core
 
 _api = _core.api
 
-#: Columns of the state array exchanged with the core (fortran/particles.f90).
+#: Columns of the state array exchanged with the core (fortran/core/particles.f90).
 FIELDS = ("x", "z", "u", "w", "rho", "p", "mass", "te")
 
-#: Status codes (fortran/status.f90).
+#: Status codes (fortran/core/status.f90).
 SPH_OK, SPH_VALUE_ERROR, SPH_STATE_ERROR, SPH_BLOWUP, SPH_LIMIT = range(5)
 
 #: Events returned by ``advance`` (fortran/schemes/run_loop.f90).
 EV_PART, EV_DETAIL, EV_DONE, EV_PAUSE, EV_FLUSH = range(1, 6)
 
-#: Checkpoint entry flags and sizes (fortran/checkpoint.f90).
+#: Checkpoint entry flags and sizes (fortran/io/checkpoint.f90).
 CK_INTEGER, CK_RESIZABLE, CK_ABSENT, CK_END = 1, 2, -1, -2
 
-#: Fields of ``get_clock`` (fortran/api.f90).
-CLOCK_FIELDS = ("time", "dt", "dt_1", "dt_2", "dt_new", "itime", "ngrab",
-                "ngrab_det", "lost", "h", "c0", "B", "zmax_ini",
-                "xmin_container", "xmax_container", "zmin_container",
-                "dt_visc", "eta_peak", "eta_capped", "cg_iters",
-                "cg_iters_max")
+
+
+def _clock_fields() -> tuple[str, ...]:
+    names = (_api.clock_name(k) for k in range(1, int(_api.clock_size()) + 1))
+    return tuple(bytes(np.asarray(n)).decode().strip() for n in names)
+
+
+#: Entries of the clock, as the core names them (``CLOCK_NAMES`` in
+#: fortran/schemes/simulation.f90), in the order ``get_clock`` returns them.
+CLOCK_FIELDS = _clock_fields()
 
 #: Columns of ``get_floating_bodies`` (fortran/geometry/floating_bodies.f90,
 #: body_state): the body and the rates of its last move.
@@ -204,7 +208,7 @@ class CoreHandle:
         return int(event), lines
 
     def clock(self) -> dict:
-        info, stat, errmsg = _api.get_clock(self.handle)
+        info, stat, errmsg = _api.get_clock(self.handle, len(CLOCK_FIELDS))
         check(stat, errmsg)
         return dict(zip(CLOCK_FIELDS, info.tolist()))
 
@@ -215,7 +219,7 @@ class CoreHandle:
         return [(int(idx[k]), float(t[k]), float(x[k]), float(z[k]))
                 for k in range(n)]
 
-    # -- checkpoints (fortran/checkpoint.f90) --
+    # -- checkpoints (fortran/io/checkpoint.f90) --
     def checkpoint_entries(self) -> list[tuple[int, str, int, int]]:
         """(k, name, n, flags) of every checkpoint entry; n < 0 for an
         entry this run does not use."""

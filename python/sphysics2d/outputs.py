@@ -266,7 +266,7 @@ FRAME_ATTRIBUTES = {
                   "restart"),
 }
 
-#: Defaults of the core's granular material (fortran/rheology.f90,
+#: Defaults of the core's granular material (fortran/models/rheology.f90,
 #: granular_t) for a scene that leaves grain_d or grain_rho unset.
 _GRAIN_DEFAULTS = {"grain_d": 1.0e-3, "grain_rho": 2500.0}
 

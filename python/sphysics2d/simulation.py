@@ -230,7 +230,7 @@ class Simulation:
         self._resume: dict | None = None
 
     #: The most cells the core's neighbour grid has (MAX_CELLS in
-    #: fortran/neighbours.f90; its cells are h wide).
+    #: fortran/sweep/neighbours.f90; its cells are h wide).
     MAX_GRID_CELLS = 50_000_000
 
     def _check_grid(self, h: float) -> None:
