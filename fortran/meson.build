@@ -25,12 +25,11 @@ core_sources = [build_options_src, option_table_src] + files(
   'models/rheology.f90',
   'models/pore_pressure.f90',
   # terms: what one pair of particles contributes (pair_terms.inc is
-  # included by sweep/pair_loops.f90)
+  # included by sweep/pair_loops.inc, which sweep/sweep.f90 includes)
   'terms/riemann.f90',
-  # sweep: neighbours, the sweep's plan, its pair loops and machinery
+  # sweep: neighbours, the sweep's plan, its machinery and pair loops
   'sweep/neighbours.f90',
   'sweep/sweep_plan.f90',
-  'sweep/pair_loops.f90',
   'sweep/sweep.f90',
   'schemes/linear_solve.f90',
   'schemes/implicit_viscous.f90',

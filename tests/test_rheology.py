@@ -1,5 +1,5 @@
 """The granular and two-phase formulas of model.md sections 2-3 (fortran/models/rheology.f90,
-fortran/sweep/pair_loops.f90 two_phase_loop) against hand-computed values."""
+fortran/sweep/pair_loops.inc two_phase_loop) against hand-computed values."""
 
 import numpy as np
 import pytest

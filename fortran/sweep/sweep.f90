@@ -17,7 +17,7 @@
 !>   fluid particle along the wall normal and add the wall viscosity
 !>   (`repulsive_terms`); the boundary particles themselves do not evolve.
 !>
-!> Each kind of scene has one pair loop (`pair_loops`) that does the
+!> Each kind of scene has one pair loop (`pair_loops.inc`) that does the
 !> pressure, continuity, energy and XSPH terms together with the physics
 !> of that kind, from the pair terms written once in `terms/pair_terms.inc`;
 !> the Riemann solvers have theirs in `riemann`.  This module is the
@@ -56,11 +56,7 @@ module sweep
     use sweep_plan, only: force_params_t, BC_REPULSIVE, SWEEP_WATER, &
                           SWEEP_LAMINAR, SWEEP_SPS, SWEEP_RIEMANN, &
                           SWEEP_RIEMANN_SPS, SWEEP_GRANULAR, SWEEP_TWO_PHASE
-    use pair_loops, only: water_loop, laminar_loop, sps_loop, &
-                          two_phase_loop, granular_loop, tensile_loop, &
-                          tensile_coefficients, granular_viscous_loop, &
-                          granular_pair_coefficients, sps_stress_loop, &
-                          vorticity_loop, kernel_sum_loop, gradient_loop
+    use rheology, only: granular_viscosity
     use linear_solve, only: stiff_system_t, system_bytes
     implicit none
     private
@@ -1375,4 +1371,5 @@ contains
             work%az(a) = work%az(a) + temp * duz
         end do
     end subroutine repulsive_terms
+    include 'pair_loops.inc'
 end module sweep

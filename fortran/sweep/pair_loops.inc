@@ -2,6 +2,11 @@
 !> batch, each loop adds the pair terms of one kind of scene
 !> (`terms/pair_terms.inc`) to both sides' sums.
 !>
+!> Included in the `contains` part of module `sweep` (`sweep.f90`): in the
+!> same object file as `sweep_particle`, gfortran inlines the loops it calls
+!> once (about 4 % of a water scene's time against a call with some thirty
+!> arguments), and the terms into the loops.
+!>
 !> Each kind of scene has one loop that does the pressure, continuity,
 !> energy and XSPH terms together with the physics of that kind: each
 !> pair's gathers and scatters, not its arithmetic, set a loop's cost
@@ -10,18 +15,6 @@
 !> the array descriptors inside the loop and cannot vectorise it.  Each
 !> returns particle s's own sums in acc (ax, az, ar, ux, wx, ate) and
 !> scatters the neighbours' into the arrays.
-module pair_loops
-    use kinds, only: wp, ip
-    use sweep_plan, only: force_params_t
-    use rheology, only: granular_viscosity
-    implicit none
-    private
-    public :: water_loop, laminar_loop, sps_loop, two_phase_loop, &
-              granular_loop, tensile_loop, tensile_coefficients, &
-              granular_viscous_loop, granular_pair_coefficients, &
-              sps_stress_loop, vorticity_loop, kernel_sum_loop, gradient_loop
-
-contains
 
     !> Pressure (with the tensile term), continuity, XSPH, thermal energy
     !> and Monaghan's artificial viscosity: SPHysics' water.  tb: scratch
@@ -739,5 +732,3 @@ contains
     end subroutine gradient_loop
 
     include 'pair_terms.inc'
-
-end module pair_loops
