@@ -1,5 +1,5 @@
-"""The granular and two-phase formulas of model.md sections 2-3 (fortran/rheology.f90,
-fortran/forces.f90 multiphase_terms) against hand-computed values."""
+"""The granular and two-phase formulas of model.md sections 2-3 (fortran/models/rheology.f90,
+fortran/sweep/pair_loops.inc two_phase_loop) against hand-computed values."""
 
 import numpy as np
 import pytest
@@ -11,7 +11,7 @@ MU_S, MU_2, I0, D, RHO_S, ALPHA, ETA_MAX = 0.38, 0.64, 0.279, 1.15e-3, 2500.0, 1
 
 
 def granular(g, p, eta_max=ETA_MAX):
-    i, mu, eta = _core.api.granular_values(np.atleast_1d(np.asarray(g, float)),
+    i, mu, eta = _core.testing.granular_values(np.atleast_1d(np.asarray(g, float)),
                                            np.atleast_1d(np.asarray(p, float)),
                                            MU_S, MU_2, I0, D, RHO_S, ALPHA, eta_max)
     return i, mu, eta

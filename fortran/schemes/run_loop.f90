@@ -7,15 +7,15 @@
 !> It resumes where it returned on the next call.  After every step the
 !> runtime guards check the state; a tripped guard stops with a message
 !> that names it, the step, the time and the worst particle.
-module solver
+module run_loop
     use kinds, only: wp, ip, i8
     use status, only: SPH_OK, SPH_VALUE_ERROR, SPH_BLOWUP, set_error
-    use integrators, only: simulation_t, take_step, apply_density_filter, &
-                           refresh_pore_pressure, &
-                           update_eos, sim_prepare
+    use simulation, only: simulation_t
+    use time_schemes, only: take_step, apply_density_filter, &
+                            refresh_pore_pressure, update_eos, sim_prepare
     use boundaries, only: domain_init
     use config, only: config_finalise, BC_REPULSIVE
-    use forces, only: VISC_GRANULAR
+    use sweep_plan, only: VISC_GRANULAR
     use floating_bodies, only: body_set_prepare
     use riemann, only: RIEMANN_NONE
     implicit none
@@ -394,4 +394,4 @@ contains
             end if
         end associate
     end subroutine check_guards
-end module solver
+end module run_loop
