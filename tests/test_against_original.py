@@ -55,7 +55,7 @@ import numpy as np
 import pytest
 
 from refpaths import CASES, reference
-from sphysics2d.analysis import surge_front
+from sphysics2d.granular_analysis import surge_front
 from sphysics2d.simulation import Simulation
 from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
 

@@ -1,4 +1,5 @@
-"""Measurements of granular collapses and dam breaks over movable beds.
+"""Measurements of particle states: dam-break fronts, granular collapses,
+dam breaks over movable beds.
 
 All functions take plain arrays of particle positions (and masks that say
 which particles count), so they work alike on a live
@@ -13,6 +14,8 @@ bins of x.
 * :func:`runout`, :func:`deposit_height`: the collapse's runout and height.
 * :func:`erosion_deposition`: eroded and deposited areas between two bed
   profiles.
+* :func:`surge_front`: the farthest fluid particle (the dam-break front
+  of the comparisons with the original).
 * :func:`front_position`, :func:`negative_wave_position`: the surge front
   and the upstream-travelling negative wave of a dam break.
 * :func:`phase_totals`, :func:`conservation_error`: mass and volume per phase.
@@ -194,6 +197,24 @@ def erosion_deposition(edges, bed_initial, bed_now) -> tuple[float, float]:
     d = (b1 - b0)[ok]
     return float(np.sum(np.maximum(-d, 0) * w[ok])), \
         float(np.sum(np.maximum(d, 0) * w[ok]))
+
+
+def surge_front(x, z, kind, *, z_below: float = np.inf, active=None) -> float:
+    """Largest x of the fluid particles below ``z_below`` (the dam-break front).
+
+    Parameters
+    ----------
+    x, z : arrays of positions; kind : particle kinds (2 = fluid);
+    z_below : only fluid particles with z < z_below count;
+    active : optional mask of particles still in the domain.
+    """
+    x, z, kind = map(np.asarray, (x, z, kind))
+    mask = (kind == 2) & (z < z_below)
+    if active is not None:
+        mask &= np.asarray(active, dtype=bool)
+    if not mask.any():
+        return float("nan")
+    return float(x[mask].max())
 
 
 def front_position(x, mask=None, *, x_start: float = 0.0, bin_width: float,
