@@ -17,7 +17,7 @@ import math
 import numpy as np
 import pytest
 
-from sphysics2d.builder import lattice
+from sphysics2d.scenes import lattice
 from sphysics2d.core import SPHError
 from sphysics2d.granular_analysis import deposit_height, runout_sides
 from sphysics2d.scenes import (GLASS_BEADS_LAJEUNESSE, bagnold_error,

@@ -12,7 +12,7 @@ particles across).
 import numpy as np
 import pytest
 
-from sphysics2d.builder import SceneBuilder, lattice
+from sphysics2d.scenes import SceneBuilder, lattice
 from sphysics2d.reports import POISEUILLE, poiseuille_error, poiseuille_scene
 
 H = 0.05

@@ -2,7 +2,6 @@
 python_sources = files(
   '__init__.py',
   '__main__.py',
-  'builder.py',
   'case.py',
   'casefile.py',
   'cli.py',

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .builder import SceneBuilder, lattice
+from .scenes import SceneBuilder, lattice
 from .casefile import parse_case_text
 from .simulation import FLUID, Simulation
 

@@ -1,4 +1,5 @@
-"""Scenes of the validation problems, built from Python as :class:`Case` objects.
+"""Scenes built from Python: the validation problems as :class:`Case` objects,
+and a builder of particle lattices for scenes that no case describes.
 
 * :func:`granular_column`: a dry granular column between removable walls on a
   floor (Lajeunesse et al. 2004 collapse), released on both sides or on one.
@@ -12,6 +13,19 @@ writes it as a case file and ``case.to_simulation()`` runs it.  The initial
 density of each phase is the Tait inverse of its hydrostatic pressure (see
 :meth:`Case.particles`).  The materials of the two experiments are given as
 :class:`~sphysics2d.case.Phase` objects below.
+
+:class:`SceneBuilder` is for single-fluid scenes given as particle sets
+rather than as a case (the accuracy ladder's tank and channel, tests): blocks
+of :func:`lattice` points become boundary or fluid particles of a
+:class:`~sphysics2d.simulation.Simulation`::
+
+    b = SceneBuilder(dx=0.0025, rho0=1000.0)
+    b.add_boundary(lattice(0, 0.05, -0.005, 0.0, b.dx))
+    b.add_fluid(lattice(0, 0.05, b.dx, 0.05, b.dx))
+    sim = b.build(h=1.3 * b.dx, b=..., tmax=1.0)
+
+Particles are ordered as SPHysics orders them (fixed boundary, moving
+boundary, fluid); the mass is rho0 times the lattice cell area.
 """
 
 from __future__ import annotations
@@ -20,8 +34,11 @@ import dataclasses
 import math
 from typing import Any, Mapping
 
+import numpy as np
+
 from .case import (_ncells, Analysis, Block, Boundary, Case, Gate, Interface, Numerics,
                    Phase, RunSettings)
+from .simulation import Simulation
 
 #: Glass beads of Lajeunesse et al. (2004): d = 1.15 mm, rho_s = 2500 kg/m^3,
 #: mu_s = tan 20.9 deg, mu_2 = tan 32.76 deg, I0 = 0.279.  The bulk density
@@ -262,8 +279,6 @@ def bagnold_velocity(z, H: float, theta_deg: float, material: Phase,
     u(z) = (2/3) (I / d) sqrt(rho g cos(theta) / rho_s) (H^1.5 - (H - z)^1.5),
     rho the bulk density (rho0), z from the bed.  Zero for tan theta <= mu_s
     (the layer stays at rest); no steady state for tan theta >= mu_2."""
-    import numpy as np
-
     t = math.tan(math.radians(theta_deg))
     if t >= material.mu_2:
         raise ValueError(f"tan({theta_deg} deg) = {t:.4f} >= mu_2 = "
@@ -332,11 +347,72 @@ def bagnold_error(sim) -> float:
     """L2 error of the fluid velocities of an :func:`inclined_layer` run
     against :func:`bagnold_velocity` at their heights,
     sqrt(mean((u - u_B)^2) / mean(u_B^2))."""
-    import numpy as np
-
     inc = sim.incline
     fluid = np.asarray(sim.kind) == 2
     z, u = np.asarray(sim.z)[fluid], np.asarray(sim.u)[fluid]
     exact = bagnold_velocity(z, inc["H"], inc["theta_deg"], sim.case.phases[0],
                              inc["g"])
     return math.sqrt(np.mean((u - exact) ** 2) / np.mean(exact ** 2))
+
+
+# --------------------------------------------------------------------------
+# scenes given as particle sets
+# --------------------------------------------------------------------------
+
+def lattice(x0: float, x1: float, z0: float, z1: float, dx: float,
+            dz: float | None = None) -> np.ndarray:
+    """Points of a simple cubic lattice with x0 <= x <= x1, z0 <= z <= z1
+    (inclusive within dx/1000), as an (n, 2) array, rows of constant z."""
+    dz = dx if dz is None else dz
+    nx = int(np.floor((x1 - x0) / dx + 1e-3)) + 1
+    nz = int(np.floor((z1 - z0) / dz + 1e-3)) + 1
+    xs = x0 + dx * np.arange(nx)
+    zs = z0 + dz * np.arange(nz)
+    zz, xx = np.meshgrid(zs, xs, indexing="ij")
+    return np.column_stack([xx.ravel(), zz.ravel()])
+
+
+class SceneBuilder:
+    """Collects particles of a scene, then makes a :class:`Simulation`."""
+
+    def __init__(self, dx: float, rho0: float = 1000.0, dz: float | None = None):
+        self.dx = float(dx)
+        self.dz = float(dx if dz is None else dz)
+        self.rho0 = float(rho0)
+        self._fixed: list[np.ndarray] = []
+        self._fluid: list[np.ndarray] = []
+
+    def add_boundary(self, points) -> None:
+        """Fixed boundary particles at ``points`` (n, 2)."""
+        self._fixed.append(np.asarray(points, dtype=float).reshape(-1, 2))
+
+    def add_fluid(self, points) -> None:
+        """Fluid particles at rest at ``points`` (n, 2)."""
+        self._fluid.append(np.asarray(points, dtype=float).reshape(-1, 2))
+
+    def build(self, *, name: str = "scene", hydrostatic_depth: float | None = None,
+              **options) -> Simulation:
+        """The Simulation of the collected particles.
+
+        ``hydrostatic_depth``: if given, the fluid starts with the Tait
+        density of the hydrostatic pressure rho0 g (depth - z) (needs the
+        options ``b`` and ``gravity``); otherwise at rho0.
+        """
+        fixed = np.vstack(self._fixed) if self._fixed else np.zeros((0, 2))
+        fluid = np.vstack(self._fluid) if self._fluid else np.zeros((0, 2))
+        pts = np.vstack([fixed, fluid])
+        n, nb = len(pts), len(fixed)
+        rho = np.full(n, self.rho0)
+        if hydrostatic_depth is not None:
+            # fluid and (dynamic) wall particles start at the hydrostatic
+            # density of their depth, so that the walls hold the fluid from
+            # the first step instead of letting it fall in
+            g = float(options.get("gravity", 9.81))
+            b = float(options["b"])
+            gamma = float(options.get("gamma", 7.0))
+            p = self.rho0 * g * np.maximum(hydrostatic_depth - pts[:, 1], 0.0)
+            rho = self.rho0 * (1 + p / b) ** (1 / gamma)
+        particles = {"x": pts[:, 0], "z": pts[:, 1], "u": np.zeros(n),
+                     "w": np.zeros(n), "rho": rho,
+                     "mass": np.full(n, self.rho0 * self.dx * self.dz)}
+        return Simulation(particles, nb=nb, nbf=nb, options=options, name=name)
