@@ -11,7 +11,7 @@ reduced ladder that CI runs.  Writes accuracy.md and accuracy.png.
 import argparse
 
 from benchlib import add_quick, print_machine
-from sphysics2d.reports import observed_orders, run_accuracy, write_report
+from sphysics2d.analysis.reports import observed_orders, run_accuracy, write_report
 
 
 def main(argv=None):

@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from benchlib import SHARED, add_quick, print_machine, reference_missing
-from sphysics2d.casefile import UnsupportedFeature
+from sphysics2d.input.casefile import UnsupportedFeature
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_io import read_energy
+from sphysics2d.io.sphysics_io import read_energy
 
 REFERENCE = SHARED / "reference"
 CASES = SHARED / "sphysics" / "cases"
@@ -71,7 +71,7 @@ def surface(state, fluid, x_edges):
 def surface_error(rec, folder, sim):
     """Largest RMS surface difference over the kept PART files (m), and the
     largest relative to the range of the reference surface."""
-    from sphysics2d.sphysics_io import read_part_file
+    from sphysics2d.io.sphysics_io import read_part_file
 
     fluid = np.arange(sim.np) >= sim.nb
     dx = float(sim.options.get("h", 0.01)) / 0.92 / np.sqrt(2)
@@ -91,7 +91,7 @@ def surface_error(rec, folder, sim):
 def body_error(rec, folder, sim):
     """Largest distance between our body centres and the original's (mean of
     the body particles) over the kept PART files, m."""
-    from sphysics2d.sphysics_io import read_part_file
+    from sphysics2d.io.sphysics_io import read_part_file
 
     bodies = getattr(sim, "bodies", None)
     if not bodies or int(sim.options.get("periodic_x", 0)):

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from benchlib import SHARED, add_quick, print_machine
 from sphysics2d import core
-from sphysics2d.casefile import UnsupportedFeature
+from sphysics2d.input.casefile import UnsupportedFeature
 from sphysics2d.simulation import Simulation
 
 ORIGINAL_NS = {"Case1": 1668, "Case2": 1716, "Case3": 1114, "Case4": 1216,

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from benchlib import add_quick, print_machine
 from sphysics2d import core
-from sphysics2d.case import load_case
+from sphysics2d.input.case import load_case
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
 WARM_STEPS = 20

@@ -34,7 +34,7 @@ from pathlib import Path
 
 from benchlib import add_quick, print_machine
 from sphysics2d import core
-from sphysics2d.case import load_case
+from sphysics2d.input.case import load_case
 from sphysics2d.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[1]

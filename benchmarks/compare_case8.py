@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from benchlib import SHARED, add_quick, print_machine, reference_missing
-from sphysics2d.outputs import SphysicsWriter
+from sphysics2d.io.outputs import SphysicsWriter
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_io import (read_dt, read_energy, read_floating_bodies,
+from sphysics2d.io.sphysics_io import (read_dt, read_energy, read_floating_bodies,
                                     read_part_file)
 
 ORIGINAL_NS = 1714          # ../shared/reference/README.md, Case8

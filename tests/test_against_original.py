@@ -55,9 +55,9 @@ import numpy as np
 import pytest
 
 from refpaths import CASES, reference
-from sphysics2d.granular_analysis import surge_front
+from sphysics2d.analysis.measures import surge_front
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
+from sphysics2d.io.sphysics_io import read_dt, read_energy, read_part_file
 
 #: The single-precision epsilon of the original's arithmetic.
 EPS = float(np.finfo(np.float32).eps)
@@ -213,7 +213,7 @@ def test_case7_energy_through_the_paddle_table_switch():
     sim, rec = run_case(folder, tmax=0.45)
     # the paddle-driven free surface at t = 0.40 s (PART_0010): within 0.5 mm
     # RMS of the original's, on bins of 2 dx
-    from sphysics2d.granular_analysis import surface_profile
+    from sphysics2d.analysis.measures import surface_profile
     ours = dict((f, st) for f, st, _ in rec.frames)["PART_0010"]
     theirs = read_part_file(folder / "PART_0010.gz")
     fluid = np.arange(sim.np) >= sim.nb

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from conftest import CASE_NUMBERS, CASES_DIR, REPO, shipped_case
-from sphysics2d.casefile import (MAX_CASE_FILE_BYTES, CaseFileError,
+from sphysics2d.input.casefile import (MAX_CASE_FILE_BYTES, CaseFileError,
                                  read_case_file)
-from sphysics2d.generator import estimate_particle_count, generate
+from sphysics2d.input.generator import estimate_particle_count, generate
 from sphysics2d.limits import particle_limit
 from sphysics2d.simulation import Simulation
 

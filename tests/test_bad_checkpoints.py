@@ -25,12 +25,12 @@ import numpy as np
 import pytest
 
 from sphysics2d import cli
-from sphysics2d.casefile import read_case_file
-from sphysics2d.outputs import clean_stale_temporaries
-from sphysics2d.restart import (CHECKPOINT_NAME, VERSION, CheckpointError,
+from sphysics2d.input.casefile import read_case_file
+from sphysics2d.io.outputs import clean_stale_temporaries
+from sphysics2d.io.restart import (CHECKPOINT_NAME, VERSION, CheckpointError,
                                 read_checkpoint, save_checkpoint_arrays)
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_io import generator_file_texts
+from sphysics2d.io.sphysics_io import generator_file_texts
 from test_restart import (PADDLE_SPS, assert_same_files, case,
                           dam_break_text, write_case)
 
@@ -398,10 +398,10 @@ def _killed_during_write(folder: Path, code: str) -> None:
 def test_clean_stale_temporaries(tmp_path):
     folder = tmp_path / "run"
     folder.mkdir()
-    _killed_during_write(folder, "from sphysics2d.sphysics_io import "
+    _killed_during_write(folder, "from sphysics2d.io.sphysics_io import "
                          "atomic_write_text\natomic_write_text(folder / "
                          "'matlabin', 'x')\n")
-    _killed_during_write(folder, "from sphysics2d.restart import "
+    _killed_during_write(folder, "from sphysics2d.io.restart import "
                          "save_checkpoint_arrays\nsave_checkpoint_arrays("
                          "folder / 'checkpoint.npz', "
                          "{'meta': np.array('{}')})\n")

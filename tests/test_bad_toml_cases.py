@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from sphysics2d import case as C
-from sphysics2d.case import CaseError, load_case, loads_case
+from sphysics2d.input import case as C
+from sphysics2d.input.case import CaseError, load_case, loads_case
 from sphysics2d.limits import DEFAULT_MAX_PARTICLES, particle_limit
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
@@ -354,7 +354,7 @@ def test_bundled_values_stay_allowed(path):
 
 
 def test_scenes_stay_allowed():
-    from sphysics2d.scenes import granular_column, sediment_bed_dam_break
+    from sphysics2d.input.scenes import granular_column, sediment_bed_dam_break
 
     granular_column(0.1, 0.05, 0.01, released="right", walls=2.0)
     granular_column(0.0705, 0.0395, 0.0025)

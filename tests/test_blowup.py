@@ -9,7 +9,7 @@ from refpaths import CASES, reference
 from sphysics2d import cli
 from sphysics2d.core import SPHBlowUp
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_io import read_part_file
+from sphysics2d.io.sphysics_io import read_part_file
 
 
 #: Case1 as bundled (cases/dambreak_box.txt)
@@ -68,7 +68,7 @@ def test_good_run_trips_no_guard():
 def test_energy_guard_fires_where_the_scheme_creates_energy():
     """Symplectic at CFL 2 on the dam break creates energy without any NaN or
     wild density: the energy guard stops it."""
-    from sphysics2d.reports import _dam_break_case
+    from sphysics2d.analysis.reports import _dam_break_case
 
     coarse = _dam_break_case(0.06)           # Case1 at dx = 0.06 m
     sim = Simulation.from_sphysics_case(coarse, algorithm=3, cfl=2.0, tmax=0.3)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sphysics2d.case import (CaseError, Gate, load_case, loads_case,
+from sphysics2d.input.case import (CaseError, Gate, load_case, loads_case,
                              KIND_FLUID, PHASE_SEDIMENT, PHASE_WATER)
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
@@ -201,7 +201,7 @@ def test_two_phase_dam_break_starts():
     """The coarse movable-bed case through the two-phase core, 100 steps."""
     import inspect
 
-    from sphysics2d.granular_analysis import phase_totals
+    from sphysics2d.analysis.measures import phase_totals
     from sphysics2d.simulation import Simulation
 
     if "backpressure" not in inspect.signature(Simulation.__init__).parameters:
@@ -224,9 +224,9 @@ def test_two_phase_dam_break_starts():
 def test_coarse_collapse_runs_through_the_chain(tmp_path):
     """load_case -> to_simulation -> a few hundred steps -> HDF5 -> figures."""
     pytest.importorskip("h5py")
-    from sphysics2d.figures import plot_run, read_run
-    from sphysics2d.granular_analysis import phase_totals
-    from sphysics2d.outputs import Hdf5Writer
+    from sphysics2d.plotting.figures import plot_run, read_run
+    from sphysics2d.analysis.measures import phase_totals
+    from sphysics2d.io.outputs import Hdf5Writer
 
     case = load_case(CASES / "granular_collapse_lajeunesse_coarse.toml")
     sim = case.to_simulation(tmax=0.03)

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from conftest import CASE_NUMBERS, REPO, shipped_case
-from sphysics2d.casefile import (CaseFileError, RectangularObstacle,
+from sphysics2d.input.casefile import (CaseFileError, RectangularObstacle,
                                  TrapezoidObstacle, UnsupportedFeature,
                                  parse_case_text, read_case_file)
 

@@ -15,14 +15,14 @@ import numpy as np
 import pytest
 
 from refpaths import reference
-from sphysics2d.casefile import CaseFileError
+from sphysics2d.input.casefile import CaseFileError
 from sphysics2d.core import SPHError
-from sphysics2d.generator import generate
-from sphysics2d.casefile import read_case_file
-from sphysics2d.outputs import SphysicsWriter
+from sphysics2d.input.generator import generate
+from sphysics2d.input.casefile import read_case_file
+from sphysics2d.io.outputs import SphysicsWriter
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_bridge import solver_inputs
-from sphysics2d.sphysics_io import (floating_bodies_restart_text,
+from sphysics2d.input.sphysics_bridge import solver_inputs
+from sphysics2d.io.sphysics_io import (floating_bodies_restart_text,
                                     read_energy, read_floating_bodies,
                                     read_part_file)
 from test_against_original import Recorder, run_case
@@ -115,7 +115,7 @@ def test_floating_bodies_output_files(tmp_path):
     """Floating_Bodies.RESTART is written at every PART file in the
     original's list-directed layout; HDF5 frames hold the bodies' state."""
     h5py = pytest.importorskip("h5py")
-    from sphysics2d.outputs import Hdf5Writer
+    from sphysics2d.io.outputs import Hdf5Writer
 
     folder = reference("Case8_early")
     sim = Simulation.from_sphysics_case(next(folder.glob("Case*.txt")),

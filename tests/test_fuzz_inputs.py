@@ -29,10 +29,10 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from conftest import CASES_DIR, REPO
-from sphysics2d.case import loads_case
-from sphysics2d.casefile import read_case_file
+from sphysics2d.input.case import loads_case
+from sphysics2d.input.casefile import read_case_file
 from sphysics2d.cli import _parse_overrides
-from sphysics2d.generator import generate
+from sphysics2d.input.generator import generate
 from sphysics2d.limits import particle_limit
 from sphysics2d.options import OPTIONS
 

@@ -11,10 +11,10 @@ import pytest
 
 from conftest import (CASES_DIR, reference_case_file, reference_folder,
                       shipped_case)
-from sphysics2d.casefile import (CaseFileError, UnsupportedFeature,
+from sphysics2d.input.casefile import (CaseFileError, UnsupportedFeature,
                                  parse_case_text, read_case_file)
-from sphysics2d.generator import generate, unsupported_features
-from sphysics2d.sphysics_io import (format_e16_8, generator_file_texts,
+from sphysics2d.input.generator import generate, unsupported_features
+from sphysics2d.io.sphysics_io import (format_e16_8, generator_file_texts,
                                     read_indat, write_generator_files)
 
 REFERENCE_RUNS = tuple(f"Case{n}{suffix}" for n in (1, 2, 3, 4, 6, 7, 8)

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sphysics2d import granular_analysis as ga
-from sphysics2d.case import cell_centres
+from sphysics2d.analysis import measures as ga
+from sphysics2d.input.case import cell_centres
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 DX = 0.01
@@ -182,7 +182,7 @@ def test_figures_of_a_synthetic_dam_break_run(tmp_path):
     """A hand-made two-phase run file in the Hdf5Writer layout -> plot_run."""
     h5py = pytest.importorskip("h5py")
     pytest.importorskip("matplotlib")
-    from sphysics2d.figures import plot_run, read_run
+    from sphysics2d.plotting.figures import plot_run, read_run
 
     dx = 0.02
     xb, zb = block(-1.0, 1.0, -0.06, 0.0, dx)

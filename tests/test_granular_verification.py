@@ -17,10 +17,10 @@ import math
 import numpy as np
 import pytest
 
-from sphysics2d.scenes import lattice
+from sphysics2d.input.scenes import lattice
 from sphysics2d.core import SPHError
-from sphysics2d.granular_analysis import deposit_height, runout_sides
-from sphysics2d.scenes import (GLASS_BEADS_LAJEUNESSE, bagnold_error,
+from sphysics2d.analysis.measures import deposit_height, runout_sides
+from sphysics2d.input.scenes import (GLASS_BEADS_LAJEUNESSE, bagnold_error,
                                bagnold_velocity, granular_column,
                                inclined_layer)
 

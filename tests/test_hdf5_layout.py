@@ -22,10 +22,10 @@ import numpy as np
 import pytest
 
 from sphysics2d import __version__, _core
-from sphysics2d.case import load_case
+from sphysics2d.input.case import load_case
 from sphysics2d.core import RunLimitReached, SPHBlowUp, threads
 from sphysics2d.options import OPTIONS, PHASE_OPTIONS
-from sphysics2d.outputs import (GRANULAR_FIELDS, HDF5_FORMAT,
+from sphysics2d.io.outputs import (GRANULAR_FIELDS, HDF5_FORMAT,
                                 HDF5_FORMAT_VERSION, RUN_SUMMARY_NAME,
                                 Hdf5Writer, RunSummaryWriter,
                                 clean_stale_temporaries, git_revision)

@@ -9,9 +9,9 @@ a free surface where the plain sum misses half of its neighbours.
 import numpy as np
 import pytest
 
-from sphysics2d.casefile import parse_case_text
-from sphysics2d.sphysics_bridge import solver_inputs
-from sphysics2d.generator import generate
+from sphysics2d.input.casefile import parse_case_text
+from sphysics2d.input.sphysics_bridge import solver_inputs
+from sphysics2d.input.generator import generate
 from sphysics2d.simulation import FLUID, Simulation
 
 from test_option_matrix import BOX, BC_LINES

@@ -1,4 +1,4 @@
-"""sphysics2d.dataset.load: a run (our HDF5 file, our SPHysics-format files,
+"""sphysics2d.io.dataset.load: a run (our HDF5 file, our SPHysics-format files,
 an original SPHysics2D folder) as an xarray.Dataset, checked value for value
 against the files it was read from."""
 
@@ -14,8 +14,8 @@ import pytest
 xr = pytest.importorskip("xarray")
 h5py = pytest.importorskip("h5py")
 
-from sphysics2d.dataset import load  # noqa: E402
-from sphysics2d.sphysics_io import (read_dt, read_energy, read_indat,  # noqa: E402
+from sphysics2d.io.dataset import load  # noqa: E402
+from sphysics2d.io.sphysics_io import (read_dt, read_energy, read_indat,  # noqa: E402
                                     read_part_file)
 
 REPO = Path(__file__).resolve().parents[1]
@@ -53,7 +53,7 @@ def check_units(ds) -> None:
 def box_run(tmp_path_factory):
     """The box dam break to t = 0.02 s, PART files every 0.005 s, written in
     both formats into one folder."""
-    from sphysics2d.outputs import Hdf5Writer, SphysicsWriter
+    from sphysics2d.io.outputs import Hdf5Writer, SphysicsWriter
     from sphysics2d.simulation import Simulation
 
     folder = tmp_path_factory.mktemp("box")
@@ -162,7 +162,7 @@ def test_sphysics_files_of_our_run(box_run):
 def test_detail_files_do_not_shift_the_part_times(tmp_path):
     """With detailed recording DT interleaves DETPART lines; each PART file
     still gets its own time (from the log), the EPART the last line."""
-    from sphysics2d.outputs import Hdf5Writer, SphysicsWriter
+    from sphysics2d.io.outputs import Hdf5Writer, SphysicsWriter
     from sphysics2d.simulation import Simulation
 
     sim = Simulation.from_sphysics_case(str(CASES / "dambreak_box.txt"),
@@ -249,8 +249,8 @@ def test_original_run_thinned():
 def test_granular_collapse_phase(tmp_path):
     """A TOML run of one granular phase: the file holds no phase dataset;
     the fluid is labelled granular (2), as the figures label it."""
-    from sphysics2d.case import load_case
-    from sphysics2d.outputs import Hdf5Writer
+    from sphysics2d.input.case import load_case
+    from sphysics2d.io.outputs import Hdf5Writer
 
     case = load_case(CASES / "granular_collapse_lajeunesse_coarse.toml")
     sim = case.to_simulation(tmax=1e-3, out=2.5e-4)
@@ -270,8 +270,8 @@ def test_granular_collapse_phase(tmp_path):
 
 def test_two_phase_run_phase(tmp_path):
     """A water-sediment run: its phase dataset is the phase coordinate."""
-    from sphysics2d.case import load_case
-    from sphysics2d.outputs import Hdf5Writer
+    from sphysics2d.input.case import load_case
+    from sphysics2d.io.outputs import Hdf5Writer
 
     case = load_case(CASES / "dambreak_movable_bed_spinewine_coarse.toml")
     sim = case.to_simulation(tmax=6e-4, out=2e-4)
@@ -346,7 +346,7 @@ def test_without_xarray(monkeypatch, box_run):
 
 def test_floating_bodies_over_time(tmp_path):
     """The bodies' rows of each HDF5 frame: variables over (time, body)."""
-    from sphysics2d.outputs import Hdf5Writer
+    from sphysics2d.io.outputs import Hdf5Writer
     from sphysics2d.simulation import Simulation
 
     folder = reference("Case8_early")

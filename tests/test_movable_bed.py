@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sphysics2d.case import load_case
-from sphysics2d.granular_analysis import (bin_edges, erosion_deposition,
+from sphysics2d.input.case import load_case
+from sphysics2d.analysis.measures import (bin_edges, erosion_deposition,
                                           front_position,
                                           negative_wave_position, phase_totals,
                                           surface_profile)

@@ -17,7 +17,7 @@ import re
 import numpy as np
 import pytest
 
-from sphysics2d.casefile import parse_case_text
+from sphysics2d.input.casefile import parse_case_text
 from sphysics2d.core import SPHError
 from sphysics2d.simulation import Simulation
 

@@ -9,8 +9,13 @@ import re
 from conftest import REPO
 
 
+def meson_text(path):
+    """A meson.build without its comments."""
+    return re.sub(r"#.*", "", path.read_text())
+
+
 def listed(meson_file):
-    return set(re.findall(r"'([^']+)'", (REPO / meson_file).read_text()))
+    return set(re.findall(r"'([^']+)'", meson_text(REPO / meson_file)))
 
 
 def test_every_bundled_case_is_installed():
@@ -20,7 +25,28 @@ def test_every_bundled_case_is_installed():
             assert f"cases/{path.name}" in names, f"{path.name} is not installed"
 
 
+PACKAGE = REPO / "python" / "sphysics2d"
+
+
 def test_every_module_is_installed():
-    names = listed("python/sphysics2d/meson.build")
-    for path in sorted((REPO / "python" / "sphysics2d").glob("*.py")):
-        assert path.name in names, f"{path.name} is not in the wheel"
+    """Each folder of the package is a subpackage whose meson.build lists
+    each of its Python files and which the folder above names with
+    ``subdir()``."""
+    folders = sorted(p.parent for p in PACKAGE.rglob("__init__.py"))
+    assert folders[0] == PACKAGE
+    for folder in folders:
+        where = folder.relative_to(PACKAGE.parent).as_posix()
+        build = folder / "meson.build"
+        assert build.is_file(), f"{where} has no meson.build"
+        text = meson_text(build)
+        names = set(re.findall(r"'([^']+)'", text))
+        for path in sorted(folder.glob("*.py")):
+            assert path.name in names, f"{where}/{path.name} is not in the wheel"
+        assert f"subdir: '{where}'" in text, f"{build} installs elsewhere"
+        for sub in sorted(p for p in folder.iterdir()
+                          if (p / "__init__.py").is_file()):
+            assert f"subdir('{sub.name}')" in text, \
+                f"{where}/{sub.name} is not built"
+    # a folder of Python files that is not a subpackage would not install
+    for path in PACKAGE.rglob("*.py"):
+        assert path.parent in folders, f"{path} is outside every subpackage"

@@ -12,8 +12,8 @@ particles across).
 import numpy as np
 import pytest
 
-from sphysics2d.scenes import SceneBuilder, lattice
-from sphysics2d.reports import POISEUILLE, poiseuille_error, poiseuille_scene
+from sphysics2d.input.scenes import SceneBuilder, lattice
+from sphysics2d.analysis.reports import POISEUILLE, poiseuille_error, poiseuille_scene
 
 H = 0.05
 C0, RHO0 = POISEUILLE["c0"], POISEUILLE["rho0"]

@@ -57,7 +57,7 @@ def _h5_times(folder: Path) -> dict[str, float]:
 
 
 def test_frames_at_keeps_only_frames_within_half_an_interval():
-    from sphysics2d.figures import frames_at
+    from sphysics2d.plotting.figures import frames_at
 
     times = np.array([0.0, 0.01, 0.02, 0.045])
     picks, missing = frames_at(times, [0.012, 0.03, 0.046, 1.0, 0.011], 0.01)
@@ -82,7 +82,7 @@ def test_plot_names_the_times_without_a_frame(short_run, tmp_path, capsys):
 
 
 def test_plot_draws_only_the_frames_asked(short_run, tmp_path, monkeypatch):
-    import sphysics2d.figures as figures
+    import sphysics2d.plotting.figures as figures
 
     drawn = []
     real = figures.particle_snapshots
@@ -126,7 +126,7 @@ def test_plot_case_by_bundled_name_and_bad_cases(short_run, tmp_path, capsys):
 
 
 def _spy_pictures(monkeypatch):
-    import sphysics2d.plot as plot
+    import sphysics2d.plotting.pictures as plot
 
     seen = []
     real = plot.particle_picture

@@ -20,12 +20,12 @@ import numpy as np
 import pytest
 
 from sphysics2d import cli
-from sphysics2d.casefile import parse_case_text, read_case_file
-from sphysics2d.outputs import SphysicsWriter
-from sphysics2d.restart import (CHECKPOINT_NAME, CheckpointError,
+from sphysics2d.input.casefile import parse_case_text, read_case_file
+from sphysics2d.io.outputs import SphysicsWriter
+from sphysics2d.io.restart import (CHECKPOINT_NAME, CheckpointError,
                                 save_checkpoint_arrays)
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
+from sphysics2d.io.sphysics_io import read_dt, read_energy, read_part_file
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
 SCHEMES = {1: "predictor-corrector", 2: "Verlet", 3: "symplectic", 4: "Beeman"}
@@ -677,7 +677,7 @@ def test_original_restart_from_the_originals_files(tmp_path):
         "   35698  0.30000586E+01     150  0.85871863E-04\n")
     sim = Simulation.from_sphysics_case(case_file, tmax=3.0015)
     assert sim.resume_from_output(tmp_path / "end")
-    from sphysics2d.sphysics_io import read_floating_bodies
+    from sphysics2d.io.sphysics_io import read_floating_bodies
     _, ref = read_floating_bodies(folder / "Floating_Bodies.RESTART")
     for ours, theirs in zip(sim.bodies, ref):
         for key in ("x_centre", "z_centre", "u", "w", "omega"):
@@ -734,7 +734,7 @@ def test_original_restart_refuses_bad_body_files(tmp_path):
                        r"particle 1054; this case has 2 after particle 1054"):
         again().resume_from_output(run)
     # body 1 (falling, not turning) 1 cm above where its particles are
-    from sphysics2d.sphysics_io import format_list_directed_real4 as r4
+    from sphysics2d.io.sphysics_io import format_list_directed_real4 as r4
     x1, z1 = (float(v) for v in lines[9].split())
     path.write_text("".join(lines[:9] + [r4(x1) + r4(z1 + 0.01) + "\n"]
                             + lines[10:]))

@@ -11,9 +11,9 @@ import pytest
 
 from refpaths import CASES, reference
 from sphysics2d import _core
-from sphysics2d.casefile import CaseFileError, UnsupportedFeature, parse_case_text
+from sphysics2d.input.casefile import CaseFileError, UnsupportedFeature, parse_case_text
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_bridge import check_solver_support
+from sphysics2d.input.sphysics_bridge import check_solver_support
 
 RHO0, GAMMA = 1000.0, 7.0
 C0 = 30.0

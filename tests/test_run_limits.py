@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from sphysics2d import cli
-from sphysics2d.case import load_case
+from sphysics2d.input.case import load_case
 from sphysics2d.core import RunLimitReached
 
 CASES = Path(__file__).resolve().parents[1] / "cases"

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from sphysics2d.case import (KIND_FIXED, KIND_FLUID, KIND_MOVING, PHASE_SEDIMENT,
+from sphysics2d.input.case import (KIND_FIXED, KIND_FLUID, KIND_MOVING, PHASE_SEDIMENT,
                              PHASE_WATER, Interface, cell_centres, load_case)
-from sphysics2d.scenes import (GLASS_BEADS_LAJEUNESSE, SAND_SPINEWINE, WATER,
+from sphysics2d.input.scenes import (GLASS_BEADS_LAJEUNESSE, SAND_SPINEWINE, WATER,
                                granular_column, sediment_bed_dam_break)
 
 G = 9.81

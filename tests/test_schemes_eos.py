@@ -61,7 +61,7 @@ def test_morris_equation_of_state_holds_the_water(reference_run):
 
 
 def test_ideal_gas_pressure():
-    from sphysics2d.scenes import lattice
+    from sphysics2d.input.scenes import lattice
 
     pts = lattice(0, 0.1, 0, 0.1, 0.01)
     n = len(pts)
@@ -107,9 +107,9 @@ def test_vorticity_of_a_rigid_rotation(tmp_path):
     original: omega_y = du/dz - dw/dx (x, y, z right-handed, y into the
     page).  A counter-clockwise rigid rotation at Omega has omega_y = -2 Omega;
     the SPH sum gives it to 3 % on this lattice (first-order gradient)."""
-    from sphysics2d.scenes import lattice
-    from sphysics2d.outputs import SphysicsWriter
-    from sphysics2d.sphysics_io import read_part_file
+    from sphysics2d.input.scenes import lattice
+    from sphysics2d.io.outputs import SphysicsWriter
+    from sphysics2d.io.sphysics_io import read_part_file
 
     omega = 0.5
     pts = lattice(-0.2, 0.2, -0.2, 0.2, 0.01)

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from conftest import reference_folder
-from sphysics2d import sphysics_io
-from sphysics2d.sphysics_io import (atomic_write_text, format_e16_8, format_es13_7,
+from sphysics2d.io import sphysics_io
+from sphysics2d.io.sphysics_io import (atomic_write_text, format_e16_8, format_es13_7,
                                     format_list_directed_int,
                                     format_list_directed_real4,
                                     format_list_directed_real8, indat_text,

@@ -22,7 +22,7 @@ from refpaths import CASES
 from sphysics2d import core
 from sphysics2d.thread_policy import (SPIN_COUNT, ThreadGovernor,
                                        configure_openmp_environment)
-from sphysics2d.case import load_case
+from sphysics2d.input.case import load_case
 from sphysics2d.simulation import Simulation
 from test_option_matrix import simulation as box_simulation
 
@@ -133,7 +133,7 @@ def test_paper_cases_are_bit_identical_on_any_thread_count(name):
 
 
 def test_periodic_incline_is_bit_identical_on_any_thread_count():
-    from sphysics2d.scenes import inclined_layer
+    from sphysics2d.input.scenes import inclined_layer
 
     assert_same_bits(states_on_threads(
         lambda: inclined_layer(25.0, 0.01, 0.001, tmax=0.3), 60))

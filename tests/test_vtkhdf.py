@@ -1,4 +1,4 @@
-"""The ParaView output (sphysics2d.vtkhdf), read back with VTK's own reader.
+"""The ParaView output (sphysics2d.io.vtkhdf), read back with VTK's own reader.
 
 Every check reads the file with ``vtk.vtkHDFReader`` (the reader ParaView
 uses), walks its time steps and compares the point and field arrays with the
@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 from refpaths import reference
 
-from sphysics2d.case import load_case
-from sphysics2d.outputs import CheckpointWriter, Hdf5Writer, SphysicsWriter
-from sphysics2d.restart import CHECKPOINT_NAME
+from sphysics2d.input.case import load_case
+from sphysics2d.io.outputs import CheckpointWriter, Hdf5Writer, SphysicsWriter
+from sphysics2d.io.restart import CHECKPOINT_NAME
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_io import read_dt, read_part_file
-from sphysics2d.vtkhdf import VtkHdfWriter, convert_run, step_count, truncate
+from sphysics2d.io.sphysics_io import read_dt, read_part_file
+from sphysics2d.io.vtkhdf import VtkHdfWriter, convert_run, step_count, truncate
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"

@@ -8,6 +8,6 @@ as an xarray Dataset.
 
 __version__ = "0.1.0"
 
-from .dataset import load  # noqa: E402  (numpy only; xarray when called)
+from .io.dataset import load  # noqa: E402  (numpy only; xarray when called)
 
 __all__ = ["__version__", "load"]

@@ -172,7 +172,7 @@ def _start_from_restart(sim, outdir: Path, exact: str | None,
     case file's i_restartRun (1, 3: the original's restart from RESTART and
     the last PART file; 2: that too when RESTART records a step).  Returns
     what was done, for the log, or None for a new run."""
-    from .restart import CHECKPOINT_NAME, restart_record_step
+    from .io.restart import CHECKPOINT_NAME, restart_record_step
 
     ckpt = outdir / CHECKPOINT_NAME
     if exact == "yes" or (exact == "auto" and ckpt.exists()):
@@ -188,11 +188,11 @@ def _start_from_restart(sim, outdir: Path, exact: str | None,
 
 
 def cmd_run(args) -> int:
-    from .casefile import CaseFileError, read_case_file
+    from .input.casefile import CaseFileError, read_case_file
     from .core import RunLimitReached, SPHBlowUp, SPHError, set_threads, threads
-    from .outputs import (CheckpointWriter, Hdf5Writer, RunSummaryWriter,
+    from .io.outputs import (CheckpointWriter, Hdf5Writer, RunSummaryWriter,
                           SphysicsWriter, clean_stale_temporaries)
-    from .restart import CHECKPOINT_NAME
+    from .io.restart import CHECKPOINT_NAME
     from .simulation import Simulation
 
     case_summary = {}
@@ -204,7 +204,7 @@ def cmd_run(args) -> int:
         with particle_limit(args.max_particles):
             if path.suffix == ".toml":
                 # our own case format (multi-phase scenes)
-                from .case import load_case
+                from .input.case import load_case
 
                 overrides, case_keys = _parse_overrides(args.set,
                                                         allow_case_keys=True)
@@ -252,7 +252,7 @@ def cmd_run(args) -> int:
         sim.writers.append(Hdf5Writer(outdir / f"{path.stem}.h5",
                                       case_summary | {"case_file": str(path)}))
     if "vtkhdf" in formats:
-        from .vtkhdf import VtkHdfWriter
+        from .io.vtkhdf import VtkHdfWriter
 
         sim.writers.append(VtkHdfWriter(outdir / f"{path.stem}.vtkhdf"))
     checkpoint = None
@@ -314,7 +314,7 @@ def cmd_run(args) -> int:
            f"({1e9 * wall / psteps:.0f} ns per particle-step); "
            f"outputs in {outdir}")
     if args.picture:
-        from .plot import picture_of_simulation
+        from .plotting.pictures import picture_of_simulation
 
         pic = picture_of_simulation(sim, outdir / "particles.png")
         msg += f"; picture {pic}"
@@ -325,7 +325,7 @@ def cmd_run(args) -> int:
 
 def cmd_convert(args) -> int:
     """A run folder (ours or the original's) as one VTKHDF file."""
-    from .vtkhdf import convert_run
+    from .io.vtkhdf import convert_run
 
     try:
         out = convert_run(args.run, args.output)
@@ -338,7 +338,7 @@ def cmd_convert(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .compare import compare_runs, format_report
+    from .analysis.compare import compare_runs, format_report
 
     try:
         c = compare_runs(args.ours, args.reference, time_tol=args.time_tol)
@@ -365,8 +365,8 @@ def cmd_compare(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .figures import frames_at, no_frame_text
-    from .plot import parse_times, part_file_kinds, picture_of_part_file
+    from .plotting.figures import frames_at, no_frame_text
+    from .plotting.pictures import parse_times, part_file_kinds, picture_of_part_file
 
     def bad(message: str) -> int:
         print(f"sphysics2d: {message}", file=sys.stderr)
@@ -386,7 +386,7 @@ def cmd_plot(args) -> int:
                     f"--case {args.case}: {path} is a SPHysics case file; "
                     "--case takes a TOML case, whose [analysis] table says "
                     "what the run is compared with")
-            from .case import load_case
+            from .input.case import load_case
 
             case = load_case(path)
     except (FileNotFoundError, ValueError) as err:
@@ -398,9 +398,9 @@ def cmd_plot(args) -> int:
     h5 = [run] if run.suffix == ".h5" else (sorted(run.glob("*.h5"))
                                             if run.is_dir() else [])
     if h5 and (run.suffix == ".h5" or not args.files):
-        # an HDF5 run: the figures of figures.plot_run (phases, speed,
+        # an HDF5 run: the figures of plotting.figures.plot_run (phases, speed,
         # pressure at the chosen times, profiles against the references)
-        from .figures import plot_run, read_run
+        from .plotting.figures import plot_run, read_run
 
         if len(h5) > 1:
             return bad(f"{run}: {len(h5)} .h5 files; name the one to plot")
@@ -433,8 +433,8 @@ def cmd_plot(args) -> int:
     folder = run
     if not folder.is_dir():
         return bad(f"{folder}: no such run folder")
-    from .compare import output_interval, read_outputs
-    from .sphysics_io import read_part_file
+    from .analysis.compare import output_interval, read_outputs
+    from .io.sphysics_io import read_part_file
 
     try:
         frames = {f.name: f for f in read_outputs(folder).frames}
@@ -495,13 +495,13 @@ def cmd_plot(args) -> int:
 def _case_options(path: Path, data_dirs) -> dict:
     """The core options a case file or TOML case sets, by name."""
     if path.suffix == ".toml":
-        from .case import load_case
+        from .input.case import load_case
 
         opts, _ = load_case(path).core_options()
         return opts
-    from .casefile import read_case_file
-    from .generator import generate
-    from .sphysics_bridge import solver_inputs
+    from .input.casefile import read_case_file
+    from .input.generator import generate
+    from .input.sphysics_bridge import solver_inputs
 
     return solver_inputs(generate(read_case_file(path),
                                   search_dirs=data_dirs))[1]
@@ -574,7 +574,7 @@ def cmd_cases(args) -> int:
 
 def cmd_report(args) -> int:
     if args.kind == "stability":
-        from .reports import run_stability, write_stability
+        from .analysis.reports import run_stability, write_stability
 
         def show_row(r):
             if not args.quiet:
@@ -585,7 +585,7 @@ def cmd_report(args) -> int:
         print(f"wrote {write_stability(rows, args.output)}")
         return EXIT_OK
     from .paths import shared_dir
-    from .reports import observed_orders, run_accuracy, write_report
+    from .analysis.reports import observed_orders, run_accuracy, write_report
 
     data = shared_dir() / "data" / "dambreak_front"
     if not data.is_dir():

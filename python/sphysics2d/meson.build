@@ -1,29 +1,20 @@
-# Every Python file of the package, listed so that the wheel holds exactly these.
+# Every Python file of the package's top level, listed so that the wheel
+# holds exactly these; each subpackage lists its own.
 python_sources = files(
   '__init__.py',
   '__main__.py',
-  'case.py',
-  'casefile.py',
   'cli.py',
-  'compare.py',
   'core.py',
-  'dataset.py',
-  'figures.py',
-  'generator.py',
-  'granular_analysis.py',
   'limits.py',
   'options.py',
-  'outputs.py',
   'paths.py',
-  'plot.py',
-  'reports.py',
-  'restart.py',
-  'scenes.py',
   'simulation.py',
-  'sphysics_bridge.py',
-  'sphysics_io.py',
   'sweep.py',
   'thread_policy.py',
-  'vtkhdf.py',
 )
 py.install_sources(python_sources, subdir: 'sphysics2d')
+
+subdir('input')
+subdir('io')
+subdir('analysis')
+subdir('plotting')

@@ -18,6 +18,7 @@ import numpy as np
 
 from . import core
 from . import options as options_table
+from .input.spec import GateSpec
 from .thread_policy import ThreadGovernor
 
 #: Particle kinds returned by :attr:`Simulation.kind`.
@@ -27,18 +28,6 @@ FIXED_BOUNDARY, MOVING_BOUNDARY, FLUID = 0, 1, 2
 #: ("granular" is 0 or 1): their units and ranges are in :mod:`.options`.
 INT_OPTIONS, REAL_OPTIONS = options_table.INT_OPTIONS, options_table.REAL_OPTIONS
 PHASE_OPTIONS = tuple(options_table.PHASE_OPTIONS)
-
-
-@dataclass(frozen=True)
-class GateSpec:
-    """A gate: moving boundary particles first..last (1-based, inclusive)
-    released at time t0 with velocity (vx, vz)."""
-
-    first: int
-    last: int
-    vx: float
-    vz: float
-    t0: float = 0.0
 
 
 @dataclass
@@ -264,17 +253,17 @@ class Simulation:
         """A run from an original SPHysics2D ``CaseN.txt`` (a path, the name
         of a bundled case such as ``"dambreak_box"``, or a parsed case).
 
-        The generator runs in Python (see :mod:`sphysics2d.generator`); the
+        The generator runs in Python (see :mod:`sphysics2d.input.generator`); the
         solver starts from the values the original solver would read back from
         ``INDAT`` and ``IPART``.  ``overrides`` replace core options, e.g.
         ``tmax=0.5``.  ``search_dirs``: folders where the paddle and wedge
         motion files are looked for after the case file's own folder.
         """
-        from .casefile import CaseFileError, read_case_file
-        from .generator import generate
+        from .input.casefile import CaseFileError, read_case_file
+        from .input.generator import generate
         from .paths import resolve_case
-        from .sphysics_bridge import case_answer_line
-        from .sphysics_bridge import check_solver_support, solver_inputs
+        from .input.sphysics_bridge import case_answer_line
+        from .input.sphysics_bridge import check_solver_support, solver_inputs
 
         if isinstance(case, (str, Path)):
             case = read_case_file(resolve_case(case))
@@ -304,7 +293,7 @@ class Simulation:
         atomically: every array and counter the core carries between steps,
         the inputs that built the run and the writers' counters.  A run
         restored from it continues bit for bit (see :mod:`.restart`)."""
-        from .restart import save_checkpoint
+        from .io.restart import save_checkpoint
 
         return save_checkpoint(self, path)
 
@@ -314,7 +303,7 @@ class Simulation:
         options, particles, scheme) is refused with the mismatch named; the
         options ``restart.MAY_DIFFER`` (tmax, output intervals, guards) may
         differ.  The writers continue their files on the first run call."""
-        from .restart import read_checkpoint, restore_checkpoint
+        from .io.restart import read_checkpoint, restore_checkpoint
 
         restore_checkpoint(self, read_checkpoint(path))
 
@@ -323,7 +312,7 @@ class Simulation:
         """The run saved in checkpoint ``path``, rebuilt from the inputs the
         checkpoint holds and restored; ``overrides`` may change the options
         of ``restart.MAY_DIFFER`` (e.g. a later ``tmax``)."""
-        from .restart import simulation_from_checkpoint
+        from .io.restart import simulation_from_checkpoint
 
         return simulation_from_checkpoint(cls, path, **overrides)
 
@@ -333,7 +322,7 @@ class Simulation:
         names, with the schemes' history reset as the original resets it.
         Not exact (8 printed digits; see :mod:`.restart`).  False, with the
         state untouched, when RESTART records no step yet (a new run)."""
-        from .restart import resume_from_sphysics_output
+        from .io.restart import resume_from_sphysics_output
 
         return resume_from_sphysics_output(self, folder)
 

@@ -498,7 +498,7 @@ def load(source: str | os.PathLike | Mapping, *,
     case = None
     analysis = {}
     if case_path.suffix == ".toml":
-        from .case import CaseError, load_case
+        from .input.case import CaseError, load_case
 
         try:
             case = load_case(case_path)
@@ -663,7 +663,7 @@ def _read_json(path: Path) -> dict:
 
 
 def _write_record(rundir: Path, record: dict) -> None:
-    from .sphysics_io import atomic_write_text
+    from .io.sphysics_io import atomic_write_text
 
     atomic_write_text(rundir / RUN_RECORD, json.dumps(
         record, indent=2, default=_json_default, allow_nan=False) + "\n")
@@ -740,20 +740,23 @@ def _die_with_parent() -> None:
         pass
 
 
-def _child_main(argv: list[str]) -> int:
-    """``python -c ...`` of a run: watched by the worker ``argv[0]``, then
-    ``sphysics2d run argv[1:]``."""
-    parent = int(argv[0])
+def _child_watched(parent: int) -> bool:
+    """In the process of a run: die with the worker ``parent``; False if it
+    has died already."""
     _die_with_parent()
-    if os.getppid() != parent:                 # the worker died meanwhile
-        return 128 + signal.SIGKILL
-    from .cli import main
-
-    return main(argv[1:])
+    return os.getppid() == parent
 
 
-_CHILD = "import sys; from sphysics2d.sweep import _child_main; " \
-         "sys.exit(_child_main(sys.argv[1:]))"
+#: The program of a run's process (``python -c``, arguments: the worker's
+#: process id, then those of ``sphysics2d run``): watched by its worker,
+#: then the command line's ``main``.  The command is a program of its own
+#: here, so this module imports nothing of the command line.
+_CHILD = ("import signal, sys\n"
+          "from sphysics2d.sweep import _child_watched\n"
+          "if not _child_watched(int(sys.argv[1])):\n"
+          "    sys.exit(128 + signal.SIGKILL)   # the worker died meanwhile\n"
+          "from sphysics2d.cli import main\n"
+          "sys.exit(main(sys.argv[2:]))\n")
 
 
 def _stop_requested(event_name: str | None) -> bool:
@@ -969,9 +972,9 @@ def extract_quantities(rundir: str | Path, extract: Extract,
       :func:`sphysics2d.load` Dataset; a number, or a dict of numbers (one
       column ``NAME.KEY`` each).
     """
-    from .dataset import load as load_run
-    from .figures import frames_at
-    from .granular_analysis import deposit_height, runout
+    from .io.dataset import load as load_run
+    from .plotting.figures import frames_at
+    from .analysis.measures import deposit_height, runout
 
     analysis = dict(analysis or {})
     out = {c: math.nan for c in extract.columns()}
@@ -1219,7 +1222,7 @@ def write_results(df, outdir: str | Path) -> list[Path]:
     """``results.csv`` and ``results.parquet`` in ``outdir`` (each written
     whole through a temporary file); the Parquet file is left out, with a
     warning, when pyarrow is missing."""
-    from .sphysics_io import atomic_write_text
+    from .io.sphysics_io import atomic_write_text
 
     outdir = Path(outdir)
     written = [atomic_write_text(outdir / f"{RESULTS_NAME}.csv",
@@ -1258,7 +1261,7 @@ def _with_sets(sweep: Sweep, sets: Sequence[str] | None) -> Sweep:
         return sweep
     case = None
     if sweep.is_toml:
-        from .case import load_case
+        from .input.case import load_case
 
         case = load_case(sweep.case_path)
     settings = dict(sweep.settings)
@@ -1362,7 +1365,7 @@ def _logged(sw, output, client, address, workers, retries, progress,
 
 def _run(sw: Sweep, jobs: list[dict], outdir: Path, address, workers,
          retries, progress_every, client):
-    from .sphysics_io import atomic_write_text
+    from .io.sphysics_io import atomic_write_text
 
     rows: dict[int, dict] = {}
     todo = []

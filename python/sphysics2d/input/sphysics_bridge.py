@@ -14,18 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from .casefile import CaseFileError, UnsupportedFeature
-from .simulation import GateSpec
-from .sphysics_io import floating_bodies_text, read_floating_bodies
-
-
-def as_printed_e16_8(values, real8: bool = False) -> np.ndarray:
-    """Values as written by ``e16.8`` and read back into REAL*4 (or REAL*8
-    with ``real8``), as float64."""
-    arr = np.asarray(values, dtype=np.float64)
-    printed = np.array([float(f"{v:.7e}") for v in arr.ravel()])
-    if real8:
-        return printed.reshape(arr.shape)
-    return printed.astype(np.float32).astype(np.float64).reshape(arr.shape)
+from .spec import GateSpec
+from ..io.sphysics_io import (as_printed_e16_8, floating_bodies_text,
+                               read_floating_bodies)
 
 
 def real4(value) -> float:

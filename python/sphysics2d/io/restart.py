@@ -59,7 +59,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from . import core
+from .. import core
 from .sphysics_io import _fsync_folder
 
 #: File name of the checkpoint in a run folder (the CLI writes it there).
@@ -78,6 +78,36 @@ MAY_DIFFER = frozenset({"tmax", "out", "dtrec_det", "t_sta_det", "t_end_det",
                         "rho_min_ratio", "rho_max_ratio", "max_lost_fraction",
                         "dt_min", "max_energy_growth", "implicit_tol",
                         "implicit_maxit", "implicit_omega"})
+
+
+#: Where the dataclasses that checkpoints name (``module:qualname``, in the
+#: inputs that built the run) are defined now, for the names that
+#: checkpoints of this format version hold but that are no longer where they
+#: say: a module of the package now at another path, or one type now in
+#: another module.  The loader looks a name up here before importing it.
+ALIASES = {
+    # the only dataclass among Simulation's arguments (its gates)
+    "sphysics2d.simulation:GateSpec": "sphysics2d.input.spec:GateSpec",
+    **{f"sphysics2d.{old}": f"sphysics2d.{new}" for old, new in (
+        ("casefile", "input.casefile"), ("generator", "input.generator"),
+        ("sphysics_bridge", "input.sphysics_bridge"), ("case", "input.case"),
+        ("scenes", "input.scenes"),
+        ("sphysics_io", "io.sphysics_io"), ("outputs", "io.outputs"),
+        ("vtkhdf", "io.vtkhdf"), ("restart", "io.restart"),
+        ("dataset", "io.dataset"), ("granular_analysis", "analysis.measures"),
+        ("compare", "analysis.compare"), ("reports", "analysis.reports"),
+        ("plot", "plotting.pictures"), ("figures", "plotting.figures"))},
+}
+
+
+def current_type_name(name: str) -> str:
+    """The ``module:qualname`` where the type a checkpoint names as
+    ``name`` is defined now (:data:`ALIASES`; ``name`` itself if it has
+    not moved)."""
+    if name in ALIASES:
+        return ALIASES[name]
+    module, sep, qualname = name.partition(":")
+    return f"{ALIASES.get(module, module)}{sep}{qualname}"
 
 
 class CheckpointError(ValueError):
@@ -714,8 +744,8 @@ def _decode_dataclass(name: Any, fields: Any, arrays: Mapping, src: Path,
         raise CheckpointError(f'{src}: metadata "init"{where}: {what}')
 
     package = __name__.split(".")[0]
-    module, _, qualname = name.partition(":") if isinstance(name, str) else (
-        "", "", "")
+    module, _, qualname = current_type_name(name).partition(":") \
+        if isinstance(name, str) else ("", "", "")
     # public names only: importing a private module such as __main__
     # would run it
     if not (re.fullmatch(rf"{package}(\.[a-z][a-z0-9_]*)*", module)
@@ -792,8 +822,7 @@ def resume_from_sphysics_output(sim, folder: str | Path) -> bool:
     run folder ``folder`` (see module doc).  Returns False, leaving ``sim``
     as it is, when RESTART records no step yet (the original then starts a
     new run from IPART)."""
-    from .sphysics_bridge import as_printed_e16_8
-    from .sphysics_io import read_part_file
+    from .sphysics_io import as_printed_e16_8, read_part_file
 
     folder = Path(folder)
     if sim._started or sim.itime != 0:

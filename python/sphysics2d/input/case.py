@@ -17,7 +17,7 @@ A case is a few tables (see ``cases/README_toml.md`` for the whole format)::
 
 :func:`load_case` reads and validates a file; every error names the file,
 the table, the key and the value.  Unknown keys are errors.  The same
-dataclasses are built from Python by :mod:`sphysics2d.scenes`, and
+dataclasses are built from Python by :mod:`sphysics2d.input.scenes`, and
 :meth:`Case.to_toml` writes a case back, so a scene built in Python is a file
 too.  :meth:`Case.to_simulation` makes the particles (hydrostatic initial
 density per phase) and the :class:`~sphysics2d.simulation.Simulation`.
@@ -49,7 +49,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from .limits import check_particle_count, max_particles
+from ..limits import check_particle_count, max_particles
 
 #: Phase labels per particle, as the two-phase core takes them.
 PHASE_BOUNDARY, PHASE_WATER, PHASE_SEDIMENT = 0, 1, 2
@@ -1205,8 +1205,8 @@ class Case:
         return out
 
     def gate_specs(self, particles: ParticleSet | None = None) -> list:
-        """The lifted gates as :class:`~sphysics2d.simulation.GateSpec`."""
-        from .simulation import GateSpec
+        """The lifted gates as :class:`~sphysics2d.input.spec.GateSpec`."""
+        from .spec import GateSpec
 
         ps = particles if particles is not None else self.particles()
         lifted = [g for g in self.gates if g.removal == "lift"]
@@ -1220,7 +1220,7 @@ class Case:
         they replace the values the case gives.  A two-phase case needs a
         core whose ``Simulation`` takes ``phase`` and ``phase_options``.
         """
-        from .simulation import Simulation
+        from ..simulation import Simulation
 
         ps = self.particles()
         opts, phase_options = self.core_options()

@@ -5,7 +5,7 @@ reads (ParaView opens ``.vtkhdf`` files with it); this module writes it with
 h5py alone, and the tests read it back with VTK 9.7.  A run's file
 ``NAME.vtkhdf`` is a temporal ``PolyData`` (format version 2.2): one vertex
 cell per particle, and one time step per frame, the frames of the HDF5 file
-(:class:`~sphysics2d.outputs.Hdf5Writer`): the initial state, every PART
+(:class:`~sphysics2d.io.outputs.Hdf5Writer`): the initial state, every PART
 file and the final state (``EPART``), so ParaView's time slider walks them.
 
 * :class:`VtkHdfWriter`: a writer of :mod:`.outputs`'s protocol that appends
@@ -309,7 +309,7 @@ def truncate(path: str | Path, n_steps: int) -> int:
 def _field(sim, name: str):
     """``sim.field(name)``, or None where the scene does not compute it
     (or has not yet: some fields appear at the first force evaluation)."""
-    from .core import SPHError
+    from ..core import SPHError
 
     try:
         return np.asarray(sim.field(name), dtype=np.float64)

@@ -1,4 +1,11 @@
-"""Pictures of particles (matplotlib is imported only when a picture is made)."""
+"""Pictures of one particle state: a live run or a PART file, fluid coloured
+by speed, boundaries in grey, as a PNG (``sphysics2d run --picture``,
+``sphysics2d plot RUN PART_nnnn``).
+
+A run's figures against references (several frames, profiles, the case's
+``[analysis]`` table) are :mod:`.figures`; these need only the particles.
+matplotlib is imported only when a picture is made.
+"""
 
 from __future__ import annotations
 
@@ -53,7 +60,7 @@ def picture_of_part_file(part: str | Path, kind, path: str | Path,
     (0 fixed, 1 moving boundary, 2 fluid), or the number nb of boundary
     particles, which come first; ``data``: the file's rows, if already
     read."""
-    from .sphysics_io import read_part_file
+    from ..io.sphysics_io import read_part_file
 
     if data is None:
         data = read_part_file(part)
@@ -78,7 +85,7 @@ def part_file_kinds(folder: str | Path, n: int) -> tuple[np.ndarray | None, str]
     folder = Path(folder)
     tried = []
     if (folder / "INDAT").exists():
-        from .sphysics_io import read_indat
+        from ..io.sphysics_io import read_indat
 
         nb = int(read_indat(folder / "INDAT")["nb"])
         if 0 <= nb <= n:
@@ -96,7 +103,7 @@ def part_file_kinds(folder: str | Path, n: int) -> tuple[np.ndarray | None, str]
             return kind, str(found[0])
         tried.append(f"{found[0].name} has {0 if kind is None else len(kind)}"
                      " particles")
-    from .restart import CHECKPOINT_NAME, CheckpointError, read_checkpoint
+    from ..io.restart import CHECKPOINT_NAME, CheckpointError, read_checkpoint
 
     if (folder / CHECKPOINT_NAME).is_file():
         try:

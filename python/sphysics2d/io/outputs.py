@@ -4,7 +4,7 @@
   ``DETPART_nnnn``, ``EPART``, ``DT``, ``ENERGY``, ``RESTART``,
   ``Floating_Bodies.RESTART``, the log ``sph.out``) and, for a SPHysics case
   file, the generator's files (``INDAT``, ``IPART``, ...), so that the
-  original's post-processing and :mod:`sphysics2d.compare` read them alike.
+  original's post-processing and :mod:`sphysics2d.analysis.compare` read them alike.
 * :class:`Hdf5Writer`: one HDF5 file with every frame and the run's
   parameters, self-describing (layout below).
 * :class:`CheckpointWriter`: the exact checkpoint (:mod:`.restart`) at every
@@ -60,8 +60,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .options import OPTIONS, PHASE_OPTIONS
+from .. import __version__
+from ..options import OPTIONS, PHASE_OPTIONS
 from .restart import CHECKPOINT_NAME
 from .sphysics_io import (atomic_write_text, floating_bodies_restart_text,
                           format_e16_8, format_list_directed_real4,
@@ -199,7 +199,7 @@ HDF5_FORMAT_VERSION = 2
 
 #: Particle kinds (:attr:`Simulation.kind`): code -> name.
 KIND_LEGEND = {0: "fixed boundary", 1: "moving boundary", 2: "fluid"}
-#: Phase labels where a case does not name its phases (sphysics2d.case).
+#: Phase labels where a case does not name its phases (sphysics2d.input.case).
 PHASE_LEGEND = {0: "boundary", 1: "water", 2: "granular"}
 
 #: The ENERGY columns (fortran/solver.f90 energy_record): name, units,
@@ -431,7 +431,7 @@ def granular_fields(sim, material=None) -> dict[str, np.ndarray]:
     ``inertial_number`` (from the core's velocity gradients, as
     fortran/rheology.f90 defines it); empty for a scene without a mu(I)
     material."""
-    from .core import SPHError
+    from ..core import SPHError
 
     material = _granular_material(sim) if material is None else material
     if material is None:
@@ -485,7 +485,7 @@ class Hdf5Writer(Writer):
     def start(self, sim, label: str = "initial"):
         import h5py
 
-        from .core import threads
+        from ..core import threads
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = h5py.File(self.partial_path, "w")
@@ -853,7 +853,7 @@ class RunSummaryWriter(Writer):
 
     def summary(self, sim) -> dict:
         """The summary as it stands (what :meth:`_write` writes)."""
-        from .core import threads
+        from ..core import threads
 
         earlier = self._earlier
         opts = {}

@@ -30,11 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenes import SceneBuilder, lattice
-from .casefile import parse_case_text
-from .simulation import FLUID, Simulation
+from ..input.scenes import SceneBuilder, lattice
+from ..input.casefile import parse_case_text
+from ..simulation import FLUID, Simulation
 
-from .paths import bundled_cases, shared_dir
+from ..paths import bundled_cases, shared_dir
 
 SHARED = shared_dir()
 BUNDLED = bundled_cases()
@@ -201,7 +201,7 @@ def original_case1_front() -> Result | None:
     """The original SPHysics2D's own Case1 (from its outputs in
     ../shared/reference/Case1): the same front error, with the run time
     its README gives scaled to the compared window (T <= 2.5)."""
-    from .sphysics_io import read_dt, read_part_file
+    from ..io.sphysics_io import read_dt, read_part_file
 
     folder = SHARED / "reference" / "Case1"
     data = SHARED / "data" / "dambreak_front" / "koshizuka_oka_1996_exp_front.csv"
@@ -234,8 +234,8 @@ def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8
     spacing dx: the runout against the Lajeunesse et al. (2005) scaling law
     (L_inf = 0.142 m at a = 0.56), and the final height at the centre
     against H0 (below a = 0.7 the top of the column stays at rest)."""
-    from .granular_analysis import collapse_runout_scaling, deposit_height, runout
-    from .scenes import granular_column
+    from .measures import collapse_runout_scaling, deposit_height, runout
+    from ..input.scenes import granular_column
 
     l0 = 0.0705
     h0 = round(aspect * l0, 6)
@@ -334,7 +334,7 @@ def write_report(results: list[Result], outdir: str | Path) -> tuple[Path, Path]
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .sphysics_io import atomic_write_text
+    from ..io.sphysics_io import atomic_write_text
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -410,7 +410,7 @@ def _stable_checks(sim, e0):
 
 
 def _run_scene(scene: str, setting: str, make, until=None, max_wall=60.0):
-    from .core import RunLimitReached, SPHBlowUp, SPHError
+    from ..core import RunLimitReached, SPHBlowUp, SPHError
 
     t0 = time.perf_counter()
     try:
@@ -434,7 +434,7 @@ def _run_scene(scene: str, setting: str, make, until=None, max_wall=60.0):
 
 def run_stability(progress=None) -> list[StabilityRow]:
     """The stiff and extreme scenes, each bounded in time and wall time."""
-    from .case import load_case
+    from ..input.case import load_case
 
     rows = []
 
@@ -474,8 +474,8 @@ def run_stability(progress=None) -> list[StabilityRow]:
                                                          dt=3e-3, tmax=0.3)))
     # a fluid particle put inside the floor, and two on top of each other
     def misplaced(where):
-        from .sphysics_bridge import solver_inputs
-        from .generator import generate
+        from ..input.sphysics_bridge import solver_inputs
+        from ..input.generator import generate
 
         gen = generate(dam)
         parts, opts, gates, extras = solver_inputs(gen)
@@ -523,7 +523,7 @@ def run_stability(progress=None) -> list[StabilityRow]:
 
 
 def write_stability(rows: list[StabilityRow], outdir: str | Path) -> Path:
-    from .sphysics_io import atomic_write_text
+    from ..io.sphysics_io import atomic_write_text
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)

@@ -8,11 +8,11 @@ and a builder of particle lattices for scenes that no case describes.
 * :func:`inclined_layer`: a granular layer on a periodic incline, whose steady
   state is Bagnold's profile of mu(I) theory (:func:`bagnold_velocity`).
 
-Each returns a validated :class:`~sphysics2d.case.Case`; ``case.to_toml()``
+Each returns a validated :class:`~sphysics2d.input.case.Case`; ``case.to_toml()``
 writes it as a case file and ``case.to_simulation()`` runs it.  The initial
 density of each phase is the Tait inverse of its hydrostatic pressure (see
 :meth:`Case.particles`).  The materials of the two experiments are given as
-:class:`~sphysics2d.case.Phase` objects below.
+:class:`~sphysics2d.input.case.Phase` objects below.
 
 :class:`SceneBuilder` is for single-fluid scenes given as particle sets
 rather than as a case (the accuracy ladder's tank and channel, tests): blocks
@@ -38,7 +38,7 @@ import numpy as np
 
 from .case import (_ncells, Analysis, Block, Boundary, Case, Gate, Interface, Numerics,
                    Phase, RunSettings)
-from .simulation import Simulation
+from ..simulation import Simulation
 
 #: Glass beads of Lajeunesse et al. (2004): d = 1.15 mm, rho_s = 2500 kg/m^3,
 #: mu_s = tan 20.9 deg, mu_2 = tan 32.76 deg, I0 = 0.279.  The bulk density

@@ -8,7 +8,9 @@ Formatting follows gfortran 12 byte for byte:
   ``REAL(8)`` values: :func:`format_list_directed_int`,
   :func:`format_list_directed_real4`, :func:`format_list_directed_real8`;
   a record of several items is the concatenation of the items;
-* ``(es13.7)`` (INDAT lines 22-24): :func:`format_es13_7`.
+* ``(es13.7)`` (INDAT lines 22-24): :func:`format_es13_7`;
+* what the original's solver reads back from an ``e16.8`` field into a
+  ``REAL*4`` or ``REAL*8`` variable: :func:`as_printed_e16_8`.
 
 Every file is written atomically with :func:`atomic_write_text`, so a reader
 never sees half a file and a crash leaves the previous version in place.
@@ -27,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:  # imported for annotations only; the generator imports us
-    from .generator import GeneratedCase
+    from ..input.generator import GeneratedCase
 
 __all__ = [
     "INDAT_LAYOUT",
@@ -209,6 +211,16 @@ def format_e16_8(values: Any) -> str:
 def _format_e16_8_slow(array: np.ndarray) -> str:
     return "".join("".join(_e_field(float(v), 8, 16) for v in row) + "\n"
                    for row in array)
+
+
+def as_printed_e16_8(values, real8: bool = False) -> np.ndarray:
+    """Values as written by ``e16.8`` and read back into REAL*4 (or REAL*8
+    with ``real8``), as float64."""
+    arr = np.asarray(values, dtype=np.float64)
+    printed = np.array([float(f"{v:.7e}") for v in arr.ravel()])
+    if real8:
+        return printed.reshape(arr.shape)
+    return printed.astype(np.float32).astype(np.float64).reshape(arr.shape)
 
 
 def format_es13_7(value: float) -> str:
@@ -650,7 +662,7 @@ def read_floating_bodies(source: str | Path, text: str | None = None, *,
         empty or outside nbf+1..nb, a mass or inertia that is not positive,
         a negative friction coefficient.
     """
-    from .casefile import CaseFileError
+    from ..input.casefile import CaseFileError
 
     if text is None:
         text = _read_text(source)

@@ -31,7 +31,7 @@ from typing import Callable
 
 import numpy as np
 
-from .sphysics_io import read_dt, read_energy, read_part_file
+from ..io.sphysics_io import read_dt, read_energy, read_part_file
 
 COLUMNS = ("x", "z", "u", "w", "rho", "p", "mass")
 UNITS = ("m", "m", "m/s", "m/s", "kg/m^3", "Pa", "kg/m")

@@ -2,12 +2,12 @@
 
 ``load(path)`` reads either
 
-* this project's HDF5 run file (:class:`~sphysics2d.outputs.Hdf5Writer`:
+* this project's HDF5 run file (:class:`~sphysics2d.io.outputs.Hdf5Writer`:
   ``frames/NNNNNN`` groups, the ``kind`` and ``phase`` datasets, the
   ``energy`` table, the ``options`` and ``parameters`` attributes), given as
   the file or as the run folder holding one ``*.h5``; or
 * the files of an original SPHysics2D run folder (or of this port's
-  :class:`~sphysics2d.outputs.SphysicsWriter`): ``IPART``, ``PART_nnnn``,
+  :class:`~sphysics2d.io.outputs.SphysicsWriter`): ``IPART``, ``PART_nnnn``,
   ``EPART`` (plain or ``.gz``), ``DT``, ``ENERGY``, ``INDAT``.
 
 Both give the same layout:
@@ -96,7 +96,7 @@ DT_COLUMNS: dict[str, str] = {
 }
 #: Particle kinds (rows 1..nbf, nbf+1..nb, nb+1..np of a PART file).
 KIND_LEGEND = {0: "fixed boundary", 1: "moving boundary", 2: "fluid"}
-#: Phase labels of multi-phase runs (sphysics2d.case).
+#: Phase labels of multi-phase runs (sphysics2d.input.case).
 PHASE_LEGEND = {0: "boundary", 1: "water", 2: "granular"}
 #: Bodies' state per HDF5 frame: column -> (variable, units, description).
 _BODY_COLUMNS = (("body_x_centre", "m", "horizontal position of the body's "
@@ -197,7 +197,7 @@ def _merge_attrs(attrs: dict, items: dict, prefix: str) -> None:
 
 
 def _option_units(names) -> str:
-    from .options import OPTIONS, PHASE_OPTIONS
+    from ..options import OPTIONS, PHASE_OPTIONS
 
     table = {**PHASE_OPTIONS, **OPTIONS}
     return json.dumps({k: table[k].unit for k in sorted(names) if k in table})

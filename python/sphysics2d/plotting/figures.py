@@ -1,9 +1,10 @@
-"""Figures of granular collapses and movable-bed dam breaks.
+"""Figures of granular collapses and movable-bed dam breaks, against their
+references (a picture of one particle state is :mod:`.pictures`).
 
 matplotlib is imported inside the functions that draw (with the Agg
 backend), so importing this module costs nothing.  The entry point is
 :func:`plot_run`, which reads an HDF5 run file of
-:class:`~sphysics2d.outputs.Hdf5Writer` (``frames/NNNNNN`` groups holding
+:class:`~sphysics2d.io.outputs.Hdf5Writer` (``frames/NNNNNN`` groups holding
 ``x z u w rho p mass`` with a ``time`` attribute, a ``kind`` dataset, and,
 when the run had phases, a ``phase`` dataset) and makes:
 
@@ -16,7 +17,7 @@ when the run had phases, a ``phase`` dataset) and makes:
 
 What the run is compared with comes from the case's ``[analysis]`` table,
 stored by the writer in the file's ``parameters`` attribute as
-``{"analysis": {...}}`` (see :meth:`sphysics2d.case.Case.summary`), or passed
+``{"analysis": {...}}`` (see :meth:`sphysics2d.input.case.Case.summary`), or passed
 as ``case=``.
 """
 
@@ -30,13 +31,13 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import granular_analysis as ga
+from ..analysis import measures
 
 #: Colours and names of phase labels (0 boundary, 1 water, 2 sediment).
 PHASE_STYLE = {0: ("0.45", "boundary"), 1: ("#2b7bba", "water"),
                2: ("#c8953c", "granular")}
 #: Ritter profiles beside the repository (../shared/data/analytic).
-from .paths import shared_dir
+from ..paths import shared_dir
 
 ANALYTIC_DIR = shared_dir() / "data" / "analytic"
 
@@ -253,14 +254,14 @@ def collapse_profiles(frames: Sequence[dict], kind, phase, analysis: dict,
     for k, f in enumerate(frames):
         lo = float(f["x"][grains].min()) - dx
         hi = float(f["x"][grains].max()) + dx
-        edges = ga.bin_edges(lo, hi, 2 * dx)
-        c, h = ga.surface_profile(f["x"], f["z"], grains, edges=edges,
+        edges = measures.bin_edges(lo, hi, 2 * dx)
+        c, h = measures.surface_profile(f["x"], f["z"], grains, edges=edges,
                                   max_gap=2.0 * dx, top_offset=0.5 * dx)
         ax.plot((c - xc) / L0, (h - zf) / H0, color=cmap(k / max(1, len(frames) - 1)),
                 label=f"t = {f['time']:.3f} s")
     for law, style in (("lube2005", ":"), ("lajeunesse2005", "--"),
                        ("mu_i_continuum", "-.")):
-        r = ga.collapse_runout_scaling(L0, H0, law) / L0
+        r = measures.collapse_runout_scaling(L0, H0, law) / L0
         for sgn in ((-1, 1) if analysis.get("released", "both") == "both" else (1,)):
             ax.axvline(sgn * r, color="k", ls=style, lw=0.8,
                        label=f"L_inf, {law}" if sgn > 0 else None)
@@ -283,9 +284,9 @@ def _ritter(t: float, h0: float, g: float, x: np.ndarray,
     if analytic_dir is not None and abs(h0 - 0.35) < 1e-9:
         f = analytic_dir / f"ritter_h0_0.35_t{t:.2f}.csv"
         if f.is_file() and abs(round(t, 2) - t) < 1e-9:
-            data = ga.read_ritter_csv(f)
+            data = measures.read_ritter_csv(f)
             return data["x_m"], data["h_m"], f.name
-    return x, ga.ritter_depth(x, t, h0, g), "formula"
+    return x, measures.ritter_depth(x, t, h0, g), "formula"
 
 
 def dambreak_profiles(frames: Sequence[dict], kind, phase, analysis: dict,
@@ -306,14 +307,14 @@ def dambreak_profiles(frames: Sequence[dict], kind, phase, analysis: dict,
     fig, axes = plt.subplots(len(frames), 1, figsize=(9, 2.4 * len(frames) + 0.5),
                              dpi=110, squeeze=False, sharex=True)
     fluid_x = np.concatenate([f["x"][kind == 2] for f in frames])
-    edges = ga.bin_edges(float(fluid_x.min()), float(fluid_x.max()) + 1e-9,
+    edges = measures.bin_edges(float(fluid_x.min()), float(fluid_x.max()) + 1e-9,
                          2 * dx)
     for ax, f in zip(axes[:, 0], frames):
-        c, s = ga.surface_profile(f["x"], f["z"], water | sediment, edges=edges,
+        c, s = measures.surface_profile(f["x"], f["z"], water | sediment, edges=edges,
                                   max_gap=2.5 * dx, top_offset=0.5 * dx)
         ax.plot(c, s - zf, color=PHASE_STYLE[1][0], label="free surface")
         if sediment.any():
-            cb, b = ga.surface_profile(f["x"], f["z"], sediment, edges=edges,
+            cb, b = measures.surface_profile(f["x"], f["z"], sediment, edges=edges,
                                        max_gap=2.5 * dx, top_offset=0.5 * dx)
             ax.plot(cb, b - zf, color=PHASE_STYLE[2][0], label="bed")
         xr, hr, src = _ritter(f["time"], h0, gravity,
@@ -337,7 +338,7 @@ def dambreak_profiles(frames: Sequence[dict], kind, phase, analysis: dict,
 def _analysis_of(run: RunFile, case: Any) -> dict:
     if case is not None:
         if isinstance(case, (str, Path)):
-            from .case import load_case
+            from ..input.case import load_case
 
             case = load_case(case)
         return case.summary()["analysis"]
@@ -351,7 +352,7 @@ def plot_run(run: str | Path, out_dir: str | Path, *,
     Parameters
     ----------
     run : path
-        HDF5 file of :class:`~sphysics2d.outputs.Hdf5Writer`, or its folder.
+        HDF5 file of :class:`~sphysics2d.io.outputs.Hdf5Writer`, or its folder.
     out_dir : path
         Where the PNG files go (created).
     times : sequence of float, optional
@@ -403,7 +404,7 @@ def plot_run(run: str | Path, out_dir: str | Path, *,
     if scene == "granular_collapse" and analysis.get("length"):
         L0, H0 = float(analysis["length"]), float(analysis["height"])
         x0 = float(analysis.get("x_origin", 0.0))
-        reach = 1.2 * ga.collapse_runout_scaling(L0, H0, "mu_i_continuum")
+        reach = 1.2 * measures.collapse_runout_scaling(L0, H0, "mu_i_continuum")
         xlim = (x0 - reach if analysis.get("released", "both") == "both"
                 else x0 - 0.1 * L0, x0 + reach)
         zlim = (float(analysis.get("z_floor", 0.0)) - 0.1 * H0,

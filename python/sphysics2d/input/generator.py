@@ -1,6 +1,6 @@
 """Particle generator: the SPHYSICSgen_2D step of SPHysics2D.
 
-:func:`generate` turns a parsed case file (:class:`~sphysics2d.casefile.SphysicsCase`)
+:func:`generate` turns a parsed case file (:class:`~sphysics2d.input.casefile.SphysicsCase`)
 into the initial particles and the values of every file the original
 generator writes (INDAT, IPART, NORMALS.init, matlabin, obstacle,
 wavemaker, gate, Floating_Bodies.txt, Tsunami_Landslide.txt, ...), equal to
@@ -15,9 +15,9 @@ square floating bodies, fluid fill regions (flat and inclined on a BEACH),
 particle sets, drops, the solitary wave, corrected boundary pressure, the
 Riemann-solver INDAT lines and the original's position-check stop. The
 ideal-gas EoS, the external geometry (INI_POS_VEL) and Antifer bodies raise
-:class:`~sphysics2d.casefile.UnsupportedFeature` naming the case-file line;
+:class:`~sphysics2d.input.casefile.UnsupportedFeature` naming the case-file line;
 answers whose result in the original is undefined (unset variables) raise
-:class:`~sphysics2d.casefile.CaseFileError`, and so do counts that its
+:class:`~sphysics2d.input.casefile.CaseFileError`, and so do counts that its
 32-bit INTEGERs cannot hold, divisions by values that are 0 in single
 precision and particles its position check cannot place, naming the
 case-file line. A scene larger than :func:`sphysics2d.limits.max_particles`
@@ -63,7 +63,7 @@ from .casefile import (CaseFileError, Drop, FillRegion, FloatingBody, Gate,
                        SphysicsCase, TrapezoidObstacle, UnsupportedFeature, Wall,
                        Wavemaker, _MAX_NUMBER_CHARS, _Answers, _normalise_real,
                        _split_lines, read_text_file)
-from .limits import check_particle_count
+from ..limits import check_particle_count
 
 __all__ = ["GeneratedCase", "generate", "unsupported_features",
            "estimate_particle_count"]
@@ -228,7 +228,7 @@ class GeneratedCase:
         before floating bodies.
     indat : dict
         The 47 INDAT values under the names of
-        :data:`sphysics2d.sphysics_io.INDAT_LAYOUT` (``i_periodicOBs`` a
+        :data:`sphysics2d.io.sphysics_io.INDAT_LAYOUT` (``i_periodicOBs`` a
         3-tuple).
     gates : list of dict
         Per gate: ``ngate_ini``, ``ngate_end`` (1-based particle indices),
@@ -1782,7 +1782,7 @@ def generate(case: SphysicsCase,
     Parameters
     ----------
     case : SphysicsCase
-        From :func:`sphysics2d.casefile.read_case_file`.
+        From :func:`sphysics2d.input.casefile.read_case_file`.
     search_dirs : list of path, optional
         Folders searched, in order, for the files a case names (the paddle
         motion file of paddle type 3, ``Benchmark_4_run30.txt`` of the
