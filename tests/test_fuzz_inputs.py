@@ -31,7 +31,7 @@ from hypothesis import strategies as st
 from conftest import CASES_DIR, REPO
 from sphysics2d.input.case import loads_case
 from sphysics2d.input.casefile import read_case_file
-from sphysics2d.cli import _parse_overrides
+from sphysics2d.cli.common import parse_overrides
 from sphysics2d.input.generator import generate
 from sphysics2d.limits import particle_limit
 from sphysics2d.options import OPTIONS
@@ -90,7 +90,7 @@ def one_line(err: str) -> str:
 def test_set_value_is_refused_naming_it_or_is_in_range(name, text):
     item = f"{name}={text}"
     try:
-        value = _parse_overrides([item])[name]
+        value = parse_overrides([item])[name]
     except ValueError as err:
         assert f"--set {item}"[:40] in str(err), str(err)
         return

@@ -3,11 +3,12 @@
 python_sources = files(
   '__init__.py',
   '__main__.py',
-  'cli.py',
+  '_version.py',
   'core.py',
   'limits.py',
   'options.py',
   'paths.py',
+  'runner.py',
   'simulation.py',
   'sweep.py',
   'thread_policy.py',
@@ -18,3 +19,4 @@ subdir('input')
 subdir('io')
 subdir('analysis')
 subdir('plotting')
+subdir('cli')

@@ -248,6 +248,12 @@ class Simulation:
 
     # ------------------------------------------------------------ construction
     @classmethod
+    def from_case(cls, spec) -> "Simulation":
+        """The run of a :class:`~sphysics2d.input.spec.CaseSpec`: what an
+        original case file and a TOML case both give the solver."""
+        return cls(**spec.simulation_arguments())
+
+    @classmethod
     def from_sphysics_case(cls, case, search_dirs=None,
                            **overrides) -> "Simulation":
         """A run from an original SPHysics2D ``CaseN.txt`` (a path, the name
@@ -259,33 +265,9 @@ class Simulation:
         ``tmax=0.5``.  ``search_dirs``: folders where the paddle and wedge
         motion files are looked for after the case file's own folder.
         """
-        from .input.casefile import CaseFileError, read_case_file
-        from .input.generator import generate
-        from .paths import resolve_case
-        from .input.sphysics_bridge import case_answer_line
-        from .input.sphysics_bridge import check_solver_support, solver_inputs
+        from .input.sphysics_bridge import case_file_spec
 
-        if isinstance(case, (str, Path)):
-            case = read_case_file(resolve_case(case))
-        check_solver_support(case)
-        gen = generate(case, search_dirs=search_dirs)
-        particles, options, gates, extras = solver_inputs(gen)
-        for key, value in options.items():
-            # a value of the case outside the option table: name its line
-            if key not in overrides and options_table.OPTIONS[key].problem(value):
-                source = case_answer_line(case, key)
-                raise CaseFileError(
-                    f"the case sets {key} = {value!r}: {key} "
-                    f"{options_table.OPTIONS[key].problem(value)}",
-                    source[0], source[1])
-        options.update(overrides)
-        name = Path(str(getattr(gen, "source", "case"))).stem or "case"
-        return cls(particles, nb=gen.nb, nbf=gen.nbf, options=options,
-                   gates=gates, name=name, generated=gen,
-                   wall_links=extras.get("wall_links"),
-                   paddles=extras.get("paddles", ()),
-                   wedges=extras.get("wedges", ()),
-                   floating_bodies=extras.get("floating_bodies", ()))
+        return cls.from_case(case_file_spec(case, search_dirs, **overrides))
 
     # ------------------------------------------------------------ restarts
     def checkpoint(self, path: str | Path) -> Path:

@@ -50,6 +50,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..limits import check_particle_count, max_particles
+from .spec import CaseSpec, GateSpec
 
 #: Phase labels per particle, as the two-phase core takes them.
 PHASE_BOUNDARY, PHASE_WATER, PHASE_SEDIMENT = 0, 1, 2
@@ -1206,12 +1207,30 @@ class Case:
 
     def gate_specs(self, particles: ParticleSet | None = None) -> list:
         """The lifted gates as :class:`~sphysics2d.input.spec.GateSpec`."""
-        from .spec import GateSpec
-
         ps = particles if particles is not None else self.particles()
         lifted = [g for g in self.gates if g.removal == "lift"]
         return [GateSpec(first, last, 0.0, g.lift_speed, g.t0)
                 for g, (first, last) in zip(lifted, ps.gate_ranges)]
+
+    def to_spec(self, **overrides) -> CaseSpec:
+        """What this case gives the solver: its particles, core options
+        (``overrides``, core options by name such as ``tmax=0.01``,
+        replace the values the case gives), lifted gates and, for two
+        phases, each particle's phase, the phases' options and the
+        backpressure."""
+        return self._spec(self.particles(), overrides)
+
+    def _spec(self, ps: ParticleSet, overrides: Mapping[str, Any]) -> CaseSpec:
+        opts, phase_options = self.core_options()
+        opts.update(overrides)
+        spec = CaseSpec(ps.arrays(), nb=ps.nb, nbf=ps.nbf, options=opts,
+                        gates=self.gate_specs(ps), name=self.run.name,
+                        source=self.source, summary=self.summary())
+        if self.is_two_phase:
+            spec.phase, spec.phase_options = ps.phase, phase_options
+            if self.interface.backpressure:
+                spec.backpressure = ps.p_back
+        return spec
 
     def to_simulation(self, **overrides):
         """The :class:`~sphysics2d.simulation.Simulation` of this case.
@@ -1223,9 +1242,7 @@ class Case:
         from ..simulation import Simulation
 
         ps = self.particles()
-        opts, phase_options = self.core_options()
-        opts.update(overrides)
-        kwargs: dict[str, Any] = {}
+        spec = self._spec(ps, overrides)
         if self.is_two_phase:
             params = inspect.signature(Simulation.__init__).parameters
             if "phase" not in params or "backpressure" not in params:
@@ -1233,12 +1250,7 @@ class Case:
                     f"{self.source}: a two-phase case needs the two-phase core "
                     "(Simulation(..., phase=, phase_options=, backpressure=)), "
                     "which this build does not have")
-            kwargs = {"phase": ps.phase, "phase_options": phase_options}
-            if self.interface.backpressure:
-                kwargs["backpressure"] = ps.p_back
-        sim = Simulation(ps.arrays(), nb=ps.nb, nbf=ps.nbf, options=opts,
-                         gates=self.gate_specs(ps), name=self.run.name,
-                         **kwargs)
+        sim = Simulation.from_case(spec)
         # kept for writers and figures (phase labels, the scene)
         sim.case = self
         sim.phase_labels = ps.phase

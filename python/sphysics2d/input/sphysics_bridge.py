@@ -1,4 +1,8 @@
-"""From the generator's output to the solver's inputs, as SPHysics2D hands them on.
+"""From an original case file to the solver's inputs, as SPHysics2D hands them on.
+
+:func:`case_file_spec` is the whole way: the case file read
+(:mod:`.casefile`), checked for what the solver runs, generated
+(:mod:`.generator`) and handed on as a :class:`~sphysics2d.input.spec.CaseSpec`.
 
 The original generator writes ``INDAT`` (list-directed REAL*4, nine digits,
 which give back the same single-precision value) and ``IPART`` (``7e16.8``,
@@ -11,10 +15,15 @@ computes in double precision.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
-from .casefile import CaseFileError, UnsupportedFeature
-from .spec import GateSpec
+from ..options import OPTIONS
+from ..paths import resolve_case
+from .casefile import CaseFileError, UnsupportedFeature, read_case_file
+from .generator import generate
+from .spec import CaseSpec, GateSpec
 from ..io.sphysics_io import (as_printed_e16_8, floating_bodies_text,
                                read_floating_bodies)
 
@@ -186,3 +195,39 @@ def check_solver_support(case) -> None:
         if len(found) > 1:
             first.others = found[1:]
         raise first
+
+
+def case_file_spec(case, search_dirs=None, **overrides) -> CaseSpec:
+    """The scene of an original SPHysics2D ``CaseN.txt`` (a path, the name
+    of a bundled case such as ``"dambreak_box"``, or a parsed case) as the
+    original solver starts it, from the values it reads back from ``INDAT``
+    and ``IPART``.
+
+    ``overrides`` replace core options, e.g. ``tmax=0.5``; a value of the
+    case that the option table refuses (and no override replaces) is a
+    CaseFileError naming its line.  ``search_dirs``: folders where the
+    paddle and wedge motion files are looked for after the case file's own
+    folder.
+    """
+    if isinstance(case, (str, Path)):
+        case = read_case_file(resolve_case(case))
+    check_solver_support(case)
+    gen = generate(case, search_dirs=search_dirs)
+    particles, options, gates, extras = solver_inputs(gen)
+    for key, value in options.items():
+        # a value of the case outside the option table: name its line
+        if key not in overrides and OPTIONS[key].problem(value):
+            source = case_answer_line(case, key)
+            raise CaseFileError(
+                f"the case sets {key} = {value!r}: {key} "
+                f"{OPTIONS[key].problem(value)}",
+                source[0], source[1])
+    options.update(overrides)
+    name = Path(str(getattr(gen, "source", "case"))).stem or "case"
+    return CaseSpec(particles, nb=gen.nb, nbf=gen.nbf, options=options,
+                    gates=gates, name=name, generated=gen,
+                    wall_links=extras.get("wall_links"),
+                    paddles=extras.get("paddles", ()),
+                    wedges=extras.get("wedges", ()),
+                    floating_bodies=extras.get("floating_bodies", ()),
+                    source=getattr(case, "source", None))

@@ -60,7 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..options import OPTIONS, PHASE_OPTIONS
 from .restart import CHECKPOINT_NAME
 from .sphysics_io import (atomic_write_text, floating_bodies_restart_text,
