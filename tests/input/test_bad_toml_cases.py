@@ -18,8 +18,9 @@ import pytest
 from sphysics2d.input import case as C
 from sphysics2d.input.case import CaseError, load_case, loads_case
 from sphysics2d.limits import DEFAULT_MAX_PARTICLES, particle_limit
+from conftest import REPO
 
-CASES = Path(__file__).resolve().parents[1] / "cases"
+CASES = REPO / "cases"
 FIXED = CASES / "dambreak_fixed_bed_spinewine_coarse.toml"
 MOVABLE = CASES / "dambreak_movable_bed_spinewine_coarse.toml"
 COLLAPSE = CASES / "granular_collapse_lajeunesse_coarse.toml"

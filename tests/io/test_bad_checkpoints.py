@@ -3,7 +3,7 @@ what is wrong, before any value reaches the core; a run killed with SIGKILL
 continues exactly; the temporary files a killed write leaves are cleaned.
 
 The damaged checkpoints are made from a real one (the small dam break of
-``tests/test_restart.py`` after a few steps).  An edit meant to test the
+``tests/io/test_restart.py`` after a few steps).  An edit meant to test the
 checks after the checksum is written back with ``save_checkpoint_arrays``
 (a new checksum); an edit written with plain ``numpy.savez`` must be caught
 by the checksum.
@@ -33,8 +33,8 @@ from sphysics2d.simulation import Simulation
 from sphysics2d.io.sphysics_io import generator_file_texts
 from test_restart import (PADDLE_SPS, assert_same_files, case,
                           dam_break_text, write_case)
+from conftest import REPO
 
-REPO = Path(__file__).resolve().parents[1]
 NAME = CHECKPOINT_NAME.replace(".", r"\.")
 
 

@@ -30,10 +30,10 @@ from sphysics2d.io.outputs import (GRANULAR_FIELDS, HDF5_FORMAT,
                                 Hdf5Writer, RunSummaryWriter,
                                 clean_stale_temporaries, git_revision)
 from sphysics2d.simulation import Simulation
+from conftest import REPO
 
 h5py = pytest.importorskip("h5py")
 
-REPO = Path(__file__).resolve().parents[1]
 CASES = REPO / "cases"
 WATER_CASE = CASES / "dambreak_box.txt"
 COLLAPSE_CASE = CASES / "granular_collapse_lajeunesse_coarse.toml"

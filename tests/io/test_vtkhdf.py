@@ -11,7 +11,6 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -24,8 +23,9 @@ from sphysics2d.io.restart import CHECKPOINT_NAME
 from sphysics2d.simulation import Simulation
 from sphysics2d.io.sphysics_io import read_dt, read_part_file
 from sphysics2d.io.vtkhdf import VtkHdfWriter, convert_run, step_count, truncate
+from conftest import REPO
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO
 CASES = ROOT / "cases"
 BOX = dict(tmax=0.02, out=0.005)
 

@@ -17,8 +17,8 @@ h5py = pytest.importorskip("h5py")
 from sphysics2d.io.dataset import load  # noqa: E402
 from sphysics2d.io.sphysics_io import (read_dt, read_energy, read_indat,  # noqa: E402
                                     read_part_file)
+from conftest import REPO
 
-REPO = Path(__file__).resolve().parents[1]
 CASES = REPO / "cases"
 REFERENCE = REPO.parent / "shared" / "reference"
 COLUMNS = ("x", "z", "u", "w", "rho", "p", "mass")

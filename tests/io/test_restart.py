@@ -26,8 +26,9 @@ from sphysics2d.io.restart import (CHECKPOINT_NAME, CheckpointError,
                                 save_checkpoint_arrays)
 from sphysics2d.simulation import Simulation
 from sphysics2d.io.sphysics_io import read_dt, read_energy, read_part_file
+from conftest import REPO
 
-CASES = Path(__file__).resolve().parents[1] / "cases"
+CASES = REPO / "cases"
 SCHEMES = {1: "predictor-corrector", 2: "Verlet", 3: "symplectic", 4: "Beeman"}
 
 

@@ -11,6 +11,7 @@ from sphysics2d.input.case import (KIND_FIXED, KIND_FLUID, KIND_MOVING, PHASE_SE
                              PHASE_WATER, Interface, cell_centres, load_case)
 from sphysics2d.input.scenes import (GLASS_BEADS_LAJEUNESSE, SAND_SPINEWINE, WATER,
                                granular_column, sediment_bed_dam_break)
+from conftest import REPO
 
 G = 9.81
 
@@ -163,9 +164,7 @@ def test_sediment_bed_dam_break_gate_lift_and_errors():
 
 
 def test_builders_match_bundled_files():
-    from pathlib import Path
-
-    cases = Path(__file__).resolve().parents[1] / "cases"
+    cases = REPO / "cases"
     built = sediment_bed_dam_break(dx=0.02, flume_height=0.65,
                                    name="dambreak_movable_bed_spinewine_coarse")
     bundled = load_case(cases / "dambreak_movable_bed_spinewine_coarse.toml")

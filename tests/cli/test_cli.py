@@ -1,14 +1,14 @@
 """The sphysics2d command: run, compare, plot, errors."""
 
 import shutil
-from pathlib import Path
 
 import pytest
 
 from refpaths import reference
 from sphysics2d import cli
+from conftest import REPO
 
-BUNDLED = Path(__file__).resolve().parents[1] / "cases"
+BUNDLED = REPO / "cases"
 
 
 def test_help_everywhere(capsys):

@@ -10,8 +10,9 @@ import pytest
 
 from sphysics2d.input.case import (CaseError, Gate, load_case, loads_case,
                              KIND_FLUID, PHASE_SEDIMENT, PHASE_WATER)
+from conftest import REPO
 
-CASES = Path(__file__).resolve().parents[1] / "cases"
+CASES = REPO / "cases"
 BUNDLED = ("granular_collapse_lajeunesse", "granular_collapse_lajeunesse_coarse",
            "dambreak_movable_bed_spinewine",
            "dambreak_movable_bed_spinewine_coarse")
