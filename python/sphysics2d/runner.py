@@ -75,7 +75,7 @@ class CaseRun:
     #: the run
     sim: object
     #: the case file (a ``.txt`` case file or a ``.toml`` case)
-    path: Path
+    case_file: Path
     #: the output folder
     output: Path
     #: what the run's HDF5 file records of the case (a TOML case's summary)
@@ -156,13 +156,13 @@ class CaseRun:
         if unknown or not formats:
             raise ValueError(f"unknown output format(s) {sorted(unknown)}; "
                              "use sphysics, hdf5, vtkhdf")
-        sim, outdir, stem = self.sim, self.output, self.path.stem
+        sim, outdir, stem = self.sim, self.output, self.case_file.stem
         if "sphysics" in formats:
             sim.writers.append(SphysicsWriter(outdir))
         if "hdf5" in formats:
             sim.writers.append(Hdf5Writer(outdir / f"{stem}.h5",
                                           self.summary
-                                          | {"case_file": str(self.path)}))
+                                          | {"case_file": str(self.case_file)}))
         if "vtkhdf" in formats:
             from .io.vtkhdf import VtkHdfWriter
 
@@ -171,7 +171,7 @@ class CaseRun:
             self.checkpoint = outdir / CHECKPOINT_NAME
             sim.writers.append(CheckpointWriter(self.checkpoint))
         # what ran, how long it took and how it ended (run_summary.json)
-        sim.writers.append(RunSummaryWriter(outdir, case_file=self.path))
+        sim.writers.append(RunSummaryWriter(outdir, case_file=self.case_file))
 
     def run(self, until: float | None = None,
             callback: Callable[[object, str], None] | None = None, *,
