@@ -33,8 +33,8 @@ def pytest_configure(config):
     # (what CI runs); `-m "not slow"` leaves out the validation runs too
     # (a few minutes, for quick work); --fuzz-long adds the campaign
     config.addinivalue_line(
-        "markers", "slow: a validation run of a minute or more (deselect "
-                   "with -m 'not slow')")
+        "markers", "slow: a validation run, 20 s or more (deselect with "
+                   "-m 'not slow')")
     config.addinivalue_line(
         "markers", "fuzz_long: the long fuzz campaign, run with --fuzz-long")
     settings.load_profile("long" if config.getoption("--fuzz-long") else "quick")

@@ -168,6 +168,7 @@ def energy_rms_error(rec, folder, col):
             / np.sqrt(np.mean(ref[:, col] ** 2)))
 
 
+@pytest.mark.slow
 def test_case1_full_run_energy_and_front():
     """Case1 to 3 s: ENERGY within 1 % RMS, surge front within 0.5 dx before impact."""
     folder = reference("Case1")
@@ -193,6 +194,7 @@ def test_case1_full_run_energy_and_front():
     assert sim.clock["lost"] <= 2
 
 
+@pytest.mark.slow
 def test_case2_full_run_energy():
     """Case2 (gate, wet bed) to 1.2 s: fluid energies within 1 % RMS."""
     folder = reference("Case2")
@@ -201,6 +203,7 @@ def test_case2_full_run_energy():
         assert energy_rms_error(rec, folder, col) <= 0.01, col
 
 
+@pytest.mark.slow
 def test_case7_energy_through_the_paddle_table_switch():
     """Case7 (Vila + TVD, file-driven piston, trapezoid) to 0.45 s: past the
     time (0.40 s) where FocusWavePaddle.dat's second table takes over (the

@@ -39,7 +39,14 @@ def test_every_benchmark_is_listed():
     assert scripts == set(SCRIPTS)
 
 
-@pytest.mark.parametrize("script", sorted(SCRIPTS))
+#: Benchmarks whose quick mode takes a minute or more (they build a second
+#: core, or start a Dask cluster).
+SLOW = {"bench_pays_nothing.py", "bench_sweep.py"}
+
+
+@pytest.mark.parametrize("script", [
+    pytest.param(s, marks=pytest.mark.slow) if s in SLOW else s
+    for s in sorted(SCRIPTS)])
 def test_benchmark_quick(script, tmp_path):
     extra, expect, needs_shared = SCRIPTS[script]
     if needs_shared and not REFERENCE.is_dir():

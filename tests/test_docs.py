@@ -65,6 +65,7 @@ def _missing_tools():
     return None
 
 
+@pytest.mark.slow
 def test_site_builds_without_warnings(tmp_path):
     missing = _missing_tools()
     if missing:

@@ -72,6 +72,7 @@ def test_case8_early_bodies_match_to_round_off():
             assert ours[key] == pytest.approx(ref[key], abs=5e-6), key
 
 
+@pytest.mark.slow
 def test_case8_first_second_energy_and_trajectories():
     """Case8 to t = 0.81 s (about 9 600 steps, 25 s): the fluid's kinetic and
     potential energy within 0.5 % RMS of the original's, each body's centre
@@ -381,6 +382,7 @@ def equilibrium_centre(sim, width, height, weight, standoff):
     return bottom + height / 2
 
 
+@pytest.mark.slow
 def test_repulsive_body_at_rest_stays_at_equilibrium(tmp_path):
     """A flat box (32 x 12 cm, specific weight 0.5, stable in roll) floating
     where Archimedes puts it stays there for 2 s: its centre within 0.25 dx
@@ -398,6 +400,7 @@ def test_repulsive_body_at_rest_stays_at_equilibrium(tmp_path):
     assert np.abs(h[:, 3]).max() <= 0.05
 
 
+@pytest.mark.slow
 def test_repulsive_body_dropped_in_settles(tmp_path):
     """The same box let go from 1 dx above the water falls in, heaves, and
     settles: after 2 s the heave is below a quarter of the drop and the

@@ -17,12 +17,14 @@ import math
 import numpy as np
 import pytest
 
-from sphysics2d.input.scenes import lattice
-from sphysics2d.core import SPHError
 from sphysics2d.analysis.measures import deposit_height, runout_sides
+from sphysics2d.core import SPHError
 from sphysics2d.input.scenes import (GLASS_BEADS_LAJEUNESSE, bagnold_error,
-                               bagnold_velocity, granular_column,
-                               inclined_layer)
+                                     bagnold_velocity, granular_column,
+                                     inclined_layer, lattice)
+
+# validation runs of mu(I): the Bagnold incline, the collapse, a layer at rest
+pytestmark = pytest.mark.slow
 
 BEADS = GLASS_BEADS_LAJEUNESSE
 G = 9.81

@@ -14,12 +14,11 @@ generator load no compiled core.
 from __future__ import annotations
 
 import ast
+import functools
 import json
 import subprocess
 import sys
 from pathlib import Path
-
-import pytest
 
 import sphysics2d
 from conftest import REPO
@@ -44,27 +43,29 @@ def module_files() -> dict[str, Path]:
     return out
 
 
-def _under_type_checking(node: ast.AST, parents: dict) -> bool:
-    while node in parents:
-        node = parents[node]
+def _type_checking_imports(tree: ast.AST) -> set[ast.AST]:
+    """The imports under ``if TYPE_CHECKING:`` (for annotations only; they
+    never run)."""
+    out: set[ast.AST] = set()
+    for node in ast.walk(tree):
         if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            return True
-    return False
+            out.update(n for stmt in node.body for n in ast.walk(stmt)
+                       if isinstance(n, (ast.Import, ast.ImportFrom)))
+    return out
 
 
-def import_graph() -> dict[str, set[str]]:
-    """Module -> the package modules it imports (anywhere in its text)."""
+@functools.lru_cache(maxsize=1)
+def _graph() -> dict[str, frozenset[str]]:
     files = module_files()
-    graph: dict[str, set[str]] = {}
+    graph: dict[str, frozenset[str]] = {}
     for name, path in files.items():
         tree = ast.parse(path.read_text(), str(path))
-        parents = {child: node for node in ast.walk(tree)
-                   for child in ast.iter_child_nodes(node)}
+        skip = _type_checking_imports(tree)
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
         deps: set[str] = set()
         for node in ast.walk(tree):
-            if _under_type_checking(node, parents):
-                continue          # for annotations only; never runs
+            if node in skip:
+                continue
             if isinstance(node, ast.Import):
                 deps.update(a.name for a in node.names if a.name in files)
             elif isinstance(node, ast.ImportFrom):
@@ -83,10 +84,15 @@ def import_graph() -> dict[str, set[str]]:
                         pass                     # the compiled extension
                     elif target in files:
                         deps.add(target)         # a name of a module
-        graph[name] = deps - {name}
+        graph[name] = frozenset(deps - {name})
     # what the package's top level imports when a name is first used
     graph["sphysics2d"] |= set(sphysics2d._PUBLIC.values())
     return graph
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the package modules it imports (anywhere in its text)."""
+    return {k: set(v) for k, v in _graph().items()}
 
 
 def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
@@ -143,12 +149,21 @@ print(json.dumps("sphysics2d._core" in sys.modules))
 """
 
 
-@pytest.mark.parametrize("name", sorted(module_files()))
-def test_each_module_imports_alone(name, tmp_path):
-    if name == "sphysics2d.__main__":
-        pytest.skip("running it is the command line")
-    proc = subprocess.run([sys.executable, "-c", _ISOLATED, name],
-                          capture_output=True, text=True, cwd=tmp_path)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    if name in CORE_FREE:
-        assert json.loads(proc.stdout) is False, f"{name} loads the core"
+def test_each_module_imports_alone(tmp_path):
+    """Each module in a fresh interpreter of its own (four at a time)."""
+    names = [n for n in sorted(module_files()) if n != "sphysics2d.__main__"]
+    failures, loads_core = [], []
+    for start in range(0, len(names), 4):
+        batch = {n: subprocess.Popen([sys.executable, "-c", _ISOLATED, n],
+                                     stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True,
+                                     cwd=tmp_path)
+                 for n in names[start:start + 4]}
+        for name, proc in batch.items():
+            out, err = proc.communicate(timeout=120)
+            if proc.returncode:
+                failures.append(f"{name}:\n{err[-2000:]}")
+            elif name in CORE_FREE and json.loads(out):
+                loads_core.append(name)
+    assert not failures, "\n".join(failures)
+    assert not loads_core, f"these load the compiled core: {loads_core}"

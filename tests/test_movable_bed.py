@@ -19,6 +19,9 @@ from sphysics2d.analysis.measures import (bin_edges, erosion_deposition,
                                           negative_wave_position, phase_totals,
                                           surface_profile)
 
+# the coarse movable-bed dam break, run to 0.75 s (minutes)
+pytestmark = pytest.mark.slow
+
 CASES = Path(__file__).resolve().parents[1] / "cases"
 G = 9.81
 H0 = 0.35

@@ -21,6 +21,9 @@ from sphysics2d.input.casefile import parse_case_text
 from sphysics2d.core import SPHError
 from sphysics2d.simulation import Simulation
 
+# every combination of the original's options: about a minute
+pytestmark = pytest.mark.slow
+
 BOX = """0   start
 5   kernel
 1   time stepping

@@ -153,6 +153,7 @@ def test_vila_conserves_mass_and_evolves_particle_masses(algorithm, tol):
     assert sim.memory()["optional physics"] > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver, tvd, tol", [(2, 1, 0.01), (1, 0, 0.1),
                                               (2, 0, 0.1)])
 def test_variants_agree_with_vila_tvd_over_the_first_steps(solver, tvd, tol):

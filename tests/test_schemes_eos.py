@@ -30,6 +30,7 @@ def reference_run():
     return dam_break(algorithm=1, tmax=0.2)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algorithm", [2, 3, 4])
 def test_schemes_agree(reference_run, algorithm):
     _, e_ref, front_ref = reference_run

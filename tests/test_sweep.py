@@ -113,6 +113,7 @@ def attempts_in_log(rundir: Path) -> int:
 
 # ---------------------------------------------------------------- the table
 
+@pytest.mark.slow
 def test_four_variants_applied_and_equal_to_runs_made_alone(tmp_path,
                                                             scheduler):
     """A grid of a case key and a solver option: four rows, each run's
@@ -329,6 +330,7 @@ runout = true
     assert again["reused"].all() and list(again["status"]) == list(df["status"])
 
 
+@pytest.mark.slow
 def test_bundled_example_and_its_plot(tmp_path):
     """``sphysics2d sweep cases/sweep_example.toml -o DIR`` (shortened) on
     the default LocalCluster, then ``sphysics2d plot-sweep``."""

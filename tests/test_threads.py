@@ -103,9 +103,9 @@ def test_tiny_box_is_bit_identical_on_any_thread_count(label):
 
 
 def test_dam_break_case1_is_bit_identical_on_any_thread_count():
-    from sphysics2d.cli import _resolve_case
+    from sphysics2d.paths import resolve_case
 
-    path = _resolve_case("dambreak_box")
+    path = resolve_case("dambreak_box")
     assert_same_bits(states_on_threads(
         lambda: Simulation.from_sphysics_case(path), 60))
 
@@ -126,9 +126,9 @@ def test_original_floating_body_cases_are_bit_identical(name):
 def test_paper_cases_are_bit_identical_on_any_thread_count(name):
     """mu(I) with the implicit viscous step (its pairs come from the
     chunks' lists, read in chunk order), and the two-phase loop."""
-    from sphysics2d.cli import _resolve_case
+    from sphysics2d.paths import resolve_case
 
-    case = load_case(_resolve_case(name))
+    case = load_case(resolve_case(name))
     assert_same_bits(states_on_threads(case.to_simulation, 60))
 
 
@@ -146,9 +146,9 @@ def test_run_command_takes_the_thread_count(tmp_path, capsys):
     import h5py
 
     from sphysics2d import cli
-    from sphysics2d.cli import _resolve_case
+    from sphysics2d.paths import resolve_case
 
-    case = str(_resolve_case("dambreak_box"))
+    case = str(resolve_case("dambreak_box"))
     frames = []
     for n in (1, 2):
         out = tmp_path / f"t{n}"

@@ -5,6 +5,9 @@ import pytest
 from refpaths import REFERENCE
 from sphysics2d import cli
 
+# the reports run their ladders of runs (minutes)
+pytestmark = pytest.mark.slow
+
 
 def test_accuracy_report(tmp_path, capsys):
     data = REFERENCE.parent / "data" / "dambreak_front"

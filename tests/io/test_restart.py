@@ -278,6 +278,7 @@ def test_exact_restart_with_the_wedge(tmp_path):
     assert_same_files(tmp_path / "a", tmp_path / "b")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("number, options", [
     (7, dict(riemann=1)), (7, dict(riemann=2)), (8, {})],
     ids=["case7_vila", "case7_parshikov", "case8_floating_bodies"])
@@ -530,6 +531,7 @@ def test_toml_case_exact_restart(tmp_path, capsys, name, sets):
     assert_same_files(a, c)
 
 
+@pytest.mark.slow
 def test_original_restart_of_vila(tmp_path):
     """Case7 (Vila: the PART files' mass column is V rho, which evolves)
     restarts from its PART file and runs on close to the uninterrupted run."""
