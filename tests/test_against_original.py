@@ -55,9 +55,9 @@ import numpy as np
 import pytest
 
 from refpaths import CASES, reference
-from sphysics2d.analysis import surge_front
+from sphysics2d.analysis.measures import surge_front
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_io import read_dt, read_energy, read_part_file
+from sphysics2d.io.sphysics_io import read_dt, read_energy, read_part_file
 
 #: The single-precision epsilon of the original's arithmetic.
 EPS = float(np.finfo(np.float32).eps)
@@ -168,6 +168,7 @@ def energy_rms_error(rec, folder, col):
             / np.sqrt(np.mean(ref[:, col] ** 2)))
 
 
+@pytest.mark.slow
 def test_case1_full_run_energy_and_front():
     """Case1 to 3 s: ENERGY within 1 % RMS, surge front within 0.5 dx before impact."""
     folder = reference("Case1")
@@ -193,6 +194,7 @@ def test_case1_full_run_energy_and_front():
     assert sim.clock["lost"] <= 2
 
 
+@pytest.mark.slow
 def test_case2_full_run_energy():
     """Case2 (gate, wet bed) to 1.2 s: fluid energies within 1 % RMS."""
     folder = reference("Case2")
@@ -201,6 +203,7 @@ def test_case2_full_run_energy():
         assert energy_rms_error(rec, folder, col) <= 0.01, col
 
 
+@pytest.mark.slow
 def test_case7_energy_through_the_paddle_table_switch():
     """Case7 (Vila + TVD, file-driven piston, trapezoid) to 0.45 s: past the
     time (0.40 s) where FocusWavePaddle.dat's second table takes over (the
@@ -213,7 +216,7 @@ def test_case7_energy_through_the_paddle_table_switch():
     sim, rec = run_case(folder, tmax=0.45)
     # the paddle-driven free surface at t = 0.40 s (PART_0010): within 0.5 mm
     # RMS of the original's, on bins of 2 dx
-    from sphysics2d.granular_analysis import surface_profile
+    from sphysics2d.analysis.measures import surface_profile
     ours = dict((f, st) for f, st, _ in rec.frames)["PART_0010"]
     theirs = read_part_file(folder / "PART_0010.gz")
     fluid = np.arange(sim.np) >= sim.nb

@@ -15,14 +15,14 @@ import numpy as np
 import pytest
 
 from refpaths import reference
-from sphysics2d.casefile import CaseFileError
+from sphysics2d.input.casefile import CaseFileError
 from sphysics2d.core import SPHError
-from sphysics2d.generator import generate
-from sphysics2d.casefile import read_case_file
-from sphysics2d.outputs import SphysicsWriter
+from sphysics2d.input.generator import generate
+from sphysics2d.input.casefile import read_case_file
+from sphysics2d.io.outputs import SphysicsWriter
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_bridge import solver_inputs
-from sphysics2d.sphysics_io import (floating_bodies_restart_text,
+from sphysics2d.input.sphysics_bridge import solver_inputs
+from sphysics2d.io.sphysics_io import (floating_bodies_restart_text,
                                     read_energy, read_floating_bodies,
                                     read_part_file)
 from test_against_original import Recorder, run_case
@@ -72,6 +72,7 @@ def test_case8_early_bodies_match_to_round_off():
             assert ours[key] == pytest.approx(ref[key], abs=5e-6), key
 
 
+@pytest.mark.slow
 def test_case8_first_second_energy_and_trajectories():
     """Case8 to t = 0.81 s (about 9 600 steps, 25 s): the fluid's kinetic and
     potential energy within 0.5 % RMS of the original's, each body's centre
@@ -115,7 +116,7 @@ def test_floating_bodies_output_files(tmp_path):
     """Floating_Bodies.RESTART is written at every PART file in the
     original's list-directed layout; HDF5 frames hold the bodies' state."""
     h5py = pytest.importorskip("h5py")
-    from sphysics2d.outputs import Hdf5Writer
+    from sphysics2d.io.outputs import Hdf5Writer
 
     folder = reference("Case8_early")
     sim = Simulation.from_sphysics_case(next(folder.glob("Case*.txt")),
@@ -381,6 +382,7 @@ def equilibrium_centre(sim, width, height, weight, standoff):
     return bottom + height / 2
 
 
+@pytest.mark.slow
 def test_repulsive_body_at_rest_stays_at_equilibrium(tmp_path):
     """A flat box (32 x 12 cm, specific weight 0.5, stable in roll) floating
     where Archimedes puts it stays there for 2 s: its centre within 0.25 dx
@@ -398,6 +400,7 @@ def test_repulsive_body_at_rest_stays_at_equilibrium(tmp_path):
     assert np.abs(h[:, 3]).max() <= 0.05
 
 
+@pytest.mark.slow
 def test_repulsive_body_dropped_in_settles(tmp_path):
     """The same box let go from 1 dx above the water falls in, heaves, and
     settles: after 2 s the heave is below a quarter of the drop and the

@@ -17,12 +17,14 @@ import math
 import numpy as np
 import pytest
 
-from sphysics2d.builder import lattice
+from sphysics2d.analysis.measures import deposit_height, runout_sides
+from sphysics2d.input.scenes import (GLASS_BEADS_LAJEUNESSE, bagnold_error,
+                                     bagnold_velocity, granular_column,
+                                     inclined_layer, lattice)
 from sphysics2d.options import OptionError
-from sphysics2d.granular_analysis import deposit_height, runout_sides
-from sphysics2d.scenes import (GLASS_BEADS_LAJEUNESSE, bagnold_error,
-                               bagnold_velocity, granular_column,
-                               inclined_layer)
+
+# validation runs of mu(I): the Bagnold incline, the collapse, a layer at rest
+pytestmark = pytest.mark.slow
 
 BEADS = GLASS_BEADS_LAJEUNESSE
 G = 9.81

@@ -17,9 +17,12 @@ import re
 import numpy as np
 import pytest
 
-from sphysics2d.casefile import parse_case_text
+from sphysics2d.input.casefile import parse_case_text
 from sphysics2d.core import SPHError
 from sphysics2d.simulation import Simulation
+
+# every combination of the original's options: about a minute
+pytestmark = pytest.mark.slow
 
 BOX = """0   start
 5   kernel

@@ -11,9 +11,9 @@ import pytest
 
 from refpaths import CASES, reference
 from sphysics2d import _core
-from sphysics2d.casefile import CaseFileError, UnsupportedFeature, parse_case_text
+from sphysics2d.input.casefile import CaseFileError, UnsupportedFeature, parse_case_text
 from sphysics2d.simulation import Simulation
-from sphysics2d.sphysics_bridge import check_solver_support
+from sphysics2d.input.sphysics_bridge import check_solver_support
 
 RHO0, GAMMA = 1000.0, 7.0
 C0 = 30.0
@@ -153,6 +153,7 @@ def test_vila_conserves_mass_and_evolves_particle_masses(algorithm, tol):
     assert sim.memory()["optional physics"] > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver, tvd, tol", [(2, 1, 0.01), (1, 0, 0.1),
                                               (2, 0, 0.1)])
 def test_variants_agree_with_vila_tvd_over_the_first_steps(solver, tvd, tol):

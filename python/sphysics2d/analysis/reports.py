@@ -1,0 +1,536 @@
+"""``sphysics2d report accuracy``: error against run time on reference problems.
+
+For each problem a ladder of resolutions is run; each run records its wall
+time, particle count, steps and error against the reference:
+
+* hydrostatic tank: the bottom pressure against rho g H (relative), after
+  the tank has settled;
+* dam break (a 1 m x 2 m column in a 4 m tank, as SPHysics2D Case1): the
+  surge front x_max of the fluid below z = 0.5 m against Koshizuka & Oka
+  (1996), as the RMS of the relative error for T = t sqrt(2g/L) <= 2.5;
+* laminar Poiseuille flow between plates (periodic in x, body force): the
+  L2 error of the velocity profile against the parabola at steady state;
+* the granular collapse of the Lajeunesse column (a = 0.56, and a = 0.4):
+  the runout at 0.8 s against the Lajeunesse et al. (2005) scaling law, and
+  the final height at the centre against H0 (the plateau stays at rest below
+  a = 0.7).
+
+The command writes ``accuracy.md`` (the table and the observed orders of
+convergence) and ``accuracy.png`` (log-log error against wall time, one
+curve per problem, points labelled by dx) into a folder.  ``--full`` runs
+the longer ladder kept for benchmarks.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..input.scenes import SceneBuilder, lattice
+from ..input.casefile import parse_case_text
+from ..simulation import FLUID, Simulation
+
+from ..paths import bundled_cases, shared_dir
+
+SHARED = shared_dir()
+BUNDLED = bundled_cases()
+G = 9.81
+
+
+@dataclass
+class Result:
+    problem: str
+    dx: float
+    np: int
+    steps: int
+    wall: float
+    error: float
+    note: str = ""
+
+
+def _timed(sim: Simulation, **run) -> float:
+    t0 = time.perf_counter()
+    sim.run(**run)
+    return time.perf_counter() - t0
+
+
+# --------------------------------------------------------------- problems
+
+def _dam_break_case(dx: float = 0.06):
+    """The bundled Case1 (dambreak_box.txt) at spacing dx, its column
+    starting one spacing from the walls as the original's."""
+    return parse_case_text(_dam_break_text(dx), f"dambreak_dx{dx:g}.txt")
+
+
+def _dam_break_text(dx: float) -> str:
+    text = (BUNDLED / "dambreak_box.txt").read_text()
+    lines = text.splitlines(True)
+    for k, line in enumerate(lines):
+        if "particle spacing dx, dz" in line:
+            lines[k] = f"{dx},{dx}           particle spacing dx, dz (m)\n"
+        if "water column, x from / to" in line:
+            lines[k] = f"{dx},1.              water column, x from / to (m)\n"
+        if "water column, z from / to" in line:
+            lines[k] = f"{dx},2.              water column, z from / to (m)\n"
+    return "".join(lines)
+
+
+def _dam_break_riemann_case(dx: float, solver: int):
+    """Case1's dam break at spacing dx with a Riemann solver (1 Vila, 2
+    Parshikov, TVD with beta 1.5): laminar viscosity and repulsive walls,
+    which the solvers need."""
+    answers = {"viscosity: 1 artificial": "2",
+               "artificial viscosity alpha": "1e-6",
+               "boundaries: 1 repulsive force": "1",
+               "dynamic boundaries update their density": "0.0",
+               "Riemann solver: 0 none": f"{solver}\n1,1.5   TVD, beta_lim"}
+    lines = []
+    for line in _dam_break_text(dx).splitlines(True):
+        for key, answer in answers.items():
+            if key in line:
+                line = f"{answer}   {line.split(None, 1)[1]}"
+        lines.append(line)
+    return parse_case_text("".join(lines), f"dambreak_dx{dx:g}_riemann{solver}.txt")
+
+
+def dam_break_front(dx: float, t_end: float = 0.57,
+                    data: Path | None = None) -> Result:
+    """Case1's dam break at spacing dx; error of the front against
+    Koshizuka & Oka for T <= 2.5."""
+    case = _dam_break_case(dx)
+    sim = Simulation.from_sphysics_case(case, tmax=t_end, out=0.01)
+    fluid = np.asarray(sim.kind) == FLUID
+    times, fronts = [], []
+
+    def record(s, event):
+        x, z = np.asarray(s.x), np.asarray(s.z)
+        m = fluid & (z < 0.5) & np.asarray(s.active)
+        times.append(s.time)
+        fronts.append(float(x[m].max()))
+
+    wall = _timed(sim, callback=record)
+    path = data or SHARED / "data" / "dambreak_front" / "koshizuka_oka_1996_exp_front.csv"
+    ref = np.loadtxt(path, delimiter=",", skiprows=1)
+    big_l = 1.0
+    t_ref = ref[:, 0] / math.sqrt(2 * G / big_l)
+    keep = (ref[:, 0] <= 2.5) & (t_ref <= max(times))
+    ours = np.interp(t_ref[keep], times, fronts) / big_l
+    rel = (ours - ref[keep, 1]) / ref[keep, 1]
+    return Result("dam break front (Koshizuka & Oka)", dx, sim.np, sim.itime,
+                  wall, float(np.sqrt(np.mean(rel**2))))
+
+
+def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0) -> Result:
+    """Water at rest in a tank; error of the bottom pressure against
+    rho g H.  The pressure is fitted linearly in z over the fluid of the
+    middle half of the tank and taken at the floor z = 0 (the particle
+    pressure of the lowest row alone is dominated by the wall layer)."""
+    width = 0.5
+    rho0, c0 = 1000.0, 10 * math.sqrt(G * depth)
+    b = SceneBuilder(dx, rho0)
+    # walls one spacing from the fluid (two rows), the fluid rows at half a
+    # spacing from the walls' planes x = 0, x = width, z = 0
+    b.add_boundary(lattice(-1.5 * dx, width + 1.5 * dx, -1.5 * dx, -0.5 * dx, dx))
+    b.add_boundary(lattice(-1.5 * dx, -0.5 * dx, 0.5 * dx, depth + 0.1, dx))
+    b.add_boundary(lattice(width + 0.5 * dx, width + 1.5 * dx, 0.5 * dx,
+                           depth + 0.1, dx))
+    b.add_fluid(lattice(dx / 2, width - dx / 2, dx / 2, depth - dx / 2, dx))
+    sim = b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=G,
+                  viscosity=1, alpha=0.1, kernel=5, density_filter=1,
+                  ndt_filter=30, tmax=t_end, out=t_end,
+                  hydrostatic_depth=depth)
+    wall = _timed(sim)
+    fluid = np.asarray(sim.kind) == FLUID
+    x, z, p = (np.asarray(a)[fluid] for a in (sim.x, sim.z, sim.p))
+    mid = np.abs(x - width / 2) < width / 4
+    slope, p_floor = np.polyfit(z[mid], p[mid], 1)
+    err = abs(p_floor - rho0 * G * depth) / (rho0 * G * depth)
+    speed = float(np.hypot(np.asarray(sim.u), np.asarray(sim.w))[fluid].max())
+    return Result("hydrostatic tank (bottom pressure)", dx, sim.np, sim.itime,
+                  wall, float(err),
+                  f"residual speed {speed / math.sqrt(G * depth):.2g} sqrt(gH)")
+
+
+POISEUILLE = {"nu": 1e-3, "g": 0.1, "c0": 0.5, "rho0": 1000.0}
+
+
+def poiseuille_scene(n_across: int, height: float = 0.05,
+                     t_end: float = 1.5) -> Simulation:
+    """Plates at z = 0 and z = height (three rows of dynamic wall particles
+    each), fluid between them driven by a body force along x, periodic in x
+    over 20 spacings."""
+    nu, g, c0, rho0 = (POISEUILLE[k] for k in ("nu", "g", "c0", "rho0"))
+    dx = height / n_across
+    b = SceneBuilder(dx, rho0)
+    length = 20 * dx
+    b.add_boundary(lattice(0, length - dx, -3 * dx, -dx, dx))
+    b.add_boundary(lattice(0, length - dx, height + dx, height + 3 * dx, dx))
+    b.add_fluid(lattice(0, length - dx, 0.0, height, dx))
+    return b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=0.0,
+                   body_force_x=g, kernel=5, algorithm=3, viscosity=2, nu=nu,
+                   bc=2, ndt_dbc=1, periodic_x=1, period_gap=dx, eps_xsph=0.0,
+                   cfl=0.2, dt=1e-4, tmax=t_end, out=t_end)
+
+
+def poiseuille_error(sim: Simulation, n_across: int,
+                     height: float = 0.05) -> float:
+    """L2 error of the velocity profile against the parabola
+    u = g / (2 nu) (z - z_b)(z_t - z), the walls halfway between the last
+    wall row and the first fluid row."""
+    dx = height / n_across
+    fluid = np.asarray(sim.kind) == FLUID
+    z, u = np.asarray(sim.z)[fluid], np.asarray(sim.u)[fluid]
+    exact = (POISEUILLE["g"] / (2 * POISEUILLE["nu"])
+             * (z + dx / 2) * (height + dx / 2 - z))
+    return math.sqrt(np.mean((u - exact) ** 2) / np.mean(exact**2))
+
+
+def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5) -> Result:
+    """Laminar Poiseuille flow, periodic in x; L2 error of the profile."""
+    sim = poiseuille_scene(n_across, height, t_end)
+    wall = _timed(sim)
+    return Result("Poiseuille flow (profile L2)", height / n_across, sim.np,
+                  sim.itime, wall, poiseuille_error(sim, n_across, height))
+
+
+def original_case1_front() -> Result | None:
+    """The original SPHysics2D's own Case1 (from its outputs in
+    ../shared/reference/Case1): the same front error, with the run time
+    its README gives scaled to the compared window (T <= 2.5)."""
+    from ..io.sphysics_io import read_dt, read_part_file
+
+    folder = SHARED / "reference" / "Case1"
+    data = SHARED / "data" / "dambreak_front" / "koshizuka_oka_1996_exp_front.csv"
+    if not (folder.is_dir() and data.exists()):
+        return None
+    times = read_dt(folder / "DT")[:, 0]
+    nb = 801
+    t_list, fronts = [0.0], [1.0]
+    for k, t in enumerate(times, start=1):
+        path = folder / f"PART_{k:04d}.gz"
+        if t > 0.6:
+            break
+        if path.exists():
+            a = read_part_file(path)[nb:]
+            t_list.append(float(t))
+            fronts.append(float(a[a[:, 1] < 0.5, 0].max()))
+    ref = np.loadtxt(data, delimiter=",", skiprows=1)
+    t_ref = ref[:, 0] / math.sqrt(2 * G)
+    keep = (ref[:, 0] <= 2.5) & (t_ref <= max(t_list))
+    ours = np.interp(t_ref[keep], t_list, fronts)
+    rel = (ours - ref[keep, 1]) / ref[keep, 1]
+    # README: 157.7 s of solver CPU for 3 s of simulated time
+    return Result("original SPHysics2D Case1 (its outputs)", 0.03, 5123,
+                  0, 157.7 * 0.57 / 3.0, float(np.sqrt(np.mean(rel**2))))
+
+
+def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8
+                      ) -> list[Result]:
+    """The Lajeunesse column (half-width L0 = 0.0705 m, height a L0) at
+    spacing dx: the runout against the Lajeunesse et al. (2005) scaling law
+    (L_inf = 0.142 m at a = 0.56), and the final height at the centre
+    against H0 (below a = 0.7 the top of the column stays at rest)."""
+    from .measures import collapse_runout_scaling, deposit_height, runout
+    from ..input.scenes import granular_column
+
+    l0 = 0.0705
+    h0 = round(aspect * l0, 6)
+    sim = granular_column(l0, h0, dx, tmax=t_end, out=t_end).to_simulation()
+    wall = _timed(sim)
+    fluid = np.asarray(sim.kind) == FLUID
+    x, z = np.asarray(sim.x), np.asarray(sim.z)
+    # the front of the deposit: grains thrown ahead of it, detached by more
+    # than three spacings, do not count
+    got = runout(x, z, fluid, min_height=0.5 * dx, max_gap=3 * dx)
+    want = collapse_runout_scaling(l0, h0)
+    height = deposit_height(x, z, fluid, half_width=0.25 * l0, top_offset=0.5 * dx)
+    tag = f"a = {aspect:g}"
+    return [Result(f"granular collapse runout, {tag} (Lajeunesse law)", dx,
+                   sim.np, sim.itime, wall, abs(got - want) / want),
+            Result(f"granular collapse final height, {tag} (H0)", dx, sim.np,
+                   sim.itime, wall, abs(height - h0) / h0,
+                   note="same run as the runout")]
+
+
+LADDERS = {
+    # one coarse rung of each problem: checks that the report runs
+    "smoke": {"dam": (0.08,), "tank": (0.05,), "poiseuille": (8,),
+              "collapse": (0.007,)},
+    "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
+                "poiseuille": (8, 10, 14, 20),
+                "collapse": (0.007, 0.006, 0.005, 0.0035)},
+    "full": {"dam": (0.06, 0.04, 0.03, 0.02, 0.015), "tank": (0.04, 0.02, 0.01, 0.005),
+             "poiseuille": (10, 20, 40, 80),
+             "collapse": (0.005, 0.0035, 0.0025, 0.00179)},
+}
+
+
+def _run_job(job):
+    fn, arg = job
+    return fn(arg)
+
+
+def run_accuracy(ladder: str = "reduced", progress=None,
+                 map_jobs=None) -> list[Result]:
+    """Every problem over its ladder of resolutions.
+
+    ``map_jobs(fn, jobs, progress=...)``, e.g.
+    :func:`sphysics2d.sweep.map_tasks` on a Dask cluster, runs the runs
+    (one a task) instead of this process, one after another; the results
+    come in the same order either way."""
+    import functools
+
+    lad = LADDERS[ladder]
+    jobs = ([(dam_break_front, dx) for dx in lad["dam"]]
+            + [(hydrostatic_tank, dx) for dx in lad["tank"]]
+            + [(poiseuille, n) for n in lad["poiseuille"]]
+            + [(granular_collapse, dx) for dx in lad["collapse"]]
+            + [(functools.partial(granular_collapse, aspect=0.4), dx)
+               for dx in lad["collapse"]])
+    out = []
+
+    def take(got):
+        if isinstance(got, BaseException):
+            raise got
+        for r in (got if isinstance(got, list) else [got]):
+            out.append(r)
+            if progress:
+                progress(r)
+
+    if map_jobs is None:
+        for job in jobs:
+            take(_run_job(job))
+    else:
+        map_jobs(_run_job, jobs, progress=take)
+    orig = original_case1_front()
+    if orig is not None:
+        out.append(orig)
+        if progress:
+            progress(orig)
+    return out
+
+
+def observed_orders(results: list[Result]) -> dict[str, float]:
+    """Slope of log(error) against log(dx) between the two finest runs."""
+    orders = {}
+    for name in dict.fromkeys(r.problem for r in results):
+        rs = sorted((r for r in results if r.problem == name), key=lambda r: r.dx)
+        if name.startswith("original"):
+            continue
+        if len(rs) >= 2 and rs[0].error > 0 and rs[1].error > 0:
+            orders[name] = (math.log(rs[1].error / rs[0].error)
+                            / math.log(rs[1].dx / rs[0].dx))
+    return orders
+
+
+def write_report(results: list[Result], outdir: str | Path) -> tuple[Path, Path]:
+    """accuracy.md and accuracy.png in outdir."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..io.sphysics_io import atomic_write_text
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    orders = observed_orders(results)
+    lines = ["| problem | dx (m) | particles | steps | wall (s) | error | note |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in results:
+        steps = r.steps if r.steps else "-"
+        lines.append(f"| {r.problem} | {r.dx:.4g} | {r.np} | {steps} | "
+                     f"{r.wall:.2f} | {100 * r.error:.2f} % | {r.note} |")
+    lines.append("")
+    lines.append("The original's line uses the PART files it kept (0.02, 0.04, "
+                 "0.06, 0.2, 0.4 s: a coarser sampling of its front than ours, "
+                 "every 0.01 s) and its solver CPU time from "
+                 "../shared/reference/README.md scaled to t = 0.57 s.")
+    lines.append("")
+    lines.append("Observed order of convergence (the two finest runs): "
+                 + "; ".join(f"{k}: {v:.2f}" for k, v in orders.items()))
+    md = atomic_write_text(outdir / "accuracy.md", "\n".join(lines) + "\n")
+    fig, ax = plt.subplots(figsize=(7.5, 5), dpi=110)
+    for name in dict.fromkeys(r.problem for r in results):
+        rs = [r for r in results if r.problem == name]
+        ax.loglog([r.wall for r in rs], [100 * r.error for r in rs],
+                  "s" if name.startswith("original") else "o-", label=name)
+        for r in rs:
+            ax.annotate(f"{r.dx:.3g}", (r.wall, 100 * r.error), fontsize=7,
+                        xytext=(3, 3), textcoords="offset points")
+    ax.set_xlabel("wall time (s), one thread")
+    ax.set_ylabel("error (%)")
+    ax.set_title("sphysics2d: error against run time (labels: dx in m)")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    png = outdir / "accuracy.png"
+    tmp = outdir / ".accuracy.png.tmp.png"
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(png)
+    return md, png
+
+
+# --------------------------------------------------------------- stability
+
+@dataclass
+class StabilityRow:
+    scene: str
+    setting: str
+    outcome: str          # "stable", "stopped: <guard>", "limit: ..."
+    t_end: float
+    steps: int
+    wall: float
+    detail: str
+
+
+def _stable_checks(sim, e0):
+    """How a run that finished ended: "stable" (mechanical energy not grown
+    by more than 5 %, no particle lost), "degraded" (particles lost through
+    the walls) or "unstable" (energy created).  Viscous dissipation lowers
+    the energy of a dam break: a decrease is not a failure."""
+    fluid = np.asarray(sim.kind) == FLUID
+    e = sim.energy()
+    growth = (e[1] + e[2]) / (e0[1] + e0[2]) - 1
+    rho = np.asarray(sim.rho)[fluid & np.asarray(sim.active)]
+    rho0 = sim.options["rho0"]
+    lost = int(sim.clock["lost"])
+    detail = (f"energy {100 * growth:+.2f} %, lost {lost}, rho/rho0 in "
+              f"[{rho.min() / rho0:.3f}, {rho.max() / rho0:.3f}]")
+    if growth > 0.05:
+        return f"unstable: energy {100 * growth:+.0f} %", detail
+    if lost:
+        return f"degraded: {lost} lost", detail
+    return "stable", detail
+
+
+def _run_scene(scene: str, setting: str, make, until=None, max_wall=60.0):
+    from ..core import RunLimitReached, SPHBlowUp, SPHError
+
+    t0 = time.perf_counter()
+    try:
+        sim = make()
+    except (SPHError, ValueError) as err:
+        return StabilityRow(scene, setting, "refused", 0.0, 0,
+                            time.perf_counter() - t0, str(err)[:160])
+    e0 = sim.energy()
+    try:
+        sim.run(until=until, max_wall=max_wall)
+        outcome, detail = _stable_checks(sim, e0)
+    except SPHBlowUp as err:
+        msg = str(err)
+        outcome = "stopped: " + msg.split('"')[1] if '"' in msg else "stopped"
+        detail = msg[:200]
+    except RunLimitReached as err:
+        outcome, detail = "limit reached", str(err)[:240]
+    return StabilityRow(scene, setting, outcome, sim.time, sim.itime,
+                        time.perf_counter() - t0, detail)
+
+
+def run_stability(progress=None) -> list[StabilityRow]:
+    """The stiff and extreme scenes, each bounded in time and wall time."""
+    from ..input.case import load_case
+
+    rows = []
+
+    def add(row):
+        rows.append(row)
+        if progress:
+            progress(row)
+
+    dam = _dam_break_case(0.06)
+    c_ref = math.sqrt(9.81 * 2.0)
+    for coef in (3, 5, 80):
+        b = 1000.0 * (coef * c_ref) ** 2 / 7
+        add(_run_scene("dam break dx 0.06", f"sound speed coefficient {coef}",
+                       lambda b=b: Simulation.from_sphysics_case(dam, b=b, tmax=0.4),
+                       max_wall=60))
+    names = {1: "predictor-corrector", 2: "Verlet", 3: "symplectic", 4: "Beeman"}
+    for alg in (1, 2, 3, 4):
+        for cfl in (0.4, 1.0, 2.0):
+            add(_run_scene("dam break dx 0.06", f"{names[alg]}, CFL {cfl}",
+                           lambda a=alg, c=cfl: Simulation.from_sphysics_case(
+                               dam, algorithm=a, cfl=c, tmax=0.3)))
+    # the Riemann solvers' own schemes (repulsive walls, laminar viscosity)
+    for solver, label, algs in ((1, "Vila", (1, 3)), (2, "Parshikov", (1, 2, 3))):
+        rcase = _dam_break_riemann_case(0.06, solver)
+        for alg in algs:
+            for cfl in ((0.4, 1.0, 2.0) if solver == 1 else (0.4, 1.0)):
+                add(_run_scene("dam break dx 0.06, repulsive walls",
+                               f"{label}, {names[alg]}, CFL {cfl}",
+                               lambda c=rcase, a=alg, f=cfl:
+                               Simulation.from_sphysics_case(
+                                   c, algorithm=a, cfl=f, tmax=0.3,
+                                   ndt_verlet=40)))
+    add(_run_scene("dam break dx 0.06", "Morris EOS (the original lost the fluid)",
+                   lambda: Simulation.from_sphysics_case(dam, eos=3, tmax=0.4)))
+    add(_run_scene("dam break dx 0.06", "fixed dt 10x the stable one",
+                   lambda: Simulation.from_sphysics_case(dam, variable_dt=0,
+                                                         dt=3e-3, tmax=0.3)))
+    # a fluid particle put inside the floor, and two on top of each other
+    def misplaced(where):
+        from ..input.sphysics_bridge import solver_inputs
+        from ..input.generator import generate
+
+        gen = generate(dam)
+        parts, opts, gates, extras = solver_inputs(gen)
+        k = gen.nb + 10
+        if where == "wall":
+            parts["z"][k] = -0.5 * 0.06
+        else:
+            parts["x"][k], parts["z"][k] = parts["x"][k + 1], parts["z"][k + 1]
+        opts.update(tmax=0.3)
+        return Simulation(parts, nb=gen.nb, nbf=gen.nbf, options=opts)
+    add(_run_scene("dam break dx 0.06", "a fluid particle inside the floor",
+                   lambda: misplaced("wall")))
+    add(_run_scene("dam break dx 0.06", "two particles on top of each other",
+                   lambda: misplaced("overlap")))
+    # a gate lifted faster than the sound speed (c0 = 15.8 m/s)
+    gate_case = BUNDLED / "dambreak_wet_bed_gate.txt"
+    text = "".join("0.,40.   gate velocity VX, VZ (m/s)\n"
+                   if "gate velocity" in line else line
+                   for line in gate_case.read_text().splitlines(True))
+    fast = parse_case_text(text, "gate_40ms.txt")
+    add(_run_scene("wet-bed dam break, gate", "gate lifted at 40 m/s > c0",
+                   lambda: Simulation.from_sphysics_case(fast, tmax=0.05)))
+    # mu(I): with the explicit viscous step a very large viscosity cap
+    # collapses the time step; the implicit step (the case's) takes it
+    collapse = BUNDLED / "granular_collapse_lajeunesse_coarse.toml"
+    add(_run_scene("granular collapse (coarse)",
+                   "explicit viscosity, eta_max = 1e5 Pa s, 3 s wall limit",
+                   lambda: load_case(collapse).to_simulation(
+                       eta_max=1e5, viscous_implicit=0), max_wall=3.0))
+    add(_run_scene("granular collapse (coarse)",
+                   "implicit viscosity, eta_max = 1e5 Pa s",
+                   lambda: load_case(collapse).to_simulation(eta_max=1e5,
+                                                             tmax=0.3)))
+    add(_run_scene("granular collapse (coarse)", "the case (eta_max = 5000 Pa s)",
+                   lambda: load_case(collapse).to_simulation(tmax=0.3)))
+    # density ratio across the water-sediment interface
+    bed = BUNDLED / "dambreak_movable_bed_spinewine_coarse.toml"
+    for rho_s, k in ((1892.0, 0.05), (2650.0, 0.05), (2650.0, 0.0), (4000.0, 0.05)):
+        add(_run_scene("movable bed (coarse)",
+                       f"sediment rho0 {rho_s:g} (ratio {rho_s / 1000:.2f}), K = {k}",
+                       lambda r=rho_s, kk=k: load_case(bed).with_overrides(
+                           {"phase.sand.rho0": r, "interface.k": kk,
+                            "run.tmax": 0.25}).to_simulation()))
+    return rows
+
+
+def write_stability(rows: list[StabilityRow], outdir: str | Path) -> Path:
+    from ..io.sphysics_io import atomic_write_text
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    lines = ["| scene | setting | outcome | t reached (s) | steps | wall (s) | detail |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        detail = r.detail.replace("|", "/").replace("\n", " ")
+        lines.append(f"| {r.scene} | {r.setting} | {r.outcome} | {r.t_end:.4g} | "
+                     f"{r.steps} | {r.wall:.1f} | {detail} |")
+    return atomic_write_text(outdir / "stability.md", "\n".join(lines) + "\n")

@@ -1,0 +1,56 @@
+"""``sphysics2d report accuracy`` on its reduced ladder."""
+
+import pytest
+
+from refpaths import REFERENCE
+from sphysics2d import cli
+
+# the reports run their ladders of runs (minutes)
+pytestmark = pytest.mark.slow
+
+
+def test_accuracy_report(tmp_path, capsys):
+    data = REFERENCE.parent / "data" / "dambreak_front"
+    if not data.is_dir():
+        pytest.skip(f"validation data not found at {data}")
+    out = tmp_path / "report"
+    assert cli.main(["report", "accuracy", "-o", str(out), "-q"]) == 0
+    md = (out / "accuracy.md").read_text()
+    assert (out / "accuracy.png").stat().st_size > 10_000
+    rows = [l for l in md.splitlines() if l.startswith("| ") and "%" in l]
+    assert len(rows) >= 14
+    errors = {}
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        errors.setdefault(cells[0], []).append(float(cells[5].rstrip(" %")))
+    for a in ("0.56", "0.4"):
+        assert f"granular collapse runout, a = {a} (Lajeunesse law)" in errors
+        assert f"granular collapse final height, a = {a} (H0)" in errors
+    assert "residual speed" in md
+    # the dam-break front within 6 % of the experiment at every resolution
+    assert max(errors["dam break front (Koshizuka & Oka)"]) < 6.0
+    # Poiseuille converges (DBC walls: first order)
+    pois = errors["Poiseuille flow (profile L2)"]
+    assert pois == sorted(pois, reverse=True)
+    assert "Observed order" in md
+
+
+def test_stability_report(tmp_path):
+    """Every stiff scene ends stable, degraded (particles lost, counted) or
+    stopped by a named guard or a limit: never a silent garbage run."""
+    out = tmp_path / "report"
+    assert cli.main(["report", "stability", "-o", str(out), "-q"]) == 0
+    rows = [l.strip("|").split("|") for l in
+            (out / "stability.md").read_text().splitlines()[2:]]
+    outcomes = {r[1].strip(): r[2].strip() for r in rows}
+    assert len(outcomes) >= 20
+    assert not any(o.startswith("unstable") for o in outcomes.values()), outcomes
+    assert outcomes["fixed dt 10x the stable one"].startswith("stopped: ")
+    assert outcomes["symplectic, CFL 2.0"].startswith("stopped: ")
+    assert outcomes["predictor-corrector, CFL 0.4"] == "stable"
+    assert outcomes["explicit viscosity, eta_max = 1e5 Pa s, 3 s wall limit"] \
+        == "limit reached"
+    assert outcomes["implicit viscosity, eta_max = 1e5 Pa s"] == "stable"
+    assert all(o.split(":")[0] in ("stable", "degraded", "stopped",
+                                   "limit reached", "refused")
+               for o in outcomes.values())
