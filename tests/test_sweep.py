@@ -39,8 +39,9 @@ CASE_FILE = REPO / "cases" / f"{CASE}.toml"
 BASE = {"run.tmax": 0.03, "run.out": 0.005}
 
 
-def sweep_text(body: str, case: str = CASE, head: str = "") -> str:
-    sets = "\n".join(f'"{k}" = {v}' for k, v in BASE.items())
+def sweep_text(body: str, case: str = CASE, head: str = "",
+               base: dict = BASE) -> str:
+    sets = "\n".join(f'"{k}" = {v}' for k, v in base.items())
     return (f'[sweep]\ncase = "{case}"\n{head}\n[set]\n{sets}\n\n{body}\n')
 
 
@@ -206,7 +207,7 @@ def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler):
     path = write(tmp_path, """
 [grid]
 "phase.glass_beads.eta_max" = [1000.0, 2000.0, 3000.0]
-""", head="retries = 0")
+""", head="retries = 0", base={"run.tmax": 0.1, "run.out": 0.005})
     out = tmp_path / "sweep"
     cmd = [sys.executable, "-m", "sphysics2d", "sweep", str(path), "-o",
            str(out), "--scheduler", scheduler, "--progress-every", "1"]
@@ -252,6 +253,7 @@ def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler):
             assert not row["reused"]
             assert "restarted exactly from" in (d / "run.log").read_text()
             alone = run_alone(tmp_path / "alone", {
+                "run.tmax": 0.1, "run.out": 0.005,
                 "phase.glass_beads.eta_max": row["phase.glass_beads.eta_max"]})
             same_files(d, alone)
             break

@@ -72,7 +72,8 @@ def test_threads_chosen_by_speed_unless_fixed(tmp_path):
         assert record["threads"] == 2
         choice = record["thread_choice"]
         assert choice["max"] == 2 and choice["adaptive"] is adaptive
-        if adaptive:    # both counts were timed
-            assert set(choice["seconds_on"]) == {"1", "2"}
+        if adaptive:    # the chooser's probe starts on one thread
+            assert "1" in choice["seconds_on"]
+            assert set(choice["seconds_on"]) <= {"1", "2"}
         else:
-            assert set(choice["seconds_on"]) <= {"2"}
+            assert set(choice["seconds_on"]) == {"2"}
