@@ -10,7 +10,7 @@ reduced ladder that CI runs.  Writes accuracy.md and accuracy.png.
 
 import argparse
 
-from benchlib import add_quick, print_machine
+from benchlib import add_quick, print_machine, reference_missing
 from sphysics2d.analysis.reports import observed_orders, run_accuracy, write_report
 
 
@@ -20,6 +20,10 @@ def main(argv=None):
     add_quick(ap)
     args = ap.parse_args(argv)
     print_machine()
+    why = reference_missing("data")
+    if why:
+        print(f"not run: the validation data are needed ({why})")
+        return
     results = run_accuracy("smoke" if args.quick else "full", progress=lambda r: print(
         f"{r.problem:42s} dx {r.dx:8.4g} {r.np:7d} particles {r.wall:8.1f} s "
         f"error {100 * r.error:6.2f} %", flush=True))

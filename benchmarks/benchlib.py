@@ -18,6 +18,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
+# the package finds the validation data through this (a benchmark may be
+# started from any folder)
+if SHARED.is_dir():
+    os.environ.setdefault("SPHYSICS2D_SHARED", str(SHARED))
 
 
 def cpu_name() -> str:

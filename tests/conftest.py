@@ -50,6 +50,21 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(skip)
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+def package_env(**extra: str) -> dict:
+    """The environment of a child ``python -m sphysics2d`` that imports the
+    same package as the tests: the installed one (CI) or the source tree
+    (a development setup that put it on PYTHONPATH)."""
+    import os
+
+    import sphysics2d
+
+    here = str(Path(sphysics2d.__file__).resolve().parents[1])
+    rest = os.environ.get("PYTHONPATH", "")
+    return dict(os.environ, PYTHONPATH=here + (os.pathsep + rest if rest else ""),
+                **extra)
+
 SHARED = REPO.parent / "shared"
 #: Outputs of the original generator and solver (``CaseN/``, ``CaseN_early/``).
 REFERENCE_DIR = SHARED / "reference"

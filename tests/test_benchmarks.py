@@ -29,7 +29,7 @@ SCRIPTS = {
                               False),
     "bench_agreement.py": ([], "KE RMS", True),
     "compare_case8.py": (["-o", "{tmp}/case8"], "ENERGY, RMS difference", True),
-    "bench_accuracy.py": (["-o", "{tmp}/accuracy"], "accuracy.md", False),
+    "bench_accuracy.py": (["-o", "{tmp}/accuracy"], "accuracy.md", True),
     "bench_sweep.py": (["-o", "{tmp}/sweep"], "speed-up", False),
 }
 

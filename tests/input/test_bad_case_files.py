@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import CASE_NUMBERS, CASES_DIR, REPO, shipped_case
+from conftest import CASE_NUMBERS, CASES_DIR, REPO, package_env, shipped_case
 from sphysics2d.input.casefile import (MAX_CASE_FILE_BYTES, CaseFileError,
                                  read_case_file)
 from sphysics2d.input.generator import estimate_particle_count, generate
@@ -362,7 +362,7 @@ def test_bundled_cases_still_generate():
 
 def test_cli_reports_bad_input_with_exit_2(tmp_path):
     path = _mutated(tmp_path, 1, {31: "1e308,0.02"})
-    env = dict(os.environ, PYTHONPATH=str(REPO / "python"))
+    env = package_env()
     result = subprocess.run(
         [sys.executable, "-m", "sphysics2d", "run", str(path), "-o",
          str(tmp_path / "out")], capture_output=True, text=True, env=env,

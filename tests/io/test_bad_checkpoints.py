@@ -33,7 +33,7 @@ from sphysics2d.simulation import Simulation
 from sphysics2d.io.sphysics_io import generator_file_texts
 from test_restart import (PADDLE_SPS, assert_same_files, case,
                           dam_break_text, write_case)
-from conftest import REPO
+from conftest import package_env
 
 NAME = CHECKPOINT_NAME.replace(".", r"\.")
 
@@ -312,8 +312,7 @@ def test_nan_density_or_dt_never_reach_the_core(saved, run_dir, capsys):
     "too many cells of side 2h"."""
     ckpt = run_dir / CHECKPOINT_NAME
     resealed(ckpt, set_entry("rho", 5, np.nan))
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO / "python"), os.environ.get("PYTHONPATH", "")]))
+    env = package_env()
     done = subprocess.run([sys.executable, "-m", "sphysics2d", "run",
                            str(saved[0]), "-o", str(run_dir), "-q",
                            "--restart"], env=env, capture_output=True,
@@ -388,8 +387,7 @@ def _killed_during_write(folder: Path, code: str) -> None:
     script = ("import os, sys\nfrom pathlib import Path\nimport numpy as np\n"
               "folder = Path(sys.argv[1])\n"
               "os.replace = lambda *a, **k: os._exit(9)\n" + code)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO / "python"), os.environ.get("PYTHONPATH", "")]))
+    env = package_env()
     done = subprocess.run([sys.executable, "-c", script, str(folder)],
                           env=env, capture_output=True, text=True, timeout=120)
     assert done.returncode == 9, done.stderr
@@ -464,8 +462,7 @@ def test_sigkill_then_restart_gives_the_uninterrupted_run(tmp_path):
     path = write_case(tmp_path, dam_break_text())
     a, b = tmp_path / "a", tmp_path / "b"
     assert cli.main(["run", str(path), "-o", str(a), "-q"]) == cli.EXIT_OK
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO / "python"), os.environ.get("PYTHONPATH", "")]))
+    env = package_env()
     for k, (part, delay) in enumerate([(3, 0.0), (6, 0.003), (9, 0.0),
                                        (12, 0.01)]):
         target = b / f"PART_{part:04d}"
