@@ -748,7 +748,7 @@ class RunSummaryWriter(Writer):
     limit and its message) and at the end (``"finished"``; ``"closed"``
     for a run closed before its end).  dt is read at every output (start,
     ENERGY lines, PART files, end): ``dt.min`` and ``dt.max`` are over those
-    samples, ``dt.mean`` over the steps of this session.  A resumed run
+    samples, ``dt.mean`` over the steps since the run was last started.  A resumed run
     (:meth:`resume`) takes over the wall and CPU time and the dt range of
     the summary it finds (of the same case) and adds its own.
     """
@@ -822,8 +822,8 @@ class RunSummaryWriter(Writer):
         self._write(sim)
 
     def _previous(self, sim) -> dict:
-        """Wall, CPU time and dt range of the run's earlier sessions, from
-        the summary they left (nothing when it is absent, unreadable or of
+        """Wall, CPU time and dt range of the run before its restart, from
+        the summary it left (nothing when it is absent, unreadable or of
         another case)."""
         try:
             old = json.loads(self.path.read_text(encoding="utf-8"))
