@@ -261,6 +261,24 @@ def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler):
         pytest.fail("no run was continued")
 
 
+def _still_running(pid: int, wait: float) -> bool:
+    """Whether process ``pid`` still runs after up to ``wait`` seconds.  A
+    killed process whose parent died stays a zombie until the machine's
+    init reaps it, and some containers' init never does: a zombie has
+    stopped running, so it counts as gone."""
+    deadline = time.monotonic() + wait
+    while True:
+        try:
+            stat = Path(f"/proc/{pid}/stat").read_text()
+        except (FileNotFoundError, ProcessLookupError):
+            return False
+        if stat.rsplit(")", 1)[1].split()[0] in ("Z", "X"):
+            return False
+        if time.monotonic() > deadline:
+            return True
+        time.sleep(0.1)
+
+
 def test_a_lost_worker_is_recorded_and_its_run_continues_later(tmp_path,
                                                                scheduler):
     """The worker process running a run is killed: its run's process dies
@@ -292,8 +310,7 @@ def test_a_lost_worker_is_recorded_and_its_run_continues_later(tmp_path,
     assert lost, "the run was not caught in progress"
     assert list(df["status"]) == ["failed", "finished"]
     assert df["reason"][0].startswith("the worker running it died")
-    time.sleep(0.5)
-    assert not Path(f"/proc/{lost['run']}").exists(), \
+    assert not _still_running(lost["run"], wait=10.0), \
         "the run's process outlived its worker"
     again = sweep.run(path, output=out, scheduler=scheduler, progress=False)
     assert list(again["status"]) == ["finished"] * 2
