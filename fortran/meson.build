@@ -30,6 +30,7 @@ core_sources = [build_options_src, option_table_src] + files(
   # sweep: neighbours, the sweep's plan, its machinery and pair loops
   'sweep/neighbours.f90',
   'sweep/sweep_plan.f90',
+  'sweep/mdbc.f90',
   'sweep/sweep.f90',
   'schemes/linear_solve.f90',
   'schemes/implicit_viscous.f90',

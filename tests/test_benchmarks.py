@@ -31,6 +31,7 @@ SCRIPTS = {
     "compare_case8.py": (["-o", "{tmp}/case8"], "ENERGY, RMS difference", True),
     "bench_accuracy.py": (["-o", "{tmp}/accuracy"], "accuracy.md", True),
     "bench_sweep.py": (["-o", "{tmp}/sweep"], "speed-up", False),
+    "bench_walls.py": ([], "mDBC/DBC", False),
 }
 
 

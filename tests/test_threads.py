@@ -86,6 +86,11 @@ BOX_SCENES = {
                 density_filter=2, ndt_filter=10)),
     "dynamic, predictor-corrector, laminar, KGC": (
         2, dict(algorithm=3, viscosity=2, nu=1e-6, kernel_correction=2)),
+    "mDBC no-slip, symplectic, laminar, delta-SPH": (
+        2, dict(algorithm=3, viscosity=2, nu=1e-6, mdbc=1,
+                density_diffusion=0.1)),
+    "mDBC free slip, predictor-corrector, artificial viscosity": (
+        2, dict(algorithm=1, viscosity=1, alpha=0.1, mdbc=2)),
     "repulsive, Vila, TVD": (
         1, dict(algorithm=3, viscosity=2, nu=1e-6, riemann=1, tvd=1,
                 beta_lim=1.5)),

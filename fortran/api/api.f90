@@ -24,7 +24,8 @@ module api
     private
     public :: create, destroy, set_int, set_real, add_gate, set_state, &
               get_state, initialise, advance, get_clock, get_lost, &
-              energy_now, nfield_expected, set_wall_links, clock_size, &
+              energy_now, nfield_expected, set_wall_links, &
+              set_wall_ghosts, clock_size, &
               clock_name, set_phases, set_phase_real, set_phase_int, &
               set_backpressure, get_field, add_paddle, add_wedge, &
               memory_bytes, checkpoint_query, checkpoint_get, &
@@ -180,6 +181,36 @@ contains
             sim%links%next = next
         end associate
     end subroutine set_wall_links
+
+    !> mDBC: the vector from each of the nbf fixed wall particles to its
+    !> ghost, its mirror across the wall into the fluid (gx = gz = 0: no
+    !> ghost, the particle stays a dynamic boundary particle).
+    subroutine set_wall_ghosts(handle, nbf, gx, gz, stat, errmsg)
+        integer(c_int), intent(in) :: handle, nbf
+        real(c_double), intent(in) :: gx(nbf), gz(nbf)
+        integer(c_int), intent(out) :: stat
+        character(len=512), intent(out) :: errmsg
+        errmsg = ''
+        if (.not. valid(handle, stat, errmsg)) return
+        associate (sim => slots(handle)%sim)
+            if (nbf /= sim%pt%nbf) then
+                write (errmsg, '(a,i0,a,i0)') 'wall ghosts for ', nbf, &
+                    ' fixed wall particles; the run has ', sim%pt%nbf
+                stat = SPH_VALUE_ERROR
+                return
+            end if
+            if (.not. all(abs(gx) <= huge(1.0_wp) .and. &
+                          abs(gz) <= huge(1.0_wp))) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'wall ghosts '// &
+                               'must be finite')
+                return
+            end if
+            if (allocated(sim%ghosts)) deallocate (sim%ghosts)
+            allocate (sim%ghosts(2, nbf))
+            sim%ghosts(1, :) = gx
+            sim%ghosts(2, :) = gz
+        end associate
+    end subroutine set_wall_ghosts
 
     !> Phase of each particle for a multi-phase scene: 0 for boundary
     !> particles, 1..4 for fluid particles (see set_phase_real).

@@ -7,7 +7,7 @@ module config
     use kinds, only: wp, ip
     use status, only: SPH_OK, SPH_VALUE_ERROR, set_error
     use kernels, only: kernel_t, kernel_init, kernel_valid
-    use eos, only: eos_t
+    use eos, only: eos_t, EOS_TAIT
     use sweep_plan, only: force_params_t, plan_sweep, VISC_ARTIFICIAL, &
                           VISC_LAMINAR, VISC_SPS, VISC_GRANULAR, &
                           BC_REPULSIVE, FP_MAX_PHASES
@@ -109,6 +109,9 @@ module config
         !> no-slip walls for viscous terms (mirrored velocity); default on
         !> for granular and multi-phase scenes, off (as SPHysics) otherwise
         integer(ip) :: noslip_walls = -1
+        !> modified dynamic boundaries (English et al. 2022, `mdbc`): 0 off
+        !> (SPHysics' dynamic boundaries), 1 no-slip, 2 free slip
+        integer(ip) :: mdbc = 0
         real(wp) :: eps_xsph = 0.5_wp          !< eps
         real(wp) :: cfl = 0.2_wp               !< CFL_number
         real(wp) :: dt = 1.0e-4_wp             !< initial / fixed dt
@@ -164,6 +167,7 @@ contains
         case ('owen'); c%owen = value
         case ('backpressure'); c%backpressure = value
         case ('noslip_walls'); c%noslip_walls = value
+        case ('mdbc'); c%mdbc = value
         case ('viscous_implicit'); c%viscous_implicit = value
         case ('granular_form'); c%granular_form = value
         case ('implicit_maxit'); c%implicit_maxit = value
@@ -385,11 +389,36 @@ contains
                            'density_diffusion must be >= 0')
             return
         end if
-        if (c%density_diffusion > 0 .and. c%viscosity /= VISC_GRANULAR) then
+        if (c%density_diffusion > 0 .and. c%riemann /= RIEMANN_NONE) then
             call set_error(stat, errmsg, SPH_VALUE_ERROR, 'density_diffusion '// &
-                           'is for granular and multi-phase scenes '// &
-                           '(viscosity 4)')
+                           'is not for the Riemann solvers (their own '// &
+                           'dissipation does its work): set riemann 0')
             return
+        end if
+        if (c%density_diffusion > 0 .and. c%eos_kind /= EOS_TAIT) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'density_diffusion '// &
+                           'needs the Tait equation of state (eos 1): its '// &
+                           'hydrostatic correction is Tait''s')
+            return
+        end if
+        if (c%mdbc /= 0) then
+            if (c%bc /= BC_DALRYMPLE) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'mdbc '// &
+                               'modifies dynamic boundaries: it needs bc 2')
+                return
+            end if
+            if (c%riemann /= RIEMANN_NONE .or. c%eos_kind /= EOS_TAIT) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'mdbc needs '// &
+                               'the Tait equation of state (eos 1) and no '// &
+                               'Riemann solver (riemann 0)')
+                return
+            end if
+            if (c%noslip_walls == 1) then
+                call set_error(stat, errmsg, SPH_VALUE_ERROR, 'mdbc sets '// &
+                               'the walls'' velocity itself (1 no-slip, 2 '// &
+                               'free slip): leave noslip_walls unset')
+                return
+            end if
         end if
         if (c%granular_form /= 1 .and. c%granular_form /= 2) then
             write (buf, '(a,i0)') 'granular_form must be 1 (the paper''s '// &
@@ -518,7 +547,8 @@ contains
         c%fp%kernel_sums = c%kernel_correction == 1
         c%fp%kgc = c%kernel_correction == 2
         if (c%noslip_walls == -1) then
-            c%noslip_walls = merge(1, 0, c%viscosity == VISC_GRANULAR)
+            c%noslip_walls = merge(1, 0, c%viscosity == VISC_GRANULAR &
+                                   .and. c%mdbc == 0)
         end if
         c%fp%wall_factor = merge(2.0_wp, 1.0_wp, c%noslip_walls == 1)
         c%fp%delta_hc = c%density_diffusion * c%h
@@ -534,6 +564,8 @@ contains
         end do
         c%fp%rho0 = c%rho0
         c%fp%gamma = c%gamma
+        c%fp%mdbc = c%mdbc
+        c%fp%wall_eos = c%eos
         c%fp%viscous_implicit = c%viscous_implicit == 1
         c%fp%granular_full = c%viscosity == VISC_GRANULAR .and. &
                              c%granular_form == 2

@@ -52,6 +52,13 @@ contains
                 return
             end if
         end if
+        if (sim%cfg%mdbc /= 0 .and. .not. allocated(sim%ghosts)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'mdbc needs the '// &
+                           'ghost of each fixed wall particle (set_wall_ghosts)')
+            return
+        end if
+        if (sim%cfg%mdbc == 0 .and. allocated(sim%ghosts)) &
+            deallocate (sim%ghosts)
         if (sim%cfg%nphase > 0 .and. .not. allocated(sim%phase)) then
             call set_error(stat, errmsg, SPH_VALUE_ERROR, 'phase options '// &
                            'were set but not the phase of each particle')

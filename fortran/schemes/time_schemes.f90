@@ -366,9 +366,11 @@ contains
                                nu_water=sim%phase_nu, vorticity=want_vort, &
                                vol=sim%vol, energy=sim%pt%te, &
                                slopes=sim%slopes_lag, btr=sim%btr, &
-                               gam=sim%gam, reuse_pairs=sim%half_step_eval)
+                               gam=sim%gam, reuse_pairs=sim%half_step_eval, &
+                               ghosts=sim%ghosts)
         end if
         if (stat /= SPH_OK) return
+        if (allocated(sim%ghosts)) call take_wall_densities(sim)
         if (allocated(sim%bodies%body)) call body_forces(sim%bodies, sim%pt, &
             sim%cfg%fp, sim%work, sim%rates, sim%wall, sim%links, &
             sim%cfg%h_swl)
@@ -405,6 +407,22 @@ contains
             end do
         end if
     end subroutine evaluate
+
+    !> mDBC: the fixed wall particles that have a ghost keep the density
+    !> the sweep gave them (not integrated: their rates are zeroed).
+    pure subroutine take_wall_densities(sim)
+        type(simulation_t), intent(inout) :: sim
+        integer(ip) :: i, nw
+        nw = size(sim%ghosts, 2)
+        do i = 1, nw
+            if (sim%ghosts(1, i) == 0 .and. sim%ghosts(2, i) == 0) cycle
+            if (sim%pt%iflag(i) == 0) cycle
+            sim%pt%rho(i) = sim%rates%rho_wall(i)
+            sim%rates%ar(i) = 0
+            sim%rates%ate(i) = 0
+        end do
+        call update_eos(sim, 1_ip, nw)
+    end subroutine take_wall_densities
 
     !> SPHysics' variable time step from the last evaluation.
     !>

@@ -72,6 +72,40 @@
         visc_dt = vdt
     end subroutine water_loop
 
+    !> delta-SPH density diffusion with its hydrostatic correction
+    !> (`diffusion_pair`) for the water kinds of scene, whose own loops
+    !> leave it out: fluid-fluid pairs only.  Adds particle s's share to
+    !> ari, the neighbours' to ar.
+    subroutine water_diffusion_loop(fp, s, nbat, rho, m, fl, ar, jb, dzb, &
+                                    rr2b, fb, ari)
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: s, nbat
+        real(wp), intent(in) :: rho(*), m(*), fl(*)
+        real(wp), intent(inout) :: ar(*)
+        integer(ip), intent(in) :: jb(*)
+        real(wp), intent(in) :: dzb(*), rr2b(*), fb(*)
+        real(wp), intent(inout) :: ari
+        integer(ip) :: k, j, gexp
+        real(wp) :: dhc, grc2, rho0, vi, cont, sumi
+        if (fl(s) < 0.5_wp) return
+        dhc = fp%delta_hc * fp%c0
+        grc2 = fp%gravity * fp%rho0 / fp%c0**2
+        rho0 = fp%rho0
+        gexp = nint(fp%gamma) - 2
+        vi = m(s) / rho(s)
+        sumi = 0
+        !$omp simd private(j, cont) reduction(+:sumi)
+        do k = 1, nbat
+            j = jb(k)
+            cont = diffusion_pair(dhc, fl(j), rho(s), rho(j), dzb(k), grc2, &
+                                  2 * rho0 / (rho(s) + rho(j)), gexp, fb(k), &
+                                  rr2b(k), 1 / (rr2b(k) + fp%eta2))
+            sumi = sumi + cont * m(j) / rho(j)
+            ar(j) = ar(j) - cont * vi
+        end do
+        ari = ari + sumi
+    end subroutine water_diffusion_loop
+
     !> The tensile terms of the batch into tb (zero for kernels without
     !> the correction), to be added to the pressure term.
     subroutine tensile_loop(fp, s, nbat, pr, p, jb, wb, tb)

@@ -58,6 +58,7 @@ module sweep
                           SWEEP_RIEMANN_SPS, SWEEP_GRANULAR, SWEEP_TWO_PHASE
     use rheology, only: granular_viscosity
     use linear_solve, only: stiff_system_t, system_bytes
+    use mdbc, only: mdbc_walls
     implicit none
     private
     public :: rates_t, sweep_work_t, wall_t, rates_alloc, compute_rates, &
@@ -99,6 +100,8 @@ module sweep
         !> Riemann solvers with TVD: this evaluation's gradients for the
         !> next one's reconstruction (riemann's NSLOPE per particle)
         real(wp), allocatable :: slopes(:, :)
+        !> mDBC: the density each fixed wall particle took from its ghost
+        real(wp), allocatable :: rho_wall(:)
         real(wp) :: visc_dt = 0   !< max of v_ij.r_ij / (r^2 + eta^2)
     end type rates_t
 
@@ -217,7 +220,8 @@ contains
                   r%ate(np), source=0.0_wp)
         if (gradients) allocate (r%dudx(np), r%dudz(np), r%dwdx(np), &
                                  r%dwdz(np), source=0.0_wp)
-        allocate (r%conc(0), r%swab(0), r%vort(0), r%av(0), r%slopes(0, 0))
+        allocate (r%conc(0), r%swab(0), r%vort(0), r%av(0), r%slopes(0, 0), &
+                  r%rho_wall(0))
         r%visc_dt = 0
     end subroutine rates_alloc
 
@@ -233,7 +237,8 @@ contains
     !> `slopes` the gradients of the last evaluation (TVD).
     subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta, &
                              phase, rho_ref, sediment, nu_water, vorticity, &
-                             vol, energy, slopes, btr, gam, reuse_pairs)
+                             vol, energy, slopes, btr, gam, reuse_pairs, &
+                             ghosts)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
@@ -256,6 +261,8 @@ contains
         !> the second evaluation of a step: the pairs may come from the list
         !> of the first (see below)
         logical, intent(in), optional :: reuse_pairs
+        !> mDBC: from each fixed wall particle to its ghost (2, nbf)
+        real(wp), intent(in), optional :: ghosts(:, :)
         integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads, row
         integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list
         real(wp) :: visc_dt
@@ -301,6 +308,26 @@ contains
             work%cs(s) = pt%cs(i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
+        ! the largest batch: all candidates, nsub + 1 + nsub (2 nsub + 1)
+        ! cells
+        cap = (2 * work%grid%nsub**2 + 2 * work%grid%nsub + 1) &
+              * work%grid%max_occupancy + 8
+        nthreads = max_threads()
+        call ensure_batches(work, fp, cap, nthreads)
+        if (present(ghosts)) then
+            ! the walls' state from their ghosts, before anything reads it
+            if (size(r%rho_wall) /= size(ghosts, 2)) then
+                deallocate (r%rho_wall)
+                allocate (r%rho_wall(size(ghosts, 2)), source=0.0_wp)
+            end if
+            call mdbc_walls(work%grid, fp%kernel, fp%wall_eos, fp%mdbc, &
+                            fp%multiphase, (2 * work%grid%nsub + 1)**2 &
+                            * work%grid%max_occupancy + 8, work%x(1:n), &
+                            work%z(1:n), work%u(1:n), work%w(1:n), &
+                            work%rho(1:n), work%p(1:n), work%pr(1:n), &
+                            work%cs(1:n), work%m(1:n), work%fl(1:n), ghosts, &
+                            r%rho_wall)
+        end if
         if (OPTIONAL_PHYSICS .and. (fp%kind == SWEEP_LAMINAR .or. &
                                     fp%kind == SWEEP_SPS)) then
             if (.not. allocated(work%rt)) allocate (work%rt(pt%np))
@@ -386,12 +413,6 @@ contains
             work%gxx(1:n) = 0; work%gxz(1:n) = 0
             work%gzx(1:n) = 0; work%gzz(1:n) = 0
         end if
-        ! the largest batch: all candidates, nsub + 1 + nsub (2 nsub + 1)
-        ! cells
-        cap = (2 * work%grid%nsub**2 + 2 * work%grid%nsub + 1) &
-              * work%grid%max_occupancy + 8
-        nthreads = max_threads()
-        call ensure_batches(work, fp, cap, nthreads)
         if (list_mode /= 2) call plan_chunks(work)
         if (fp%kgc) call kgc_matrices(work, work%bt(1), fp)
         if (fp%viscous_implicit) then
@@ -808,6 +829,11 @@ contains
                             b%gzi, gxj, gzj, b%tb, acc, visc_dt)
         end select
         ! the sums only some scenes ask for, in arrays only they allocate
+        if (OPTIONAL_PHYSICS .and. fp%water_diffusion) then
+            call water_diffusion_loop(fp, s, nbat, work%rho, work%m, work%fl, &
+                                      work%ar, b%jb, b%dzb, b%rr2b, b%fb, &
+                                      acc(3))
+        end if
         if (OPTIONAL_PHYSICS .and. vort) then
             call vorticity_loop(s, nbat, work%u, work%w, work%rho, work%m, &
                                 work%fl, work%vt, b%jb, b%gxi, b%gzi, gxj, &

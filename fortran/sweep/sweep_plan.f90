@@ -5,6 +5,7 @@ module sweep_plan
     use kernels, only: kernel_t
     use rheology, only: granular_t
     use riemann, only: riemann_t, RIEMANN_NONE
+    use eos, only: eos_t
     implicit none
     private
     public :: force_params_t, plan_sweep, VISC_ARTIFICIAL, VISC_LAMINAR, &
@@ -65,6 +66,9 @@ module sweep_plan
         real(wp) :: wall_factor = 1
         !> delta-SPH density diffusion, delta h (0: off; `diffusion_pair`)
         real(wp) :: delta_hc = 0
+        !> the diffusion in a water kind of scene, whose loops leave it to
+        !> `water_diffusion_loop` (`plan_sweep`)
+        logical :: water_diffusion = .false.
         real(wp) :: rho0 = 1000      !< reference density (Tait)
         real(wp) :: gamma = 7        !< Tait exponent
         !> multi-phase density diffusion (`two_phase_loop`), per
@@ -85,6 +89,11 @@ module sweep_plan
         !> single-phase mu(I) scenes: the material, for the basal friction
         !> of wall pairs (`wall_viscosity`)
         type(granular_t) :: material
+        !> modified dynamic boundaries (`mdbc`): 0 off (the walls' density
+        !> by continuity, Dalrymple), 1 no-slip, 2 free slip
+        integer(ip) :: mdbc = 0
+        !> the walls' equation of state (mDBC sets their pressure)
+        type(eos_t) :: wall_eos
         ! -- repulsive boundaries (SPHysics guide 2.4.2) --
         real(wp) :: wall_visc = 0    !< visc_wall
         real(wp) :: h_swl = 1        !< still water depth
@@ -122,5 +131,7 @@ contains
             case default; fp%kind = SWEEP_WATER
             end select
         end if
+        fp%water_diffusion = fp%delta_hc > 0 .and. (fp%kind == SWEEP_WATER &
+            .or. fp%kind == SWEEP_LAMINAR .or. fp%kind == SWEEP_SPS)
     end subroutine plan_sweep
 end module sweep_plan

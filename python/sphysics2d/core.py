@@ -117,6 +117,11 @@ class CoreHandle:
     def set_wall_links(self, prev: np.ndarray, nxt: np.ndarray) -> None:
         check(*_api.set_wall_links(self.handle, prev, nxt))
 
+    def set_wall_ghosts(self, gx: np.ndarray, gz: np.ndarray) -> None:
+        check(*_api.set_wall_ghosts(self.handle,
+                                    np.ascontiguousarray(gx, dtype=np.float64),
+                                    np.ascontiguousarray(gz, dtype=np.float64)))
+
     def add_paddle(self, pd: dict) -> None:
         f = lambda key: np.ascontiguousarray(pd.get(key, [0.0]), dtype=np.float64)
         table = np.ascontiguousarray(pd.get("table", np.zeros((2, 3))), dtype=np.float64)

@@ -152,6 +152,11 @@ OPTIONS: dict[str, Option] = {o.name: o for o in (
     _int("noslip_walls", "", "1: no-slip walls for the viscous terms, 0: "
          "free slip, -1: no-slip for granular scenes only", special=(-1,),
          **_FLAG),
+    _int("mdbc", "", "modified dynamic boundaries (English et al. 2022): "
+         "0 off (the walls' density by continuity), 1 no-slip, 2 free slip",
+         choices=(0, 1, 2),
+         names=(("off", 0), ("dbc", 0), ("noslip", 1), ("no_slip", 1),
+                ("on", 1), ("slip", 2), ("free_slip", 2))),
     _int("ndt_verlet", "steps", "Verlet: steps between Euler steps",
          **_COUNT),
     _int("eos", "", "equation of state: 1 Tait, 2 ideal gas, 3 Morris",

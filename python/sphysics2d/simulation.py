@@ -184,6 +184,8 @@ class Simulation:
                          for a in wall_links)
             self._core.set_wall_links(prev, nxt)
         self._core.set_state(self._state, self._iflag)
+        if int(self.options.get("mdbc", 0)) != 0:
+            self._core.set_wall_ghosts(*self._wall_ghosts(nb, nbf))
         # (paddles and wedges keep the initial positions: after set_state)
         for pd in paddles:
             self._core.add_paddle(pd)
@@ -222,6 +224,21 @@ class Simulation:
         #: all of them, whichever was measured faster (thread_policy)
         self.adaptive_threads = True
         self._governor: ThreadGovernor | None = None
+
+    def _wall_ghosts(self, nb: int, nbf: int) -> tuple[np.ndarray, np.ndarray]:
+        """mDBC: each fixed wall particle's ghost, from the initial
+        particles (`sphysics2d.input.wall_ghosts`); the spacing is the
+        square root of the fluid particles' median area m / rho."""
+        from .input.wall_ghosts import wall_ghosts
+
+        col = {k: c for c, k in enumerate(core.FIELDS)}
+        fluid = self._state[nb:]
+        if not len(fluid):
+            return np.zeros(nbf), np.zeros(nbf)
+        spacing = float(np.sqrt(np.median(fluid[:, col["mass"]]
+                                          / fluid[:, col["rho"]])))
+        return wall_ghosts(self._state[:, col["x"]], self._state[:, col["z"]],
+                           nb, nbf, spacing)
 
     #: The most cells the core's neighbour grid has (MAX_CELLS in
     #: fortran/sweep/neighbours.f90; its cells are h wide).

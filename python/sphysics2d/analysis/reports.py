@@ -10,10 +10,15 @@ time, particle count, steps and error against the reference:
   (1996), as the RMS of the relative error for T = t sqrt(2g/L) <= 2.5;
 * laminar Poiseuille flow between plates (periodic in x, body force): the
   L2 error of the velocity profile against the parabola at steady state;
+* still water in a closed tank (1 m by 0.5 m): the lowest row's pressure
+  against rho0 g (H - z) and the largest speed after 1.5 s;
 * the granular collapse of the Lajeunesse column (a = 0.56, and a = 0.4):
   the runout at 0.8 s against the Lajeunesse et al. (2005) scaling law, and
   the final height at the centre against H0 (the plateau stays at rest below
   a = 0.7).
+
+The tank, the Poiseuille flow and the still water run with SPHysics'
+dynamic walls and with modified dynamic walls (mDBC) side by side.
 
 The command writes ``accuracy.md`` (the table and the observed orders of
 convergence) and ``accuracy.png`` (log-log error against wall time, one
@@ -124,11 +129,17 @@ def dam_break_front(dx: float, t_end: float = 0.57,
                   wall, float(np.sqrt(np.mean(rel**2))))
 
 
-def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0) -> Result:
+WALLS = {0: "", 1: ", mDBC + delta-SPH"}
+
+
+def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0,
+                     mdbc: int = 0) -> Result:
     """Water at rest in a tank; error of the bottom pressure against
     rho g H.  The pressure is fitted linearly in z over the fluid of the
     middle half of the tank and taken at the floor z = 0 (the particle
-    pressure of the lowest row alone is dominated by the wall layer)."""
+    pressure of the lowest row alone is dominated by the wall layer).
+    ``mdbc`` 1: modified dynamic walls and delta-SPH 0.1 in place of the
+    Shepard filter."""
     width = 0.5
     rho0, c0 = 1000.0, 10 * math.sqrt(G * depth)
     b = SceneBuilder(dx, rho0)
@@ -139,10 +150,11 @@ def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0) -> Resul
     b.add_boundary(lattice(width + 0.5 * dx, width + 1.5 * dx, 0.5 * dx,
                            depth + 0.1, dx))
     b.add_fluid(lattice(dx / 2, width - dx / 2, dx / 2, depth - dx / 2, dx))
+    walls = (dict(mdbc=mdbc, density_diffusion=0.1) if mdbc
+             else dict(density_filter=1, ndt_filter=30))
     sim = b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=G,
-                  viscosity=1, alpha=0.1, kernel=5, density_filter=1,
-                  ndt_filter=30, tmax=t_end, out=t_end,
-                  hydrostatic_depth=depth)
+                  viscosity=1, alpha=0.1, kernel=5, tmax=t_end, out=t_end,
+                  hydrostatic_depth=depth, **walls)
     wall = _timed(sim)
     fluid = np.asarray(sim.kind) == FLUID
     x, z, p = (np.asarray(a)[fluid] for a in (sim.x, sim.z, sim.p))
@@ -150,8 +162,8 @@ def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0) -> Resul
     slope, p_floor = np.polyfit(z[mid], p[mid], 1)
     err = abs(p_floor - rho0 * G * depth) / (rho0 * G * depth)
     speed = float(np.hypot(np.asarray(sim.u), np.asarray(sim.w))[fluid].max())
-    return Result("hydrostatic tank (bottom pressure)", dx, sim.np, sim.itime,
-                  wall, float(err),
+    return Result("hydrostatic tank (bottom pressure)" + WALLS[mdbc], dx,
+                  sim.np, sim.itime, wall, float(err),
                   f"residual speed {speed / math.sqrt(G * depth):.2g} sqrt(gH)")
 
 
@@ -159,10 +171,11 @@ POISEUILLE = {"nu": 1e-3, "g": 0.1, "c0": 0.5, "rho0": 1000.0}
 
 
 def poiseuille_scene(n_across: int, height: float = 0.05,
-                     t_end: float = 1.5) -> Simulation:
+                     t_end: float = 1.5, mdbc: int = 0) -> Simulation:
     """Plates at z = 0 and z = height (three rows of dynamic wall particles
     each), fluid between them driven by a body force along x, periodic in x
-    over 20 spacings."""
+    over 20 spacings; ``mdbc`` the core's option (0 dynamic walls, 1 mDBC
+    no-slip, 2 mDBC free slip)."""
     nu, g, c0, rho0 = (POISEUILLE[k] for k in ("nu", "g", "c0", "rho0"))
     dx = height / n_across
     b = SceneBuilder(dx, rho0)
@@ -173,7 +186,8 @@ def poiseuille_scene(n_across: int, height: float = 0.05,
     return b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=0.0,
                    body_force_x=g, kernel=5, algorithm=3, viscosity=2, nu=nu,
                    bc=2, ndt_dbc=1, periodic_x=1, period_gap=dx, eps_xsph=0.0,
-                   cfl=0.2, dt=1e-4, tmax=t_end, out=t_end)
+                   cfl=0.2, dt=1e-4, tmax=t_end, out=t_end,
+                   **({"mdbc": mdbc} if mdbc else {}))
 
 
 def poiseuille_error(sim: Simulation, n_across: int,
@@ -189,12 +203,62 @@ def poiseuille_error(sim: Simulation, n_across: int,
     return math.sqrt(np.mean((u - exact) ** 2) / np.mean(exact**2))
 
 
-def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5) -> Result:
+def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5,
+               mdbc: int = 0) -> Result:
     """Laminar Poiseuille flow, periodic in x; L2 error of the profile."""
-    sim = poiseuille_scene(n_across, height, t_end)
+    sim = poiseuille_scene(n_across, height, t_end, mdbc)
     wall = _timed(sim)
-    return Result("Poiseuille flow (profile L2)", height / n_across, sim.np,
-                  sim.itime, wall, poiseuille_error(sim, n_across, height))
+    return Result("Poiseuille flow (profile L2)" + (", mDBC" if mdbc else ""),
+                  height / n_across, sim.np, sim.itime, wall,
+                  poiseuille_error(sim, n_across, height))
+
+
+def still_water_scene(dx: float, mdbc: int = 1, width: float = 1.0,
+                      depth: float = 0.5, t_end: float = 1.5) -> Simulation:
+    """A closed tank of water at rest, started hydrostatic: h = 1.7 dx, the
+    particles' masses rho dx^2 (their volumes tile the lattice), artificial
+    viscosity 0.1 and, with ``mdbc``, mDBC walls and delta-SPH 0.1;
+    otherwise dynamic walls and no diffusion."""
+    rho0, c0 = 1000.0, 10 * math.sqrt(G * depth)
+    b_tait = rho0 * c0**2 / 7
+    far = 2.5 * dx
+    pts = np.vstack([
+        lattice(-far, width + far, -far, -0.5 * dx, dx),
+        lattice(-far, -0.5 * dx, 0.5 * dx, depth + 0.1, dx),
+        lattice(width + 0.5 * dx, width + far, 0.5 * dx, depth + 0.1, dx),
+        lattice(dx / 2, width - dx / 2, dx / 2, depth - dx / 2, dx)])
+    nb = len(pts) - len(lattice(dx / 2, width - dx / 2, dx / 2,
+                                depth - dx / 2, dx))
+    n = len(pts)
+    rho = rho0 * (1 + rho0 * G * np.maximum(depth - pts[:, 1], 0) / b_tait
+                  ) ** (1 / 7)
+    options = dict(h=1.7 * dx, b=b_tait, rho0=rho0, gravity=G, viscosity=1,
+                   alpha=0.1, kernel=5, algorithm=3, tmax=t_end, out=t_end)
+    if mdbc:
+        options.update(mdbc=mdbc, density_diffusion=0.1)
+    return Simulation({"x": pts[:, 0], "z": pts[:, 1], "u": np.zeros(n),
+                       "w": np.zeros(n), "rho": rho, "mass": rho * dx * dx},
+                      nb=nb, nbf=nb, options=options, name="still water")
+
+
+def still_water(dx: float, mdbc: int = 1, width: float = 1.0,
+                depth: float = 0.5, t_end: float = 1.5) -> Result:
+    """The still-water tank (`still_water_scene`) after t_end: the mean
+    pressure of the lowest fluid row against rho0 g (H - z) (the error),
+    and the largest speed over sqrt(g H) (the note)."""
+    sim = still_water_scene(dx, mdbc, width, depth, t_end)
+    rho0 = 1000.0
+    wall = _timed(sim)
+    fluid = np.asarray(sim.kind) == FLUID
+    z, p = np.asarray(sim.z)[fluid], np.asarray(sim.p)[fluid]
+    low = z < z.min() + 0.5 * dx
+    err = abs(np.mean(p[low]) / (rho0 * G * (depth - np.mean(z[low]))) - 1)
+    speed = float(np.hypot(np.asarray(sim.u), np.asarray(sim.w))[fluid].max())
+    return Result("still water tank (lowest row's pressure)"
+                  + (", mDBC + delta-SPH" if mdbc else ", DBC"), dx, sim.np,
+                  sim.itime, wall, float(err),
+                  f"largest speed {speed / math.sqrt(G * depth):.2g} "
+                  "sqrt(gH)")
 
 
 def original_case1_front() -> Result | None:
@@ -259,13 +323,15 @@ def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8
 LADDERS = {
     # one coarse rung of each problem: checks that the report runs
     "smoke": {"dam": (0.08,), "tank": (0.05,), "poiseuille": (8,),
-              "collapse": (0.007,)},
+              "collapse": (0.007,), "still": (0.05,)},
     "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
                 "poiseuille": (8, 10, 14, 20),
-                "collapse": (0.007, 0.006, 0.005, 0.0035)},
+                "collapse": (0.007, 0.006, 0.005, 0.0035),
+                "still": (0.04,)},
     "full": {"dam": (0.06, 0.04, 0.03, 0.02, 0.015), "tank": (0.04, 0.02, 0.01, 0.005),
              "poiseuille": (10, 20, 40, 80),
-             "collapse": (0.005, 0.0035, 0.0025, 0.00179)},
+             "collapse": (0.005, 0.0035, 0.0025, 0.00179),
+             "still": (0.04, 0.02, 0.01)},
 }
 
 
@@ -287,7 +353,13 @@ def run_accuracy(ladder: str = "reduced", progress=None,
     lad = LADDERS[ladder]
     jobs = ([(dam_break_front, dx) for dx in lad["dam"]]
             + [(hydrostatic_tank, dx) for dx in lad["tank"]]
+            + [(functools.partial(hydrostatic_tank, mdbc=1), dx)
+               for dx in lad["tank"]]
             + [(poiseuille, n) for n in lad["poiseuille"]]
+            + [(functools.partial(poiseuille, mdbc=1), n)
+               for n in lad["poiseuille"]]
+            + [(functools.partial(still_water, mdbc=m), dx)
+               for m in (0, 1) for dx in lad["still"]]
             + [(granular_collapse, dx) for dx in lad["collapse"]]
             + [(functools.partial(granular_collapse, aspect=0.4), dx)
                for dx in lad["collapse"]])

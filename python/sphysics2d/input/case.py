@@ -61,6 +61,8 @@ KERNELS = {"gaussian": 1, "quadratic": 2, "cubic": 3, "wendland": 5}
 STEPPING = {"predictor_corrector": 1, "symplectic": 3}
 DENSITY_FILTERS = {"none": 0, "shepard": 1, "mls": 2}
 POSITION_PRECISION = {"single": 1, "double": 2}
+#: [numerics] boundary_condition: the core's mdbc option (0: dynamic boundaries)
+BOUNDARY_CONDITIONS = {"dynamic": 0, "mdbc": 1, "mdbc_slip": 2}
 WATER_VISCOSITY = {"artificial": 1, "laminar": 2, "sps": 3}
 VISCOSITY_GRANULAR = 4
 BC_DYNAMIC = 2
@@ -326,7 +328,12 @@ class Numerics(_Table):
     eps_xsph: float = _key(0.5, float, _fraction)
     density_filter: str = _key("none", str, choices=tuple(DENSITY_FILTERS))
     ndt_filter: int = _key(30, int, _at_least_one)
-    boundary_condition: str = _key("dynamic", str, choices=("dynamic",))
+    #: "dynamic": wall particles with their own density (SPHysics' DBC);
+    #: "mdbc": modified dynamic boundaries, the walls' density from their
+    #: ghost in the fluid and a no-slip wall; "mdbc_slip": the same with a
+    #: free-slip wall (docs/model.md, "Walls")
+    boundary_condition: str = _key("dynamic", str,
+                                   choices=tuple(BOUNDARY_CONDITIONS))
     ndt_dbc: int = _key(1, int, _at_least_one)
     #: viscous time-step factor (explicit diffusion is stable below ~0.25)
     c_nu: float = _key(0.125, float, _range(0, 1, lo_open=True))
@@ -340,9 +347,9 @@ class Numerics(_Table):
     dt_min: float = _key(0.0, float, _time_or_zero)
     # -- a granular phase, alone or with water (mu(I)); README "Two-phase
     #    model and granular rheology" says why each is on by default --
-    #: delta-SPH density diffusion coefficient (default 0.1 in a granular
-    #: or two-phase case, between particles of one phase; not available
-    #: in a water-only case)
+    #: delta-SPH density diffusion coefficient with its hydrostatic
+    #: correction (default 0.1 in a granular or two-phase case, between
+    #: particles of one phase; 0 in a water case)
     density_diffusion: float | None = _key(None, float, _fraction,
                                            optional=True)
     #: the granular viscous term implicit in the velocity, so that eta_max
@@ -821,8 +828,6 @@ class Case:
                            and self.phases[0].kind == "granular")
         n = self.numerics
         for key, allowed, where in (
-                ("density_diffusion", single_granular or self.is_two_phase,
-                 "a granular or a two-phase case"),
                 ("implicit_viscosity", single_granular or self.is_two_phase,
                  "a granular or a two-phase case"),
                 ("granular_stress", single_granular,
@@ -1142,10 +1147,14 @@ class Case:
             "rho_min_ratio": n.rho_min_ratio, "rho_max_ratio": n.rho_max_ratio,
             "max_lost_fraction": n.max_lost_fraction, "dt_min": n.dt_min,
         }
+        if BOUNDARY_CONDITIONS[n.boundary_condition]:
+            opts["mdbc"] = BOUNDARY_CONDITIONS[n.boundary_condition]
         if not self.is_two_phase:
             opts.update(self._material_options(self.phases[0]))
             if self.phases[0].kind == "granular":
                 opts.update(self.granular_numerics())
+            elif n.density_diffusion:
+                opts["density_diffusion"] = n.density_diffusion
             return opts, {}
         ref = self.reference_phase
         opts.update(rho0=ref.rho0, gamma=ref.gamma, b=self.tait_b(ref),

@@ -7,4 +7,5 @@ py.install_sources(files(
   'scenes.py',
   'spec.py',
   'sphysics_bridge.py',
+  'wall_ghosts.py',
 ), subdir: 'sphysics2d/input')
