@@ -3,22 +3,23 @@
 Two ladders of the coarse granular collapse, each of four runs: a
 parameter ladder (mu_s 0.30, 0.35, 0.40, 0.45: runs of one cost) and a
 resolution ladder (dx 2.5, 2.8, 3.3, 4 mm, the finest first: 1 496 to
-725 particles, runs of unequal cost, about 1 : 0.75 : 0.5 : 0.3).  Each ladder is timed twice, in
-folders of its own:
+725 particles, runs of unequal cost, about 1 : 0.75 : 0.5 : 0.3).  Each
+ladder is timed both ways, in folders of its own, ``--repeat`` times in
+alternation (the fastest of each way kept: the machines are noisy):
 
 * serially: each run made in turn in this process's thread, as the sweep's
   Dask task makes it (``sphysics2d run`` in a child process on one thread,
   then its quantities), no Dask;
 * on the LocalCluster: ``sphysics2d.sweep.run`` with one single-threaded
-  worker process per core (``--workers``), the cluster's start and stop
-  included.
+  worker per core (``--workers``), each running its runs in processes of
+  their own, the cluster's start and stop included.
 
 The table gives both walls, their ratio, and the wall ns per particle-step
 of each (the wall over the sum of the runs' steps times particles).  It
 measures and never asserts.
 
-    python benchmarks/bench_sweep.py [--tmax T] [--workers N] [-o DIR]
-        [--quick]
+    python benchmarks/bench_sweep.py [--tmax T] [--workers N] [--repeat K]
+        [-o DIR] [--quick]
 
 ``--quick`` (what CI runs): the first ladder only, to t = 0.005 s.
 """
@@ -86,9 +87,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--tmax", type=float, default=0.4,
                     help="simulated time of each run (s, default 0.4)")
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="times each ladder runs each way, alternating; the "
+                         "fastest is kept (default 2)")
     ap.add_argument("--workers", type=int, default=None,
-                    help="worker processes of the LocalCluster (default: one "
-                         "per core)")
+                    help="workers of the LocalCluster (default: one per "
+                         "core)")
     ap.add_argument("-o", "--output", help="keep the runs in this folder "
                     "(default: a temporary folder, removed)")
     add_quick(ap)
@@ -104,13 +108,14 @@ def main(argv=None) -> int:
     from sphysics2d.sweep import local_cluster_size
 
     tmax = 0.005 if args.quick else args.tmax
+    repeat = 1 if args.quick else args.repeat
     out = tmax / 4
     workers = args.workers or local_cluster_size(1)
     root = Path(args.output) if args.output else Path(
         tempfile.mkdtemp(prefix="bench_sweep-"))
     print(f"{CASE}, four runs to t = {tmax:g} s per ladder, one solver "
-          f"thread each; cluster: LocalCluster of {workers} worker "
-          f"process(es) on {cpu_name()}")
+          f"thread each; cluster: LocalCluster of {workers} worker"
+          f"(s) on {cpu_name()}; fastest of {repeat} alternating tries")
     head = (f"{'ladder':26s} {'serial (s)':>11s} {'cluster (s)':>12s} "
             f"{'speed-up':>9s} {'serial ns/ps':>13s} {'cluster ns/ps':>14s} "
             f"{'finished':>9s}")
@@ -120,9 +125,13 @@ def main(argv=None) -> int:
         ladders = list(LADDERS.items())[:1 if args.quick else None]
         for k, (label, (name, values)) in enumerate(ladders):
             sw = sweep_of(name, values, tmax, out)
-            t_serial, rows_s = serial(sw, root / f"ladder{k}_serial")
-            t_cluster, rows_c = on_cluster(sw, root / f"ladder{k}_cluster",
-                                           workers)
+            t_serial = t_cluster = float("inf")
+            for rep in range(repeat):
+                t, rows_s = serial(sw, root / f"ladder{k}_serial{rep}")
+                t_serial = min(t_serial, t)
+                t, rows_c = on_cluster(sw, root / f"ladder{k}_cluster{rep}",
+                                       workers)
+                t_cluster = min(t_cluster, t)
             ok = sum(r["status"] == "finished" for r in rows_c)
             ps_s, ps_c = particle_steps(rows_s), particle_steps(rows_c)
             lines.append(f"{label:26s} {t_serial:11.2f} {t_cluster:12.2f} "

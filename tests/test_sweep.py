@@ -361,7 +361,7 @@ def test_bundled_example_and_its_plot(tmp_path):
         env=env_with_package(), capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "4 runs: 4 finished" in proc.stdout
-    assert "on a LocalCluster of 2 worker process(es)" in proc.stderr
+    assert "on a LocalCluster of 2 worker(s)" in proc.stderr
     assert "4 of 4 runs done" in proc.stderr
     table = pd.read_csv(out / "results.csv")
     assert len(table) == 4 and set(table["status"]) == {"finished"}

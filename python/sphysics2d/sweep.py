@@ -18,7 +18,7 @@ quantities to extract from each run (the format is in ``docs/sweeps.md``)::
     runout = true
 
 :func:`run` runs it on ``dask.distributed`` (a :class:`~distributed.LocalCluster`
-of one single-threaded worker process per core unless a scheduler address is
+of one single-threaded worker per core unless a scheduler address is
 given) and returns a :class:`pandas.DataFrame`, one row a run; it also writes
 ``results.csv`` and ``results.parquet`` in the output folder, beside one
 folder per run.
@@ -1082,8 +1082,8 @@ def _need(module: str):
 
 
 def local_cluster_size(threads: int = 1) -> int:
-    """Worker processes of the default cluster: one per core (of those this
-    process may use), each running one run of ``threads`` threads."""
+    """Workers of the default cluster: one per core (of those this process
+    may use), each running one run of ``threads`` threads."""
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:
@@ -1092,8 +1092,11 @@ def local_cluster_size(threads: int = 1) -> int:
 
 
 def _connect(scheduler: str | None, workers: int, threads: int,
-             timeout: float, where: str):
-    """A Dask client (and the LocalCluster it owns, or None)."""
+             timeout: float, where: str, processes: bool = True):
+    """A Dask client (and the LocalCluster it owns, or None).  The
+    LocalCluster's workers are processes (``processes``: the tasks run the
+    core themselves) or threads of this process (the tasks of a sweep,
+    each of which runs its run in a process of its own)."""
     distributed = _need("distributed")
     _need("pandas")
     if scheduler:
@@ -1109,12 +1112,17 @@ def _connect(scheduler: str | None, workers: int, threads: int,
     import dask
 
     # one task at a time on each single-threaded worker, so that the count
-    # of tasks in progress is the count of runs running
+    # of tasks in progress is the count of runs running.  A sweep's workers
+    # are threads of this process: its task only starts its run's own
+    # process and waits for it, and worker processes would take a second to
+    # start, a tenth of a short ladder's time on two cores (docs/design.md,
+    # "Sweeps")
+    extra = ({"env": {"OMP_NUM_THREADS": str(threads)}} if processes
+             else {})
     with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
         cluster = distributed.LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True,
-            dashboard_address=None, silence_logs=logging.ERROR,
-            env={"OMP_NUM_THREADS": str(threads)})
+            n_workers=workers, threads_per_worker=1, processes=processes,
+            dashboard_address=None, silence_logs=logging.ERROR, **extra)
         client = distributed.Client(cluster, set_as_default=False)
     return client, cluster
 
@@ -1297,7 +1305,7 @@ def run(sweep: str | os.PathLike | Mapping | Sweep, *,
     ``output``: the folder of the runs and the table (default: the file's
     ``output``, else ``runs/NAME``); ``scheduler``: the address of a running
     Dask scheduler (default: the file's, else a LocalCluster of ``workers``
-    worker processes, default one per core); ``retries``: re-attempts of a
+    workers, default one per core); ``retries``: re-attempts of a
     run whose process crashed or whose worker died (default: the file's,
     else 1); ``connect_timeout``: seconds to wait for the scheduler;
     ``sets``: ``NAME=VALUE`` settings added to every run; ``client``: a
@@ -1389,9 +1397,10 @@ def _run(sw: Sweep, jobs: list[dict], outdir: Path, address, workers,
     elif todo and client is None:
         n = min(workers or sw.workers or local_cluster_size(sw.threads),
                 len(todo))
-        client, cluster = _connect(None, n, sw.threads, 0, "")
+        client, cluster = _connect(None, n, sw.threads, 0, "",
+                                   processes=False)
         owned = client
-        log.info(f"on a LocalCluster of {n} worker process(es), "
+        log.info(f"on a LocalCluster of {n} worker(s), "
                  f"{sw.threads} solver thread(s) each")
     interrupted = False
     futures = {}

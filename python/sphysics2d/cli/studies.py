@@ -186,8 +186,9 @@ def add_parsers(sub) -> None:
                     "(dask-jobqueue, dask-scheduler, ...); default: the "
                     "file's [sweep] scheduler, else a LocalCluster here")
     sw.add_argument("--workers", type=count(1, 4096), default=None,
-                    metavar="N", help="worker processes of the LocalCluster "
-                    "(default: the file's, else one per core)")
+                    metavar="N", help="workers of the LocalCluster, each "
+                    "running one run at a time (default: the file's, else "
+                    "one per core)")
     sw.add_argument("--retries", type=count(0, 100), default=None,
                     metavar="N", help="times a run whose process crashed or "
                     "whose worker died is tried again, from its checkpoint "
