@@ -261,3 +261,34 @@ def test_mdbc_free_slip_walls_hold_no_shear():
     g = 0.1
     assert abs(u.mean() - g * t) < 0.03 * g * t, u.mean()
     assert u.max() - u.min() < 0.05 * g * t, (u.min(), u.max())
+
+
+def test_a_smaller_eta_takes_the_bias_out_of_the_viscous_term():
+    """h = 1.7 dx and eta = 0.01 h (option eta_h): at 20 across the mDBC
+    Poiseuille profile is within 1.5 % of the start-up solution, where
+    eta = 0.1 h leaves it a uniform 2-3 % too fast."""
+    from sphysics2d.analysis import reports
+
+    errors = {}
+    for eta in (0.1, 0.01):
+        sim = reports.poiseuille_scene(20, mdbc=1, h_factor=1.7, eta_h=eta)
+        sim.run()
+        errors[eta] = reports.poiseuille_error(sim, 20)
+    assert errors[0.01] < 0.015 and errors[0.01] < 0.7 * errors[0.1], errors
+
+
+def test_poiseuille_reference_is_the_start_up_flow():
+    from sphysics2d.analysis.reports import poiseuille_profile
+
+    z = np.linspace(0.0, 0.05, 11)
+    steady = 0.1 / (2 * 1e-3) * z * (0.05 - z)
+    np.testing.assert_allclose(poiseuille_profile(z, 0.0, 0.05, 0.1, 1e-3),
+                               0.0, atol=1e-6 * steady.max())
+    late = poiseuille_profile(z, 100.0, 0.05, 0.1, 1e-3)
+    np.testing.assert_allclose(late, steady, atol=1e-9)
+    # the slowest mode decays as exp(-pi^2 nu t / W^2)
+    mid = poiseuille_profile([0.025], 1.0, 0.05, 0.1, 1e-3)[0]
+    gap = steady[5] - mid
+    first = 4 * 0.1 * 0.05**2 / (1e-3 * math.pi**3) * math.exp(
+        -(math.pi / 0.05) ** 2 * 1e-3)
+    assert abs(gap - first) < 1e-3 * first

@@ -73,6 +73,9 @@ module config
         real(wp) :: h_swl = 1                  !< h_SWL (repulsive BC)
         real(wp) :: coef = 10                  !< sound speed coefficient
         real(wp) :: sps_dp = 0                 !< SPS length sqrt(dx^2+dz^2)/2
+        !> eta of the pair terms' 1 / (r^2 + eta^2), in units of h (SPHysics
+        !> 0.1; its bias of the viscous terms does not fall with dx)
+        real(wp) :: eta_h = 0.1_wp
         real(wp) :: period_gap = 0             !< periodic: vnorm_mass dx
         !> vnorm_mass: 1 for an SC, 0.5 for a BCC lattice; scales the
         !> repulsive forces of a scene with floating bodies, as the original
@@ -197,6 +200,7 @@ contains
         case ('h_swl'); c%h_swl = value
         case ('coef'); c%coef = value
         case ('sps_dp'); c%sps_dp = value
+        case ('eta_h'); c%eta_h = value
         case ('period_gap'); c%period_gap = value
         case ('vnorm_mass'); c%vnorm_mass = value
         case ('mu_s'); c%granular%mu_s = value
@@ -538,7 +542,7 @@ contains
         c%fp%alpha = c%alpha
         c%fp%nu = c%nu
         c%fp%bc = c%bc
-        c%fp%eta2 = (0.1_wp * c%h)**2
+        c%fp%eta2 = (c%eta_h * c%h)**2
         c%fp%gradients = c%viscosity == VISC_SPS .or. &
                          c%viscosity == VISC_GRANULAR .or. c%nphase > 0
         c%fp%multiphase = c%nphase > 0

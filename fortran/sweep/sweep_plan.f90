@@ -48,7 +48,7 @@ module sweep_plan
         integer(ip) :: bc = BC_DYNAMIC
         real(wp) :: alpha = 0        !< artificial viscosity coefficient
         real(wp) :: nu = 0           !< kinematic viscosity (laminar, SPS)
-        real(wp) :: eta2 = 0         !< (0.1 h)^2, keeps 1/r^2 finite
+        real(wp) :: eta2 = 0         !< (eta_h h)^2, keeps 1/r^2 finite
         logical :: gradients = .false.   !< velocity gradients wanted
         logical :: sps = .false.         !< SPS stress (tau of each particle)
         !> each particle's apparent viscosity eta (mu(I) and multi-phase)

@@ -198,6 +198,9 @@ OPTIONS: dict[str, Option] = {o.name: o for o in (
           **_POS),
     _real("sps_dp", "m", "SPS filter length sqrt(dx^2 + dz^2) / 2",
           **_NONNEG),
+    _real("eta_h", "", "eta of the pair terms' 1 / (r^2 + eta^2), in "
+          "units of h (SPHysics: 0.1; its bias of the viscous terms does not "
+          "fall with dx)", lo=0.0, hi=1.0, lo_open=True),
     _real("period_gap", "m", "periodic scenes: the gap across the period",
           **_NONNEG),
     _real("vnorm_mass", "", "lattice factor of the repulsive forces "

@@ -36,6 +36,12 @@ def test_accuracy_report(tmp_path, capsys):
     # rung of this ladder
     pois_m = errors["Poiseuille flow (profile L2), mDBC"]
     assert all(m < d for m, d in zip(pois_m, pois))
+    # and with h = 1.7 dx, eta = 0.01 h, the viscous term's bias is smaller
+    pois_r = errors["Poiseuille flow (profile L2), mDBC, h = 1.7 dx, "
+                    "eta = 0.01 h"]
+    assert all(r < m for r, m in zip(pois_r, pois_m))
+    assert "dam break front (Koshizuka & Oka), mDBC" in errors
+    assert "lambda = " in md
     assert "hydrostatic tank (bottom pressure), mDBC + delta-SPH" in errors
     assert "still water tank (lowest row's pressure), DBC" in errors
     assert "still water tank (lowest row's pressure), mDBC + delta-SPH" in errors

@@ -103,11 +103,12 @@ def _dam_break_riemann_case(dx: float, solver: int):
 
 
 def dam_break_front(dx: float, t_end: float = 0.57,
-                    data: Path | None = None) -> Result:
+                    data: Path | None = None, mdbc: int = 0) -> Result:
     """Case1's dam break at spacing dx; error of the front against
-    Koshizuka & Oka for T <= 2.5."""
+    Koshizuka & Oka for T <= 2.5; ``mdbc`` 1: with mDBC walls."""
     case = _dam_break_case(dx)
-    sim = Simulation.from_sphysics_case(case, tmax=t_end, out=0.01)
+    sim = Simulation.from_sphysics_case(case, tmax=t_end, out=0.01,
+                                        **({"mdbc": mdbc} if mdbc else {}))
     fluid = np.asarray(sim.kind) == FLUID
     times, fronts = [], []
 
@@ -125,7 +126,8 @@ def dam_break_front(dx: float, t_end: float = 0.57,
     keep = (ref[:, 0] <= 2.5) & (t_ref <= max(times))
     ours = np.interp(t_ref[keep], times, fronts) / big_l
     rel = (ours - ref[keep, 1]) / ref[keep, 1]
-    return Result("dam break front (Koshizuka & Oka)", dx, sim.np, sim.itime,
+    return Result("dam break front (Koshizuka & Oka)"
+                  + (", mDBC" if mdbc else ""), dx, sim.np, sim.itime,
                   wall, float(np.sqrt(np.mean(rel**2))))
 
 
@@ -171,11 +173,13 @@ POISEUILLE = {"nu": 1e-3, "g": 0.1, "c0": 0.5, "rho0": 1000.0}
 
 
 def poiseuille_scene(n_across: int, height: float = 0.05,
-                     t_end: float = 1.5, mdbc: int = 0) -> Simulation:
+                     t_end: float = 1.5, mdbc: int = 0, h_factor: float = 1.3,
+                     eta_h: float = 0.1) -> Simulation:
     """Plates at z = 0 and z = height (three rows of dynamic wall particles
     each), fluid between them driven by a body force along x, periodic in x
     over 20 spacings; ``mdbc`` the core's option (0 dynamic walls, 1 mDBC
-    no-slip, 2 mDBC free slip)."""
+    no-slip, 2 mDBC free slip); h = ``h_factor`` dx; ``eta_h`` the
+    regularisation eta / h of the pair terms."""
     nu, g, c0, rho0 = (POISEUILLE[k] for k in ("nu", "g", "c0", "rho0"))
     dx = height / n_across
     b = SceneBuilder(dx, rho0)
@@ -183,32 +187,56 @@ def poiseuille_scene(n_across: int, height: float = 0.05,
     b.add_boundary(lattice(0, length - dx, -3 * dx, -dx, dx))
     b.add_boundary(lattice(0, length - dx, height + dx, height + 3 * dx, dx))
     b.add_fluid(lattice(0, length - dx, 0.0, height, dx))
-    return b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=0.0,
-                   body_force_x=g, kernel=5, algorithm=3, viscosity=2, nu=nu,
-                   bc=2, ndt_dbc=1, periodic_x=1, period_gap=dx, eps_xsph=0.0,
-                   cfl=0.2, dt=1e-4, tmax=t_end, out=t_end,
-                   **({"mdbc": mdbc} if mdbc else {}))
+    extra = {"mdbc": mdbc} if mdbc else {}
+    if eta_h != 0.1:
+        extra["eta_h"] = eta_h
+    return b.build(h=h_factor * dx, b=rho0 * c0**2 / 7, rho0=rho0,
+                   gravity=0.0, body_force_x=g, kernel=5, algorithm=3,
+                   viscosity=2, nu=nu, bc=2, ndt_dbc=1, periodic_x=1,
+                   period_gap=dx, eps_xsph=0.0, cfl=0.2, dt=1e-4, tmax=t_end,
+                   out=t_end, **extra)
+
+
+def poiseuille_profile(z, t: float, width: float, g: float, nu: float,
+                       terms: int = 200) -> np.ndarray:
+    """The start-up Poiseuille flow from rest between plates at 0 and
+    ``width`` (Morris et al. 1997, eq. 21): the parabola g z (width - z) /
+    (2 nu) less the decaying series of its sine modes."""
+    z = np.asarray(z, dtype=float)
+    u = g / (2 * nu) * z * (width - z)
+    for n in range(terms):
+        k = 2 * n + 1
+        u -= (4 * g * width**2 / (nu * math.pi**3 * k**3)
+              * np.sin(k * math.pi * z / width)
+              * math.exp(-(k * math.pi / width) ** 2 * nu * t))
+    return u
 
 
 def poiseuille_error(sim: Simulation, n_across: int,
                      height: float = 0.05) -> float:
-    """L2 error of the velocity profile against the parabola
-    u = g / (2 nu) (z - z_b)(z_t - z), the walls halfway between the last
-    wall row and the first fluid row."""
+    """L2 error of the velocity profile against the start-up flow at the
+    run's time (`poiseuille_profile`; by 1.5 s within 0.5 % of its steady
+    parabola), the walls halfway between the last wall row and the first
+    fluid row."""
     dx = height / n_across
     fluid = np.asarray(sim.kind) == FLUID
     z, u = np.asarray(sim.z)[fluid], np.asarray(sim.u)[fluid]
-    exact = (POISEUILLE["g"] / (2 * POISEUILLE["nu"])
-             * (z + dx / 2) * (height + dx / 2 - z))
+    exact = poiseuille_profile(z + dx / 2, sim.time, height + dx,
+                               POISEUILLE["g"], POISEUILLE["nu"])
     return math.sqrt(np.mean((u - exact) ** 2) / np.mean(exact**2))
 
 
 def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5,
-               mdbc: int = 0) -> Result:
-    """Laminar Poiseuille flow, periodic in x; L2 error of the profile."""
-    sim = poiseuille_scene(n_across, height, t_end, mdbc)
+               mdbc: int = 0, refined: bool = False) -> Result:
+    """Laminar Poiseuille flow, periodic in x; L2 error of the profile.
+    ``refined``: h = 1.7 dx and eta = 0.01 h, whose kernel sums and
+    regularisation bias the viscous term less than h = 1.3 dx and
+    eta = 0.1 h (docs/validation/accuracy.md)."""
+    sim = poiseuille_scene(n_across, height, t_end, mdbc,
+                           *((1.7, 0.01) if refined else ()))
     wall = _timed(sim)
-    return Result("Poiseuille flow (profile L2)" + (", mDBC" if mdbc else ""),
+    return Result("Poiseuille flow (profile L2)" + (", mDBC" if mdbc else "")
+                  + (", h = 1.7 dx, eta = 0.01 h" if refined else ""),
                   height / n_across, sim.np, sim.itime, wall,
                   poiseuille_error(sim, n_across, height))
 
@@ -292,18 +320,22 @@ def original_case1_front() -> Result | None:
                   0, 157.7 * 0.57 / 3.0, float(np.sqrt(np.mean(rel**2))))
 
 
-def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8
-                      ) -> list[Result]:
+def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8,
+                      mdbc: int = 0) -> list[Result]:
     """The Lajeunesse column (half-width L0 = 0.0705 m, height a L0) at
     spacing dx: the runout against the Lajeunesse et al. (2005) scaling law
-    (L_inf = 0.142 m at a = 0.56), and the final height at the centre
-    against H0 (below a = 0.7 the top of the column stays at rest)."""
+    (L_inf = 0.142 m at a = 0.56), with lambda = Delta L / (L0 a) against
+    Lube's 1.2, Lajeunesse's 1.8 and the mu(I) continuum's 2.2, and the
+    final height at the centre against H0 (below a = 0.7 the top of the
+    column stays at rest); ``mdbc`` 1: on an mDBC floor."""
     from .measures import collapse_runout_scaling, deposit_height, runout
     from ..input.scenes import granular_column
 
     l0 = 0.0705
     h0 = round(aspect * l0, 6)
-    sim = granular_column(l0, h0, dx, tmax=t_end, out=t_end).to_simulation()
+    numerics = {"boundary_condition": "mdbc"} if mdbc else None
+    sim = granular_column(l0, h0, dx, tmax=t_end, out=t_end,
+                          numerics=numerics).to_simulation()
     wall = _timed(sim)
     fluid = np.asarray(sim.kind) == FLUID
     x, z = np.asarray(sim.x), np.asarray(sim.z)
@@ -312,9 +344,12 @@ def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8
     got = runout(x, z, fluid, min_height=0.5 * dx, max_gap=3 * dx)
     want = collapse_runout_scaling(l0, h0)
     height = deposit_height(x, z, fluid, half_width=0.25 * l0, top_offset=0.5 * dx)
-    tag = f"a = {aspect:g}"
+    tag = f"a = {aspect:g}" + (", mDBC" if mdbc else "")
+    lam = (got - l0) / (l0 * (h0 / l0))
     return [Result(f"granular collapse runout, {tag} (Lajeunesse law)", dx,
-                   sim.np, sim.itime, wall, abs(got - want) / want),
+                   sim.np, sim.itime, wall, abs(got - want) / want,
+                   note=f"lambda = {lam:.2f} (Lube 1.2, Lajeunesse 1.8, "
+                   "mu(I) 2.2)"),
             Result(f"granular collapse final height, {tag} (H0)", dx, sim.np,
                    sim.itime, wall, abs(height - h0) / h0,
                    note="same run as the runout")]
@@ -352,16 +387,20 @@ def run_accuracy(ladder: str = "reduced", progress=None,
 
     lad = LADDERS[ladder]
     jobs = ([(dam_break_front, dx) for dx in lad["dam"]]
+            + [(functools.partial(dam_break_front, mdbc=1), dx)
+               for dx in lad["dam"]]
             + [(hydrostatic_tank, dx) for dx in lad["tank"]]
             + [(functools.partial(hydrostatic_tank, mdbc=1), dx)
                for dx in lad["tank"]]
             + [(poiseuille, n) for n in lad["poiseuille"]]
             + [(functools.partial(poiseuille, mdbc=1), n)
                for n in lad["poiseuille"]]
+            + [(functools.partial(poiseuille, mdbc=1, refined=True), n)
+               for n in lad["poiseuille"]]
             + [(functools.partial(still_water, mdbc=m), dx)
                for m in (0, 1) for dx in lad["still"]]
-            + [(granular_collapse, dx) for dx in lad["collapse"]]
-            + [(functools.partial(granular_collapse, aspect=0.4), dx)
+            + [(functools.partial(granular_collapse, aspect=a, mdbc=m), dx)
+               for m in (0, 1) for a in (0.56, 0.4)
                for dx in lad["collapse"]])
     out = []
 
