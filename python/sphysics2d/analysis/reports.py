@@ -358,15 +358,21 @@ def granular_collapse(dx: float, aspect: float = 0.56, t_end: float = 0.8,
 LADDERS = {
     # one coarse rung of each problem: checks that the report runs
     "smoke": {"dam": (0.08,), "tank": (0.05,), "poiseuille": (8,),
-              "collapse": (0.007,), "still": (0.05,)},
+              "collapse": (0.007,), "still": (0.05,), "dam_mdbc": (0.08,),
+              "collapse_mdbc": (0.007,)},
+    # (the mDBC dam break and collapses on their two coarsest rungs: the
+    # ladder is what the tests run)
     "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
                 "poiseuille": (8, 10, 14, 20),
                 "collapse": (0.007, 0.006, 0.005, 0.0035),
-                "still": (0.04,)},
+                "still": (0.04,), "dam_mdbc": (0.08, 0.06),
+                "collapse_mdbc": (0.007, 0.006)},
     "full": {"dam": (0.06, 0.04, 0.03, 0.02, 0.015), "tank": (0.04, 0.02, 0.01, 0.005),
              "poiseuille": (10, 20, 40, 80),
              "collapse": (0.005, 0.0035, 0.0025, 0.00179),
-             "still": (0.04, 0.02, 0.01)},
+             "still": (0.04, 0.02, 0.01),
+             "dam_mdbc": (0.06, 0.04, 0.03, 0.02, 0.015),
+             "collapse_mdbc": (0.005, 0.0035, 0.0025, 0.00179)},
 }
 
 
@@ -388,7 +394,7 @@ def run_accuracy(ladder: str = "reduced", progress=None,
     lad = LADDERS[ladder]
     jobs = ([(dam_break_front, dx) for dx in lad["dam"]]
             + [(functools.partial(dam_break_front, mdbc=1), dx)
-               for dx in lad["dam"]]
+               for dx in lad["dam_mdbc"]]
             + [(hydrostatic_tank, dx) for dx in lad["tank"]]
             + [(functools.partial(hydrostatic_tank, mdbc=1), dx)
                for dx in lad["tank"]]
@@ -401,7 +407,7 @@ def run_accuracy(ladder: str = "reduced", progress=None,
                for m in (0, 1) for dx in lad["still"]]
             + [(functools.partial(granular_collapse, aspect=a, mdbc=m), dx)
                for m in (0, 1) for a in (0.56, 0.4)
-               for dx in lad["collapse"]])
+               for dx in lad["collapse_mdbc" if m else "collapse"]])
     out = []
 
     def take(got):
