@@ -38,7 +38,7 @@ def tank_particles(dx: float, width: float = 0.4, depth: float = 0.2,
 
 def ghosts_of(walls, fluid, dx):
     pts = np.vstack([walls, fluid])
-    gx, gz = wall_ghosts(pts[:, 0], pts[:, 1], len(walls), len(walls), dx)
+    gx, gz = wall_ghosts(pts[:, 0], pts[:, 1], len(walls), dx)
     return np.column_stack([gx, gz])
 
 
@@ -292,3 +292,31 @@ def test_poiseuille_reference_is_the_start_up_flow():
     first = 4 * 0.1 * 0.05**2 / (1e-3 * math.pi**3) * math.exp(
         -(math.pi / 0.05) ** 2 * 1e-3)
     assert abs(gap - first) < 1e-3 * first
+
+
+def test_couette_reference_is_the_start_up_flow():
+    from sphysics2d.analysis.reports import couette_profile
+
+    z = np.linspace(0.0, 0.05, 11)
+    # at rest at t = 0 (the series, cut at 400 terms, converges slowly only
+    # next to the moving plate)
+    at_rest = couette_profile(z[1:9], 0.0, 0.05, 0.02, 1e-3)
+    assert np.abs(at_rest).max() < 5e-3 * 0.02
+    np.testing.assert_allclose(couette_profile(z, 100.0, 0.05, 0.02, 1e-3),
+                               0.02 * z / 0.05, atol=1e-12)
+
+
+def test_mdbc_gives_a_moving_plate_its_ghosts():
+    """Couette flow under a plate moving as a gate: with mDBC the plate's
+    particles have ghosts (they translate) and the profile is several
+    times closer to the start-up flow than with dynamic walls."""
+    from sphysics2d.analysis import reports
+
+    dbc = reports.couette(10, t_end=0.5)
+    mdbc = reports.couette(10, t_end=0.5, mdbc=1)
+    assert mdbc.error < 0.5 * dbc.error, (dbc.error, mdbc.error)
+    sim = reports.couette_scene(10, t_end=0.5, mdbc=1)
+    ghosts = sim._wall_ghosts(sim.nb, (), ())
+    lid = slice(sim.nbf, sim.nb)
+    assert (ghosts[1][lid] < 0).all()      # the lid's ghosts point down
+    assert (ghosts[1][:sim.nbf] > 0).all()  # the floor's up

@@ -182,20 +182,20 @@ contains
         end associate
     end subroutine set_wall_links
 
-    !> mDBC: the vector from each of the nbf fixed wall particles to its
-    !> ghost, its mirror across the wall into the fluid (gx = gz = 0: no
-    !> ghost, the particle stays a dynamic boundary particle).
-    subroutine set_wall_ghosts(handle, nbf, gx, gz, stat, errmsg)
-        integer(c_int), intent(in) :: handle, nbf
-        real(c_double), intent(in) :: gx(nbf), gz(nbf)
+    !> mDBC: the vector from each of the nb wall particles to its ghost,
+    !> its mirror across the wall into the fluid (gx = gz = 0: no ghost, the
+    !> particle stays a dynamic boundary particle; so for a wall that turns).
+    subroutine set_wall_ghosts(handle, nb, gx, gz, stat, errmsg)
+        integer(c_int), intent(in) :: handle, nb
+        real(c_double), intent(in) :: gx(nb), gz(nb)
         integer(c_int), intent(out) :: stat
         character(len=512), intent(out) :: errmsg
         errmsg = ''
         if (.not. valid(handle, stat, errmsg)) return
         associate (sim => slots(handle)%sim)
-            if (nbf /= sim%pt%nbf) then
-                write (errmsg, '(a,i0,a,i0)') 'wall ghosts for ', nbf, &
-                    ' fixed wall particles; the run has ', sim%pt%nbf
+            if (nb /= sim%pt%nb) then
+                write (errmsg, '(a,i0,a,i0)') 'wall ghosts for ', nb, &
+                    ' wall particles; the run has ', sim%pt%nb
                 stat = SPH_VALUE_ERROR
                 return
             end if
@@ -206,7 +206,7 @@ contains
                 return
             end if
             if (allocated(sim%ghosts)) deallocate (sim%ghosts)
-            allocate (sim%ghosts(2, nbf))
+            allocate (sim%ghosts(2, nb))
             sim%ghosts(1, :) = gx
             sim%ghosts(2, :) = gz
         end associate

@@ -59,8 +59,8 @@ module simulation
         !> implicit granular viscosity: the velocity changes of each
         !> particle's last two solves (its next first guess)
         real(wp), allocatable :: vcorr(:, :)
-        !> mDBC only: from each fixed wall particle (1..nbf) to its ghost,
-        !> zero for one without (`mdbc`, `set_wall_ghosts`)
+        !> mDBC only: from each wall particle (1..nb) to its ghost, zero
+        !> for one without (`mdbc`, `set_wall_ghosts`)
         real(wp), allocatable :: ghosts(:, :)
         !> multi-phase scenes only: phase of each particle (0 boundary),
         !> per phase its rho0, sediment flag and water viscosity, and the

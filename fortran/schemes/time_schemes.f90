@@ -408,8 +408,8 @@ contains
         end if
     end subroutine evaluate
 
-    !> mDBC: the fixed wall particles that have a ghost keep the density
-    !> the sweep gave them (not integrated: their rates are zeroed).
+    !> mDBC: the wall particles that have a ghost keep the density the
+    !> sweep gave them (not integrated: their rates are zeroed).
     pure subroutine take_wall_densities(sim)
         type(simulation_t), intent(inout) :: sim
         integer(ip) :: i, nw

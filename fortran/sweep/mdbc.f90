@@ -1,10 +1,11 @@
 !> Modified dynamic boundary conditions (mDBC; English et al. 2022,
 !> Comp. Part. Mech. 9, doi 10.1007/s40571-021-00403-3).
 !>
-!> Each fixed wall particle b has a ghost point x_g = x_b + g_b, its mirror
+!> Each wall particle b has a ghost point x_g = x_b + g_b, its mirror
 !> across the wall surface into the fluid (`g_b` is twice the distance to
 !> the surface along the wall normal; Python finds it from the geometry,
-!> `sphysics2d.input.wall_ghosts`).  At the ghost the fluid's density
+!> `sphysics2d.input.wall_ghosts`; a wall that translates carries it along,
+!> one that turns has none).  At the ghost the fluid's density
 !> (multi-phase scenes: its pressure, which is continuous across phases
 !> where the density is not) and velocity are interpolated with the
 !> first-order corrected SPH sum: the 3 by 3 system
@@ -23,6 +24,10 @@
 !>
 !> Works on the sweep's sorted arrays, after the gather and before the
 !> pair loops (`compute_rates`), so the sweep sees the walls' new state.
+!> The second evaluation of a step may reuse the first's grid (its pair
+!> list, `compute_rates`): a fluid particle that crossed a cell edge since
+!> can then be missed at the very edge of a ghost's support, where W is
+!> next to zero.
 module mdbc
     use kinds, only: wp, ip
     use kernels, only: kernel_t, kernel_eval

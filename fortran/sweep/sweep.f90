@@ -100,7 +100,7 @@ module sweep
         !> Riemann solvers with TVD: this evaluation's gradients for the
         !> next one's reconstruction (riemann's NSLOPE per particle)
         real(wp), allocatable :: slopes(:, :)
-        !> mDBC: the density each fixed wall particle took from its ghost
+        !> mDBC: the density each wall particle took from its ghost
         real(wp), allocatable :: rho_wall(:)
         real(wp) :: visc_dt = 0   !< max of v_ij.r_ij / (r^2 + eta^2)
     end type rates_t
@@ -261,7 +261,7 @@ contains
         !> the second evaluation of a step: the pairs may come from the list
         !> of the first (see below)
         logical, intent(in), optional :: reuse_pairs
-        !> mDBC: from each fixed wall particle to its ghost (2, nbf)
+        !> mDBC: from each wall particle to its ghost (2, nb)
         real(wp), intent(in), optional :: ghosts(:, :)
         integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads, row
         integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list

@@ -185,7 +185,8 @@ class Simulation:
             self._core.set_wall_links(prev, nxt)
         self._core.set_state(self._state, self._iflag)
         if int(self.options.get("mdbc", 0)) != 0:
-            self._core.set_wall_ghosts(*self._wall_ghosts(nb, nbf))
+            self._core.set_wall_ghosts(*self._wall_ghosts(
+                nb, paddles, floating_bodies))
         # (paddles and wedges keep the initial positions: after set_state)
         for pd in paddles:
             self._core.add_paddle(pd)
@@ -225,20 +226,29 @@ class Simulation:
         self.adaptive_threads = True
         self._governor: ThreadGovernor | None = None
 
-    def _wall_ghosts(self, nb: int, nbf: int) -> tuple[np.ndarray, np.ndarray]:
-        """mDBC: each fixed wall particle's ghost, from the initial
-        particles (`sphysics2d.input.wall_ghosts`); the spacing is the
-        square root of the fluid particles' median area m / rho."""
+    def _wall_ghosts(self, nb: int, paddles, floating_bodies
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """mDBC: each wall particle's ghost, from the initial particles
+        (`sphysics2d.input.wall_ghosts`); the spacing is the square root of
+        the fluid particles' median area m / rho.  Fixed walls, gates,
+        pistons and wedges have ghosts (a translation carries them along);
+        flap paddles and floating bodies turn, and keep dynamic walls."""
         from .input.wall_ghosts import wall_ghosts
 
         col = {k: c for c, k in enumerate(core.FIELDS)}
         fluid = self._state[nb:]
         if not len(fluid):
-            return np.zeros(nbf), np.zeros(nbf)
+            return np.zeros(nb), np.zeros(nb)
         spacing = float(np.sqrt(np.median(fluid[:, col["mass"]]
                                           / fluid[:, col["rho"]])))
-        return wall_ghosts(self._state[:, col["x"]], self._state[:, col["z"]],
-                           nb, nbf, spacing)
+        gx, gz = wall_ghosts(self._state[:, col["x"]],
+                             self._state[:, col["z"]], nb, spacing)
+        turning = [obj for obj in paddles if int(obj["kind"]) == 2]
+        turning += list(floating_bodies)
+        for obj in turning:
+            gx[int(obj["first"]) - 1:int(obj["last"])] = 0
+            gz[int(obj["first"]) - 1:int(obj["last"])] = 0
+        return gx, gz
 
     #: The most cells the core's neighbour grid has (MAX_CELLS in
     #: fortran/sweep/neighbours.f90; its cells are h wide).

@@ -41,7 +41,11 @@ def test_accuracy_report(tmp_path, capsys):
                     "eta = 0.01 h"]
     assert all(r < m for r, m in zip(pois_r, pois_m))
     assert "dam break front (Koshizuka & Oka), mDBC" in errors
+    couette = errors["Couette flow (profile L2)"]
+    couette_m = errors["Couette flow (profile L2), mDBC"]
+    assert all(m < 0.5 * d for m, d in zip(couette_m, couette))
     assert "lambda = " in md
+    assert "Self-convergence" in md and "Observed order of the self" in md
     assert "hydrostatic tank (bottom pressure), mDBC + delta-SPH" in errors
     assert "still water tank (lowest row's pressure), DBC" in errors
     assert "still water tank (lowest row's pressure), mDBC + delta-SPH" in errors

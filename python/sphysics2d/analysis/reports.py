@@ -10,6 +10,8 @@ time, particle count, steps and error against the reference:
   (1996), as the RMS of the relative error for T = t sqrt(2g/L) <= 2.5;
 * laminar Poiseuille flow between plates (periodic in x, body force): the
   L2 error of the velocity profile against the parabola at steady state;
+* Couette flow under a moving plate (periodic in x): the L2 error of the
+  velocity profile against the start-up flow;
 * still water in a closed tank (1 m by 0.5 m): the lowest row's pressure
   against rho0 g (H - z) and the largest speed after 1.5 s;
 * the granular collapse of the Lajeunesse column (a = 0.56, and a = 0.4):
@@ -17,8 +19,9 @@ time, particle count, steps and error against the reference:
   the final height at the centre against H0 (the plateau stays at rest below
   a = 0.7).
 
-The tank, the Poiseuille flow and the still water run with SPHysics'
-dynamic walls and with modified dynamic walls (mDBC) side by side.
+The tank, the Poiseuille and Couette flows, the still water, the dam break
+and the collapses run with SPHysics' dynamic walls and with modified
+dynamic walls (mDBC) side by side.
 
 The command writes ``accuracy.md`` (the table and the observed orders of
 convergence) and ``accuracy.png`` (log-log error against wall time, one
@@ -55,6 +58,9 @@ class Result:
     wall: float
     error: float
     note: str = ""
+    #: a curve the run traced (the dam break: time, front), for the
+    #: differences between successive rungs (`self_convergence`)
+    curve: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
 
 def _timed(sim: Simulation, **run) -> float:
@@ -128,7 +134,9 @@ def dam_break_front(dx: float, t_end: float = 0.57,
     rel = (ours - ref[keep, 1]) / ref[keep, 1]
     return Result("dam break front (Koshizuka & Oka)"
                   + (", mDBC" if mdbc else ""), dx, sim.np, sim.itime,
-                  wall, float(np.sqrt(np.mean(rel**2))))
+                  wall, float(np.sqrt(np.mean(rel**2))),
+                  curve=(tuple(t * math.sqrt(2 * G / big_l) for t in times),
+                         tuple(f / big_l for f in fronts)))
 
 
 WALLS = {0: "", 1: ", mDBC + delta-SPH"}
@@ -239,6 +247,72 @@ def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5,
                   + (", h = 1.7 dx, eta = 0.01 h" if refined else ""),
                   height / n_across, sim.np, sim.itime, wall,
                   poiseuille_error(sim, n_across, height))
+
+
+COUETTE = {"nu": 1e-3, "u_top": 0.02, "c0": 0.5, "rho0": 1000.0}
+
+
+def couette_profile(z, t: float, width: float, u_top: float, nu: float,
+                    terms: int = 400) -> np.ndarray:
+    """The start-up Couette flow between a plate at rest at 0 and one moving
+    at ``u_top`` from t = 0 at ``width``: the line u_top z / width less the
+    decaying series of its sine modes."""
+    z = np.asarray(z, dtype=float)
+    u = u_top * z / width
+    for n in range(1, terms + 1):
+        u += (2 * u_top / (n * math.pi) * (-1) ** n
+              * np.sin(n * math.pi * z / width)
+              * math.exp(-(n * math.pi / width) ** 2 * nu * t))
+    return u
+
+
+def couette_scene(n_across: int, height: float = 0.05, t_end: float = 1.5,
+                  mdbc: int = 0) -> Simulation:
+    """Plates below z = 0 (at rest) and above z = height (moving along x at
+    u_top from t = 0, a gate), three rows each, the fluid between them at
+    rest, periodic in x over 20 spacings; laminar viscosity."""
+    from ..input.spec import GateSpec
+
+    nu, u_top, c0, rho0 = (COUETTE[k] for k in ("nu", "u_top", "c0", "rho0"))
+    dx = height / n_across
+    length = 20 * dx
+    floor = lattice(0, length - dx, -3 * dx, -dx, dx)
+    lid = lattice(0, length - dx, height + dx, height + 3 * dx, dx)
+    fluid = lattice(0, length - dx, 0.0, height, dx)
+    pts = np.vstack([floor, lid, fluid])
+    n = len(pts)
+    u = np.zeros(n)
+    u[len(floor):len(floor) + len(lid)] = u_top
+    options = dict(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=0.0,
+                   kernel=5, algorithm=3, viscosity=2, nu=nu, bc=2, ndt_dbc=1,
+                   periodic_x=1, period_gap=dx, eps_xsph=0.0, cfl=0.2,
+                   dt=1e-4, tmax=t_end, out=t_end)
+    if mdbc:
+        options["mdbc"] = mdbc
+    nb = len(floor) + len(lid)
+    return Simulation({"x": pts[:, 0], "z": pts[:, 1], "u": u,
+                       "w": np.zeros(n), "rho": np.full(n, rho0),
+                       "mass": np.full(n, rho0 * dx * dx)},
+                      nb=nb, nbf=len(floor), options=options,
+                      gates=[GateSpec(len(floor) + 1, nb, u_top, 0.0, 0.0)],
+                      name="couette")
+
+
+def couette(n_across: int, height: float = 0.05, t_end: float = 1.5,
+            mdbc: int = 0) -> Result:
+    """Couette flow, periodic in x: the L2 error of the velocity profile
+    against the start-up flow at the run's time (`couette_profile`), the
+    walls halfway between the last wall row and the first fluid row."""
+    sim = couette_scene(n_across, height, t_end, mdbc)
+    wall = _timed(sim)
+    dx = height / n_across
+    fluid = np.asarray(sim.kind) == FLUID
+    z, u = np.asarray(sim.z)[fluid], np.asarray(sim.u)[fluid]
+    exact = couette_profile(z + dx / 2, sim.time, height + dx,
+                            COUETTE["u_top"], COUETTE["nu"])
+    err = math.sqrt(np.mean((u - exact) ** 2) / np.mean(exact**2))
+    return Result("Couette flow (profile L2)" + (", mDBC" if mdbc else ""),
+                  dx, sim.np, sim.itime, wall, err)
 
 
 def still_water_scene(dx: float, mdbc: int = 1, width: float = 1.0,
@@ -359,20 +433,21 @@ LADDERS = {
     # one coarse rung of each problem: checks that the report runs
     "smoke": {"dam": (0.08,), "tank": (0.05,), "poiseuille": (8,),
               "collapse": (0.007,), "still": (0.05,), "dam_mdbc": (0.08,),
-              "collapse_mdbc": (0.007,)},
+              "collapse_mdbc": (0.007,), "couette": (8,)},
     # (the mDBC dam break and collapses on their two coarsest rungs: the
     # ladder is what the tests run)
     "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
                 "poiseuille": (8, 10, 14, 20),
                 "collapse": (0.007, 0.006, 0.005, 0.0035),
                 "still": (0.04,), "dam_mdbc": (0.08, 0.06),
-                "collapse_mdbc": (0.007, 0.006)},
+                "collapse_mdbc": (0.007, 0.006), "couette": (10, 20)},
     "full": {"dam": (0.06, 0.04, 0.03, 0.02, 0.015), "tank": (0.04, 0.02, 0.01, 0.005),
              "poiseuille": (10, 20, 40, 80),
              "collapse": (0.005, 0.0035, 0.0025, 0.00179),
              "still": (0.04, 0.02, 0.01),
              "dam_mdbc": (0.06, 0.04, 0.03, 0.02, 0.015),
-             "collapse_mdbc": (0.005, 0.0035, 0.0025, 0.00179)},
+             "collapse_mdbc": (0.005, 0.0035, 0.0025, 0.00179),
+             "couette": (10, 20, 40)},
 }
 
 
@@ -403,6 +478,8 @@ def run_accuracy(ladder: str = "reduced", progress=None,
                for n in lad["poiseuille"]]
             + [(functools.partial(poiseuille, mdbc=1, refined=True), n)
                for n in lad["poiseuille"]]
+            + [(functools.partial(couette, mdbc=m), n)
+               for m in (0, 1) for n in lad["couette"]]
             + [(functools.partial(still_water, mdbc=m), dx)
                for m in (0, 1) for dx in lad["still"]]
             + [(functools.partial(granular_collapse, aspect=a, mdbc=m), dx)
@@ -429,6 +506,41 @@ def run_accuracy(ladder: str = "reduced", progress=None,
         if progress:
             progress(orig)
     return out
+
+
+def self_convergence(results: list[Result], t_max: float = 2.5
+                     ) -> dict[str, list[tuple[float, float, float]]]:
+    """For each problem whose runs traced a curve: the RMS difference,
+    relative to the finer run, between the curves of successive rungs
+    (coarser dx, finer dx, difference), on the finer run's samples up to
+    T = t_max."""
+    out: dict[str, list[tuple[float, float, float]]] = {}
+    for name in dict.fromkeys(r.problem for r in results):
+        rs = sorted((r for r in results if r.problem == name
+                     and r.curve is not None), key=lambda r: -r.dx)
+        for a, b in zip(rs, rs[1:]):
+            ta, fa = (np.asarray(v) for v in a.curve)
+            tb, fb = (np.asarray(v) for v in b.curve)
+            keep = (tb <= min(t_max, ta.max(), tb.max())) & (tb >= ta.min())
+            if not keep.any():
+                continue
+            diff = (np.interp(tb[keep], ta, fa) - fb[keep]) / fb[keep]
+            out.setdefault(name, []).append(
+                (a.dx, b.dx, float(np.sqrt(np.mean(diff**2)))))
+    return out
+
+
+def self_convergence_orders(steps: dict[str, list[tuple[float, float, float]]]
+                            ) -> dict[str, float]:
+    """The observed order from the last two differences of each problem,
+    log(d1 / d2) / log(dx1 / dx2) (the ratio of the rungs' coarser dx: an
+    estimate where the refinement ratio is not constant)."""
+    orders = {}
+    for name, diffs in steps.items():
+        if len(diffs) >= 2 and diffs[-1][2] > 0 and diffs[-2][2] > 0:
+            (c1, _, d1), (c2, _, d2) = diffs[-2], diffs[-1]
+            orders[name] = math.log(d1 / d2) / math.log(c1 / c2)
+    return orders
 
 
 def observed_orders(results: list[Result]) -> dict[str, float]:
@@ -470,6 +582,21 @@ def write_report(results: list[Result], outdir: str | Path) -> tuple[Path, Path]
     lines.append("")
     lines.append("Observed order of convergence (the two finest runs): "
                  + "; ".join(f"{k}: {v:.2f}" for k, v in orders.items()))
+    steps = self_convergence(results)
+    if steps:
+        lines.append("")
+        lines.append("Self-convergence (the RMS relative difference of the "
+                     "front curves of successive rungs, T <= 2.5): "
+                     + "; ".join(f"{name}: " + ", ".join(
+                         f"{a:.3g} to {b:.3g} m {100 * d:.2f} %"
+                         for a, b, d in diffs)
+                         for name, diffs in steps.items()))
+        sc_orders = self_convergence_orders(steps)
+        if sc_orders:
+            lines.append("")
+            lines.append("Observed order of the self-convergence (the last "
+                         "two differences): " + "; ".join(
+                             f"{k}: {v:.2f}" for k, v in sc_orders.items()))
     md = atomic_write_text(outdir / "accuracy.md", "\n".join(lines) + "\n")
     fig, ax = plt.subplots(figsize=(7.5, 5), dpi=110)
     for name in dict.fromkeys(r.problem for r in results):

@@ -4,7 +4,7 @@ mDBC (English et al. 2022, Comp. Part. Mech. 9,
 doi 10.1007/s40571-021-00403-3) gives each wall particle the state the
 fluid has at its mirror image across the wall surface.  The wall surface
 lies half a particle spacing beyond the wall's outermost layer on the fluid
-side.  This module finds, for each fixed wall particle, the vector to its
+side.  This module finds, for each wall particle, the vector to its
 ghost (twice its distance to that surface, along the wall normal) from the
 particles alone, so that it serves every geometry a case file or a TOML
 case can make:
@@ -18,7 +18,7 @@ case can make:
    fill counts the straight legs of the way from the fluid, so the far
    side of a wall, reached over its top, takes more legs than its near
    side;
-3. every fixed wall particle takes the normal of the nearest particle on a
+3. every wall particle takes the normal of the nearest particle on a
    face the fluid reaches in the fewest legs (give or take two) among
    those within reach, and its distance to the surface is that face particle's half
    cell along the normal (half a spacing across a flat face, half a
@@ -160,19 +160,21 @@ def _wet_raster(walls: np.ndarray, fluid: np.ndarray, spacing: float,
     return wet_level
 
 
-def wall_ghosts(x, z, nb: int, nbf: int, spacing: float
+def wall_ghosts(x, z, nb: int, spacing: float
                 ) -> tuple[np.ndarray, np.ndarray]:
-    """For each of the first ``nbf`` particles (the fixed walls) the vector
-    (gx, gz) to its ghost point, zero for a wall particle without one.
+    """For each of the ``nb`` wall particles the vector (gx, gz) to its
+    ghost point, zero for a wall particle without one.
 
     ``x``, ``z``: every particle's initial position, the ``nb`` wall
-    particles first (fixed, then moving), then the fluid; ``spacing``: the
-    particle spacing (the square root of a fluid particle's area).
+    particles first, then the fluid; ``spacing``: the particle spacing (the
+    square root of a fluid particle's area).  A wall that translates
+    carries its ghosts with it; one that turns needs others (the caller
+    leaves those out).
     """
     pts = np.column_stack([np.asarray(x, float), np.asarray(z, float)])
     walls, fluid = pts[:nb], pts[nb:]
-    gx, gz = np.zeros(nbf), np.zeros(nbf)
-    if nbf == 0 or not len(fluid) or not spacing > 0:
+    gx, gz = np.zeros(nb), np.zeros(nb)
+    if nb == 0 or not len(fluid) or not spacing > 0:
         return gx, gz
     normal = _face_normals(walls, spacing)
     x_lo, x_hi = walls[:, 0].min(), walls[:, 0].max()
@@ -184,7 +186,7 @@ def wall_ghosts(x, z, nb: int, nbf: int, spacing: float
     faces = np.flatnonzero(level > 0)
     if not len(faces):
         return gx, gz
-    i, k, d = _pairs_within(walls[:nbf], walls[faces], FACE_SEARCH * spacing)
+    i, k, d = _pairs_within(walls, walls[faces], FACE_SEARCH * spacing)
     if not len(i):
         return gx, gz
     r2 = np.einsum("ij,ij->i", d, d)
@@ -192,7 +194,7 @@ def wall_ghosts(x, z, nb: int, nbf: int, spacing: float
     # legs, give or take two (the inside of a container, not the outside
     # of its wall), of these the nearest (ties: the first)
     legs = level[faces[k]]
-    fewest = np.full(nbf, np.iinfo(np.int64).max)
+    fewest = np.full(nb, np.iinfo(np.int64).max)
     np.minimum.at(fewest, i, legs)
     near = legs <= fewest[i] + 2
     i, k, d, r2 = i[near], k[near], d[near], r2[near]
