@@ -331,7 +331,7 @@ class Numerics(_Table):
     #: "dynamic": wall particles with their own density (SPHysics' DBC);
     #: "mdbc": modified dynamic boundaries, the walls' density from their
     #: ghost in the fluid and a no-slip wall; "mdbc_slip": the same with a
-    #: free-slip wall (docs/model.md, "Walls")
+    #: free-slip wall (docs/model.md, "Boundaries")
     boundary_condition: str = _key("dynamic", str,
                                    choices=tuple(BOUNDARY_CONDITIONS))
     ndt_dbc: int = _key(1, int, _at_least_one)
