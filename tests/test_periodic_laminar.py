@@ -43,6 +43,20 @@ def test_poiseuille_profile_converges():
     assert errors[1] < 0.7 * errors[0]                 # first order or better
 
 
+def test_a_viscous_fluid_steps_within_the_explicit_viscous_limit():
+    """dt <= c_nu h^2 / nu once that is shorter than the sound and force
+    limits (40 across: half the CFL step), and not before (20 across)."""
+    nu = POISEUILLE["nu"]
+    for n, binds in ((20, False), (40, True)):
+        sim = poiseuille_scene(n, H, 0.01)
+        sim.step(5)
+        c = sim.clock
+        limit = 0.125 * (1.3 * H / n) ** 2 / nu
+        assert c["dt_visc"] == pytest.approx(limit, rel=1e-12)
+        assert c["dt"] <= limit * (1 + 1e-12)
+        assert (sim.projected_cost()["limit"] == "viscous") == binds
+
+
 def test_periodic_domain_too_short_is_refused():
     from sphysics2d.core import SPHError
 

@@ -35,7 +35,7 @@ module time_schemes
                       BC_DALRYMPLE, BC_REPULSIVE
     use eos, only: tait_pressure, tait_sound_speed, eos_pressure, &
                    eos_sound_speed, EOS_TAIT
-    use sweep_plan, only: VISC_SPS, VISC_GRANULAR
+    use sweep_plan, only: VISC_LAMINAR, VISC_SPS, VISC_GRANULAR
     use sweep, only: rates_alloc, compute_rates
     use implicit_viscous, only: implicit_viscous_step
     use rheology, only: granular_viscosity, strain_rate_magnitude
@@ -469,8 +469,24 @@ contains
             ! (reported, but not binding when the viscosity is implicit)
             if (.not. sim%cfg%fp%viscous_implicit) &
                 sim%dt_new = min(sim%dt_new, sim%dt_visc)
+        else
+            call laminar_time_limit(sim)
         end if
     end subroutine time_step_test
+
+    !> The explicit viscous limit dt <= c_nu h^2 / nu of a Newtonian water
+    !> scene (laminar or SPS viscosity; Morris et al. 1997).  SPHysics
+    !> applies none: at water's nu it is seconds and never binds, but a
+    !> viscous fluid at a fine spacing otherwise steps past it and its
+    !> laminar term grows unstable.
+    pure subroutine laminar_time_limit(sim)
+        type(simulation_t), intent(inout) :: sim
+        if (sim%cfg%viscosity /= VISC_LAMINAR &
+            .and. sim%cfg%viscosity /= VISC_SPS) return
+        if (.not. (sim%cfg%nu > 0 .and. sim%cfg%c_nu > 0)) return
+        sim%dt_visc = sim%cfg%c_nu * sim%cfg%h**2 / sim%cfg%nu
+        sim%dt_new = min(sim%dt_new, sim%dt_visc)
+    end subroutine laminar_time_limit
 
     !> Round the positions of particles lo..hi to single precision when the
     !> run holds them so (see module doc).
@@ -562,6 +578,7 @@ contains
             sim%dt_2 = sim%dt_1
         end if
         sim%dt_new = sim%cfg%cfl * min(sim%dt_1, sim%dt_2)
+        call laminar_time_limit(sim)
     end subroutine vila_time_step
 
     !> Primitive variables of fluid particles from the conserved ones:

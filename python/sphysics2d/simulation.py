@@ -443,8 +443,9 @@ class Simulation:
                        wall_per_step: float | None = None) -> dict:
         """Steps (and wall seconds, given the wall time of a step) to reach
         ``t_end`` (default tmax) at the current time step, and which limit
-        sets that step ("viscous" for a granular scene whose viscous limit
-        binds, else "force/sound")."""
+        sets that step ("viscous" where the explicit viscous limit
+        c_nu h^2 / nu binds, as in a granular scene or a viscous fluid at a
+        fine spacing, else "force/sound")."""
         t_end = float(self.options.get("tmax", self.time)) if t_end is None else t_end
         c = self.clock
         dt = max(c["dt"], 1e-300)

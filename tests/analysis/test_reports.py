@@ -1,9 +1,12 @@
 """``sphysics2d report accuracy`` on its reduced ladder."""
 
+import math
+
 import pytest
 
 from refpaths import REFERENCE
 from sphysics2d import cli
+from sphysics2d.analysis.reports import LADDERS
 
 # the reports run their ladders of runs (minutes)
 pytestmark = pytest.mark.slow
@@ -36,10 +39,19 @@ def test_accuracy_report(tmp_path, capsys):
     # rung of this ladder
     pois_m = errors["Poiseuille flow (profile L2), mDBC"]
     assert all(m < d for m, d in zip(pois_m, pois))
-    # and with h = 1.7 dx, eta = 0.01 h, the viscous term's bias is smaller
-    pois_r = errors["Poiseuille flow (profile L2), mDBC, h = 1.7 dx, "
+    # with h = 2.5 dx, eta = 0.01 h, the lattice sums no longer put a floor
+    # under the error: mDBC's converges at second order (at least 1.5 on
+    # every pair of rungs), DBC's at first, its no-slip plane an h-sized
+    # distance beyond the wall
+    pois_r = errors["Poiseuille flow (profile L2), mDBC, h = 2.5 dx, "
                     "eta = 0.01 h"]
-    assert all(r < m for r, m in zip(pois_r, pois_m))
+    pois_rd = errors["Poiseuille flow (profile L2), h = 2.5 dx, eta = 0.01 h"]
+    across = LADDERS["reduced"]["poiseuille"]
+    orders = [math.log(pois_r[i] / pois_r[i + 1])
+              / math.log(across[i + 1] / across[i]) for i in range(3)]
+    assert min(orders) >= 1.5, orders
+    assert pois_r[-1] < 1.5
+    assert all(r < 0.5 * d for r, d in zip(pois_r, pois_rd))
     assert "dam break front (Koshizuka & Oka), mDBC" in errors
     couette = errors["Couette flow (profile L2)"]
     couette_m = errors["Couette flow (profile L2), mDBC"]

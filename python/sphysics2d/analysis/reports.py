@@ -183,17 +183,20 @@ POISEUILLE = {"nu": 1e-3, "g": 0.1, "c0": 0.5, "rho0": 1000.0}
 def poiseuille_scene(n_across: int, height: float = 0.05,
                      t_end: float = 1.5, mdbc: int = 0, h_factor: float = 1.3,
                      eta_h: float = 0.1) -> Simulation:
-    """Plates at z = 0 and z = height (three rows of dynamic wall particles
-    each), fluid between them driven by a body force along x, periodic in x
-    over 20 spacings; ``mdbc`` the core's option (0 dynamic walls, 1 mDBC
-    no-slip, 2 mDBC free slip); h = ``h_factor`` dx; ``eta_h`` the
-    regularisation eta / h of the pair terms."""
+    """Plates below z = 0 and above z = height (each as many rows of wall
+    particles as the kernel's reach 2h spans, at least three), fluid between
+    them driven by a body force along x, periodic in x over 20 spacings;
+    ``mdbc`` the core's option (0 dynamic walls, 1 mDBC no-slip, 2 mDBC
+    free slip); h = ``h_factor`` dx; ``eta_h`` the regularisation eta / h
+    of the pair terms."""
     nu, g, c0, rho0 = (POISEUILLE[k] for k in ("nu", "g", "c0", "rho0"))
     dx = height / n_across
     b = SceneBuilder(dx, rho0)
     length = 20 * dx
-    b.add_boundary(lattice(0, length - dx, -3 * dx, -dx, dx))
-    b.add_boundary(lattice(0, length - dx, height + dx, height + 3 * dx, dx))
+    rows = max(3, math.ceil(2 * h_factor - 1e-9))
+    b.add_boundary(lattice(0, length - dx, -rows * dx, -dx, dx))
+    b.add_boundary(lattice(0, length - dx, height + dx, height + rows * dx,
+                           dx))
     b.add_fluid(lattice(0, length - dx, 0.0, height, dx))
     extra = {"mdbc": mdbc} if mdbc else {}
     if eta_h != 0.1:
@@ -237,14 +240,16 @@ def poiseuille_error(sim: Simulation, n_across: int,
 def poiseuille(n_across: int, height: float = 0.05, t_end: float = 1.5,
                mdbc: int = 0, refined: bool = False) -> Result:
     """Laminar Poiseuille flow, periodic in x; L2 error of the profile.
-    ``refined``: h = 1.7 dx and eta = 0.01 h, whose kernel sums and
-    regularisation bias the viscous term less than h = 1.3 dx and
-    eta = 0.1 h (docs/validation/accuracy.md)."""
+    ``refined``: h = 2.5 dx and eta = 0.01 h.  At a fixed h / dx the
+    lattice sum of the viscous term misses the Laplacian by a fixed
+    fraction (2.6 % at h = 1.3 dx, 0.6 % at 1.7, 0.003 % at 2.5 for the
+    Wendland kernel), a floor under the error that refinement cannot
+    lower; eta = 0.1 h adds a bias of its own (docs/validation/accuracy.md)."""
     sim = poiseuille_scene(n_across, height, t_end, mdbc,
-                           *((1.7, 0.01) if refined else ()))
+                           *((2.5, 0.01) if refined else ()))
     wall = _timed(sim)
     return Result("Poiseuille flow (profile L2)" + (", mDBC" if mdbc else "")
-                  + (", h = 1.7 dx, eta = 0.01 h" if refined else ""),
+                  + (", h = 2.5 dx, eta = 0.01 h" if refined else ""),
                   height / n_across, sim.np, sim.itime, wall,
                   poiseuille_error(sim, n_across, height))
 
@@ -447,7 +452,7 @@ LADDERS = {
              "still": (0.04, 0.02, 0.01),
              "dam_mdbc": (0.06, 0.04, 0.03, 0.02, 0.015),
              "collapse_mdbc": (0.005, 0.0035, 0.0025, 0.00179),
-             "couette": (10, 20, 40)},
+             "couette": (10, 20, 40, 80)},
 }
 
 
@@ -476,8 +481,8 @@ def run_accuracy(ladder: str = "reduced", progress=None,
             + [(poiseuille, n) for n in lad["poiseuille"]]
             + [(functools.partial(poiseuille, mdbc=1), n)
                for n in lad["poiseuille"]]
-            + [(functools.partial(poiseuille, mdbc=1, refined=True), n)
-               for n in lad["poiseuille"]]
+            + [(functools.partial(poiseuille, mdbc=m, refined=True), n)
+               for m in (0, 1) for n in lad["poiseuille"]]
             + [(functools.partial(couette, mdbc=m), n)
                for m in (0, 1) for n in lad["couette"]]
             + [(functools.partial(still_water, mdbc=m), dx)
