@@ -199,6 +199,20 @@ def test_density_diffusion_leaves_water_at_rest_alone():
     assert diff.max() < 1e-6 * 1000.0, diff.max()
 
 
+def test_still_water_stays_still():
+    """The report's closed tank at rest (1 m x 0.5 m, mDBC, delta-SPH 0.1,
+    h = 2 dx) at dx = 2 cm after 1.5 s: the lowest row's pressure within
+    1 % of rho0 g (H - z) and the largest speed below 2e-3 sqrt(gH) (at
+    dx = 1 cm: 0.5 % and 6e-4, docs/validation/accuracy.md).  At h = 1.7 dx
+    its square lattice rearranges near the floor: 4e-3 sqrt(gH) here."""
+    from sphysics2d.analysis.reports import still_water
+
+    r = still_water(0.02, mdbc=1)
+    speed = float(r.note.split()[2])
+    assert r.error < 0.01, r.error
+    assert speed < 2e-3, r.note
+
+
 def test_toml_water_case_takes_mdbc_and_density_diffusion():
     text = """
 [run]

@@ -321,14 +321,19 @@ def couette(n_across: int, height: float = 0.05, t_end: float = 1.5,
 
 
 def still_water_scene(dx: float, mdbc: int = 1, width: float = 1.0,
-                      depth: float = 0.5, t_end: float = 1.5) -> Simulation:
-    """A closed tank of water at rest, started hydrostatic: h = 1.7 dx, the
-    particles' masses rho dx^2 (their volumes tile the lattice), artificial
-    viscosity 0.1 and, with ``mdbc``, mDBC walls and delta-SPH 0.1;
-    otherwise dynamic walls and no diffusion."""
+                      depth: float = 0.5, t_end: float = 1.5,
+                      h_factor: float = 2.0) -> Simulation:
+    """A closed tank of water at rest, started hydrostatic: h = ``h_factor``
+    dx, walls as many rows thick as 2h spans, the particles' masses
+    rho dx^2 (their volumes tile the lattice), artificial viscosity 0.1
+    and, with ``mdbc``, mDBC walls and delta-SPH 0.1; otherwise dynamic
+    walls and no diffusion.  At h = 1.7 dx the square lattice of the
+    mDBC tank at dx = 1 cm settles to 7e-4 sqrt(gH) by 0.5 s, then
+    rearranges near the floor (1e-2 sqrt(gH) by 1.5 s); at 2.0 dx it keeps
+    settling (docs/validation/accuracy.md)."""
     rho0, c0 = 1000.0, 10 * math.sqrt(G * depth)
     b_tait = rho0 * c0**2 / 7
-    far = 2.5 * dx
+    far = (max(3, math.ceil(2 * h_factor - 1e-9)) - 0.5) * dx
     pts = np.vstack([
         lattice(-far, width + far, -far, -0.5 * dx, dx),
         lattice(-far, -0.5 * dx, 0.5 * dx, depth + 0.1, dx),
@@ -339,8 +344,9 @@ def still_water_scene(dx: float, mdbc: int = 1, width: float = 1.0,
     n = len(pts)
     rho = rho0 * (1 + rho0 * G * np.maximum(depth - pts[:, 1], 0) / b_tait
                   ) ** (1 / 7)
-    options = dict(h=1.7 * dx, b=b_tait, rho0=rho0, gravity=G, viscosity=1,
-                   alpha=0.1, kernel=5, algorithm=3, tmax=t_end, out=t_end)
+    options = dict(h=h_factor * dx, b=b_tait, rho0=rho0, gravity=G,
+                   viscosity=1, alpha=0.1, kernel=5, algorithm=3, tmax=t_end,
+                   out=t_end)
     if mdbc:
         options.update(mdbc=mdbc, density_diffusion=0.1)
     return Simulation({"x": pts[:, 0], "z": pts[:, 1], "u": np.zeros(n),
@@ -444,7 +450,7 @@ LADDERS = {
     "reduced": {"dam": (0.08, 0.06, 0.045, 0.03), "tank": (0.05, 0.04, 0.03, 0.02),
                 "poiseuille": (8, 10, 14, 20),
                 "collapse": (0.007, 0.006, 0.005, 0.0035),
-                "still": (0.04,), "dam_mdbc": (0.08, 0.06),
+                "still": (0.04, 0.02), "dam_mdbc": (0.08, 0.06),
                 "collapse_mdbc": (0.007, 0.006), "couette": (10, 20)},
     "full": {"dam": (0.06, 0.04, 0.03, 0.02, 0.015), "tank": (0.04, 0.02, 0.01, 0.005),
              "poiseuille": (10, 20, 40, 80),
