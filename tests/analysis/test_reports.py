@@ -32,6 +32,10 @@ def test_accuracy_report(tmp_path, capsys):
     assert "residual speed" in md
     # the dam-break front within 6 % of the experiment at every resolution
     assert max(errors["dam break front (Koshizuka & Oka)"]) < 6.0
+    # and each run says where it stands against the experiments' band
+    dam_notes = [r.split("|")[7].strip() for r in rows
+                 if r.startswith("| dam break front")]
+    assert dam_notes and all("experiments' band" in n for n in dam_notes)
     # Poiseuille converges (DBC walls: first order)
     pois = errors["Poiseuille flow (profile L2)"]
     assert pois == sorted(pois, reverse=True)

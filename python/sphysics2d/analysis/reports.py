@@ -7,7 +7,9 @@ time, particle count, steps and error against the reference:
   the tank has settled;
 * dam break (a 1 m x 2 m column in a 4 m tank, as SPHysics2D Case1): the
   surge front x_max of the fluid below z = 0.5 m against Koshizuka & Oka
-  (1996), as the RMS of the relative error for T = t sqrt(2g/L) <= 2.5;
+  (1996), as the RMS of the relative error for T = t sqrt(2g/L) <= 2.5,
+  and where it leaves the band of Koshizuka & Oka's and Martin & Moyce's
+  measured fronts (`dambreak_data`);
 * laminar Poiseuille flow between plates (periodic in x, body force): the
   L2 error of the velocity profile against the parabola at steady state;
 * Couette flow under a moving plate (periodic in x): the L2 error of the
@@ -39,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from ..input.scenes import SceneBuilder, lattice
+from .dambreak_data import band_excursion, front_curves
 from ..input.casefile import parse_case_text
 from ..simulation import FLUID, Simulation
 
@@ -111,7 +114,10 @@ def _dam_break_riemann_case(dx: float, solver: int):
 def dam_break_front(dx: float, t_end: float = 0.57,
                     data: Path | None = None, mdbc: int = 0) -> Result:
     """Case1's dam break at spacing dx; error of the front against
-    Koshizuka & Oka for T <= 2.5; ``mdbc`` 1: with mDBC walls."""
+    Koshizuka & Oka for T <= 2.5, and (the note) where it stands against
+    the band of Koshizuka & Oka's and Martin & Moyce's fronts
+    (`dambreak_data`; ``data`` the folder of their files); ``mdbc`` 1: with
+    mDBC walls."""
     case = _dam_break_case(dx)
     sim = Simulation.from_sphysics_case(case, tmax=t_end, out=0.01,
                                         **({"mdbc": mdbc} if mdbc else {}))
@@ -125,18 +131,34 @@ def dam_break_front(dx: float, t_end: float = 0.57,
         fronts.append(float(x[m].max()))
 
     wall = _timed(sim, callback=record)
-    path = data or SHARED / "data" / "dambreak_front" / "koshizuka_oka_1996_exp_front.csv"
-    ref = np.loadtxt(path, delimiter=",", skiprows=1)
+    folder = Path(data) if data else SHARED / "data" / "dambreak_front"
+    ref = np.loadtxt(folder / "koshizuka_oka_1996_exp_front.csv",
+                     delimiter=",", skiprows=1)
     big_l = 1.0
     t_ref = ref[:, 0] / math.sqrt(2 * G / big_l)
     keep = (ref[:, 0] <= 2.5) & (t_ref <= max(times))
     ours = np.interp(t_ref[keep], times, fronts) / big_l
     rel = (ours - ref[keep, 1]) / ref[keep, 1]
+    big_t = [t * math.sqrt(2 * G / big_l) for t in times]
+    big_z = [f / big_l for f in fronts]
     return Result("dam break front (Koshizuka & Oka)"
                   + (", mDBC" if mdbc else ""), dx, sim.np, sim.itime,
                   wall, float(np.sqrt(np.mean(rel**2))),
-                  curve=(tuple(t * math.sqrt(2 * G / big_l) for t in times),
-                         tuple(f / big_l for f in fronts)))
+                  note=band_note(big_t, big_z, front_curves(folder)),
+                  curve=(tuple(big_t), tuple(big_z)))
+
+
+def band_note(t, z, curves) -> str:
+    """Where a front (T, Z) stands against the experiments' band
+    (`dambreak_data.band_excursion`, T <= 2.5): the share of times inside
+    it and how far, and where, it leaves it."""
+    b = band_excursion(t, z, curves)
+    parts = [f"in the experiments' band {100 * b['inside']:.0f} % of the time"]
+    for side in ("ahead", "behind"):
+        if b[side] > 0:
+            parts.append(f"{100 * b[side]:.1f} % {side} at T = "
+                         f"{b['t_' + side]:.2f}")
+    return "; ".join(parts)
 
 
 WALLS = {0: "", 1: ", mDBC + delta-SPH"}
