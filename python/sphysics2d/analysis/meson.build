@@ -2,6 +2,7 @@
 py.install_sources(files(
   '__init__.py',
   'compare.py',
+  'dambreak_data.py',
   'measures.py',
   'reports.py',
 ), subdir: 'sphysics2d/analysis')
