@@ -1,6 +1,7 @@
-"""The full ladder of ``sphysics2d report accuracy`` (several minutes):
-error against wall time for the hydrostatic tank, the dam-break front,
-Poiseuille flow and the granular collapse, at finer resolutions than the
+"""The full ladder of ``sphysics2d report accuracy`` (about 20 minutes):
+error against wall time for the hydrostatic tank and still water, the
+dam-break front, the Poiseuille and Couette flows and the granular
+collapse, with dynamic and mDBC walls, at finer resolutions than the
 reduced ladder that CI runs.  Writes accuracy.md and accuracy.png.
 
     python benchmarks/bench_accuracy.py [-o report_full] [--quick]
