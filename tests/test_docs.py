@@ -33,7 +33,7 @@ RUN_COMMAND = (
 TEST_COMMAND = (
     "apt-get update && apt-get install -y gfortran python3-dev python3-venv"
     " && python3 -m venv .venv && .venv/bin/pip install '.[test]' && "
-    ".venv/bin/python -m pytest -q tests")
+    ".venv/bin/python -m pytest -q -n 2 tests")
 
 #: Phrases that tell the development history instead of the software.
 HISTORY = [

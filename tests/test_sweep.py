@@ -203,11 +203,15 @@ energy = [0.02]
 def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler):
     """``sphysics2d sweep`` stopped (SIGINT) while runs are in progress:
     rerun, the finished runs are not repeated and the others continue from
-    their checkpoints, ending with the files of an uninterrupted run."""
+    their checkpoints, ending with the files of an uninterrupted run.  The
+    runs' lengths differ by a factor two or more, so that when one
+    finishes, the other in progress (two workers) is far from its end
+    whichever two the scheduler started first."""
     path = write(tmp_path, """
-[grid]
+[zip]
 "phase.glass_beads.eta_max" = [1000.0, 2000.0, 3000.0]
-""", head="retries = 0", base={"run.tmax": 0.1, "run.out": 0.005})
+"run.tmax" = [0.02, 0.06, 0.12]
+""", head="retries = 0", base={"run.out": 0.005})
     out = tmp_path / "sweep"
     cmd = [sys.executable, "-m", "sphysics2d", "sweep", str(path), "-o",
            str(out), "--scheduler", scheduler, "--progress-every", "1"]
@@ -253,7 +257,7 @@ def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler):
             assert not row["reused"]
             assert "restarted exactly from" in (d / "run.log").read_text()
             alone = run_alone(tmp_path / "alone", {
-                "run.tmax": 0.1, "run.out": 0.005,
+                "run.tmax": row["run.tmax"], "run.out": 0.005,
                 "phase.glass_beads.eta_max": row["phase.glass_beads.eta_max"]})
             same_files(d, alone)
             break
