@@ -11,7 +11,8 @@ time, particle count, steps and error against the reference:
   and where it leaves the band of Koshizuka & Oka's and Martin & Moyce's
   measured fronts (`dambreak_data`);
 * laminar Poiseuille flow between plates (periodic in x, body force): the
-  L2 error of the velocity profile against the parabola at steady state;
+  L2 error of the velocity profile against the start-up flow (at 1.5 s
+  within 0.5 % of the steady parabola), at h = 1.3 dx and at 2.5 dx;
 * Couette flow under a moving plate (periodic in x): the L2 error of the
   velocity profile against the start-up flow;
 * still water in a closed tank (1 m by 0.5 m): the lowest row's pressure
@@ -41,9 +42,9 @@ from pathlib import Path
 import numpy as np
 
 from ..input.scenes import SceneBuilder, lattice
-from .dambreak_data import band_excursion, front_curves
 from ..input.casefile import parse_case_text
 from ..simulation import FLUID, Simulation
+from .dambreak_data import band_excursion, front_curves
 
 from ..paths import bundled_cases, shared_dir
 
