@@ -167,27 +167,21 @@ WALLS = {0: "", 1: ", mDBC + delta-SPH"}
 
 def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0,
                      mdbc: int = 0) -> Result:
-    """Water at rest in a tank; error of the bottom pressure against
-    rho g H.  The pressure is fitted linearly in z over the fluid of the
-    middle half of the tank and taken at the floor z = 0 (the particle
-    pressure of the lowest row alone is dominated by the wall layer).
-    ``mdbc`` 1: modified dynamic walls and delta-SPH 0.1 in place of the
-    Shepard filter."""
+    """Water at rest in a tank 0.5 m wide (`tank_at_rest`, h = 2 dx); error
+    of the bottom pressure against rho g H.  The pressure is fitted linearly
+    in z over the fluid of the middle half of the tank and taken at the
+    floor z = 0 (the particle pressure of the lowest row alone is dominated
+    by the wall layer).  Dynamic walls with the Shepard filter every 30
+    steps, or (``mdbc`` 1) modified dynamic walls and delta-SPH 0.1.  At
+    SPHysics2D's h = 1.3 dx, two wall rows and masses rho0 dx^2 the tank
+    breathes (6.5, 1.3, 5.5, 1.6 % from dx 4 cm to 5 mm, dynamic walls;
+    docs/design.md)."""
     width = 0.5
-    rho0, c0 = 1000.0, 10 * math.sqrt(G * depth)
-    b = SceneBuilder(dx, rho0)
-    # walls one spacing from the fluid (two rows), the fluid rows at half a
-    # spacing from the walls' planes x = 0, x = width, z = 0
-    b.add_boundary(lattice(-1.5 * dx, width + 1.5 * dx, -1.5 * dx, -0.5 * dx, dx))
-    b.add_boundary(lattice(-1.5 * dx, -0.5 * dx, 0.5 * dx, depth + 0.1, dx))
-    b.add_boundary(lattice(width + 0.5 * dx, width + 1.5 * dx, 0.5 * dx,
-                           depth + 0.1, dx))
-    b.add_fluid(lattice(dx / 2, width - dx / 2, dx / 2, depth - dx / 2, dx))
+    rho0 = 1000.0
     walls = (dict(mdbc=mdbc, density_diffusion=0.1) if mdbc
              else dict(density_filter=1, ndt_filter=30))
-    sim = b.build(h=1.3 * dx, b=rho0 * c0**2 / 7, rho0=rho0, gravity=G,
-                  viscosity=1, alpha=0.1, kernel=5, tmax=t_end, out=t_end,
-                  hydrostatic_depth=depth, **walls)
+    sim = tank_at_rest(dx, width, depth, 2.0, "hydrostatic tank",
+                       tmax=t_end, out=t_end, **walls)
     wall = _timed(sim)
     fluid = np.asarray(sim.kind) == FLUID
     x, z, p = (np.asarray(a)[fluid] for a in (sim.x, sim.z, sim.p))
@@ -343,38 +337,48 @@ def couette(n_across: int, height: float = 0.05, t_end: float = 1.5,
                   dx, sim.np, sim.itime, wall, err)
 
 
-def still_water_scene(dx: float, mdbc: int = 1, width: float = 1.0,
-                      depth: float = 0.5, t_end: float = 1.5,
-                      h_factor: float = 2.0) -> Simulation:
-    """A closed tank of water at rest, started hydrostatic: h = ``h_factor``
-    dx, walls as many rows thick as 2h spans, the particles' masses
-    rho dx^2 (their volumes tile the lattice), artificial viscosity 0.1
-    and, with ``mdbc``, mDBC walls and delta-SPH 0.1; otherwise dynamic
-    walls and no diffusion.  At h = 1.7 dx the square lattice of the
-    mDBC tank at dx = 1 cm settles to 7e-4 sqrt(gH) by 0.5 s, then
-    rearranges near the floor (1e-2 sqrt(gH) by 1.5 s); at 2.0 dx it keeps
-    settling (docs/validation/accuracy.md)."""
+def tank_at_rest(dx: float, width: float, depth: float, h_factor: float,
+                 name: str, **options) -> Simulation:
+    """Water at rest in a tank of ``width`` to ``depth``, started
+    hydrostatic: h = ``h_factor`` dx, walls (floor and sides, to 0.1 above
+    the surface) as many rows thick as 2h spans, at least three, the fluid
+    at half a spacing from their planes x = 0, x = width, z = 0; every
+    particle at the Tait density of its depth and of mass rho dx^2, so
+    that the volumes tile the lattice (a mass of rho0 dx^2 makes the deep
+    particles' volumes 1 % short and the tank breathes); artificial
+    viscosity 0.1 and the Wendland kernel, then ``options``."""
     rho0, c0 = 1000.0, 10 * math.sqrt(G * depth)
     b_tait = rho0 * c0**2 / 7
     far = (max(3, math.ceil(2 * h_factor - 1e-9)) - 0.5) * dx
+    fluid = lattice(dx / 2, width - dx / 2, dx / 2, depth - dx / 2, dx)
     pts = np.vstack([
         lattice(-far, width + far, -far, -0.5 * dx, dx),
         lattice(-far, -0.5 * dx, 0.5 * dx, depth + 0.1, dx),
         lattice(width + 0.5 * dx, width + far, 0.5 * dx, depth + 0.1, dx),
-        lattice(dx / 2, width - dx / 2, dx / 2, depth - dx / 2, dx)])
-    nb = len(pts) - len(lattice(dx / 2, width - dx / 2, dx / 2,
-                                depth - dx / 2, dx))
+        fluid])
+    nb = len(pts) - len(fluid)
     n = len(pts)
     rho = rho0 * (1 + rho0 * G * np.maximum(depth - pts[:, 1], 0) / b_tait
                   ) ** (1 / 7)
     options = dict(h=h_factor * dx, b=b_tait, rho0=rho0, gravity=G,
-                   viscosity=1, alpha=0.1, kernel=5, algorithm=3, tmax=t_end,
-                   out=t_end)
-    if mdbc:
-        options.update(mdbc=mdbc, density_diffusion=0.1)
+                   viscosity=1, alpha=0.1, kernel=5, **options)
     return Simulation({"x": pts[:, 0], "z": pts[:, 1], "u": np.zeros(n),
                        "w": np.zeros(n), "rho": rho, "mass": rho * dx * dx},
-                      nb=nb, nbf=nb, options=options, name="still water")
+                      nb=nb, nbf=nb, options=options, name=name)
+
+
+def still_water_scene(dx: float, mdbc: int = 1, width: float = 1.0,
+                      depth: float = 0.5, t_end: float = 1.5,
+                      h_factor: float = 2.0) -> Simulation:
+    """A closed tank of water at rest (`tank_at_rest`), with, for ``mdbc``,
+    mDBC walls and delta-SPH 0.1, otherwise dynamic walls and no
+    diffusion.  At h = 1.7 dx the square lattice of the mDBC tank at
+    dx = 1 cm settles to 7e-4 sqrt(gH) by 0.5 s, then rearranges near the
+    floor (1e-2 sqrt(gH) by 1.5 s); at 2.0 dx it keeps settling
+    (docs/validation/accuracy.md)."""
+    walls = dict(mdbc=mdbc, density_diffusion=0.1) if mdbc else {}
+    return tank_at_rest(dx, width, depth, h_factor, "still water",
+                        algorithm=3, tmax=t_end, out=t_end, **walls)
 
 
 def still_water(dx: float, mdbc: int = 1, width: float = 1.0,
