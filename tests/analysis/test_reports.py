@@ -62,7 +62,10 @@ def test_accuracy_report(tmp_path, capsys):
     assert all(m < 0.5 * d for m, d in zip(couette_m, couette))
     assert "lambda = " in md
     assert "Self-convergence" in md and "Observed order of the self" in md
-    assert "hydrostatic tank (bottom pressure), mDBC + delta-SPH" in errors
+    # the tank at rest, started with volumes that tile the lattice at
+    # h = 2 dx: the finest rung (dx 2 cm) within 1 % of rho g H, either wall
+    assert errors["hydrostatic tank (bottom pressure)"][-1] < 1.0
+    assert errors["hydrostatic tank (bottom pressure), mDBC + delta-SPH"][-1] < 1.0
     assert "still water tank (lowest row's pressure), DBC" in errors
     assert "still water tank (lowest row's pressure), mDBC + delta-SPH" in errors
     assert "Observed order" in md
