@@ -60,6 +60,13 @@ def test_accuracy_report(tmp_path, capsys):
     couette = errors["Couette flow (profile L2)"]
     couette_m = errors["Couette flow (profile L2), mDBC"]
     assert all(m < 0.5 * d for m, d in zip(couette_m, couette))
+    # DBC's Couette error falls at first order (its no-slip plane a spacing
+    # off); mDBC's is below 0.2 % at every rung (the line is reproduced)
+    c_across = LADDERS["reduced"]["couette"]
+    c_order = (math.log(couette[-2] / couette[-1])
+               / math.log(c_across[-1] / c_across[-2]))
+    assert c_order > 0.8, c_order
+    assert max(couette_m) < 0.2
     assert "lambda = " in md
     assert "Self-convergence" in md and "Observed order of the self" in md
     # the tank at rest, started with volumes that tile the lattice at
