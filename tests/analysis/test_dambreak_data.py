@@ -25,8 +25,7 @@ def test_every_experiment_is_read_on_the_same_axes(curves):
         assert 0.95 < z[0] < 1.3 and z[-1] > 2.5, name
     # at T = 2 the five fronts agree within 5 % of each other (the README's
     # envelope), so no curve was put on the wrong axes
-    _, _, n = front_band([2.0], curves)
-    lo, hi, _ = front_band([2.0], curves)
+    lo, hi, n = front_band([2.0], curves)
     assert n[0] == 5 and hi[0] / lo[0] < 1.05
 
 

@@ -24,31 +24,33 @@ from pathlib import Path
 
 import numpy as np
 
-#: (file, how its first column becomes T, its second Z) for a column of
-#: width 1 (the DualSPHysics file is for L = 1 m already)
+#: the curve of Koshizuka & Oka that the report's RMS error is taken against
+KOSHIZUKA_OKA = "Koshizuka & Oka (PySPH)"
+
+#: (file, the factor that makes its first column T; its second is Z) for a
+#: column of width 1 (the DualSPHysics file is for L = 1 m already)
 _CURVES = {
-    "Koshizuka & Oka (PySPH)": ("koshizuka_oka_1996_exp_front.csv", 1.0, ","),
+    KOSHIZUKA_OKA: ("koshizuka_oka_1996_exp_front.csv", 1.0),
     "Koshizuka & Oka (DualSPHysics)":
         ("koshizuka_oka_1996_front_rescaled_L1m_dualsphysics.txt",
-         math.sqrt(2 * 9.81), None),
-    "Martin & Moyce, a = 1.125 in": ("martin_moyce_1952_a1.125in_n2_2.csv",
-                                     1.0, ","),
-    "Martin & Moyce, a = 2.25 in": ("martin_moyce_1952_a2.25in_n2_2.csv",
-                                    1.0, ","),
+         math.sqrt(2 * 9.81)),
+    "Martin & Moyce, a = 1.125 in": ("martin_moyce_1952_a1.125in_n2_2.csv", 1.0),
+    "Martin & Moyce, a = 2.25 in": ("martin_moyce_1952_a2.25in_n2_2.csv", 1.0),
     "Martin & Moyce (TrixiParticles)":
-        ("martin_moyce_1952_surge_front_trixiparticles.csv", math.sqrt(2), ","),
+        ("martin_moyce_1952_surge_front_trixiparticles.csv", math.sqrt(2)),
 }
 
 
 def front_curves(data_dir: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Each experimental front as (T, Z) arrays, sorted by T."""
+    """Each experimental front as (T, Z) arrays, sorted by T (the files are
+    comma- or tab-separated, with header or title lines)."""
     out = {}
-    for name, (fname, t_scale, sep) in _CURVES.items():
+    for name, (fname, t_scale) in _CURVES.items():
         path = Path(data_dir) / fname
         with open(path, encoding="latin-1") as f:
             rows = []
             for line in f:
-                parts = line.replace(",", " ").split() if sep else line.split()
+                parts = line.replace(",", " ").split()
                 try:
                     rows.append((float(parts[0]), float(parts[1])))
                 except (ValueError, IndexError):

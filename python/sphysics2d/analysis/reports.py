@@ -44,7 +44,7 @@ import numpy as np
 from ..input.scenes import SceneBuilder, lattice
 from ..input.casefile import parse_case_text
 from ..simulation import FLUID, Simulation
-from .dambreak_data import band_excursion, front_curves
+from .dambreak_data import KOSHIZUKA_OKA, band_excursion, front_curves
 
 from ..paths import bundled_cases, shared_dir
 
@@ -132,20 +132,20 @@ def dam_break_front(dx: float, t_end: float = 0.57,
         fronts.append(float(x[m].max()))
 
     wall = _timed(sim, callback=record)
-    folder = Path(data) if data else SHARED / "data" / "dambreak_front"
-    ref = np.loadtxt(folder / "koshizuka_oka_1996_exp_front.csv",
-                     delimiter=",", skiprows=1)
+    curves = front_curves(Path(data) if data
+                          else SHARED / "data" / "dambreak_front")
+    ref_t, ref_z = curves[KOSHIZUKA_OKA]
     big_l = 1.0
-    t_ref = ref[:, 0] / math.sqrt(2 * G / big_l)
-    keep = (ref[:, 0] <= 2.5) & (t_ref <= max(times))
+    t_ref = ref_t / math.sqrt(2 * G / big_l)
+    keep = (ref_t <= 2.5) & (t_ref <= max(times))
     ours = np.interp(t_ref[keep], times, fronts) / big_l
-    rel = (ours - ref[keep, 1]) / ref[keep, 1]
+    rel = (ours - ref_z[keep]) / ref_z[keep]
     big_t = [t * math.sqrt(2 * G / big_l) for t in times]
     big_z = [f / big_l for f in fronts]
     return Result("dam break front (Koshizuka & Oka)"
                   + (", mDBC" if mdbc else ""), dx, sim.np, sim.itime,
                   wall, float(np.sqrt(np.mean(rel**2))),
-                  note=band_note(big_t, big_z, front_curves(folder)),
+                  note=band_note(big_t, big_z, curves),
                   curve=(tuple(big_t), tuple(big_z)))
 
 
@@ -197,6 +197,12 @@ def hydrostatic_tank(dx: float, depth: float = 0.5, t_end: float = 1.0,
 POISEUILLE = {"nu": 1e-3, "g": 0.1, "c0": 0.5, "rho0": 1000.0}
 
 
+def _wall_rows(h_factor: float) -> int:
+    """Rows of wall particles a wall needs at h = ``h_factor`` dx: as many
+    as the kernel's reach 2h spans, at least three."""
+    return max(3, math.ceil(2 * h_factor - 1e-9))
+
+
 def poiseuille_scene(n_across: int, height: float = 0.05,
                      t_end: float = 1.5, mdbc: int = 0, h_factor: float = 1.3,
                      eta_h: float = 0.1) -> Simulation:
@@ -210,7 +216,7 @@ def poiseuille_scene(n_across: int, height: float = 0.05,
     dx = height / n_across
     b = SceneBuilder(dx, rho0)
     length = 20 * dx
-    rows = max(3, math.ceil(2 * h_factor - 1e-9))
+    rows = _wall_rows(h_factor)
     b.add_boundary(lattice(0, length - dx, -rows * dx, -dx, dx))
     b.add_boundary(lattice(0, length - dx, height + dx, height + rows * dx,
                            dx))
@@ -349,7 +355,7 @@ def tank_at_rest(dx: float, width: float, depth: float, h_factor: float,
     viscosity 0.1 and the Wendland kernel, then ``options``."""
     rho0, c0 = 1000.0, 10 * math.sqrt(G * depth)
     b_tait = rho0 * c0**2 / 7
-    far = (max(3, math.ceil(2 * h_factor - 1e-9)) - 0.5) * dx
+    far = (_wall_rows(h_factor) - 0.5) * dx
     fluid = lattice(dx / 2, width - dx / 2, dx / 2, depth - dx / 2, dx)
     pts = np.vstack([
         lattice(-far, width + far, -far, -0.5 * dx, dx),
