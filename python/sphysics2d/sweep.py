@@ -1136,15 +1136,15 @@ class _Reporter:
         self.start = self.last = time.monotonic()
         self.done = reused
         self.failed = 0
-        self.this_session = 0
+        self.done_here = 0      # runs finished by this sweep process
 
     def line(self, running: int) -> str:
         left = self.total - self.done
         elapsed = time.monotonic() - self.start
         if left == 0:
             eta = f"all done in {elapsed:.0f} s"
-        elif self.this_session:
-            eta = (f"about {elapsed / self.this_session * left:.0f} s to go")
+        elif self.done_here:
+            eta = (f"about {elapsed / self.done_here * left:.0f} s to go")
         else:
             eta = "time to go not known yet"
         failed = f", {self.failed} failed" if self.failed else ""
@@ -1154,7 +1154,7 @@ class _Reporter:
 
     def finished(self, row: dict, running: int) -> None:
         self.done += 1
-        self.this_session += 1
+        self.done_here += 1
         if row.get("status") not in ("finished",):
             self.failed += 1
         wall = row.get("wall_time_s")

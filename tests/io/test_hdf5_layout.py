@@ -345,7 +345,7 @@ def test_run_summary_of_a_water_run(water):
     assert sum(s["particles"][k] for k in ("fixed_boundary",
                                            "moving_boundary",
                                            "fluid")) == sim.np
-    assert s["steps"] == {"total": sim.itime, "this_session": sim.itime}
+    assert s["steps"] == {"total": sim.itime, "since_start": sim.itime}
     assert sim.itime > 20
     assert s["time"]["end"] == sim.time and s["time"]["tmax"] == 0.01
     dt = s["dt"]
@@ -361,7 +361,7 @@ def test_run_summary_of_a_water_run(water):
     assert {k: v["value"] for k, v in s["options"].items()} == sim.options
     assert s["options"]["kernel"] == {"value": 5, "name": "wendland"}
     assert s["options"]["h"]["unit"] == "m"
-    assert s["restarted"] is None and s["sessions"] == 1
+    assert s["restarted"] is None and s["starts"] == 1
     # written through a temporary file that is gone
     assert not [p for p in os.listdir(folder) if p.endswith(".tmp")]
 
@@ -434,10 +434,10 @@ def test_run_summary_of_a_run_at_its_step_limit_then_resumed(tmp_path,
     s = _summary(tmp_path)
     assert s["status"] == "finished" and s["stop"] is None
     assert s["restarted"].startswith("Restarted from the checkpoint")
-    assert s["sessions"] == 2
+    assert s["starts"] == 2
     assert s["steps"] == {"total": full.itime,
-                          "this_session": full.itime - 40}
-    assert s["wall_time_s"] > s["wall_time_this_session_s"] > 0
+                          "since_start": full.itime - 40}
+    assert s["wall_time_s"] > s["wall_time_since_start_s"] > 0
     assert s["dt"]["min"] <= first["dt"]["min"]
     assert s["dt"]["max"] >= first["dt"]["max"]
     with h5py.File(tmp_path / "run.h5") as f, h5py.File(full_path) as ref:

@@ -707,7 +707,7 @@ class CheckpointWriter(Writer):
 
 #: The run summary's file name in the run folder.
 RUN_SUMMARY_NAME = "run_summary.json"
-RUN_SUMMARY_FORMAT_VERSION = 1
+RUN_SUMMARY_FORMAT_VERSION = 2
 
 #: The name a runtime guard's message gives (fortran/schemes/run_loop.f90
 #: check_guards: 'guard "density": step ...').
@@ -838,7 +838,7 @@ class RunSummaryWriter(Writer):
                            ("cpu", old.get("cpu_time_s")),
                            ("dt_min", dt.get("min")),
                            ("dt_max", dt.get("max")),
-                           ("sessions", old.get("sessions"))):
+                           ("starts", old.get("starts"))):
             if isinstance(value, (int, float)) and math.isfinite(value):
                 out[key] = value
         return out
@@ -910,9 +910,9 @@ class RunSummaryWriter(Writer):
             "started": self._started,
             "updated": _now(),
             "restarted": self._restarted,
-            "sessions": int(earlier.get("sessions", 0)) + 1,
+            "starts": int(earlier.get("starts", 0)) + 1,
             "particles": particles,
-            "steps": {"total": sim.itime, "this_session": steps},
+            "steps": {"total": sim.itime, "since_start": steps},
             "time": {"start": _finite(self._t0), "end": _finite(sim.time),
                      "tmax": _finite(sim.options.get("tmax", math.nan))},
             "dt": {"min": _finite(min(mins)) if mins else None,
@@ -923,8 +923,8 @@ class RunSummaryWriter(Writer):
                    "unit": "s"},
             "wall_time_s": wall + float(earlier.get("wall", 0.0)),
             "cpu_time_s": cpu + float(earlier.get("cpu", 0.0)),
-            "wall_time_this_session_s": wall,
-            "cpu_time_this_session_s": cpu,
+            "wall_time_since_start_s": wall,
+            "cpu_time_since_start_s": cpu,
             "threads": max(n_threads, int(sim.thread_summary()["max"])),
             "openmp": openmp,
             "thread_choice": sim.thread_summary(),
