@@ -206,11 +206,12 @@ def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler):
     their checkpoints, ending with the files of an uninterrupted run.  The
     runs' lengths differ by a factor two or more, so that when one
     finishes, the other in progress (two workers) is far from its end
-    whichever two the scheduler started first."""
+    whichever two the scheduler started first: further than the two
+    seconds a task takes to see the stop."""
     path = write(tmp_path, """
 [zip]
 "phase.glass_beads.eta_max" = [1000.0, 2000.0, 3000.0]
-"run.tmax" = [0.02, 0.06, 0.12]
+"run.tmax" = [0.02, 0.15, 0.3]
 """, head="retries = 0", base={"run.out": 0.005})
     out = tmp_path / "sweep"
     cmd = [sys.executable, "-m", "sphysics2d", "sweep", str(path), "-o",
@@ -242,27 +243,34 @@ def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler):
     finished_before = set(partial.loc[partial["status"] == "finished", "run"])
     assert finished_before
     time.sleep(0.5)   # no run of the stopped sweep is still writing
+    # the interrupted runs that left a checkpoint go on from it; a run that
+    # was still waiting for a worker starts afresh
+    interrupted = set(partial.loc[partial["status"] == "interrupted", "run"])
+    continued = {r for r in interrupted if (out / r / "checkpoint.npz").exists()}
     logs = {d.name: (d / "run.log").read_text() for d in out.glob("eta_max=*")}
     rerun = subprocess.run(cmd + ["-q"], env=env_with_package(),
                            capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
     table = pd.read_csv(out / "results.csv")
     assert list(table["status"]) == ["finished"] * 3
+    compared = False
     for _, row in table.iterrows():
         d = out / row["run"]
         if row["run"] in finished_before:
             assert row["reused"]
             assert (d / "run.log").read_text() == logs[row["run"]]
-        else:
-            assert not row["reused"]
-            assert "restarted exactly from" in (d / "run.log").read_text()
+            continue
+        assert not row["reused"]
+        if row["run"] not in continued:
+            continue
+        assert "restarted exactly from" in (d / "run.log").read_text()
+        if not compared:
             alone = run_alone(tmp_path / "alone", {
                 "run.tmax": row["run.tmax"], "run.out": 0.005,
                 "phase.glass_beads.eta_max": row["phase.glass_beads.eta_max"]})
             same_files(d, alone)
-            break
-    else:
-        pytest.fail("no run was continued")
+            compared = True
+    assert compared, "no run was continued"
 
 
 def _still_running(pid: int, wait: float) -> bool:
