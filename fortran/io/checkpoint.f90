@@ -17,9 +17,14 @@
 !> its criteria, step, output and DBC counters, the energy and detail
 !> clocks, where `advance` resumes, the energy guard's reference).
 !>
+!> The sweep's pair list is kept between evaluations until a particle has
+!> moved by half its skin, and the order of each particle's sums follows
+!> it: the checkpoint holds the positions it was made at, and a restart
+!> makes it again from them (`remake_pair_list`).
+!>
 !> Not in it, because it is rebuilt or comes from the case: the cell grids
-!> and the sweep's work arrays (a stable counting sort at every
-!> evaluation), the options and the constants derived from them, the phases,
+!> and the sweep's other work arrays (a stable counting sort at every
+!> new list), the options and the constants derived from them, the phases,
 !> wall links, backpressure, gates and the paddle and wedge tables.
 !>
 !> The entries are listed once, in `ckpt_visit`.  An array or counter that
@@ -38,6 +43,7 @@ module checkpoint
     use simulation, only: simulation_t
     use time_schemes, only: update_eos, riemann_reset
     use boundaries, only: update_normals
+    use sweep, only: pair_list_kept, pair_list_positions
     implicit none
     private
     public :: ckpt_visit, resume_from_output, CK_QUERY, CK_GET, CK_PUT, &
@@ -311,6 +317,34 @@ contains
                 call values(tmp)
                 if (mode == CK_PUT .and. stat == SPH_OK) &
                     sim%vcorr = reshape(tmp, shape(sim%vcorr))
+            end if
+        ! -- the sweep's pair list (`compute_rates`): whether the next
+        !    evaluation may take its pairs from it, and the positions it was
+        !    made at, from which a restart makes it again --
+        case (96)
+            name = 'pair_list_made'
+            flags = CK_INTEGER
+            if (.not. pair_list_kept(sim%cfg%fp, sim%work)) then
+                call absent()
+            else
+                tmp = [merge(1.0_wp, 0.0_wp, sim%work%list_ok .and. &
+                                             .not. sim%new_pair_list)]
+                call values(tmp)
+                if (mode == CK_PUT .and. stat == SPH_OK) then
+                    sim%pair_list_restored = tmp(1) /= 0
+                    sim%new_pair_list = tmp(1) == 0
+                end if
+            end if
+        case (97)
+            name = 'pair_list_at'
+            if (.not. pair_list_kept(sim%cfg%fp, sim%work)) then
+                call absent()
+            else
+                if (allocated(sim%pair_list_at)) deallocate (sim%pair_list_at)
+                allocate (sim%pair_list_at(2 * sim%pt%np))
+                call pair_list_positions(sim%work, sim%pt%np, sim%pair_list_at)
+                call values(sim%pair_list_at)
+                if (mode /= CK_PUT) deallocate (sim%pair_list_at)
             end if
         case default
             n = CK_END

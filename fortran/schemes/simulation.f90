@@ -101,9 +101,15 @@ module simulation
         !> most of any solve (-1 once a solve has not converged)
         integer(ip) :: cg_iters = 0, cg_iters_max = 0
         !> the evaluation in progress is the second of a two-stage step
-        !> (predictor-corrector, symplectic, Vila's): the sweep may take the
-        !> pairs of the first (`compute_rates`)
+        !> (predictor-corrector, symplectic, Vila's)
         logical :: half_step_eval = .false.
+        !> the next evaluation makes a new pair list (`compute_rates`): at
+        !> the start and when the state is set from outside
+        logical :: new_pair_list = .true.
+        !> a checkpoint's pair list to make again before the next evaluation:
+        !> the positions it was made at (x then z, `remake_pair_list`)
+        logical :: pair_list_restored = .false.
+        real(wp), allocatable :: pair_list_at(:)
         integer(i8) :: itime = 0       !< steps taken
         integer(ip) :: ngrab = 0       !< PART files due so far
         integer(ip) :: ngrab_det = 0   !< DETPART files due so far

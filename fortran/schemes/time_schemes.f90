@@ -36,7 +36,7 @@ module time_schemes
     use eos, only: tait_pressure, tait_sound_speed, eos_pressure, &
                    eos_sound_speed, EOS_TAIT
     use sweep_plan, only: VISC_LAMINAR, VISC_SPS, VISC_GRANULAR
-    use sweep, only: rates_alloc, compute_rates
+    use sweep, only: rates_alloc, compute_rates, remake_pair_list
     use implicit_viscous, only: implicit_viscous_step
     use rheology, only: granular_viscosity, strain_rate_magnitude
     use pore_pressure, only: column_pore_pressure
@@ -339,6 +339,16 @@ contains
         real(wp) :: g, w_sum
         logical :: want_vort
         want_vort = sim%output_step .and. sim%cfg%vorticity == 1
+        stat = SPH_OK
+        if (allocated(sim%pair_list_at)) then
+            ! the pair list of the run that wrote the checkpoint, with the
+            ! particles it had (before any is found outside below)
+            if (sim%pair_list_restored) call remake_pair_list(sim%pt, &
+                sim%cfg%fp, sim%work, sim%pair_list_at, stat, errmsg)
+            sim%pair_list_restored = .false.
+            deallocate (sim%pair_list_at)
+            if (stat /= SPH_OK) return
+        end if
         call check_limits(sim%pt, sim%domain, sim%time, sim%x0, sim%z0, &
                           sim%u0, sim%w0, sim%lost)
         if (sim%cfg%backpressure == 2) call refresh_pore_pressure(sim)
@@ -357,7 +367,7 @@ contains
                                errmsg, wall=sim%wall, vorticity=want_vort, &
                                vol=sim%vol, energy=sim%etot, &
                                slopes=sim%slopes_lag, &
-                               reuse_pairs=sim%half_step_eval)
+                               reuse_pairs=.not. sim%new_pair_list)
         else
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, tau=sim%tau, wall=sim%wall, eta=sim%eta, &
@@ -366,10 +376,11 @@ contains
                                nu_water=sim%phase_nu, vorticity=want_vort, &
                                vol=sim%vol, energy=sim%pt%te, &
                                slopes=sim%slopes_lag, btr=sim%btr, &
-                               gam=sim%gam, reuse_pairs=sim%half_step_eval, &
+                               gam=sim%gam, reuse_pairs=.not. sim%new_pair_list, &
                                ghosts=sim%ghosts)
         end if
         if (stat /= SPH_OK) return
+        sim%new_pair_list = .false.
         if (allocated(sim%ghosts)) call take_wall_densities(sim)
         if (allocated(sim%bodies%body)) call body_forces(sim%bodies, sim%pt, &
             sim%cfg%fp, sim%work, sim%rates, sim%wall, sim%links, &

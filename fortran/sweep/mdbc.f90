@@ -24,10 +24,10 @@
 !>
 !> Works on the sweep's sorted arrays, after the gather and before the
 !> pair loops (`compute_rates`), so the sweep sees the walls' new state.
-!> The second evaluation of a step may reuse the first's grid (its pair
-!> list, `compute_rates`): a fluid particle that crossed a cell edge since
-!> can then be missed at the very edge of a ghost's support, where W is
-!> next to zero.
+!> An evaluation may reuse the grid of an earlier one (with its pair list,
+!> `compute_rates`, while no particle has moved by 5 % of h): a fluid
+!> particle that crossed a cell edge since can then be missed at the very
+!> edge of a ghost's support, where W is next to zero.
 module mdbc
     use kinds, only: wp, ip
     use kernels, only: kernel_t, kernel_eval

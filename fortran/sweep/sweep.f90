@@ -34,8 +34,8 @@
 !> columns (`plan_chunks`), and a pair's sums go to its two particles,
 !> which lie in one chunk or in two neighbouring ones.  The odd chunks are
 !> swept at once, then the even ones, each thread with its own batch
-!> (`batch_t`); what a particle appends to a list (the pairs kept for the
-!> step's second evaluation, the implicit step's pairs) goes to its chunk
+!> (`batch_t`); what a particle appends to a list (the pair list kept for
+!> later evaluations, the implicit step's pairs) goes to its chunk
 !> (`chunk_t`), and the lists are read chunk after chunk, in the sweep's
 !> order.  The chunks depend on the grid, not on the number of threads, so
 !> the sums are added in one order and the fields are the same to the last
@@ -62,10 +62,12 @@ module sweep
     implicit none
     private
     public :: rates_t, sweep_work_t, wall_t, rates_alloc, compute_rates, &
-              implicit_work_bytes, sweep_scratch_bytes
+              implicit_work_bytes, sweep_scratch_bytes, pair_list_kept, &
+              pair_list_positions, remake_pair_list
 
-    !> skin of the pair list kept between a step's two evaluations, as a
-    !> fraction of 2h (`compute_rates`)
+    !> skin of the pair list kept between evaluations, as a fraction of 2h
+    !> (`compute_rates`); of 0.05, 0.1 and 0.2 the smallest ran Case1 and
+    !> Case3 in the fewest instructions
     real(wp), parameter :: LIST_SKIN = 0.05_wp
     !> the sweep's chunks of cell rows or columns (`plan_chunks`): enough
     !> for any thread count to balance, few enough that their lists stay
@@ -258,8 +260,8 @@ contains
         !> single-phase granular: |gamma_dot| of each particle (last
         !> evaluation), for the basal friction of wall pairs
         real(wp), intent(in), optional :: gam(:)
-        !> the second evaluation of a step: the pairs may come from the list
-        !> of the first (see below)
+        !> the pairs may come from the list of an earlier evaluation (see
+        !> below); false makes a new list
         logical, intent(in), optional :: reuse_pairs
         !> mDBC: from each wall particle to its ghost (2, nb)
         real(wp), intent(in), optional :: ghosts(:, :)
@@ -270,16 +272,22 @@ contains
         vort = .false.
         if (present(vorticity)) vort = vorticity
         stat = SPH_OK
-        ! The second evaluation of a step takes its pairs from the list the
-        ! first made of the candidates within 2h + skin, in the first's
-        ! cell order, when no particle has moved by skin / 2 since (then
-        ! every pair now within 2h is in it; the sweep tests 2h as
-        ! always): the same pairs, with no grid to build and no cells to
-        ! search.  Not with floating bodies, whose own search reads the
-        ! grid, the kernel gradient correction (its own search) or a
-        ! periodic grid.
+        ! An evaluation takes its pairs from the list an earlier one made
+        ! of the candidates within 2h + skin, in that one's cell order,
+        ! while no particle has moved by skin / 2 since (then every pair
+        ! now within 2h is in it; the sweep tests 2h as always): the same
+        ! pairs, with no grid to build and no cells to search.  The list
+        ! and the cell order it was made in decide the order of each
+        ! particle's sums, so the caller asks for a new one where a run
+        ! must be able to start again to the same bits (`reuse_pairs`
+        ! false: after an output, a checkpoint, a change of state).  Not
+        ! with floating bodies, whose own search reads the grid, the
+        ! kernel gradient correction (its own search) or a periodic grid.
+        ! A checkpoint keeps the positions the list was made at
+        ! (`pair_list_positions`), from which a restart makes the same list
+        ! (`remake_pair_list`).
         list_mode = 0
-        if (.not. (fp%floating .or. fp%kgc .or. work%grid%periodic_x)) then
+        if (pair_list_kept(fp, work)) then
             list_mode = 1
             if (present(reuse_pairs)) then
                 if (reuse_pairs .and. work%list_ok) then
@@ -287,8 +295,8 @@ contains
                 end if
             end if
         end if
-        work%list_ok = .false.
         if (list_mode /= 2) then
+            work%list_ok = .false.
             call grid_build(work%grid, pt%x, pt%z, pt%iflag, 2 * fp%kernel%h, &
                             stat, errmsg)
             if (stat /= SPH_OK) return
@@ -701,7 +709,8 @@ contains
         real(wp), intent(inout) :: visc_dt
         logical, intent(in) :: vort
         !> 0: the grid's candidates; 1: those, and the list made of them;
-        !> 2: the list's (`compute_rates`)
+        !> 2: the list's (`compute_rates`); 3: the list alone, no sums
+        !> (`remake_pair_list`)
         integer(ip), intent(in) :: list_mode
         type(wall_t), intent(in), optional :: wall
         integer(ip) :: lo(MAX_RANGES), hi(MAX_RANGES), t, nr, nbat, nwall, nl, &
@@ -720,7 +729,7 @@ contains
                              b%dxb, b%dzb, b%rr2b, nbat)
         else
             call grid_ranges(work%grid, s, lo, hi, shift, nr)
-            if (list_mode == 1) then
+            if (list_mode == 1 .or. list_mode == 3) then
                 call list_reserve(ch, sum(max(hi(1:nr) - lo(1:nr) + 1, 0)))
                 nl = ch%npl
                 work%pl_start(s) = nl + 1
@@ -732,6 +741,7 @@ contains
                 end do
                 work%pl_end(s) = nl
                 ch%npl = nl
+                if (list_mode == 3) return
             else
                 ! (dynamic boundaries with floating bodies: work%el in place
                 ! of work%fl, moving boundary pairs too)
@@ -993,6 +1003,88 @@ contains
         end do
         ok = far == 0
     end function list_still_valid
+
+    !> Whether this scene's sweep keeps a pair list between evaluations
+    !> (`compute_rates`).
+    pure logical function pair_list_kept(fp, work)
+        type(force_params_t), intent(in) :: fp
+        type(sweep_work_t), intent(in) :: work
+        pair_list_kept = .not. (fp%floating .or. fp%kgc .or. &
+                                work%grid%periodic_x)
+    end function pair_list_kept
+
+    !> The positions the pair list was made at, by particle (x then z;
+    !> zero for a particle out of the sweep), for a checkpoint.
+    pure subroutine pair_list_positions(work, np, at)
+        type(sweep_work_t), intent(in) :: work
+        integer(ip), intent(in) :: np
+        real(wp), intent(out) :: at(2 * np)
+        integer(ip) :: s, i
+        at = 0
+        if (.not. work%list_ok) return
+        do s = 1, work%nl
+            i = work%grid%order(s)
+            at(i) = work%xl(s)
+            at(np + i) = work%zl(s)
+        end do
+    end subroutine pair_list_positions
+
+    !> The pair list an evaluation made with the particles at positions
+    !> `at` (`pair_list_positions`) and the sweep's particles those of
+    !> pt%iflag: the same cells, chunks and lists, for a restart to go on
+    !> as the run that wrote the checkpoint did.
+    subroutine remake_pair_list(pt, fp, work, at, stat, errmsg)
+        type(particles_t), intent(in) :: pt
+        type(force_params_t), intent(in) :: fp
+        type(sweep_work_t), intent(inout) :: work
+        real(wp), intent(in) :: at(:)
+        integer(ip), intent(out) :: stat
+        character(len=*), intent(inout) :: errmsg
+        integer(ip) :: s, i, n, c, row, k, cap, np
+        real(wp) :: visc_dt
+        np = pt%np
+        work%list_ok = .false.
+        call grid_build(work%grid, at(1:np), at(np + 1:2 * np), pt%iflag, &
+                        2 * fp%kernel%h, stat, errmsg)
+        if (stat /= SPH_OK) return
+        n = work%grid%n
+        call ensure_work(work, np, fp%sps, fp%gradients, fp%granular)
+        do s = 1, n
+            i = work%grid%order(s)
+            work%x(s) = at(i)
+            work%z(s) = at(np + i)
+            work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
+        end do
+        cap = (2 * work%grid%nsub**2 + 2 * work%grid%nsub + 1) &
+              * work%grid%max_occupancy + 8
+        call ensure_batches(work, fp, cap, max_threads())
+        call plan_chunks(work)
+        call list_begin(work, fp)
+        visc_dt = 0
+        ! in the order of the sweep (`compute_rates`), on one thread
+        do c = 1, work%nchunk
+            work%ch(c)%npl = 0
+            if (work%by_columns) then
+                do row = 0, work%grid%ncz - 1
+                    k = row * work%grid%ncx
+                    do s = work%grid%cell_end(k + work%ch(c)%lane0) + 1, &
+                           work%grid%cell_end(k + work%ch(c)%lane1 + 1)
+                        call sweep_particle(work, work%bt(1), work%ch(c), fp, &
+                                            s, visc_dt, .false., 3_ip)
+                    end do
+                end do
+            else
+                do s = work%ch(c)%first, work%ch(c)%last
+                    call sweep_particle(work, work%bt(1), work%ch(c), fp, s, &
+                                        visc_dt, .false., 3_ip)
+                end do
+            end if
+        end do
+        work%xl(1:n) = work%x(1:n)
+        work%zl(1:n) = work%z(1:n)
+        work%nl = n
+        work%list_ok = .true.
+    end subroutine remake_pair_list
 
     !> Start a pair list for the n sorted particles of this sweep.
     subroutine list_begin(work, fp)

@@ -308,6 +308,8 @@ def _doctored(ckpt: Path, out: Path, entry: str, value) -> Path:
 #: (scene, entry, what the original's restart would use instead)
 LOSSES = [
     ("pc", "nstep_dbc", lambda d: np.zeros(1, np.int64)),
+    # a new pair list at the restart: the same pairs, other sums' order
+    ("pc", "pair_list_made", lambda d: np.zeros(1, np.int64)),
     ("pc", "dt", lambda d: np.float32(d["core/dt"]).astype(float)),
     ("verlet", "u0", lambda d: d["core/u"]),
     ("verlet", "nstep_verlet", lambda d: np.zeros(1, np.int64)),
@@ -332,6 +334,31 @@ def test_history_is_needed(tmp_path, scene, entry, lost):
     b = Simulation.from_checkpoint(bad)
     b.run()
     assert not np.array_equal(a.u, b.u)
+
+
+def test_checkpoint_without_the_pair_list_goes_on_to_round_off(tmp_path):
+    """A checkpoint that does not hold the sweep's pair list (a file of an
+    earlier format) still restores: the run makes a new list and stays within
+    round-off of the uninterrupted one."""
+    c = case(dam_break_text())
+    a = uninterrupted(c, tmp_path / "a")
+    ckpt = tmp_path / CHECKPOINT_NAME
+    interrupted(c, tmp_path / "b", "step", ckpt)
+    data = dict(np.load(ckpt))
+    assert data["core/pair_list_made"][0] == 1     # the list was in use
+    at = data["core/pair_list_at"]
+    assert at.size == 2 * a.np and np.all(np.isfinite(at))
+    del data["core/pair_list_made"], data["core/pair_list_at"]
+    b = Simulation.from_checkpoint(save_checkpoint_arrays(
+        tmp_path / "old.npz", data))
+    b.run()
+    assert b.itime == a.itime
+    # another order of each particle's sums changes their last bits; over
+    # the run's steps that grows by far less than a thousand roundings a step
+    tol = 1000 * a.itime * np.finfo(float).eps
+    for key in ("x", "z", "u", "w", "rho"):
+        va, vb = getattr(a, key), getattr(b, key)
+        assert np.abs(va - vb).max() <= tol * np.abs(va).max(), key
 
 
 def test_restore_keeps_a_later_tmax_and_refuses_other_changes(tmp_path):

@@ -9,7 +9,8 @@ Two ways to continue a run, which differ in what they promise:
   next in double precision (the list is
   ``fortran/io/checkpoint.f90``: particle state, the schemes' history, lagged
   SPS stress and granular viscosity, wall normals, moving objects, lost
-  particles, every clock and counter), the inputs that built the run and the
+  particles, every clock and counter, and where the sweep's pair list was
+  made, since the order of each particle's sums follows it), the inputs that built the run and the
   writers' counters.  :func:`restore_checkpoint` puts it back into a new
   Simulation of the same case: the run continues bit for bit, and the
   writers cut their files (``DT``, ``ENERGY``, the HDF5 frames) back to what
@@ -430,6 +431,10 @@ _INTEGER_ENTRIES = frozenset({"iflag", "itime", "ngrab", "ngrab_det",
                               "capped"})
 #: Integer entries the core keeps in 64 bits; the others are 32-bit.
 _LONG_ENTRIES = frozenset({"itime", "capped"})
+#: Entries a checkpoint may lack: the sweep's pair list (whether it is in use
+#: and where it was made).  Without them the restored run makes a new list
+#: at its first step, and goes on equal to round-off, not to the bit.
+_OPTIONAL_ENTRIES = frozenset({"pair_list_made", "pair_list_at"})
 
 
 def _check_entries(path: Path, entries: Mapping[str, np.ndarray],
@@ -551,7 +556,9 @@ def restore_checkpoint(sim, ckpt: Checkpoint) -> None:
               for k, name, n, flags in sim._core.checkpoint_entries()}
     problems = []
     for name, (k, n, flags) in target.items():
-        if n >= 0 and name not in ckpt.entries:
+        if n >= 0 and name not in ckpt.entries and not (
+                name in _OPTIONAL_ENTRIES
+                and _OPTIONAL_ENTRIES.isdisjoint(ckpt.entries)):
             problems.append(f'"{name}" is used by this run but not saved')
     for name, values in ckpt.entries.items():
         if name not in target:
