@@ -14,7 +14,8 @@ module filters
     use status, only: SPH_OK
     use kernels, only: kernel_t, kernel_eval
     use particles, only: particles_t
-    use neighbours, only: cell_grid_t, grid_build, grid_ranges, MAX_RANGES
+    use neighbours, only: cell_grid_t, grid_build, grid_full_ranges, &
+                          MAX_FULL_RANGES
     implicit none
     private
     public :: FILTER_NONE, FILTER_SHEPARD, FILTER_MLS, density_filter, &
@@ -27,6 +28,9 @@ module filters
 contains
 
     !> Replace the fluid densities by their filtered values (p, cs not set).
+    !>
+    !> Each particle sums over the full stencil of its cell, the particles
+    !> on threads: its sums are added in one order on any number of them.
     subroutine density_filter(pt, k, kind, grid, stat, errmsg)
         type(particles_t), intent(inout) :: pt
         type(kernel_t), intent(in) :: k
@@ -37,47 +41,22 @@ contains
         integer(ip), allocatable :: mask(:)
         real(wp), allocatable :: xs(:), zs(:), ms(:), vs(:), a(:, :), &
                                  beta(:, :), rsum(:)
-        integer(ip) :: n, s, i, t, lo(MAX_RANGES), hi(MAX_RANGES), j, nr
-        real(wp) :: shift(MAX_RANGES)
-        real(wp) :: drx, drz, rr2, wk(1), fk(1), wi, wj
+        integer(ip) :: n, s, i, cap
         allocate (mask(pt%np))
         mask = 0
         mask(pt%nb + 1:) = pt%iflag(pt%nb + 1:)
         call grid_build(grid, pt%x, pt%z, mask, 2 * k%h, stat, errmsg)
         if (stat /= SPH_OK) return
         n = grid%n
-        allocate (xs(n), zs(n), ms(n), vs(n), rsum(n))
+        cap = (2 * grid%nsub + 1)**2 * grid%max_occupancy
+        allocate (xs(n), zs(n), ms(n), vs(n), rsum(n), a(6, n), beta(3, n))
         do s = 1, n
             i = grid%order(s)
             xs(s) = pt%x(i); zs(s) = pt%z(i); ms(s) = pt%mass(i)
             vs(s) = pt%mass(i) / pt%rho(i)
         end do
         ! a(1:6, s): moments 1, dx, dz, dx dx, dx dz, dz dz (A is symmetric)
-        allocate (a(6, n), beta(3, n))
-        a = 0
-        rsum = 0
-        do s = 1, n
-            a(1, s) = a(1, s) + k%w0 * vs(s)
-            rsum(s) = rsum(s) + k%w0 * ms(s)
-            call grid_ranges(grid, s, lo, hi, shift, nr)
-            do t = 1, nr
-                do j = lo(t), hi(t)
-                    drx = xs(s) - shift(t) - xs(j); drz = zs(s) - zs(j)
-                    rr2 = drx * drx + drz * drz
-                    if (rr2 < k%four_h2 .and. rr2 > 1.0e-18_wp) then
-                        call kernel_eval(k, 1_ip, [rr2], wk, fk)
-                        wi = wk(1) * vs(j)
-                        wj = wk(1) * vs(s)
-                        a(:, s) = a(:, s) + wi * [1.0_wp, drx, drz, &
-                                                  drx * drx, drx * drz, drz * drz]
-                        a(:, j) = a(:, j) + wj * [1.0_wp, -drx, -drz, &
-                                                  drx * drx, drx * drz, drz * drz]
-                        rsum(s) = rsum(s) + ms(j) * wk(1)
-                        rsum(j) = rsum(j) + ms(s) * wk(1)
-                    end if
-                end do
-            end do
-        end do
+        call filter_sums(grid, k, cap, n, xs, zs, ms, vs, a=a, rsum=rsum)
         if (kind == FILTER_SHEPARD) then
             do s = 1, n
                 pt%rho(grid%order(s)) = rsum(s) / a(1, s)
@@ -87,28 +66,73 @@ contains
         do s = 1, n
             beta(:, s) = mls_beta(a(:, s))
         end do
-        rsum = 0
-        do s = 1, n
-            rsum(s) = rsum(s) + beta(1, s) * k%w0 * ms(s)
-            call grid_ranges(grid, s, lo, hi, shift, nr)
-            do t = 1, nr
-                do j = lo(t), hi(t)
-                    drx = xs(s) - shift(t) - xs(j); drz = zs(s) - zs(j)
-                    rr2 = drx * drx + drz * drz
-                    if (rr2 < k%four_h2 .and. rr2 > 1.0e-18_wp) then
-                        call kernel_eval(k, 1_ip, [rr2], wk, fk)
-                        rsum(s) = rsum(s) + ms(j) * wk(1) * (beta(1, s) &
-                                  + beta(2, s) * drx + beta(3, s) * drz)
-                        rsum(j) = rsum(j) + ms(s) * wk(1) * (beta(1, j) &
-                                  - beta(2, j) * drx - beta(3, j) * drz)
-                    end if
-                end do
-            end do
-        end do
+        call filter_sums(grid, k, cap, n, xs, zs, ms, vs, beta=beta, rsum=rsum)
         do s = 1, n
             pt%rho(grid%order(s)) = rsum(s)
         end do
     end subroutine density_filter
+
+    !> For each sorted particle s, over itself and its neighbours j within
+    !> 2h (d = r_s - r_j): without beta, the moments a(:, s) = sum V_j W
+    !> [1, d, d d] and rsum(s) = sum m_j W; with beta, rsum(s) =
+    !> sum m_j W (beta_1 + beta_2 dx + beta_3 dz) of particle s's beta.
+    subroutine filter_sums(grid, k, cap, n, xs, zs, ms, vs, rsum, a, beta)
+        type(cell_grid_t), intent(in) :: grid
+        type(kernel_t), intent(in) :: k
+        integer(ip), intent(in) :: cap, n
+        real(wp), intent(in) :: xs(n), zs(n), ms(n), vs(n)
+        real(wp), intent(out) :: rsum(n)
+        real(wp), intent(out), optional :: a(6, n)
+        real(wp), intent(in), optional :: beta(3, n)
+        integer(ip), allocatable :: jb(:)
+        real(wp), allocatable :: dxb(:), dzb(:), rr2b(:), wb(:), fb(:)
+        integer(ip) :: s, t, j, m, nb, nr, lo(MAX_FULL_RANGES), &
+                       hi(MAX_FULL_RANGES)
+        real(wp) :: shift(MAX_FULL_RANGES), xi, drx, drz, rr2, wv, sm(6), sr
+        !$omp parallel default(shared) private(jb, dxb, dzb, rr2b, wb, fb, &
+        !$omp& s, t, j, m, nb, nr, lo, hi, shift, xi, drx, drz, rr2, wv, sm, sr)
+        allocate (jb(cap), dxb(cap), dzb(cap), rr2b(cap), wb(cap), fb(cap))
+        !$omp do schedule(dynamic, 64)
+        do s = 1, n
+            call grid_full_ranges(grid, grid%pcell(grid%order(s)), lo, hi, &
+                                  shift, nr)
+            nb = 0
+            do t = 1, nr
+                xi = xs(s) - shift(t)
+                do j = lo(t), hi(t)
+                    drx = xi - xs(j); drz = zs(s) - zs(j)
+                    rr2 = drx * drx + drz * drz
+                    if (rr2 < k%four_h2 .and. rr2 > 1.0e-18_wp) then
+                        nb = nb + 1
+                        jb(nb) = j; dxb(nb) = drx; dzb(nb) = drz
+                        rr2b(nb) = rr2
+                    end if
+                end do
+            end do
+            call kernel_eval(k, nb, rr2b, wb, fb)
+            if (present(beta)) then
+                sr = beta(1, s) * k%w0 * ms(s)
+                do m = 1, nb
+                    sr = sr + ms(jb(m)) * wb(m) * (beta(1, s) &
+                         + beta(2, s) * dxb(m) + beta(3, s) * dzb(m))
+                end do
+                rsum(s) = sr
+            else
+                sm = [k%w0 * vs(s), 0.0_wp, 0.0_wp, 0.0_wp, 0.0_wp, 0.0_wp]
+                sr = k%w0 * ms(s)
+                do m = 1, nb
+                    wv = wb(m) * vs(jb(m))
+                    sm = sm + wv * [1.0_wp, dxb(m), dzb(m), dxb(m) * dxb(m), &
+                                    dxb(m) * dzb(m), dzb(m) * dzb(m)]
+                    sr = sr + ms(jb(m)) * wb(m)
+                end do
+                a(:, s) = sm
+                rsum(s) = sr
+            end if
+        end do
+        !$omp end do
+        !$omp end parallel
+    end subroutine filter_sums
 
     !> First column of the inverse of the symmetric 3x3 moment matrix.
     !>

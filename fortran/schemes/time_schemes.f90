@@ -264,15 +264,18 @@ contains
     !> In a multi-phase scene each fluid particle takes its phase's EOS,
     !> plus its backpressure when that is on (model.md eq. 20); boundary
     !> particles take the scene's EOS.
-    pure subroutine update_eos(sim, lo, hi)
+    subroutine update_eos(sim, lo, hi)
         type(simulation_t), intent(inout) :: sim
         integer(ip), intent(in) :: lo, hi
         integer(ip) :: i, k
         if (.not. allocated(sim%phase)) then
             if (sim%cfg%eos%kind == EOS_TAIT) then
-                sim%pt%p(lo:hi) = tait_pressure(sim%cfg%eos, sim%pt%rho(lo:hi))
-                sim%pt%cs(lo:hi) = tait_sound_speed(sim%cfg%eos, &
-                                                    sim%pt%rho(lo:hi))
+                ! (one entry each: the same bits on any number of threads)
+                !$omp parallel do simd schedule(static)
+                do i = lo, hi
+                    sim%pt%p(i) = tait_pressure(sim%cfg%eos, sim%pt%rho(i))
+                    sim%pt%cs(i) = tait_sound_speed(sim%cfg%eos, sim%pt%rho(i))
+                end do
             else
                 sim%pt%p(lo:hi) = eos_pressure(sim%cfg%eos, sim%pt%rho(lo:hi), &
                                                sim%pt%te(lo:hi))
@@ -421,7 +424,7 @@ contains
 
     !> mDBC: the wall particles that have a ghost keep the density the
     !> sweep gave them (not integrated: their rates are zeroed).
-    pure subroutine take_wall_densities(sim)
+    subroutine take_wall_densities(sim)
         type(simulation_t), intent(inout) :: sim
         integer(ip) :: i, nw
         nw = size(sim%ghosts, 2)

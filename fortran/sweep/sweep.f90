@@ -303,6 +303,8 @@ contains
         end if
         n = work%grid%n
         call ensure_work(work, pt%np, fp%sps, fp%gradients, fp%granular)
+        ! (copies, one entry each: the same bits on any number of threads)
+        !$omp parallel do schedule(static) private(i)
         do s = 1, n
             i = work%grid%order(s)
             work%x(s) = pt%x(i)
@@ -475,6 +477,7 @@ contains
         if (n < pt%np) then
             r%ax = 0; r%az = 0; r%ar = 0; r%ux = 0; r%wx = 0; r%ate = 0
         end if
+        !$omp parallel do schedule(static) private(i)
         do s = 1, n
             i = work%grid%order(s)
             r%ax(i) = work%ax(s)
