@@ -219,9 +219,10 @@ def drive(gov, clock, seconds_per_step, stretches):
 def test_governor_keeps_all_threads_when_they_are_faster():
     clock, calls = FakeClock(), []
     gov = ThreadGovernor(2, calls.append, clock=clock)
-    used = drive(gov, clock, {1: 1e-3, 2: 0.6e-3}, 6)
-    # a probe (one thread, then two), a period on two threads, a probe ...
-    assert used == [1, 2, 2, 1, 2, 2]
+    used = drive(gov, clock, {1: 1e-3, 2: 0.6e-3}, 9)
+    # a probe (one thread, then two in three short stretches, any of which
+    # could have ended it), a period on two threads, a probe ...
+    assert used == [1, 2, 2, 2, 2, 1, 2, 2, 2]
     assert gov.chosen == 2
     gov.finish()
     assert calls[-1] == 2
@@ -238,6 +239,36 @@ def test_governor_falls_back_to_one_thread_on_a_loaded_machine():
     assert gov.summary()["seconds_on"]["1"] > 0
     gov.finish()
     assert calls[-1] == 2
+
+
+def test_a_losing_probe_stops_early_and_probes_grow_rarer():
+    """On a loaded machine the probe of all threads stops after a fifth of
+    its time, and while one thread keeps winning the probes come at twice
+    the interval each time, up to eight periods."""
+    clock, calls = FakeClock(), []
+    gov = ThreadGovernor(2, calls.append, clock=clock, period=5.0)
+    rate = {1: 1e-3, 2: 4e-3}
+    probes, last = [], None
+    while clock.t < 200:
+        span = gov.before()
+        n = gov._current
+        if n == 2:
+            probes.append(clock.t)
+        steps = max(int(span / rate[n]), 1)
+        clock.t += steps * rate[n]
+        gov.after(steps, steps * rate[n])
+        last = n
+    assert last == 1 and gov.chosen == 1
+    # each probe of two threads is one short stretch
+    assert gov.summary()["seconds_on"]["2"] <= len(probes) * (
+        gov.early_share * gov.probe_seconds + rate[2])
+    gaps = np.diff(probes)
+    period = gov.period
+    assert np.allclose(gaps[:4], [period, 2 * period, 4 * period,
+                                  8 * period], atol=2 * gov.probe_seconds)
+    assert np.allclose(gaps[4:], 8 * period, atol=2 * gov.probe_seconds)
+    # on two threads less than 1 % of the run, against 5 % without
+    assert gov.summary()["seconds_on"]["2"] < 0.01 * clock.t
 
 
 def test_governor_with_one_thread_does_nothing():

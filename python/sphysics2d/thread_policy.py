@@ -42,7 +42,12 @@ class ThreadGovernor:
     says how long (wall seconds) that stretch should be; ``after(steps,
     wall)`` records it.  A probe times ``probe_seconds`` on each candidate;
     the faster runs until ``period`` seconds have passed, then they are
-    timed again.  With ``n_max`` 1 it does nothing.
+    timed again.  A probe of ``n_max`` threads that is already
+    ``early_factor`` times slower than one thread after ``early_share`` of
+    its time stops there (on a loaded machine it is several times slower,
+    and each probe would otherwise lose most of its length), and while one
+    thread keeps winning the period doubles, up to ``max_backoff`` times.
+    With ``n_max`` 1 it does nothing.
     """
 
     n_max: int
@@ -53,6 +58,9 @@ class ThreadGovernor:
     probe_seconds: float = 0.25
     #: the larger count is kept unless one thread is this much faster
     margin: float = 0.05
+    early_share: float = 0.2
+    early_factor: float = 1.5
+    max_backoff: int = 8
     clock: object = time.perf_counter
     chosen: int = 0
     rates: dict = field(default_factory=dict)
@@ -61,6 +69,7 @@ class ThreadGovernor:
     _probe: dict = field(default_factory=dict)
     _current: int = 0
     _next_probe: float = 0.0
+    _backoff: int = 1
 
     @property
     def active(self) -> bool:
@@ -81,6 +90,9 @@ class ThreadGovernor:
             self.set_threads(n)
             self._current = n
         if self._queue:
+            if self._queue[0] == self.n_max and 1 in self.rates:
+                # short stretches, so that a losing probe can stop early
+                return self.early_share * self.probe_seconds
             return self.probe_seconds
         return max(self._next_probe - now, self.probe_seconds)
 
@@ -98,15 +110,24 @@ class ThreadGovernor:
         done, took = self._probe.get(n, (0, 0.0))
         done, took = done + steps, took + wall
         self._probe[n] = (done, took)
-        if took < 0.5 * self.probe_seconds:
+        # (0.8: a stretch ends at a whole step, a little short of its length)
+        losing = (n == self.n_max and 1 in self.rates
+                  and took >= 0.8 * self.early_share * self.probe_seconds
+                  and took / done > self.early_factor * self.rates[1])
+        if took < 0.5 * self.probe_seconds and not losing:
             return
         self.rates[n] = took / done
         self._queue.pop(0)
         if not self._queue:
             self._probe = {}
             one, many = self.rates[1], self.rates[self.n_max]
+            was = self.chosen
             self.chosen = 1 if one < (1 - self.margin) * many else self.n_max
-            self._next_probe = self.clock() + self.period
+            if self.chosen == 1 and was == 1:
+                self._backoff = min(2 * self._backoff, self.max_backoff)
+            else:
+                self._backoff = 1
+            self._next_probe = self.clock() + self._backoff * self.period
 
     def finish(self) -> None:
         """Leave the process at the run's maximum thread count."""
