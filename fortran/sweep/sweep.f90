@@ -265,7 +265,7 @@ contains
         logical, intent(in), optional :: reuse_pairs
         !> mDBC: from each wall particle to its ghost (2, nb)
         real(wp), intent(in), optional :: ghosts(:, :)
-        integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads, row
+        integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads
         integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list
         real(wp) :: visc_dt
         logical :: vort
@@ -436,31 +436,15 @@ contains
         ! particle's sums are added in the same order for any number of
         ! threads, one included.
         visc_dt = r%visc_dt
-        !$omp parallel default(shared) private(tid, parity, c, s, row, k) &
+        !$omp parallel default(shared) private(tid, parity, c) &
         !$omp& reduction(max:visc_dt)
         tid = thread_index()
         do parity = 1, 2
             !$omp do schedule(dynamic, 1)
             do c = parity, work%nchunk, 2
-                if (list_mode == 1) work%ch(c)%npl = 0
                 work%ch(c)%npair = 0
-                if (work%by_columns) then
-                    do row = 0, work%grid%ncz - 1
-                        k = row * work%grid%ncx
-                        do s = work%grid%cell_end(k + work%ch(c)%lane0) + 1, &
-                               work%grid%cell_end(k + work%ch(c)%lane1 + 1)
-                            call sweep_particle(work, work%bt(tid), &
-                                                work%ch(c), fp, s, visc_dt, &
-                                                vort, list_mode, wall)
-                        end do
-                    end do
-                else
-                    do s = work%ch(c)%first, work%ch(c)%last
-                        call sweep_particle(work, work%bt(tid), work%ch(c), &
-                                            fp, s, visc_dt, vort, list_mode, &
-                                            wall)
-                    end do
-                end if
+                call sweep_chunk(work, work%bt(tid), c, fp, visc_dt, vort, &
+                                 list_mode, wall)
             end do
             !$omp end do
         end do
@@ -702,6 +686,36 @@ contains
     end subroutine plan_chunks
 
     !> All pair terms between sorted particle s and its forward candidates.
+    !> Sweep the particles of chunk c in its order (`plan_chunks`): whole
+    !> cell rows, or row by row the cells of its columns.
+    subroutine sweep_chunk(work, b, c, fp, visc_dt, vort, list_mode, wall)
+        type(sweep_work_t), intent(inout), target :: work
+        type(batch_t), intent(inout), target :: b
+        integer(ip), intent(in) :: c
+        type(force_params_t), intent(in) :: fp
+        real(wp), intent(inout) :: visc_dt
+        logical, intent(in) :: vort
+        integer(ip), intent(in) :: list_mode   !< as `sweep_particle`'s
+        type(wall_t), intent(in), optional :: wall
+        integer(ip) :: s, row, k
+        if (list_mode == 1 .or. list_mode == 3) work%ch(c)%npl = 0
+        if (work%by_columns) then
+            do row = 0, work%grid%ncz - 1
+                k = row * work%grid%ncx
+                do s = work%grid%cell_end(k + work%ch(c)%lane0) + 1, &
+                       work%grid%cell_end(k + work%ch(c)%lane1 + 1)
+                    call sweep_particle(work, b, work%ch(c), fp, s, visc_dt, &
+                                        vort, list_mode, wall)
+                end do
+            end do
+        else
+            do s = work%ch(c)%first, work%ch(c)%last
+                call sweep_particle(work, b, work%ch(c), fp, s, visc_dt, vort, &
+                                    list_mode, wall)
+            end do
+        end if
+    end subroutine sweep_chunk
+
     subroutine sweep_particle(work, b, ch, fp, s, visc_dt, vort, list_mode, &
                               wall)
         type(sweep_work_t), intent(inout), target :: work
@@ -1043,7 +1057,7 @@ contains
         real(wp), intent(in) :: at(:)
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
-        integer(ip) :: s, i, n, c, row, k, cap, np
+        integer(ip) :: s, i, n, c, cap, np
         real(wp) :: visc_dt
         np = pt%np
         work%list_ok = .false.
@@ -1064,24 +1078,9 @@ contains
         call plan_chunks(work)
         call list_begin(work, fp)
         visc_dt = 0
-        ! in the order of the sweep (`compute_rates`), on one thread
+        ! each chunk's list as the sweep makes it (`compute_rates`)
         do c = 1, work%nchunk
-            work%ch(c)%npl = 0
-            if (work%by_columns) then
-                do row = 0, work%grid%ncz - 1
-                    k = row * work%grid%ncx
-                    do s = work%grid%cell_end(k + work%ch(c)%lane0) + 1, &
-                           work%grid%cell_end(k + work%ch(c)%lane1 + 1)
-                        call sweep_particle(work, work%bt(1), work%ch(c), fp, &
-                                            s, visc_dt, .false., 3_ip)
-                    end do
-                end do
-            else
-                do s = work%ch(c)%first, work%ch(c)%last
-                    call sweep_particle(work, work%bt(1), work%ch(c), fp, s, &
-                                        visc_dt, .false., 3_ip)
-                end do
-            end if
+            call sweep_chunk(work, work%bt(1), c, fp, visc_dt, .false., 3_ip)
         end do
         work%xl(1:n) = work%x(1:n)
         work%zl(1:n) = work%z(1:n)
