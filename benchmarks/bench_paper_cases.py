@@ -10,7 +10,10 @@ projected wall time to the case's tmax at the time step the run has
 reached, and ``--full`` runs them to the end.
 
     python benchmarks/bench_paper_cases.py [CASE ...] [--steps 300] [--full]
-        [--threads N] [--quick]
+        [--threads N] [--set KEY=VALUE ...] [--quick]
+
+``--set numerics.dx=0.0073`` runs the movable bed at the paper's particle
+count (the dx its 33 708 particles come from; its stated 5 mm gives 75 198).
 
 e.g. ``granular_collapse_lajeunesse --full`` runs the collapse to 1 s (about
 6 minutes).
@@ -39,13 +42,24 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a case setting by dotted name, e.g. numerics.dx="
+                         "0.0073 (repeatable)")
     add_quick(ap)
     args = ap.parse_args(argv)
     warm = WARM_STEPS
     if args.quick:
         args.steps, args.full, warm = 2, False, 1
+    settings = {}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep:
+            ap.error(f"--set {item!r}: give KEY=VALUE")
+        settings[key.strip()] = float(value)
     core.set_threads(args.threads)
     print_machine()
+    if settings:
+        print("settings: " + ", ".join(f"{k}={v:g}" for k, v in settings.items()))
     print(f"threads: {core.threads()[0]}, wall time")
     for name in args.cases:
         if name not in PAPER:
@@ -58,6 +72,8 @@ def main(argv=None):
     for name in args.cases:
         paper_s, paper_np, factor = PAPER[name]
         case = load_case(CASES / f"{name}.toml")
+        if settings:
+            case = case.with_overrides(settings)
         sim = case.to_simulation()
         t0 = time.perf_counter()
         if args.full:
