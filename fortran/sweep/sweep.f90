@@ -197,8 +197,8 @@ module sweep
         integer(ip) :: nchunk = 0
         logical :: by_columns = .false.
         type(chunk_t), allocatable :: ch(:)
-        ! -- the pair list kept from a step's first evaluation for its
-        !    second (`compute_rates`): for each sorted particle s of chunk c
+        ! -- the pair list kept from the evaluation that made it for the
+        !    ones after (`compute_rates`): for each sorted particle s of chunk c
         !    the candidates j within 2h + skin of it (kinds that pair) are
         !    ch(c)%pl_j(pl_start(s) : pl_end(s)); xl, zl the positions the
         !    list was made at, nl the particles in the sweep then
