@@ -540,3 +540,35 @@ def test_report_accuracy_on_a_scheduler_that_does_not_answer(tmp_path,
         pytest.skip("needs ../shared/data")
     assert rc == 2
     assert f"--scheduler 'tcp://127.0.0.1:{port}': no Dask scheduler" in err
+
+
+def test_an_interrupt_does_not_print_distributeds_cancel_traceback():
+    """distributed's `sync` may fail in its `cancel` callback when Ctrl-C
+    comes before its future exists; the sweep drops that one record from
+    tornado's log and keeps every other."""
+    import logging
+
+    src = ("def cancel():\n"
+           "    if future is not None:\n"
+           "        pass\n"
+           "    future = None\n")
+    where = {}
+    exec(compile(src, str(Path("site-packages") / "distributed" / "utils.py"),
+                 "exec"), where)
+    try:
+        where["cancel"]()
+    except NameError:
+        bug = sys.exc_info()
+    try:
+        raise ValueError("a real fault")
+    except ValueError:
+        real = sys.exc_info()
+    quiet = sweep._DistributedCancelNoise()
+
+    def record(exc_info):
+        return logging.LogRecord("tornado.application", logging.ERROR, "f", 1,
+                                 "Exception in callback", None, exc_info)
+
+    assert not quiet.filter(record(bug))
+    assert quiet.filter(record(real))
+    assert quiet.filter(record(None))

@@ -1405,6 +1405,8 @@ def _run(sw: Sweep, jobs: list[dict], outdir: Path, address, workers,
     interrupted = False
     futures = {}
     event_name = None
+    quiet = _DistributedCancelNoise()
+    logging.getLogger("tornado.application").addFilter(quiet)
     try:
         if todo:
             distributed = _need("distributed")
@@ -1464,12 +1466,15 @@ def _run(sw: Sweep, jobs: list[dict], outdir: Path, address, workers,
             for fut in futures:
                 fut.cancel()
     finally:
-        if owned is not None:
-            try:
-                owned.close()
-            finally:
-                if cluster is not None:
-                    cluster.close()
+        try:
+            if owned is not None:
+                try:
+                    owned.close()
+                finally:
+                    if cluster is not None:
+                        cluster.close()
+        finally:
+            logging.getLogger("tornado.application").removeFilter(quiet)
     df = _save(rows, jobs, sw, outdir, partial=interrupted)
     df.attrs["output"] = str(outdir)
     failed = int((df["status"] != "finished").sum())
@@ -1478,6 +1483,26 @@ def _run(sw: Sweep, jobs: list[dict], outdir: Path, address, workers,
     if interrupted:
         raise KeyboardInterrupt
     return df
+
+
+class _DistributedCancelNoise(logging.Filter):
+    """Drops the traceback that an interrupt can leave on the event loop's
+    log: when Ctrl-C reaches a blocking call of the Dask client before that
+    call has made its future, distributed's ``sync`` schedules a ``cancel``
+    that fails on the unset future (NameError in ``distributed/utils.py``)
+    and tornado logs it.  The sweep has stopped as asked; the traceback
+    would only tell the user of a fault that is not theirs."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        if not isinstance(exc, NameError):
+            return True
+        import traceback
+
+        frames = traceback.extract_tb(exc.__traceback__)
+        last = frames[-1] if frames else None
+        return not (last is not None and last.name == "cancel"
+                    and Path(last.filename).parent.name == "distributed")
 
 
 def _save(rows: dict, jobs: list[dict], sw: Sweep, outdir: Path,
