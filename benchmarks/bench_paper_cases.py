@@ -27,6 +27,7 @@ from pathlib import Path
 
 from benchlib import add_quick, print_machine
 from sphysics2d import core
+from sphysics2d.cli.common import parse_overrides
 from sphysics2d.input.case import load_case
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
@@ -42,24 +43,23 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--full", action="store_true")
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="a case setting by dotted name, e.g. numerics.dx="
-                         "0.0073 (repeatable)")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="as sphysics2d run --set: a case key by dotted name, "
+                         "e.g. numerics.dx=0.0075, or a core option "
+                         "(repeatable)")
     add_quick(ap)
     args = ap.parse_args(argv)
     warm = WARM_STEPS
     if args.quick:
         args.steps, args.full, warm = 2, False, 1
-    settings = {}
-    for item in args.set:
-        key, sep, value = item.partition("=")
-        if not sep:
-            ap.error(f"--set {item!r}: give KEY=VALUE")
-        settings[key.strip()] = float(value)
+    try:
+        options, settings = parse_overrides(args.set, allow_case_keys=True)
+    except ValueError as err:
+        ap.error(str(err))
     core.set_threads(args.threads)
     print_machine()
-    if settings:
-        print("settings: " + ", ".join(f"{k}={v:g}" for k, v in settings.items()))
+    if args.set:
+        print("settings: " + ", ".join(args.set))
     print(f"threads: {core.threads()[0]}, wall time")
     for name in args.cases:
         if name not in PAPER:
@@ -74,7 +74,7 @@ def main(argv=None):
         case = load_case(CASES / f"{name}.toml")
         if settings:
             case = case.with_overrides(settings)
-        sim = case.to_simulation()
+        sim = case.to_simulation(**options)
         t0 = time.perf_counter()
         if args.full:
             sim.run()
