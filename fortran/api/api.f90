@@ -588,7 +588,8 @@ contains
             pt%mass = state(:, F_MASS); pt%te = state(:, F_TE)
             pt%iflag = iflag
         end associate
-        slots(handle)%sim%new_pair_list = .true.
+        ! (the sweep's pair list is of the old state)
+        slots(handle)%sim%work%list_ok = .false.
     end subroutine set_state
 
     !> Copy the state out (same layout as `set_state`).
@@ -845,7 +846,7 @@ contains
         call resume_from_output(slots(handle)%sim, nint(itime, i8), &
                                 real(time, wp), int(ngrab, ip), real(dt, wp), &
                                 int(ngrab_det, ip), st, errmsg)
-        slots(handle)%sim%new_pair_list = .true.
+        slots(handle)%sim%work%list_ok = .false.
         stat = st
     end subroutine restart_from_output
 end module api

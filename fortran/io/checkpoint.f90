@@ -327,12 +327,11 @@ contains
             if (.not. pair_list_kept(sim%cfg%fp, sim%work)) then
                 call absent()
             else
-                tmp = [merge(1.0_wp, 0.0_wp, sim%work%list_ok .and. &
-                                             .not. sim%new_pair_list)]
+                tmp = [merge(1.0_wp, 0.0_wp, sim%work%list_ok)]
                 call values(tmp)
                 if (mode == CK_PUT .and. stat == SPH_OK) then
                     sim%pair_list_restored = tmp(1) /= 0
-                    sim%new_pair_list = tmp(1) == 0
+                    sim%work%list_ok = .false.
                 end if
             end if
         case (97)
@@ -340,11 +339,11 @@ contains
             if (.not. pair_list_kept(sim%cfg%fp, sim%work)) then
                 call absent()
             else
-                if (allocated(sim%pair_list_at)) deallocate (sim%pair_list_at)
-                allocate (sim%pair_list_at(2 * sim%pt%np))
-                call pair_list_positions(sim%work, sim%pt%np, sim%pair_list_at)
-                call values(sim%pair_list_at)
-                if (mode /= CK_PUT) deallocate (sim%pair_list_at)
+                deallocate (tmp)
+                allocate (tmp(2 * sim%pt%np))
+                call pair_list_positions(sim%work, sim%pt%np, tmp)
+                call values(tmp)
+                if (mode == CK_PUT .and. stat == SPH_OK) sim%pair_list_at = tmp
             end if
         case default
             n = CK_END

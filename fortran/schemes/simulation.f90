@@ -103,9 +103,6 @@ module simulation
         !> the evaluation in progress is the second of a two-stage step
         !> (predictor-corrector, symplectic, Vila's)
         logical :: half_step_eval = .false.
-        !> the next evaluation makes a new pair list (`compute_rates`): at
-        !> the start and when the state is set from outside
-        logical :: new_pair_list = .true.
         !> a checkpoint's pair list to make again before the next evaluation:
         !> the positions it was made at (x then z, `remake_pair_list`)
         logical :: pair_list_restored = .false.

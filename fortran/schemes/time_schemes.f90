@@ -369,8 +369,7 @@ contains
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, wall=sim%wall, vorticity=want_vort, &
                                vol=sim%vol, energy=sim%etot, &
-                               slopes=sim%slopes_lag, &
-                               reuse_pairs=.not. sim%new_pair_list)
+                               slopes=sim%slopes_lag)
         else
             call compute_rates(sim%pt, sim%cfg%fp, sim%work, sim%rates, stat, &
                                errmsg, tau=sim%tau, wall=sim%wall, eta=sim%eta, &
@@ -379,11 +378,9 @@ contains
                                nu_water=sim%phase_nu, vorticity=want_vort, &
                                vol=sim%vol, energy=sim%pt%te, &
                                slopes=sim%slopes_lag, btr=sim%btr, &
-                               gam=sim%gam, reuse_pairs=.not. sim%new_pair_list, &
-                               ghosts=sim%ghosts)
+                               gam=sim%gam, ghosts=sim%ghosts)
         end if
         if (stat /= SPH_OK) return
-        sim%new_pair_list = .false.
         if (allocated(sim%ghosts)) call take_wall_densities(sim)
         if (allocated(sim%bodies%body)) call body_forces(sim%bodies, sim%pt, &
             sim%cfg%fp, sim%work, sim%rates, sim%wall, sim%links, &

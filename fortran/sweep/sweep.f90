@@ -239,8 +239,7 @@ contains
     !> `slopes` the gradients of the last evaluation (TVD).
     subroutine compute_rates(pt, fp, work, r, stat, errmsg, tau, wall, eta, &
                              phase, rho_ref, sediment, nu_water, vorticity, &
-                             vol, energy, slopes, btr, gam, reuse_pairs, &
-                             ghosts)
+                             vol, energy, slopes, btr, gam, ghosts)
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(inout) :: work
@@ -260,12 +259,9 @@ contains
         !> single-phase granular: |gamma_dot| of each particle (last
         !> evaluation), for the basal friction of wall pairs
         real(wp), intent(in), optional :: gam(:)
-        !> the pairs may come from the list of an earlier evaluation (see
-        !> below); false makes a new list
-        logical, intent(in), optional :: reuse_pairs
         !> mDBC: from each wall particle to its ghost (2, nb)
         real(wp), intent(in), optional :: ghosts(:, :)
-        integer(ip) :: s, i, n, cap, k, c, parity, tid, nthreads
+        integer(ip) :: s, i, n, k, c, parity, tid
         integer(ip) :: list_mode   ! 0 grid only, 1 grid + make the list, 2 list
         real(wp) :: visc_dt
         logical :: vort
@@ -278,21 +274,17 @@ contains
         ! now within 2h is in it; the sweep tests 2h as always): the same
         ! pairs, with no grid to build and no cells to search.  The list
         ! and the cell order it was made in decide the order of each
-        ! particle's sums, so the caller asks for a new one where a run
-        ! must be able to start again to the same bits (`reuse_pairs`
-        ! false: after an output, a checkpoint, a change of state).  Not
-        ! with floating bodies, whose own search reads the grid, the
-        ! kernel gradient correction (its own search) or a periodic grid.
-        ! A checkpoint keeps the positions the list was made at
-        ! (`pair_list_positions`), from which a restart makes the same list
-        ! (`remake_pair_list`).
+        ! particle's sums, so a checkpoint keeps the positions the list was
+        ! made at (`pair_list_positions`), from which a restart makes the
+        ! same list (`remake_pair_list`); a state set from outside drops it
+        ! (`list_ok`).  Not with floating bodies, whose own search reads the
+        ! grid, the kernel gradient correction (its own search) or a
+        ! periodic grid.
         list_mode = 0
         if (pair_list_kept(fp, work)) then
             list_mode = 1
-            if (present(reuse_pairs)) then
-                if (reuse_pairs .and. work%list_ok) then
-                    if (list_still_valid(work, pt)) list_mode = 2
-                end if
+            if (work%list_ok) then
+                if (list_still_valid(work, pt)) list_mode = 2
             end if
         end if
         if (list_mode /= 2) then
@@ -318,12 +310,7 @@ contains
             work%cs(s) = pt%cs(i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
-        ! the largest batch: all candidates, nsub + 1 + nsub (2 nsub + 1)
-        ! cells
-        cap = (2 * work%grid%nsub**2 + 2 * work%grid%nsub + 1) &
-              * work%grid%max_occupancy + 8
-        nthreads = max_threads()
-        call ensure_batches(work, fp, cap, nthreads)
+        call ensure_batches(work, fp)
         if (present(ghosts)) then
             ! the walls' state from their ghosts, before anything reads it
             if (size(r%rho_wall) /= size(ghosts, 2)) then
@@ -450,12 +437,7 @@ contains
         end do
         !$omp end parallel
         r%visc_dt = visc_dt
-        if (list_mode == 1) then
-            work%xl(1:n) = work%x(1:n)
-            work%zl(1:n) = work%z(1:n)
-            work%nl = n
-            work%list_ok = .true.
-        end if
+        if (list_mode == 1) call list_end(work, n)
         ! (a particle out of the sweep has zero rates; when all are in it,
         ! the scatter writes every entry)
         if (n < pt%np) then
@@ -593,12 +575,16 @@ contains
         end if
     end subroutine ensure_work
 
-    !> A batch scratch of `cap` entries for each of `nthreads` threads.
-    subroutine ensure_batches(work, fp, cap, nthreads)
+    !> A batch scratch for each thread of the next parallel region, of the
+    !> largest batch of the grid: all candidates of nsub + 1 + nsub
+    !> (2 nsub + 1) cells.
+    subroutine ensure_batches(work, fp)
         type(sweep_work_t), intent(inout) :: work
         type(force_params_t), intent(in) :: fp
-        integer(ip), intent(in) :: cap, nthreads
-        integer(ip) :: t
+        integer(ip) :: t, cap, nthreads
+        cap = (2 * work%grid%nsub**2 + 2 * work%grid%nsub + 1) &
+              * work%grid%max_occupancy + 8
+        nthreads = max_threads()
         if (allocated(work%bt)) then
             if (work%batch_size >= cap .and. size(work%bt) >= nthreads) return
             deallocate (work%bt)
@@ -685,7 +671,6 @@ contains
         end subroutine add_chunk
     end subroutine plan_chunks
 
-    !> All pair terms between sorted particle s and its forward candidates.
     !> Sweep the particles of chunk c in its order (`plan_chunks`): whole
     !> cell rows, or row by row the cells of its columns.
     subroutine sweep_chunk(work, b, c, fp, visc_dt, vort, list_mode, wall)
@@ -716,6 +701,7 @@ contains
         end if
     end subroutine sweep_chunk
 
+    !> All pair terms between sorted particle s and its forward candidates.
     subroutine sweep_particle(work, b, ch, fp, s, visc_dt, vort, list_mode, &
                               wall)
         type(sweep_work_t), intent(inout), target :: work
@@ -1057,7 +1043,7 @@ contains
         real(wp), intent(in) :: at(:)
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
-        integer(ip) :: s, i, n, c, cap, np
+        integer(ip) :: s, i, n, c, np
         real(wp) :: visc_dt
         np = pt%np
         work%list_ok = .false.
@@ -1072,9 +1058,7 @@ contains
             work%z(s) = at(np + i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
-        cap = (2 * work%grid%nsub**2 + 2 * work%grid%nsub + 1) &
-              * work%grid%max_occupancy + 8
-        call ensure_batches(work, fp, cap, max_threads())
+        call ensure_batches(work, fp)
         call plan_chunks(work)
         call list_begin(work, fp)
         visc_dt = 0
@@ -1082,10 +1066,7 @@ contains
         do c = 1, work%nchunk
             call sweep_chunk(work, work%bt(1), c, fp, visc_dt, .false., 3_ip)
         end do
-        work%xl(1:n) = work%x(1:n)
-        work%zl(1:n) = work%z(1:n)
-        work%nl = n
-        work%list_ok = .true.
+        call list_end(work, n)
     end subroutine remake_pair_list
 
     !> Start a pair list for the n sorted particles of this sweep.
@@ -1101,6 +1082,17 @@ contains
         work%list_r2 = (2 * fp%kernel%h + skin)**2
         work%list_move2 = (0.5_wp * skin)**2
     end subroutine list_begin
+
+    !> The list just made, for the n sorted particles at their present
+    !> positions, serves the evaluations that follow (`list_still_valid`).
+    subroutine list_end(work, n)
+        type(sweep_work_t), intent(inout) :: work
+        integer(ip), intent(in) :: n
+        work%xl(1:n) = work%x(1:n)
+        work%zl(1:n) = work%z(1:n)
+        work%nl = n
+        work%list_ok = .true.
+    end subroutine list_end
 
     !> Room in a chunk's pair list for m more entries.
     subroutine list_reserve(ch, m)
