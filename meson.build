@@ -65,6 +65,24 @@ py.extension_module('_core',
   install: true,
   subdir: 'sphysics2d')
 
+# the same core in single precision (precision = "single"), without the
+# tests' probes
+f2py_out_single = custom_target('_core_single_f2py',
+  input: api_source_single,
+  output: ['_core_singlemodule.c', '_core_single-f2pywrappers2.f90'],
+  command: [py, '-m', 'numpy.f2py', '@INPUT@', '-m', '_core_single', '--lower',
+            '--build-dir', '@OUTDIR@'])
+
+py.extension_module('_core_single',
+  [f2py_out_single],
+  c_args: ['-Wno-unused-function', '-Wno-missing-field-initializers'],
+  fortran_args: core_args,
+  link_with: sphcore_single,
+  link_language: 'fortran',
+  dependencies: [fortranobject_dep, py_dep, omp_dep],
+  install: true,
+  subdir: 'sphysics2d')
+
 subdir('python/sphysics2d')
 
 # the bundled cases travel with the package (sphysics2d/cases)

@@ -13,9 +13,20 @@ option_table_src = custom_target('option_table',
           meson.project_source_root() / 'python/sphysics2d/options.py'],
   output: 'option_table.f90',
   command: [py, '@INPUT0@', '@INPUT1@', '@OUTPUT@'])
+# the working real kind: the core is compiled in double precision and, for
+# the per-run option precision = "single", once more in single precision
+kinds_src = {}
+foreach prec : [['double', 'real64', '2'], ['single', 'real32', '1']]
+  kinds_conf = configuration_data()
+  kinds_conf.set('PRECISION_NAME', prec[0])
+  kinds_conf.set('WORKING_REAL', prec[1])
+  kinds_conf.set('PRECISION_CODE', prec[2])
+  kinds_src += {prec[0]: configure_file(input: 'core/kinds.f90.in',
+                                        output: 'kinds_' + prec[0] + '.f90',
+                                        configuration: kinds_conf)}
+endforeach
 core_sources = [build_options_src, option_table_src] + files(
-  # core: kinds, error codes, threads, the particles, the options
-  'core/kinds.f90',
+  # core: error codes, threads, the particles, the options
   'core/status.f90',
   omp_dep.found() ? 'core/threads_openmp.f90' : 'core/threads_serial.f90',
   'core/particles.f90',
@@ -44,15 +55,26 @@ core_sources = [build_options_src, option_table_src] + files(
   'schemes/simulation.f90',
   'schemes/time_schemes.f90',
   'schemes/run_loop.f90',
-  # io: checkpoints; api: the surface f2py wraps, and the tests' probes
+  # io: checkpoints; api: the surface f2py wraps
   'io/checkpoint.f90',
   'api/api.f90',
-  'api/testing.f90',
 )
-# the modules f2py wraps: the API and the tests' probes
+# the tests' probes (double core only)
+testing_source = files('api/testing.f90')
+# the modules f2py wraps: the API, and in the double core the tests' probes
 api_source = files('api/api.f90', 'api/testing.f90')
+api_source_single = files('api/api.f90')
 
-sphcore = static_library('sphcore', core_sources,
+# each library keeps its modules in its own folder, so the two builds of
+# the same modules do not meet
+sphcore = static_library('sphcore',
+  [kinds_src['double']] + core_sources + testing_source,
+  fortran_args: core_args,
+  include_directories: include_directories('terms'),
+  dependencies: omp_dep,
+  pic: true)
+sphcore_single = static_library('sphcore_single',
+  [kinds_src['single']] + core_sources,
   fortran_args: core_args,
   include_directories: include_directories('terms'),
   dependencies: omp_dep,

@@ -123,11 +123,23 @@ def run_case(folder, **overrides):
     return sim, rec
 
 
-@pytest.mark.parametrize("name", ["Case1_early", "Case2_early", "Case3_early",
-                                  "Case4_early", "Case6_early", "Case7_early", "Case8_early"])
-def test_early_steps_match_to_round_off(name):
+EARLY = ["Case1_early", "Case2_early", "Case3_early", "Case4_early",
+         "Case6_early", "Case7_early", "Case8_early"]
+#: the cases the single-precision core runs (no Riemann solver)
+EARLY_SINGLE = ["Case1_early", "Case2_early", "Case3_early", "Case4_early",
+                "Case8_early"]
+
+
+@pytest.mark.parametrize("name, precision",
+                         [(n, "double") for n in EARLY]
+                         + [(n, "single") for n in EARLY_SINGLE])
+def test_early_steps_match_to_round_off(name, precision):
+    """Against the original to its round-off; the single-precision core
+    has round-off of its own as large, so its bounds are twice as wide."""
     folder = reference(name)
-    sim, rec = run_case(folder)
+    single = precision == "single"
+    sim, rec = run_case(folder, **({"precision": 1} if single else {}))
+    widen = 2.0 if single else 1.0
     wedge = np.zeros(sim.np, dtype=bool)
     for wg in getattr(sim, "_wedges", ()):
         wedge[wg["first"] - 1:wg["last"]] = True
@@ -142,7 +154,7 @@ def test_early_steps_match_to_round_off(name):
         ref = read_part_file(folder / f"{fname}.gz")
         assert ours.shape == ref.shape
         n = max(clock["itime"], 1)
-        tols = tolerances(sim, ref, n)
+        tols = {key: widen * v for key, v in tolerances(sim, ref, n).items()}
         scale = np.abs(ref).max(axis=0)
         for c, key in enumerate(COLS):
             diff = np.abs(ours[:, c] - ref[:, c])
@@ -154,9 +166,9 @@ def test_early_steps_match_to_round_off(name):
             assert diff.max() <= tols[key] * scale[c], (
                 fname, key, n, diff.max() / scale[c], tols[key])
         t, dt1, dt2, dt_new = ref_dt[k]
-        assert clock["time"] == pytest.approx(t, rel=(16 + n) * EPS)
-        assert clock["dt_new"] == pytest.approx(dt_new, rel=16 * EPS)
-        assert clock["dt_2"] == pytest.approx(dt2, rel=16 * EPS)
+        assert clock["time"] == pytest.approx(t, rel=widen * (16 + n) * EPS)
+        assert clock["dt_new"] == pytest.approx(dt_new, rel=widen * 16 * EPS)
+        assert clock["dt_2"] == pytest.approx(dt2, rel=widen * 16 * EPS)
 
 
 def energy_rms_error(rec, folder, col):

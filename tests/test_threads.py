@@ -115,6 +115,14 @@ def test_dam_break_case1_is_bit_identical_on_any_thread_count():
         lambda: Simulation.from_sphysics_case(path), 60))
 
 
+def test_single_precision_core_is_bit_identical_on_any_thread_count():
+    from sphysics2d.paths import resolve_case
+
+    path = resolve_case("dambreak_box")
+    assert_same_bits(states_on_threads(
+        lambda: Simulation.from_sphysics_case(path, precision=1), 60))
+
+
 @pytest.mark.parametrize("name", ["Case6", "Case8"])
 def test_original_floating_body_cases_are_bit_identical(name):
     """Case6: repulsive walls, floating bodies, Riemann solver; Case8:

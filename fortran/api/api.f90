@@ -791,12 +791,15 @@ contains
         character(len=512), intent(out) :: errmsg
         character(len=32) :: name
         integer(ip) :: nn, fl, st
+        real(wp) :: buf(n)   ! (the core's kind, which may be single)
         errmsg = ''
         values = 0
         if (.not. valid(handle, stat, errmsg)) return
         nn = n
+        buf = 0
         call ckpt_visit(slots(handle)%sim, int(k, ip), CK_GET, name, nn, fl, &
-                        values, st, errmsg)
+                        buf, st, errmsg)
+        values = buf
         stat = st
         if (stat == SPH_OK .and. nn /= n) call set_error(stat, errmsg, &
             SPH_VALUE_ERROR, 'checkpoint entry "'//trim(name)//'" changed size')

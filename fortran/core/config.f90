@@ -4,7 +4,7 @@
 !> `config_finalise`, and turned into the parameters of each part of the
 !> step (kernel, EOS, force sweep), so that hot loops never look at them.
 module config
-    use kinds, only: wp, ip
+    use kinds, only: wp, ip, WORKING_PRECISION
     use status, only: SPH_OK, SPH_VALUE_ERROR, set_error
     use kernels, only: kernel_t, kernel_init, kernel_valid
     use eos, only: eos_t, EOS_TAIT
@@ -60,6 +60,9 @@ module config
         !> 1: positions held in single precision, as the original's default
         !> build (its "Precision of XYZ variables" = 1); 2: double
         integer(ip) :: position_precision = 2
+        !> the arithmetic of the run: 2 double, 1 single (the core built in
+        !> single precision, `kinds`); a core runs only its own
+        integer(ip) :: precision = 2
         integer(ip) :: periodic_x = 0          !< i_periodicOBs(1)
         integer(ip) :: riemann = 0             !< iRiemannSolver: 0 none,
                                                !! 1 Vila, 2 Parshikov
@@ -164,6 +167,7 @@ contains
         case ('vorticity'); c%vorticity = value
         case ('variable_dt'); c%variable_dt = value
         case ('position_precision'); c%position_precision = value
+        case ('precision'); c%precision = value
         case ('periodic_x'); c%periodic_x = value
         case ('riemann'); c%riemann = value
         case ('tvd'); c%tvd = value
@@ -477,6 +481,28 @@ contains
             write (buf, '(a,i0)') 'position precision must be 1 (single) '// &
                 'or 2 (double); got ', c%position_precision
             call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%precision /= WORKING_PRECISION) then
+            write (buf, '(a,i0,a)') 'precision ', c%precision, ' is run by '// &
+                'the other build of the core: this one computes in '// &
+                trim(merge('single', 'double', WORKING_PRECISION == 1))
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, trim(buf)); return
+        end if
+        if (c%precision == 1 .and. c%riemann /= RIEMANN_NONE) then
+            ! (measured: its star state's difference of sound speeds leaves
+            ! Case6 and 7 several times their round-off from the original)
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'precision '// &
+                           'single is for scenes without a Riemann solver '// &
+                           '(riemann 0): the star state needs double')
+            return
+        end if
+        if (c%precision == 1 .and. (c%viscosity == VISC_GRANULAR .or. &
+                                    c%nphase > 0)) then
+            call set_error(stat, errmsg, SPH_VALUE_ERROR, 'precision '// &
+                           'single is for water scenes: the granular and '// &
+                           'two-phase scenes (and their implicit viscous '// &
+                           'solve) compute in double')
+            return
         end if
         if ((c%bc == BC_DALRYMPLE .and. c%ndt_dbc < 1) .or. &
             (c%density_filter > 0 .and. c%ndt_filter < 1)) then

@@ -161,12 +161,13 @@ contains
     !> Bytes the body set holds.
     pure real(wp) function body_set_bytes(bs) result(bytes)
         type(body_set_t), intent(in) :: bs
+        real(wp), parameter :: RB = storage_size(1.0_wp) / 8   !< bytes of a real
         bytes = 0
         if (.not. allocated(bs%body)) return
-        bytes = 8.0_wp * 26 * size(bs%body)
+        bytes = RB * 26 * size(bs%body)
         if (allocated(bs%body_of)) bytes = bytes + 4.0_wp * size(bs%body_of) &
-            + 8.0_wp * (size(bs%xr) + size(bs%zr))
-        if (allocated(bs%jn)) bytes = bytes + 4.0_wp * size(bs%jn) + 8.0_wp &
+            + RB * (size(bs%xr) + size(bs%zr))
+        if (allocated(bs%jn)) bytes = bytes + 4.0_wp * size(bs%jn) + RB &
             * (size(bs%dxn) + size(bs%dzn) + size(bs%rr2n) + size(bs%wn) &
                + size(bs%fn))
     end function body_set_bytes

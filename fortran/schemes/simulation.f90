@@ -2,6 +2,7 @@
 !> scheme's history, the sweep's work, the moving boundaries and the
 !> clock; what the run loop (`run_loop`) advances and the API holds.
 module simulation
+    use, intrinsic :: iso_fortran_env, only: real64
     use kinds, only: wp, ip, i8
     use particles, only: particles_t, particles_alloc
     use config, only: config_t
@@ -136,13 +137,15 @@ contains
     !> viscosities, phases, backpressure, wall normals, scheme history).
     pure function sim_memory(sim) result(bytes)
         type(simulation_t), intent(in) :: sim
-        real(wp) :: bytes(4)
+        real(real64) :: bytes(4)   !< (exact in any build of the core)
+        !> bytes of one real of this build
+        real(real64), parameter :: RB = storage_size(1.0_wp) / 8
         bytes = 0
         associate (pt => sim%pt, r => sim%rates, w => sim%work)
             bytes(1) = nbytes(pt%x) + nbytes(pt%z) + nbytes(pt%u) &
                 + nbytes(pt%w) + nbytes(pt%rho) + nbytes(pt%p) &
                 + nbytes(pt%mass) + nbytes(pt%te) + nbytes(pt%cs) &
-                + 4.0_wp * size(pt%iflag) + nbytes(sim%x0) + nbytes(sim%z0) &
+                + 4.0_real64 * size(pt%iflag) + nbytes(sim%x0) + nbytes(sim%z0) &
                 + nbytes(sim%u0) + nbytes(sim%w0) + nbytes(sim%rho_old) &
                 + nbytes(sim%te0) + nbytes(sim%xdot) + nbytes(sim%zdot) &
                 + nbytes(sim%udot) + nbytes(sim%wdot)
@@ -162,7 +165,7 @@ contains
                 + nbytes(w%nuw) + nbytes(w%conc) + nbytes(w%cw) &
                 + nbytes(w%cd) + nbytes(w%irho) + nbytes(w%bxx) + nbytes(w%bxz) &
                 + nbytes(w%bzx) + nbytes(w%bzz) + sweep_scratch_bytes(w)
-            if (allocated(w%grid%cell_end)) bytes(3) = bytes(3) + 4.0_wp &
+            if (allocated(w%grid%cell_end)) bytes(3) = bytes(3) + 4.0_real64 &
                 * (size(w%grid%cell_end) + size(w%grid%order) &
                    + size(w%grid%cell_of) + size(w%grid%pcell))
             bytes(4) = nbytes(sim%um1) + nbytes(sim%wm1) + nbytes(sim%rhom1) &
@@ -179,27 +182,27 @@ contains
                 + nbytes(sim%vol0) + nbytes(sim%vmass0) + nbytes(sim%vmx0) &
                 + nbytes(sim%vmz0) + nbytes(sim%ven0) + nbytes(r%av) &
                 + nbytes(w%en) + nbytes(w%vol) + nbytes(w%av)
-            if (allocated(sim%slopes_lag)) bytes(4) = bytes(4) + 8.0_wp &
+            if (allocated(sim%slopes_lag)) bytes(4) = bytes(4) + RB &
                 * (size(sim%slopes_lag) + size(r%slopes))
-            if (allocated(w%sl)) bytes(4) = bytes(4) + 8.0_wp &
+            if (allocated(w%sl)) bytes(4) = bytes(4) + RB &
                 * (size(w%sl) + size(w%gs))
-            if (allocated(sim%tau)) bytes(4) = bytes(4) + 8.0_wp * size(sim%tau)
-            if (allocated(sim%btr)) bytes(4) = bytes(4) + 8.0_wp * size(sim%btr)
+            if (allocated(sim%tau)) bytes(4) = bytes(4) + RB * size(sim%tau)
+            if (allocated(sim%btr)) bytes(4) = bytes(4) + RB * size(sim%btr)
             bytes(4) = bytes(4) + nbytes(sim%gam)
             bytes(3) = bytes(3) + nbytes(w%gam)
-            if (allocated(sim%vcorr)) bytes(4) = bytes(4) + 8.0_wp &
+            if (allocated(sim%vcorr)) bytes(4) = bytes(4) + RB &
                 * size(sim%vcorr)
             bytes(3) = bytes(3) + implicit_work_bytes(w%iv)
-            if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_wp &
+            if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_real64 &
                                                  * size(sim%phase)
             bytes(4) = bytes(4) + body_set_bytes(sim%bodies)
             if (allocated(w%el)) bytes(3) = bytes(3) + nbytes(w%el)
         end associate
     contains
-        pure real(wp) function nbytes(a)
+        pure real(real64) function nbytes(a)
             real(wp), allocatable, intent(in) :: a(:)
             nbytes = 0
-            if (allocated(a)) nbytes = 8.0_wp * size(a)
+            if (allocated(a)) nbytes = RB * size(a)
         end function nbytes
     end function sim_memory
 

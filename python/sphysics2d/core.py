@@ -1,4 +1,5 @@
-"""Thin layer over the compiled core ``_core``: the only place ``stat`` is read.
+"""Thin layer over the compiled core ``_core`` (double precision) and its
+single-precision build ``_core_single``: the only place ``stat`` is read.
 
 Every call into Fortran returns ``(..., stat, errmsg)``; :func:`check` turns a
 non-zero status into :class:`SPHError` (or :class:`SPHBlowUp` for a runtime
@@ -8,6 +9,8 @@ the core expects, so that f2py never copies them behind our back.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from .thread_policy import configure_openmp_environment
@@ -16,6 +19,24 @@ configure_openmp_environment()   # read by the OpenMP runtime as it loads
 from . import _core  # noqa: E402
 
 _api = _core.api
+
+#: The option ``precision``'s codes: 1 single, 2 double (the default).
+SINGLE, DOUBLE = 1, 2
+
+
+def _api_of(precision: int):
+    """The API of the core built for ``precision``: ``_core`` computes in
+    double, ``_core_single`` (loaded on first use) in single precision."""
+    if precision == DOUBLE:
+        return _api
+    if precision == SINGLE:
+        from . import _core_single
+        api = _core_single.api
+        n, _ = _api.get_threads()      # the threads are the process's
+        check(*api.set_threads(int(n)))
+        return api
+    raise ValueError(f"precision must be 1 (single) or 2 (double), "
+                     f"not {precision!r}")
 
 #: Columns of the state array exchanged with the core (fortran/core/particles.f90).
 FIELDS = ("x", "z", "u", "w", "rho", "p", "mass", "te")
@@ -89,8 +110,10 @@ if _api.nfield_expected() != len(FIELDS):  # pragma: no cover - build mismatch
 class CoreHandle:
     """One simulation inside the core, freed when this object is."""
 
-    def __init__(self, np_total: int, nb: int, nbf: int):
-        handle, stat, errmsg = _api.create(np_total, nb, nbf)
+    def __init__(self, np_total: int, nb: int, nbf: int,
+                 precision: int = DOUBLE):
+        self._api = _api_of(precision)
+        handle, stat, errmsg = self._api.create(np_total, nb, nbf)
         check(stat, errmsg)
         self.handle = int(handle)
         self.np_total, self.nb, self.nbf = np_total, nb, nbf
@@ -99,33 +122,33 @@ class CoreHandle:
     def __del__(self):
         handle = getattr(self, "handle", 0)
         if handle:
-            _api.destroy(handle)
+            self._api.destroy(handle)
             self.handle = 0
 
     def set_option(self, name: str, value) -> None:
         if isinstance(value, (bool, np.bool_)):
             value = int(value)
         if isinstance(value, (int, np.integer)):
-            check(*_api.set_int(self.handle, name, int(value)))
+            check(*self._api.set_int(self.handle, name, int(value)))
         else:
-            check(*_api.set_real(self.handle, name, float(value)))
+            check(*self._api.set_real(self.handle, name, float(value)))
 
     def add_gate(self, first: int, last: int, vx: float, vz: float,
                  t0: float) -> None:
-        check(*_api.add_gate(self.handle, first, last, vx, vz, t0))
+        check(*self._api.add_gate(self.handle, first, last, vx, vz, t0))
 
     def set_wall_links(self, prev: np.ndarray, nxt: np.ndarray) -> None:
-        check(*_api.set_wall_links(self.handle, prev, nxt))
+        check(*self._api.set_wall_links(self.handle, prev, nxt))
 
     def set_wall_ghosts(self, gx: np.ndarray, gz: np.ndarray) -> None:
-        check(*_api.set_wall_ghosts(self.handle,
+        check(*self._api.set_wall_ghosts(self.handle,
                                     np.ascontiguousarray(gx, dtype=np.float64),
                                     np.ascontiguousarray(gz, dtype=np.float64)))
 
     def add_paddle(self, pd: dict) -> None:
         f = lambda key: np.ascontiguousarray(pd.get(key, [0.0]), dtype=np.float64)
         table = np.ascontiguousarray(pd.get("table", np.zeros((2, 3))), dtype=np.float64)
-        check(*_api.add_paddle(self.handle, int(pd["kind"]), int(pd["first"]),
+        check(*self._api.add_paddle(self.handle, int(pd["kind"]), int(pd["first"]),
                                int(pd["last"]), float(pd.get("xc", 0.0)),
                                float(pd.get("swl", 0.0)),
                                float(pd.get("flap_length", 0.0)),
@@ -137,7 +160,7 @@ class CoreHandle:
 
     def add_wedge(self, wg: dict) -> None:
         table = np.ascontiguousarray(wg["table"], dtype=np.float64)
-        check(*_api.add_wedge(self.handle, int(wg["first"]), int(wg["last"]),
+        check(*self._api.add_wedge(self.handle, int(wg["first"]), int(wg["last"]),
                               float(wg["slope"]), np.ascontiguousarray(table[:, 0]),
                               np.ascontiguousarray(table[:, 1])))
 
@@ -145,7 +168,7 @@ class CoreHandle:
         """A floating body (keys of :data:`BODY_FIELDS` from ``first`` to
         ``omega``; ``x_size z_size density specific_weight`` optional)."""
         get = lambda key: float(body.get(key, 0.0))  # noqa: E731
-        check(*_api.add_floating_body(
+        check(*self._api.add_floating_body(
             self.handle, int(body["first"]), int(body["last"]),
             float(body["mass"]), float(body["inertia"]), get("x_size"),
             get("z_size"), get("density"), get("specific_weight"),
@@ -156,14 +179,14 @@ class CoreHandle:
         """Restart body ``k`` (0-based) at ``x_centre z_centre`` with
         ``u w omega``, its particles where the state now puts them (after
         :meth:`initialise` and :meth:`set_state`)."""
-        check(*_api.set_floating_body(
+        check(*self._api.set_floating_body(
             self.handle, int(k) + 1, float(body["x_centre"]),
             float(body["z_centre"]), float(body["u"]), float(body["w"]),
             float(body["omega"])))
 
     def floating_bodies(self, cap: int = 64) -> list[dict]:
         """The bodies' current state: one dict of :data:`BODY_FIELDS` each."""
-        state, n, stat, errmsg = _api.get_floating_bodies(self.handle, cap)
+        state, n, stat, errmsg = self._api.get_floating_bodies(self.handle, cap)
         check(stat, errmsg)
         out = []
         for k in range(min(int(n), cap)):
@@ -173,41 +196,41 @@ class CoreHandle:
         return out
 
     def set_phases(self, phase: np.ndarray) -> None:
-        check(*_api.set_phases(self.handle, phase))
+        check(*self._api.set_phases(self.handle, phase))
 
     def set_phase_option(self, k: int, name: str, value) -> None:
         if isinstance(value, (bool, np.bool_, int, np.integer)):
-            check(*_api.set_phase_int(self.handle, k, name, int(value)))
+            check(*self._api.set_phase_int(self.handle, k, name, int(value)))
         else:
-            check(*_api.set_phase_real(self.handle, k, name, float(value)))
+            check(*self._api.set_phase_real(self.handle, k, name, float(value)))
 
     def set_backpressure(self, p_back: np.ndarray) -> None:
-        check(*_api.set_backpressure(self.handle, p_back))
+        check(*self._api.set_backpressure(self.handle, p_back))
 
     def memory(self) -> dict:
-        b, stat, errmsg = _api.memory_bytes(self.handle)
+        b, stat, errmsg = self._api.memory_bytes(self.handle)
         check(stat, errmsg)
         return dict(zip(("particles", "rates", "sweep", "optional physics"),
                         (int(v) for v in b)))
 
     def field(self, name: str) -> np.ndarray:
-        out, stat, errmsg = _api.get_field(self.handle, name, self.np_total)
+        out, stat, errmsg = self._api.get_field(self.handle, name, self.np_total)
         check(stat, errmsg)
         return np.array(out)
 
     def set_state(self, state: np.ndarray, iflag: np.ndarray) -> None:
-        check(*_api.set_state(self.handle, state, iflag))
+        check(*self._api.set_state(self.handle, state, iflag))
 
     def get_state(self, state: np.ndarray, iflag: np.ndarray) -> None:
-        check(*_api.get_state(self.handle, state, iflag))
+        check(*self._api.get_state(self.handle, state, iflag))
 
     def initialise(self) -> None:
-        check(*_api.initialise(self.handle))
+        check(*self._api.initialise(self.handle))
 
     def advance(self, t_until: float, max_steps: int, energy: np.ndarray):
         """Run to the next event; returns (event, energy lines due)."""
         max_steps = int(min(max_steps, 2**31 - 1))
-        n_energy, event, stat, errmsg = _api.advance(
+        n_energy, event, stat, errmsg = self._api.advance(
             self.handle, float(t_until), max_steps, energy)
         lines = energy[:, :n_energy].T.copy()
         # kept so that a caller can still write the lines of a failed call
@@ -216,13 +239,13 @@ class CoreHandle:
         return int(event), lines
 
     def clock(self) -> dict:
-        info, stat, errmsg = _api.get_clock(self.handle, len(CLOCK_FIELDS))
+        info, stat, errmsg = self._api.get_clock(self.handle, len(CLOCK_FIELDS))
         check(stat, errmsg)
         return dict(zip(CLOCK_FIELDS, info.tolist()))
 
     def lost(self, cap: int = 1000):
         """Lost particles not reported before: (index, time, x, z) rows."""
-        idx, t, x, z, n, stat, errmsg = _api.get_lost(self.handle, cap)
+        idx, t, x, z, n, stat, errmsg = self._api.get_lost(self.handle, cap)
         check(stat, errmsg)
         return [(int(idx[k]), float(t[k]), float(x[k]), float(z[k]))
                 for k in range(n)]
@@ -233,7 +256,7 @@ class CoreHandle:
         entry this run does not use."""
         out, k = [], 1
         while True:
-            name, n, flags, stat, errmsg = _api.checkpoint_query(self.handle, k)
+            name, n, flags, stat, errmsg = self._api.checkpoint_query(self.handle, k)
             check(stat, errmsg)
             if n == CK_END:
                 return out
@@ -243,21 +266,21 @@ class CoreHandle:
     def checkpoint_get(self, k: int, n: int) -> np.ndarray:
         if n == 0:
             return np.zeros(0)
-        values, stat, errmsg = _api.checkpoint_get(self.handle, k, n)
+        values, stat, errmsg = self._api.checkpoint_get(self.handle, k, n)
         check(stat, errmsg)
         return np.array(values)
 
     def checkpoint_put(self, k: int, values: np.ndarray) -> None:
         values = np.ascontiguousarray(values, dtype=np.float64).ravel()
-        check(*_api.checkpoint_put(self.handle, k, values))
+        check(*self._api.checkpoint_put(self.handle, k, values))
 
     def restart_from_output(self, itime: int, time: float, ngrab: int,
                             dt: float, ngrab_det: int) -> None:
-        check(*_api.restart_from_output(self.handle, float(itime), float(time),
+        check(*self._api.restart_from_output(self.handle, float(itime), float(time),
                                         int(ngrab), float(dt), int(ngrab_det)))
 
     def energy_now(self) -> np.ndarray:
-        e, stat, errmsg = _api.energy_now(self.handle)
+        e, stat, errmsg = self._api.energy_now(self.handle)
         check(stat, errmsg)
         return np.array(e)
 
@@ -277,6 +300,8 @@ def set_threads(n: int) -> None:
         raise ValueError(f"threads must be a whole number from 1 to "
                          f"{MAX_THREADS}, not {n!r}")
     check(*_api.set_threads(n))
+    if "sphysics2d._core_single" in sys.modules:
+        check(*sys.modules["sphysics2d._core_single"].api.set_threads(n))
 
 
 def threads() -> tuple[int, bool]:

@@ -152,6 +152,10 @@ OPTIONS: dict[str, Option] = {o.name: o for o in (
     _int("noslip_walls", "", "1: no-slip walls for the viscous terms, 0: "
          "free slip, -1: no-slip for granular scenes only", special=(-1,),
          **_FLAG),
+    _int("precision", "", "the arithmetic of the run: 2 double (the "
+         "default), 1 single (water scenes without a Riemann solver; the "
+         "core built in single precision)", choices=(1, 2),
+         names=(("single", 1), ("double", 2))),
     _int("mdbc", "", "modified dynamic boundaries (English et al. 2022): "
          "0 off (the walls' density by continuity), 1 no-slip, 2 free slip",
          choices=(0, 1, 2),

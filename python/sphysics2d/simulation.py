@@ -138,7 +138,9 @@ class Simulation:
         self.generated = generated
         self.options = dict(options)
         self.gates = tuple(gates)
-        self._core = core.CoreHandle(n, nb, nbf)
+        self._core = core.CoreHandle(n, nb, nbf, precision=int(
+            options_table.check_option("precision",
+                                       self.options.get("precision", core.DOUBLE))))
         self._state, self._iflag = core.new_state(n)
         for col, key in enumerate(core.FIELDS):
             if key in particles:

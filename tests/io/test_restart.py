@@ -246,6 +246,20 @@ def test_exact_restart_every_scheme(tmp_path, algorithm, split):
     assert (tmp_path / "b" / "DETPART_0008").is_file()
 
 
+def test_exact_restart_of_the_single_precision_core(tmp_path):
+    """A checkpoint holds the single core's values as doubles, exactly, and
+    names the core, so the restart goes on in single precision."""
+    c = case(dam_break_text(algorithm=1))
+    a = uninterrupted(c, tmp_path / "a", precision=1)
+    ckpt = tmp_path / "b" / CHECKPOINT_NAME
+    at = interrupted(c, tmp_path / "b", "step", ckpt, precision=1)
+    assert 0 < at < a.itime - 20
+    b = restored(ckpt, tmp_path / "b")
+    assert b.options["precision"] == 1
+    assert_same_run(a, b)
+    assert_same_files(tmp_path / "a", tmp_path / "b")
+
+
 @pytest.mark.parametrize("scene", ["gate", "paddle_sps"])
 def test_exact_restart_with_moving_objects(tmp_path, scene):
     c = case(gate_text() if scene == "gate" else PADDLE_SPS)

@@ -61,6 +61,8 @@ KERNELS = {"gaussian": 1, "quadratic": 2, "cubic": 3, "wendland": 5}
 STEPPING = {"predictor_corrector": 1, "symplectic": 3}
 DENSITY_FILTERS = {"none": 0, "shepard": 1, "mls": 2}
 POSITION_PRECISION = {"single": 1, "double": 2}
+#: [numerics] precision: the core's arithmetic (option precision)
+PRECISION = {"single": 1, "double": 2}
 #: [numerics] boundary_condition: the core's mdbc option (0: dynamic boundaries)
 BOUNDARY_CONDITIONS = {"dynamic": 0, "mdbc": 1, "mdbc_slip": 2}
 WATER_VISCOSITY = {"artificial": 1, "laminar": 2, "sps": 3}
@@ -339,6 +341,9 @@ class Numerics(_Table):
     c_nu: float = _key(0.125, float, _range(0, 1, lo_open=True))
     position_precision: str = _key("double", str,
                                    choices=tuple(POSITION_PRECISION))
+    #: the core's arithmetic: "double", or "single" for water cases (the
+    #: core built in single precision; docs/performance.md)
+    precision: str = _key("double", str, choices=tuple(PRECISION))
     #: run guards: the density stays in (rho_min_ratio, rho_max_ratio) rho0,
     #: at most max_lost_fraction of the fluid leaves, dt stays >= dt_min
     rho_min_ratio: float = _key(0.5, float, _range(0, 1, hi_open=True))
@@ -837,6 +842,10 @@ class Case:
                     and not allowed:
                 raise self._err("[numerics]", f"key {key!r} = {value!r}: "
                                 f"is for {where}")
+        if n.precision == "single" and (single_granular or self.is_two_phase):
+            raise self._err("[numerics]", "key 'precision' = 'single': is "
+                            "for water cases (a granular or two-phase case "
+                            "computes in double)")
         if n.implicit_viscosity and self.run.stepping != "symplectic":
             raise self._err("[numerics]", "key 'implicit_viscosity' = true: "
                             "needs stepping = 'symplectic' in [run]")
@@ -1149,6 +1158,8 @@ class Case:
         }
         if BOUNDARY_CONDITIONS[n.boundary_condition]:
             opts["mdbc"] = BOUNDARY_CONDITIONS[n.boundary_condition]
+        if PRECISION[n.precision] != PRECISION["double"]:
+            opts["precision"] = PRECISION[n.precision]
         if not self.is_two_phase:
             opts.update(self._material_options(self.phases[0]))
             if self.phases[0].kind == "granular":
