@@ -67,3 +67,45 @@ def test_benchmark_quick(script, tmp_path):
     assert "commit" in out.stdout.splitlines()[0]
     assert expect in out.stdout, out.stdout[-3000:]
     assert "Traceback" not in out.stderr
+
+
+FAKE_ORIGINAL = """#!{python}
+# Stands for a user's build of the original: checks that the benchmark
+# rewrote tmax (INDAT line 31), spends a little CPU, writes RESTART.
+import sys
+lines = open("INDAT").read().splitlines()
+if abs(float(lines[30]) - {until}) > 1e-12:
+    sys.exit(3)
+sum(i * i for i in range(300000))
+open("RESTART", "w").write("      40  0.20000000E-02       1  0.50000000E-04\\n")
+"""
+
+
+def test_bench_cases_runs_the_users_original_alternately(tmp_path):
+    """--original DIR: the user's build runs in a scratch copy of its folder
+    to our window, its steps from its RESTART; a folder without a build is
+    named in the table, not a traceback."""
+    indat = REFERENCE / "Case1" / "INDAT"
+    if not indat.is_file():
+        pytest.skip(f"needs the original's INDAT in {REFERENCE}")
+    orig = tmp_path / "orig"
+    (orig / "Case1").mkdir(parents=True)
+    (orig / "Case1" / "INDAT").write_text(indat.read_text())
+    solver = orig / "Case1" / "SPHYSICS_2D"
+    solver.write_text(FAKE_ORIGINAL.format(python=sys.executable, until=0.002))
+    solver.chmod(0o755)
+    (orig / "Case3").mkdir()
+    out = subprocess.run([sys.executable, str(BENCH / "bench_cases.py"),
+                          "--quick", "--original", str(orig), "--repeat", "2",
+                          "Case1", "Case3"],
+                         cwd=tmp_path, capture_output=True, text=True,
+                         timeout=600, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert f"the builds in {orig}" in out.stdout
+    row = next(line for line in out.stdout.splitlines()
+               if line.startswith("Case1  double"))
+    original, speedup = row.split()[-2:]
+    assert float(original) > 0 and speedup.endswith("x")
+    assert (solver.parent / "RESTART").exists() is False   # a scratch copy ran
+    assert "Case3  original not run" in out.stdout
+    assert "no executable SPHYSICS_2D" in out.stdout
