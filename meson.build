@@ -49,39 +49,26 @@ omp_dep = dependency('openmp', language: 'fortran',
 
 subdir('fortran')
 
-f2py_out = custom_target('_core_f2py',
-  input: api_source,
-  output: ['_coremodule.c', '_core-f2pywrappers2.f90'],
-  command: [py, '-m', 'numpy.f2py', '@INPUT@', '-m', '_core', '--lower',
-            '--build-dir', '@OUTDIR@'])
+# the extension modules: _core (double precision, with the tests' probes)
+# and _core_single (the same core in single precision, precision = "single")
+foreach ext : [['_core', api_source, sphcore],
+               ['_core_single', api_source_single, sphcore_single]]
+  f2py_out = custom_target(ext[0] + '_f2py',
+    input: ext[1],
+    output: [ext[0] + 'module.c', ext[0] + '-f2pywrappers2.f90'],
+    command: [py, '-m', 'numpy.f2py', '@INPUT@', '-m', ext[0], '--lower',
+              '--build-dir', '@OUTDIR@'])
 
-py.extension_module('_core',
-  [f2py_out],
-  c_args: ['-Wno-unused-function', '-Wno-missing-field-initializers'],
-  fortran_args: core_args,
-  link_with: sphcore,
-  link_language: 'fortran',
-  dependencies: [fortranobject_dep, py_dep, omp_dep],
-  install: true,
-  subdir: 'sphysics2d')
-
-# the same core in single precision (precision = "single"), without the
-# tests' probes
-f2py_out_single = custom_target('_core_single_f2py',
-  input: api_source_single,
-  output: ['_core_singlemodule.c', '_core_single-f2pywrappers2.f90'],
-  command: [py, '-m', 'numpy.f2py', '@INPUT@', '-m', '_core_single', '--lower',
-            '--build-dir', '@OUTDIR@'])
-
-py.extension_module('_core_single',
-  [f2py_out_single],
-  c_args: ['-Wno-unused-function', '-Wno-missing-field-initializers'],
-  fortran_args: core_args,
-  link_with: sphcore_single,
-  link_language: 'fortran',
-  dependencies: [fortranobject_dep, py_dep, omp_dep],
-  install: true,
-  subdir: 'sphysics2d')
+  py.extension_module(ext[0],
+    [f2py_out],
+    c_args: ['-Wno-unused-function', '-Wno-missing-field-initializers'],
+    fortran_args: core_args,
+    link_with: ext[2],
+    link_language: 'fortran',
+    dependencies: [fortranobject_dep, py_dep, omp_dep],
+    install: true,
+    subdir: 'sphysics2d')
+endforeach
 
 subdir('python/sphysics2d')
 

@@ -67,15 +67,16 @@ api_source_single = files('api/api.f90')
 
 # each library keeps its modules in its own folder, so the two builds of
 # the same modules do not meet
-sphcore = static_library('sphcore',
-  [kinds_src['double']] + core_sources + testing_source,
-  fortran_args: core_args,
-  include_directories: include_directories('terms'),
-  dependencies: omp_dep,
-  pic: true)
-sphcore_single = static_library('sphcore_single',
-  [kinds_src['single']] + core_sources,
-  fortran_args: core_args,
-  include_directories: include_directories('terms'),
-  dependencies: omp_dep,
-  pic: true)
+libs = {}
+foreach prec : ['double', 'single']
+  libs += {prec: static_library(
+    prec == 'double' ? 'sphcore' : 'sphcore_single',
+    [kinds_src[prec]] + core_sources
+      + (prec == 'double' ? testing_source : []),
+    fortran_args: core_args,
+    include_directories: include_directories('terms'),
+    dependencies: omp_dep,
+    pic: true)}
+endforeach
+sphcore = libs['double']
+sphcore_single = libs['single']
