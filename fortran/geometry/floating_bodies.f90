@@ -45,9 +45,9 @@ module floating_bodies
     use status, only: SPH_OK, SPH_VALUE_ERROR, set_error
     use particles, only: particles_t
     use kernels, only: kernel_eval
-    use neighbours, only: grid_full_ranges, MAX_FULL_RANGES
+    use neighbours, only: cell_grid_t, grid_full_ranges, MAX_FULL_RANGES
     use sweep_plan, only: force_params_t, BC_REPULSIVE
-    use sweep, only: rates_t, sweep_work_t, wall_t
+    use sweep, only: rates_t, wall_t
     use boundaries, only: wall_links_t, update_normals, domain_t
     implicit none
     private
@@ -193,20 +193,20 @@ contains
 
     !> The neighbours j of body particle b within 2h (all kinds, b left
     !> out): jn, r_b - r_j, r^2, W and F in the set's batch, nn of them.
-    !> The cell grid is the one of the evaluation just made.
-    subroutine body_neighbours(bs, pt, fp, work, b, nn)
+    !> grid: a cell grid of the present positions (cells of side 2h/nsub).
+    subroutine body_neighbours(bs, pt, fp, grid, b, nn)
         type(body_set_t), intent(inout) :: bs
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
-        type(sweep_work_t), intent(in) :: work
+        type(cell_grid_t), intent(in) :: grid
         integer(ip), intent(in) :: b
         integer(ip), intent(out) :: nn
         integer(ip) :: lo(MAX_FULL_RANGES), hi(MAX_FULL_RANGES), nr, t, s, &
                        j, cap
         real(wp) :: shift(MAX_FULL_RANGES), xb, drx, drz, rr2
         nn = 0
-        if (work%grid%pcell(b) == 0) return
-        call grid_full_ranges(work%grid, work%grid%pcell(b), lo, hi, shift, nr)
+        if (grid%pcell(b) == 0) return
+        call grid_full_ranges(grid, grid%pcell(b), lo, hi, shift, nr)
         cap = sum(max(hi(1:nr) - lo(1:nr) + 1, 0))
         if (cap > size(bs%jn)) then
             deallocate (bs%jn, bs%dxn, bs%dzn, bs%rr2n, bs%wn, bs%fn)
@@ -217,7 +217,7 @@ contains
         do t = 1, nr
             xb = pt%x(b) - shift(t)
             do s = lo(t), hi(t)
-                j = work%grid%order(s)
+                j = grid%order(s)
                 if (j == b) cycle
                 drx = xb - pt%x(j)
                 drz = pt%z(b) - pt%z(j)
@@ -237,11 +237,12 @@ contains
     !> The force on each body particle in the original's form (see the
     !> module doc), written over the sweep's rates%ax, az of body particles;
     !> with repulsive boundaries, also the friction sums of each body.
-    subroutine body_forces(bs, pt, fp, work, r, wall, links, h_swl)
+    !> grid: a cell grid of the present positions (`body_neighbours`).
+    subroutine body_forces(bs, pt, fp, grid, r, wall, links, h_swl)
         type(body_set_t), intent(inout) :: bs
         type(particles_t), intent(in) :: pt
         type(force_params_t), intent(in) :: fp
-        type(sweep_work_t), intent(in) :: work
+        type(cell_grid_t), intent(in) :: grid
         type(rates_t), intent(inout) :: r
         type(wall_t), intent(in) :: wall
         type(wall_links_t), intent(in) :: links
@@ -252,7 +253,7 @@ contains
         bs%body(:)%fz_friction = 0
         bs%body(:)%n_friction = 0
         do b = bs%lo, bs%hi
-            call body_neighbours(bs, pt, fp, work, b, nn)
+            call body_neighbours(bs, pt, fp, grid, b, nn)
             if (fp%bc == BC_REPULSIVE) then
                 ! contacts with fixed walls and with the other bodies; a
                 ! pair of two bodies once, from its lower index

@@ -90,9 +90,9 @@ contains
             sim%work%grid%periodic_x = .true.
             sim%work%grid%x0 = sim%domain%xmin
             sim%work%grid%length_x = sim%domain%length_x
-            sim%filter_grid%periodic_x = .true.
-            sim%filter_grid%x0 = sim%domain%xmin
-            sim%filter_grid%length_x = sim%domain%length_x
+            sim%search_grid%periodic_x = .true.
+            sim%search_grid%x0 = sim%domain%xmin
+            sim%search_grid%length_x = sim%domain%length_x
         end if
         sim%dt = sim%cfg%dt
         if (sim%pt%np > sim%pt%nb) then

@@ -80,7 +80,11 @@ module simulation
         !> repulsive boundaries only: wall links and normals
         type(wall_links_t) :: links
         type(wall_t) :: wall
-        type(cell_grid_t) :: filter_grid
+        !> a cell grid for the searches outside the sweep, each of which
+        !> builds it before it searches: the density filters (the fluid) and
+        !> the floating bodies (every particle, after a sweep that took its
+        !> pairs from its list)
+        type(cell_grid_t) :: search_grid
         type(domain_t) :: domain
         type(gate_t), allocatable :: gates(:)
         type(paddle_t), allocatable :: paddles(:)

@@ -43,6 +43,7 @@ module time_schemes
     use filters, only: density_filter
     use moving_boundaries, only: move_gates, move_paddle, move_wedge
     use boundaries, only: check_limits, update_normals
+    use neighbours, only: grid_build
     use riemann, only: RIEMANN_NONE, RIEMANN_VILA, RIEMANN_PARSHIKOV, NSLOPE
     use floating_bodies, only: body_forces, body_time_step, move_bodies
     implicit none
@@ -382,9 +383,23 @@ contains
         end if
         if (stat /= SPH_OK) return
         if (allocated(sim%ghosts)) call take_wall_densities(sim)
-        if (allocated(sim%bodies%body)) call body_forces(sim%bodies, sim%pt, &
-            sim%cfg%fp, sim%work, sim%rates, sim%wall, sim%links, &
-            sim%cfg%h_swl)
+        if (allocated(sim%bodies%body)) then
+            if (sim%work%grid_stale) then
+                ! the sweep's pairs came from its list: the bodies' search
+                ! needs a grid of the present positions
+                call grid_build(sim%search_grid, sim%pt%x, sim%pt%z, &
+                                sim%pt%iflag, 2 * sim%cfg%fp%kernel%h, stat, &
+                                errmsg)
+                if (stat /= SPH_OK) return
+                call body_forces(sim%bodies, sim%pt, sim%cfg%fp, &
+                                 sim%search_grid, sim%rates, sim%wall, &
+                                 sim%links, sim%cfg%h_swl)
+            else
+                call body_forces(sim%bodies, sim%pt, sim%cfg%fp, &
+                                 sim%work%grid, sim%rates, sim%wall, &
+                                 sim%links, sim%cfg%h_swl)
+            end if
+        end if
         if (allocated(sim%slopes_lag)) sim%slopes_lag = sim%rates%slopes
         if (sim%cfg%riemann == RIEMANN_VILA) then
             call vila_correct(sim)
@@ -1007,7 +1022,7 @@ contains
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         call density_filter(sim%pt, sim%cfg%ker, sim%cfg%density_filter, &
-                            sim%filter_grid, stat, errmsg)
+                            sim%search_grid, stat, errmsg)
         if (stat /= SPH_OK) return
         call update_eos(sim, sim%pt%nb + 1, sim%pt%np)
     end subroutine apply_density_filter

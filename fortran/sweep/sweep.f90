@@ -147,6 +147,8 @@ module sweep
         !> the pair list's candidates of its particles (`sweep_work_t`)
         integer(ip) :: npl = 0
         integer(ip), allocatable :: pl_j(:)
+        !> a periodic grid: the shift of each entry's x (0 or the period)
+        real(wp), allocatable :: pl_sx(:)
         !> implicit granular viscosity: the pairs (sorted indices) of the
         !> last sweep and their coefficients kappa (without dt)
         integer(ip) :: npair = 0
@@ -203,6 +205,10 @@ module sweep
         !    ch(c)%pl_j(pl_start(s) : pl_end(s)); xl, zl the positions the
         !    list was made at, nl the particles in the sweep then
         logical :: list_ok = .false.
+        !> the last evaluation took its pairs from the list, so the grid is
+        !> of the positions the list was made at, not of the present ones
+        !> (a search outside the sweep builds its own: `evaluate`)
+        logical :: grid_stale = .false.
         integer(ip) :: nl = 0
         real(wp) :: list_r2 = 0     !< (2h + skin)^2
         real(wp) :: list_move2 = 0  !< (skin / 2)^2
@@ -277,9 +283,8 @@ contains
         ! particle's sums, so a checkpoint keeps the positions the list was
         ! made at (`pair_list_positions`), from which a restart makes the
         ! same list (`remake_pair_list`); a state set from outside drops it
-        ! (`list_ok`).  Not with floating bodies, whose own search reads the
-        ! grid, the kernel gradient correction (its own search) or a
-        ! periodic grid.
+        ! (`list_ok`).  On a periodic grid each entry keeps the shift of its
+        ! range.  Not with the kernel gradient correction (its own search).
         list_mode = 0
         if (pair_list_kept(fp, work)) then
             list_mode = 1
@@ -287,6 +292,7 @@ contains
                 if (list_still_valid(work, pt)) list_mode = 2
             end if
         end if
+        work%grid_stale = list_mode == 2
         if (list_mode /= 2) then
             work%list_ok = .false.
             call grid_build(work%grid, pt%x, pt%z, pt%iflag, 2 * fp%kernel%h, &
@@ -355,12 +361,7 @@ contains
                 work%bzx(s) = btr(3, i); work%bzz(s) = btr(4, i)
             end do
         end if
-        if (fp%floating .and. fp%bc /= BC_REPULSIVE) then
-            if (.not. allocated(work%el)) allocate (work%el(pt%np))
-            do s = 1, n
-                work%el(s) = merge(1.0_wp, 0.0_wp, work%grid%order(s) > pt%nbf)
-            end do
-        end if
+        call pairing_kinds(work, fp, pt%nbf)
         if (vort) then
             if (.not. allocated(work%vt)) allocate (work%vt(pt%np))
             work%vt(1:n) = 0
@@ -726,30 +727,33 @@ contains
         real(wp), pointer, contiguous :: kinds(:)
         nbat = 0
         nwall = 0
+        ! (dynamic boundaries with floating bodies: work%el in place of
+        ! work%fl, moving boundary pairs too)
+        kinds => work%fl
+        if (fp%floating .and. fp%bc /= BC_REPULSIVE) kinds => work%el
         if (list_mode == 2) then
             call gather_list(fp%kernel%four_h2, s, work%pl_start(s), &
-                             work%pl_end(s), ch%pl_j, work%x, work%z, b%jb, &
+                             work%pl_end(s), ch%pl_j, ch%pl_sx, &
+                             work%grid%periodic_x, work%x, work%z, b%jb, &
                              b%dxb, b%dzb, b%rr2b, nbat)
         else
             call grid_ranges(work%grid, s, lo, hi, shift, nr)
             if (list_mode == 1 .or. list_mode == 3) then
-                call list_reserve(ch, sum(max(hi(1:nr) - lo(1:nr) + 1, 0)))
+                call list_reserve(ch, sum(max(hi(1:nr) - lo(1:nr) + 1, 0)), &
+                                  work%grid%periodic_x)
                 nl = ch%npl
                 work%pl_start(s) = nl + 1
                 do t = 1, nr
                     if (hi(t) >= lo(t)) call gather_and_list(fp%kernel%four_h2, &
-                        work%list_r2, work%x(s), s, lo(t), hi(t), work%x, &
-                        work%z, work%fl, b%jb, b%dxb, b%dzb, b%rr2b, nbat, &
-                        ch%pl_j, nl)
+                        work%list_r2, work%x(s) - shift(t), shift(t), &
+                        work%grid%periodic_x, s, lo(t), hi(t), work%x, &
+                        work%z, kinds, b%jb, b%dxb, b%dzb, b%rr2b, nbat, &
+                        ch%pl_j, ch%pl_sx, nl)
                 end do
                 work%pl_end(s) = nl
                 ch%npl = nl
                 if (list_mode == 3) return
             else
-                ! (dynamic boundaries with floating bodies: work%el in place
-                ! of work%fl, moving boundary pairs too)
-                kinds => work%fl
-                if (fp%floating .and. fp%bc /= BC_REPULSIVE) kinds => work%el
                 do t = 1, nr
                     if (hi(t) >= lo(t)) call gather_neighbours(fp%kernel%four_h2, &
                         work%x(s) - shift(t), s, lo(t), hi(t), work%x, work%z, &
@@ -1012,9 +1016,24 @@ contains
     pure logical function pair_list_kept(fp, work)
         type(force_params_t), intent(in) :: fp
         type(sweep_work_t), intent(in) :: work
-        pair_list_kept = .not. (fp%floating .or. fp%kgc .or. &
-                                work%grid%periodic_x)
+        pair_list_kept = .not. fp%kgc
     end function pair_list_kept
+
+    !> Which sorted particles pair (`gather_neighbours`): with dynamic
+    !> boundaries and floating bodies, work%el (1 for all but the fixed
+    !> boundary particles, the first nbf), which moving boundary particles
+    !> pair with every boundary particle by; else work%fl alone.
+    subroutine pairing_kinds(work, fp, nbf)
+        type(sweep_work_t), intent(inout) :: work
+        type(force_params_t), intent(in) :: fp
+        integer(ip), intent(in) :: nbf
+        integer(ip) :: s
+        if (.not. (fp%floating .and. fp%bc /= BC_REPULSIVE)) return
+        if (.not. allocated(work%el)) allocate (work%el(size(work%x)))
+        do s = 1, work%grid%n
+            work%el(s) = merge(1.0_wp, 0.0_wp, work%grid%order(s) > nbf)
+        end do
+    end subroutine pairing_kinds
 
     !> The positions the pair list was made at, by particle (x then z;
     !> zero for a particle out of the sweep), for a checkpoint.
@@ -1058,6 +1077,7 @@ contains
             work%z(s) = at(np + i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
         end do
+        call pairing_kinds(work, fp, pt%nbf)
         call ensure_batches(work, fp)
         call plan_chunks(work)
         call list_begin(work, fp)
@@ -1094,29 +1114,44 @@ contains
         work%list_ok = .true.
     end subroutine list_end
 
-    !> Room in a chunk's pair list for m more entries.
-    subroutine list_reserve(ch, m)
+    !> Room in a chunk's pair list for m more entries (and their shifts,
+    !> on a periodic grid).
+    subroutine list_reserve(ch, m, periodic)
         type(chunk_t), intent(inout) :: ch
         integer(ip), intent(in) :: m
+        logical, intent(in) :: periodic
         integer(ip), allocatable :: tmp(:)
+        real(wp), allocatable :: tmps(:)
         if (.not. allocated(ch%pl_j)) then
             allocate (ch%pl_j(max(16 * ch%np, m, 1024)))
         end if
-        if (ch%npl + m <= size(ch%pl_j)) return
-        allocate (tmp(max(2 * size(ch%pl_j), ch%npl + m)))
-        tmp(1:ch%npl) = ch%pl_j(1:ch%npl)
-        call move_alloc(tmp, ch%pl_j)
+        if (ch%npl + m > size(ch%pl_j)) then
+            allocate (tmp(max(2 * size(ch%pl_j), ch%npl + m)))
+            tmp(1:ch%npl) = ch%pl_j(1:ch%npl)
+            call move_alloc(tmp, ch%pl_j)
+        end if
+        ! (one unused entry when the grid is not periodic)
+        if (.not. allocated(ch%pl_sx)) allocate (ch%pl_sx(1))
+        if (periodic .and. size(ch%pl_sx) < size(ch%pl_j)) then
+            allocate (tmps(size(ch%pl_j)))
+            tmps(1:ch%npl) = ch%pl_sx(1:ch%npl)
+            call move_alloc(tmps, ch%pl_sx)
+        end if
     end subroutine list_reserve
 
-    !> `gather_neighbours` (no periodic shift) that also appends to the pair
-    !> list pl_j (nl entries so far) the candidates within sqrt(list_r2).
-    pure subroutine gather_and_list(four_h2, list_r2, xi, s, lo, hi, x, z, &
-                                    fl, jb, dxb, dzb, rr2b, nbat, pl_j, nl)
-        real(wp), intent(in) :: four_h2, list_r2, xi
+    !> `gather_neighbours` that also appends to the pair list pl_j (nl
+    !> entries so far) the candidates within sqrt(list_r2), and on a
+    !> periodic grid their range's shift to pl_sx.  (xi: the x of particle
+    !> s less the shift of the range.)
+    pure subroutine gather_and_list(four_h2, list_r2, xi, shift, periodic, &
+                                    s, lo, hi, x, z, fl, jb, dxb, dzb, rr2b, &
+                                    nbat, pl_j, pl_sx, nl)
+        real(wp), intent(in) :: four_h2, list_r2, xi, shift
+        logical, intent(in) :: periodic
         integer(ip), intent(in) :: s, lo, hi
         real(wp), intent(in) :: x(*), z(*), fl(*)
         integer(ip), intent(inout) :: jb(*), pl_j(*)
-        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*)
+        real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*), pl_sx(*)
         integer(ip), intent(inout) :: nbat, nl
         integer(ip) :: j, pairs
         real(wp) :: zi, fi, drx, drz, rr2
@@ -1130,6 +1165,7 @@ contains
             dzb(nbat + 1) = drz
             rr2b(nbat + 1) = rr2
             pl_j(nl + 1) = j
+            if (periodic) pl_sx(nl + 1) = shift
             pairs = merge(1_ip, 0_ip, fi + fl(j) > 0)
             nbat = nbat + merge(1_ip, 0_ip, rr2 < four_h2) &
                    * merge(1_ip, 0_ip, rr2 > 1.0e-18_wp) * pairs
@@ -1139,12 +1175,15 @@ contains
 
     !> The batch of sorted particle s from its pair-list entries a..b:
     !> those within 2h and not coincident (the list holds only kinds that
-    !> pair).
-    pure subroutine gather_list(four_h2, s, a, b, pl_j, x, z, jb, dxb, dzb, &
-                                rr2b, nbat)
+    !> pair).  On a periodic grid x(s) less each entry's shift, as the grid's
+    !> search forms it (`gather_neighbours`): the same bits.
+    pure subroutine gather_list(four_h2, s, a, b, pl_j, pl_sx, periodic, x, &
+                                z, jb, dxb, dzb, rr2b, nbat)
         real(wp), intent(in) :: four_h2
         integer(ip), intent(in) :: s, a, b
         integer(ip), intent(in) :: pl_j(*)
+        real(wp), intent(in) :: pl_sx(*)
+        logical, intent(in) :: periodic
         real(wp), intent(in) :: x(*), z(*)
         integer(ip), intent(inout) :: jb(*)
         real(wp), intent(inout) :: dxb(*), dzb(*), rr2b(*)
@@ -1154,7 +1193,11 @@ contains
         xi = x(s); zi = z(s)
         do k = a, b
             j = pl_j(k)
-            drx = xi - x(j)
+            if (periodic) then
+                drx = (xi - pl_sx(k)) - x(j)
+            else
+                drx = xi - x(j)
+            end if
             drz = zi - z(j)
             rr2 = drx * drx + drz * drz
             jb(nbat + 1) = j
@@ -1347,6 +1390,8 @@ contains
                 associate (ch => work%ch(c))
                     if (allocated(ch%pl_j)) bytes = bytes &
                                                     + 4.0_wp * size(ch%pl_j)
+                    if (allocated(ch%pl_sx)) bytes = bytes &
+                                                     + RB * size(ch%pl_sx)
                     if (allocated(ch%vpi)) bytes = bytes &
                                                    + 2 * RB * size(ch%vpi)
                 end associate
