@@ -83,8 +83,9 @@ def test_a_core_runs_only_its_own_precision():
 def test_cli_set_precision_single_runs_and_refuses_riemann(tmp_path, capsys):
     box = str(REPO / "cases" / "dambreak_box.txt")
     assert main(["run", box, "-o", str(tmp_path / "a"), "--set",
-                 "precision=single", "--set", "tmax=0.002", "-q"]) == 0
+                 "precision=single", "--set", "tmax=0.002"]) == 0
     assert (tmp_path / "a" / "EPART").is_file()
+    assert "thread(s) in single precision" in capsys.readouterr().out
     rc = main(["run", box, "-o", str(tmp_path / "b"), "--set",
                "precision=single", "--set", "riemann=1", "--set", "bc=1",
                "-q"])

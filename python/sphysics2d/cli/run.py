@@ -149,7 +149,8 @@ def cmd_run(args) -> int:
     psteps = max(sim.itime - itime0, 1) * sim.np
     msg = (f"{sim.name}: {sim.np} particles, {sim.itime - itime0} steps to t = "
            f"{sim.time:.5g} s in {wall:.2f} s wall, {cpu:.2f} s CPU on "
-           f"{threads()[0]} thread(s) "
+           f"{threads()[0]} thread(s)"
+           f"{' in single precision' if sim.options.get('precision') == 1 else ''} "
            f"({1e9 * wall / psteps:.0f} ns per particle-step); "
            f"outputs in {outdir}")
     if args.picture:
