@@ -200,8 +200,12 @@ energy = [0.02]
     assert again.drop(columns="reused").equals(df.drop(columns="reused"))
 
 
-def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler):
-    """``sphysics2d sweep`` stopped (SIGINT) while runs are in progress:
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM],
+                         ids=["SIGINT", "SIGTERM"])
+def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler,
+                                                    stop_signal):
+    """``sphysics2d sweep`` stopped (Ctrl-C's SIGINT, or a batch system's
+    SIGTERM) while runs are in progress:
     rerun, the finished runs are not repeated and the others continue from
     their checkpoints, ending with the files of an uninterrupted run.  The
     runs' lengths differ by a factor two or more, so that when one
@@ -232,7 +236,7 @@ def test_a_stopped_sweep_continues_where_it_stopped(tmp_path, scheduler):
     else:
         proc.kill()
         pytest.fail("no moment with a finished run and one in progress")
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(stop_signal)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert "continues the sweep" in stderr and "Traceback" not in stderr
@@ -572,3 +576,24 @@ def test_an_interrupt_does_not_print_distributeds_cancel_traceback():
     assert not quiet.filter(record(bug))
     assert quiet.filter(record(real))
     assert quiet.filter(record(None))
+
+
+def test_ctrl_c_waits_for_the_loops_own_check():
+    """SIGINT (or SIGTERM) during the wait only sets the stop flag (a Dask call in
+    progress is not interrupted); the loop's check raises it, and the
+    previous handler is back afterwards."""
+    before = signal.getsignal(signal.SIGINT)
+    before_term = signal.getsignal(signal.SIGTERM)
+    stop = sweep._StopRequest()
+    stop.install()
+    try:
+        stop.check()                       # nothing asked yet
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)                   # the handler runs here, no raise
+        assert stop.requested
+        with pytest.raises(KeyboardInterrupt):
+            stop.check()
+    finally:
+        stop.uninstall()
+    assert signal.getsignal(signal.SIGINT) is before
+    assert signal.getsignal(signal.SIGTERM) is before_term

@@ -1407,7 +1407,9 @@ def _run(sw: Sweep, jobs: list[dict], outdir: Path, address, workers,
     event_name = None
     quiet = _DistributedCancelNoise()
     logging.getLogger("tornado.application").addFilter(quiet)
+    stop = _StopRequest()
     try:
+        stop.install()
         if todo:
             distributed = _need("distributed")
             token = uuid.uuid4().hex[:8]
@@ -1421,6 +1423,7 @@ def _run(sw: Sweep, jobs: list[dict], outdir: Path, address, workers,
             queue = distributed.as_completed(list(futures), loop=client.loop)
             last_write = time.monotonic()
             while not queue.is_empty():
+                stop.check()
                 done = queue.next_batch(block=False)
                 if not done:
                     time.sleep(0.25)
@@ -1466,6 +1469,7 @@ def _run(sw: Sweep, jobs: list[dict], outdir: Path, address, workers,
             for fut in futures:
                 fut.cancel()
     finally:
+        stop.uninstall()
         try:
             if owned is not None:
                 try:
@@ -1483,6 +1487,40 @@ def _run(sw: Sweep, jobs: list[dict], outdir: Path, address, workers,
     if interrupted:
         raise KeyboardInterrupt
     return df
+
+
+class _StopRequest:
+    """Ctrl-C (SIGINT) or SIGTERM while the sweep waits on its runs sets a
+    flag that the loop reads between its own calls (`check`), so the
+    interrupt never lands inside a call of the Dask client, whose ``sync``
+    can take it for its own (the sweep then went on to the end as if never
+    stopped).  Only in the main thread, where Python delivers signals."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.requested = False
+        self._previous: dict = {}
+
+    def _handler(self, signum, frame):
+        self.requested = True
+
+    def install(self) -> None:
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for sig in self.SIGNALS:
+                self._previous[sig] = signal.signal(sig, self._handler)
+
+    def uninstall(self) -> None:
+        for sig, previous in self._previous.items():
+            signal.signal(sig, previous)
+        self._previous = {}
+
+    def check(self) -> None:
+        """Raise KeyboardInterrupt here if Ctrl-C came since."""
+        if self.requested:
+            raise KeyboardInterrupt
 
 
 class _DistributedCancelNoise(logging.Filter):
