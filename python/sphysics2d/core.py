@@ -142,27 +142,27 @@ class CoreHandle:
 
     def set_wall_ghosts(self, gx: np.ndarray, gz: np.ndarray) -> None:
         check(*self._api.set_wall_ghosts(self.handle,
-                                    np.ascontiguousarray(gx, dtype=np.float64),
-                                    np.ascontiguousarray(gz, dtype=np.float64)))
+                                         np.ascontiguousarray(gx, dtype=np.float64),
+                                         np.ascontiguousarray(gz, dtype=np.float64)))
 
     def add_paddle(self, pd: dict) -> None:
         f = lambda key: np.ascontiguousarray(pd.get(key, [0.0]), dtype=np.float64)
         table = np.ascontiguousarray(pd.get("table", np.zeros((2, 3))), dtype=np.float64)
         check(*self._api.add_paddle(self.handle, int(pd["kind"]), int(pd["first"]),
-                               int(pd["last"]), float(pd.get("xc", 0.0)),
-                               float(pd.get("swl", 0.0)),
-                               float(pd.get("flap_length", 0.0)),
-                               float(pd.get("stroke", 0.0)), f("amp"),
-                               f("period"), f("t_start"),
-                               np.ascontiguousarray(table[:, 0]),
-                               np.ascontiguousarray(table[:, 1]),
-                               np.ascontiguousarray(table[:, 2])))
+                                    int(pd["last"]), float(pd.get("xc", 0.0)),
+                                    float(pd.get("swl", 0.0)),
+                                    float(pd.get("flap_length", 0.0)),
+                                    float(pd.get("stroke", 0.0)), f("amp"),
+                                    f("period"), f("t_start"),
+                                    np.ascontiguousarray(table[:, 0]),
+                                    np.ascontiguousarray(table[:, 1]),
+                                    np.ascontiguousarray(table[:, 2])))
 
     def add_wedge(self, wg: dict) -> None:
         table = np.ascontiguousarray(wg["table"], dtype=np.float64)
         check(*self._api.add_wedge(self.handle, int(wg["first"]), int(wg["last"]),
-                              float(wg["slope"]), np.ascontiguousarray(table[:, 0]),
-                              np.ascontiguousarray(table[:, 1])))
+                                   float(wg["slope"]), np.ascontiguousarray(table[:, 0]),
+                                   np.ascontiguousarray(table[:, 1])))
 
     def add_floating_body(self, body: dict) -> None:
         """A floating body (keys of :data:`BODY_FIELDS` from ``first`` to
@@ -277,7 +277,7 @@ class CoreHandle:
     def restart_from_output(self, itime: int, time: float, ngrab: int,
                             dt: float, ngrab_det: int) -> None:
         check(*self._api.restart_from_output(self.handle, float(itime), float(time),
-                                        int(ngrab), float(dt), int(ngrab_det)))
+                                             int(ngrab), float(dt), int(ngrab_det)))
 
     def energy_now(self) -> np.ndarray:
         e, stat, errmsg = self._api.energy_now(self.handle)
