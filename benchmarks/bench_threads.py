@@ -44,13 +44,19 @@ DEFAULT = {"Case1": 200, "Case3": 100, "granular_collapse_lajeunesse": 100,
            "dambreak_movable_bed_spinewine": 30}
 
 
+#: the core's arithmetic of the runs (--precision): 2 double, 1 single
+PRECISION = {"double": 2, "single": 1}
+precision = PRECISION["double"]
+
+
 def build(name: str):
     if name.startswith("Case"):
         path = SHARED / "sphysics" / "cases" / f"{name}.txt"
         if not path.exists():
             path = ROOT / "cases" / BUNDLED[name]
         return Simulation.from_sphysics_case(
-            path, search_dirs=[SHARED / "sphysics" / "cases"])
+            path, search_dirs=[SHARED / "sphysics" / "cases"],
+            **({} if precision == 2 else {"precision": precision}))
     return load_case(ROOT / "cases" / f"{name}.toml").to_simulation()
 
 
@@ -98,8 +104,13 @@ def main(argv=None):
                          "(the thread chooser needs a few probes)")
     ap.add_argument("--no-loaded", action="store_true",
                     help="skip the runs with another process busy")
+    ap.add_argument("--precision", choices=tuple(PRECISION), default="double",
+                    help="the core's arithmetic (single: the original's "
+                         "water cases without a Riemann solver)")
     add_quick(ap)
     args = ap.parse_args(argv)
+    global precision
+    precision = PRECISION[args.precision]
     warm = 20
     args.cases = args.cases or (["Case1"] if args.quick else list(DEFAULT))
     if args.quick:
@@ -109,7 +120,8 @@ def main(argv=None):
         ap.error("this core was built without OpenMP (-Dopenmp=disabled)")
     print_machine()
     print(f"one thread against {args.threads}, fastest of {args.repeat} "
-          "alternating runs, ns per particle-step (wall)")
+          "alternating runs, ns per particle-step (wall), "
+          f"{args.precision} precision")
     print(f"  idle: {args.threads} threads throughout (no thread chooser)")
     print(f"  loaded: another process busy on one core; {args.threads} "
           "threads throughout, and with the thread chooser (the default of "
@@ -121,6 +133,10 @@ def main(argv=None):
     print(head)
     print("-" * len(head))
     for name in args.cases:
+        if precision == 1 and not name.startswith("Case"):
+            print(f"{name:32s} not run: precision single is for water "
+                  "scenes (the original's case files)")
+            continue
         steps = args.steps or DEFAULT.get(name, 100)
         one, many = [], []
         for _ in range(args.repeat):

@@ -109,3 +109,21 @@ def test_bench_cases_runs_the_users_original_alternately(tmp_path):
     assert (solver.parent / "RESTART").exists() is False   # a scratch copy ran
     assert "Case3  original not run" in out.stdout
     assert "no executable SPHYSICS_2D" in out.stdout
+
+
+def test_bench_threads_takes_the_single_core(tmp_path):
+    """--precision single: the original's cases on the single core; a TOML
+    scene is named as not run, not a traceback."""
+    from sphysics2d import core
+    if not core.threads()[1]:
+        pytest.skip("core built without OpenMP")
+    out = subprocess.run([sys.executable, str(BENCH / "bench_threads.py"),
+                          "--quick", "--no-loaded", "--precision", "single",
+                          "Case1", "granular_collapse_lajeunesse_coarse"],
+                         cwd=tmp_path, capture_output=True, text=True,
+                         timeout=600, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "single precision" in out.stdout
+    assert any(line.startswith("Case1 ") and line.rstrip().endswith("|")
+               for line in out.stdout.splitlines()), out.stdout
+    assert "granular_collapse_lajeunesse_coarse not run" in out.stdout
