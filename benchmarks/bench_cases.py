@@ -172,28 +172,31 @@ def main(argv=None):
                   "which is absent")
             continue
         best: dict[int, tuple] = {}
-        orig_ns = ORIGINAL_NS.get(name)
-        orig_text = f"{orig_ns}" if orig_ns else "-"
+        runs = [p for p in precisions if p == 2 or single_runs(name)]
+        # the user's original, measured here, or the reference README's figure
+        orig_ns = None if args.original is not None else ORIGINAL_NS.get(name)
+        orig_measured, orig_error = [], None
         try:
             for _ in range(max(args.repeat, 1)):
-                for p in precisions:
-                    if p == 1 and not single_runs(name):
-                        continue
+                for p in runs:
                     got = measure(name, until, p)
                     if p not in best or got[4] < best[p][4]:
                         best[p] = got
-                if args.original is not None:
-                    n_o, steps_o, _, cpu_o = run_original(
-                        args.original / name, until)
-                    ns = 1e9 * cpu_o / max(steps_o * n_o, 1)
-                    orig_ns = ns if orig_text == "-" or ns < orig_ns else orig_ns
-                    orig_text = f"{orig_ns:.0f}"
+                if args.original is not None and orig_error is None:
+                    try:
+                        n_o, steps_o, _, cpu_o = run_original(
+                            args.original / name, until)
+                        orig_measured.append(1e9 * cpu_o / max(steps_o * n_o, 1))
+                    except OriginalError as err:
+                        orig_error = err
         except UnsupportedFeature as err:
             print(f"{name:6s} not run: {err}")
             continue
-        except OriginalError as err:
-            print(f"{name:6s} original not run: {err}")
-            orig_ns, orig_text = None, "-"
+        if orig_error is not None:
+            print(f"{name:6s} original not run: {orig_error}")
+        if orig_measured:
+            orig_ns = min(orig_measured)
+        orig_text = f"{orig_ns:.0f}" if orig_ns else "-"
         for p in precisions:
             if p not in best:
                 print(f"{name:6s} {'single':6s} not run: precision single is "

@@ -106,6 +106,8 @@ def test_bench_cases_runs_the_users_original_alternately(tmp_path):
                if line.startswith("Case1  double"))
     original, speedup = row.split()[-2:]
     assert float(original) > 0 and speedup.endswith("x")
+    # the stand-in's own figure, not the reference README's (1668 ns)
+    assert original != "1668"
     assert (solver.parent / "RESTART").exists() is False   # a scratch copy ran
     assert "Case3  original not run" in out.stdout
     assert "no executable SPHYSICS_2D" in out.stdout
