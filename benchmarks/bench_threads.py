@@ -26,6 +26,7 @@ dambreak_movable_bed_spinewine, ...).
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import subprocess
 import sys
@@ -46,10 +47,9 @@ DEFAULT = {"Case1": 200, "Case3": 100, "granular_collapse_lajeunesse": 100,
 
 #: the core's arithmetic of the runs (--precision): 2 double, 1 single
 PRECISION = {"double": 2, "single": 1}
-precision = PRECISION["double"]
 
 
-def build(name: str):
+def build(name: str, precision: int = PRECISION["double"]):
     if name.startswith("Case"):
         path = SHARED / "sphysics" / "cases" / f"{name}.txt"
         if not path.exists():
@@ -62,11 +62,12 @@ def build(name: str):
 
 def ns_per_particle_step(name: str, threads: int, steps: int,
                          warm: int = 20, adaptive: bool = False,
-                         window: float | None = None) -> float:
+                         window: float | None = None,
+                         precision: int = PRECISION["double"]) -> float:
     """Wall ns per particle-step over `steps` steps (or, with `window`,
     over as many steps as fill that many seconds), after `warm` steps."""
     core.set_threads(threads)
-    sim = build(name)
+    sim = build(name, precision)
     sim.adaptive_threads = adaptive
     sim.step(warm)
     t0, done = time.perf_counter(), 0
@@ -109,8 +110,8 @@ def main(argv=None):
                          "water cases without a Riemann solver)")
     add_quick(ap)
     args = ap.parse_args(argv)
-    global precision
     precision = PRECISION[args.precision]
+    measure = functools.partial(ns_per_particle_step, precision=precision)
     warm = 20
     args.cases = args.cases or (["Case1"] if args.quick else list(DEFAULT))
     if args.quick:
@@ -140,19 +141,19 @@ def main(argv=None):
         steps = args.steps or DEFAULT.get(name, 100)
         one, many = [], []
         for _ in range(args.repeat):
-            one.append(ns_per_particle_step(name, 1, steps, warm))
-            many.append(ns_per_particle_step(name, args.threads, steps, warm))
-        line = (f"{name:32s} {build(name).np:7d} {min(one):9.0f} "
+            one.append(measure(name, 1, steps, warm))
+            many.append(measure(name, args.threads, steps, warm))
+        line = (f"{name:32s} {build(name, precision).np:7d} {min(one):9.0f} "
                 f"{min(many):10.0f} {min(one) / min(many):8.2f}x |")
         if not args.no_loaded:
             l_one, l_many, l_auto = [], [], []
             with BusyCore():
                 for _ in range(args.repeat):
-                    l_one.append(ns_per_particle_step(
+                    l_one.append(measure(
                         name, 1, steps, warm, window=args.window))
-                    l_many.append(ns_per_particle_step(
+                    l_many.append(measure(
                         name, args.threads, steps, warm, window=args.window))
-                    l_auto.append(ns_per_particle_step(
+                    l_auto.append(measure(
                         name, args.threads, steps, warm, adaptive=True,
                         window=args.window))
             line += (f" {min(l_one):10.0f} {min(l_many):8.0f} "
