@@ -41,7 +41,7 @@
 !> the original's kind_XZ variables; all arithmetic is double.
 module floating_bodies
     use, intrinsic :: iso_fortran_env, only: real32
-    use kinds, only: wp, ip
+    use kinds, only: wp, ip, WP_BYTES
     use status, only: SPH_OK, SPH_VALUE_ERROR, set_error
     use particles, only: particles_t
     use kernels, only: kernel_eval
@@ -161,13 +161,12 @@ contains
     !> Bytes the body set holds.
     pure real(wp) function body_set_bytes(bs) result(bytes)
         type(body_set_t), intent(in) :: bs
-        real(wp), parameter :: RB = storage_size(1.0_wp) / 8   !< bytes of a real
         bytes = 0
         if (.not. allocated(bs%body)) return
-        bytes = RB * 26 * size(bs%body)
+        bytes = WP_BYTES * 26 * size(bs%body)
         if (allocated(bs%body_of)) bytes = bytes + 4.0_wp * size(bs%body_of) &
-            + RB * (size(bs%xr) + size(bs%zr))
-        if (allocated(bs%jn)) bytes = bytes + 4.0_wp * size(bs%jn) + RB &
+            + WP_BYTES * (size(bs%xr) + size(bs%zr))
+        if (allocated(bs%jn)) bytes = bytes + 4.0_wp * size(bs%jn) + WP_BYTES &
             * (size(bs%dxn) + size(bs%dzn) + size(bs%rr2n) + size(bs%wn) &
                + size(bs%fn))
     end function body_set_bytes

@@ -3,7 +3,7 @@
 !> clock; what the run loop (`run_loop`) advances and the API holds.
 module simulation
     use, intrinsic :: iso_fortran_env, only: real64
-    use kinds, only: wp, ip, i8
+    use kinds, only: wp, ip, i8, WP_BYTES
     use particles, only: particles_t, particles_alloc
     use config, only: config_t
     use sweep, only: rates_t, sweep_work_t, wall_t, implicit_work_bytes, &
@@ -142,8 +142,7 @@ contains
     pure function sim_memory(sim) result(bytes)
         type(simulation_t), intent(in) :: sim
         real(real64) :: bytes(4)   !< (exact in any build of the core)
-        !> bytes of one real of this build
-        real(real64), parameter :: RB = storage_size(1.0_wp) / 8
+        real(real64), parameter :: rb = WP_BYTES   !< bytes of a real
         bytes = 0
         associate (pt => sim%pt, r => sim%rates, w => sim%work)
             bytes(1) = nbytes(pt%x) + nbytes(pt%z) + nbytes(pt%u) &
@@ -186,15 +185,15 @@ contains
                 + nbytes(sim%vol0) + nbytes(sim%vmass0) + nbytes(sim%vmx0) &
                 + nbytes(sim%vmz0) + nbytes(sim%ven0) + nbytes(r%av) &
                 + nbytes(w%en) + nbytes(w%vol) + nbytes(w%av)
-            if (allocated(sim%slopes_lag)) bytes(4) = bytes(4) + RB &
+            if (allocated(sim%slopes_lag)) bytes(4) = bytes(4) + rb &
                 * (size(sim%slopes_lag) + size(r%slopes))
-            if (allocated(w%sl)) bytes(4) = bytes(4) + RB &
+            if (allocated(w%sl)) bytes(4) = bytes(4) + rb &
                 * (size(w%sl) + size(w%gs))
-            if (allocated(sim%tau)) bytes(4) = bytes(4) + RB * size(sim%tau)
-            if (allocated(sim%btr)) bytes(4) = bytes(4) + RB * size(sim%btr)
+            if (allocated(sim%tau)) bytes(4) = bytes(4) + rb * size(sim%tau)
+            if (allocated(sim%btr)) bytes(4) = bytes(4) + rb * size(sim%btr)
             bytes(4) = bytes(4) + nbytes(sim%gam)
             bytes(3) = bytes(3) + nbytes(w%gam)
-            if (allocated(sim%vcorr)) bytes(4) = bytes(4) + RB &
+            if (allocated(sim%vcorr)) bytes(4) = bytes(4) + rb &
                 * size(sim%vcorr)
             bytes(3) = bytes(3) + implicit_work_bytes(w%iv)
             if (allocated(sim%phase)) bytes(4) = bytes(4) + 4.0_real64 &
@@ -206,7 +205,7 @@ contains
         pure real(real64) function nbytes(a)
             real(wp), allocatable, intent(in) :: a(:)
             nbytes = 0
-            if (allocated(a)) nbytes = RB * size(a)
+            if (allocated(a)) nbytes = rb * size(a)
         end function nbytes
     end function sim_memory
 

@@ -45,7 +45,7 @@
 !> sum per thread costs memory traffic the sweep cannot spare).
 module sweep
     use threads, only: max_threads, thread_index
-    use kinds, only: wp, ip
+    use kinds, only: wp, ip, WP_BYTES
     use status, only: SPH_OK
     use kernels, only: kernel_t, kernel_eval
     use particles, only: particles_t
@@ -1370,18 +1370,17 @@ contains
     !> and the pair list's offsets.
     pure real(wp) function sweep_scratch_bytes(work) result(bytes)
         type(sweep_work_t), intent(in) :: work
-        real(wp), parameter :: RB = storage_size(1.0_wp) / 8   !< bytes of a real
         integer(ip) :: t, c
         bytes = 0
         if (allocated(work%bt)) then
             do t = 1, size(work%bt)
                 associate (b => work%bt(t))
-                    bytes = bytes + RB * (size(b%dxb) + size(b%dzb) &
+                    bytes = bytes + WP_BYTES * (size(b%dxb) + size(b%dzb) &
                         + size(b%rr2b) + size(b%wb) + size(b%fb) + size(b%tb) &
                         + size(b%dxw) + size(b%dzw) + size(b%gxi) &
                         + size(b%gzi)) + 4.0_wp * (size(b%jb) + size(b%jw))
-                    if (allocated(b%gxj)) bytes = bytes + 2 * RB * size(b%gxj)
-                    if (allocated(b%rbuf)) bytes = bytes + RB * size(b%rbuf)
+                    if (allocated(b%gxj)) bytes = bytes + 2 * WP_BYTES * size(b%gxj)
+                    if (allocated(b%rbuf)) bytes = bytes + WP_BYTES * size(b%rbuf)
                 end associate
             end do
         end if
@@ -1391,23 +1390,22 @@ contains
                     if (allocated(ch%pl_j)) bytes = bytes &
                                                     + 4.0_wp * size(ch%pl_j)
                     if (allocated(ch%pl_sx)) bytes = bytes &
-                                                     + RB * size(ch%pl_sx)
+                                                     + WP_BYTES * size(ch%pl_sx)
                     if (allocated(ch%vpi)) bytes = bytes &
-                                                   + 2 * RB * size(ch%vpi)
+                        + (8 + WP_BYTES) * size(ch%vpi)   ! vpi, vpj, vpk
                 end associate
             end do
         end if
         if (allocated(work%pl_start)) bytes = bytes + 4.0_wp &
             * (size(work%pl_start) + size(work%pl_end)) &
-            + RB * (size(work%xl) + size(work%zl))
+            + WP_BYTES * (size(work%xl) + size(work%zl))
     end function sweep_scratch_bytes
 
     !> Bytes `implicit_work_t` holds.
     pure real(wp) function implicit_work_bytes(iv) result(bytes)
         type(implicit_work_t), intent(in) :: iv
-        real(wp), parameter :: RB = storage_size(1.0_wp) / 8   !< bytes of a real
         bytes = 0
-        if (allocated(iv%idx)) bytes = RB * (size(iv%v0) + size(iv%dv) &
+        if (allocated(iv%idx)) bytes = WP_BYTES * (size(iv%v0) + size(iv%dv) &
             + size(iv%dsum)) + 4.0_wp * (size(iv%idx) + size(iv%node) &
             + size(iv%fill) + size(iv%fill_up) + size(iv%fluid))
         bytes = bytes + system_bytes(iv%sys)
