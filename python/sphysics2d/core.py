@@ -9,8 +9,6 @@ the core expects, so that f2py never copies them behind our back.
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 
 from .thread_policy import configure_openmp_environment
@@ -24,19 +22,23 @@ _api = _core.api
 SINGLE, DOUBLE = 1, 2
 
 
+#: The APIs of the cores loaded so far, by precision (`_api_of`).
+_apis = {DOUBLE: _api}
+
+
 def _api_of(precision: int):
     """The API of the core built for ``precision``: ``_core`` computes in
     double, ``_core_single`` (loaded on first use) in single precision."""
-    if precision == DOUBLE:
-        return _api
-    if precision == SINGLE:
+    if precision not in _apis:
+        if precision != SINGLE:
+            raise ValueError(f"precision must be 1 (single) or 2 (double), "
+                             f"not {precision!r}")
         from . import _core_single
         api = _core_single.api
         n, _ = _api.get_threads()      # the threads are the process's
         check(*api.set_threads(int(n)))
-        return api
-    raise ValueError(f"precision must be 1 (single) or 2 (double), "
-                     f"not {precision!r}")
+        _apis[SINGLE] = api
+    return _apis[precision]
 
 #: Columns of the state array exchanged with the core (fortran/core/particles.f90).
 FIELDS = ("x", "z", "u", "w", "rho", "p", "mass", "te")
@@ -299,9 +301,8 @@ def set_threads(n: int) -> None:
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_THREADS:
         raise ValueError(f"threads must be a whole number from 1 to "
                          f"{MAX_THREADS}, not {n!r}")
-    check(*_api.set_threads(n))
-    if "sphysics2d._core_single" in sys.modules:
-        check(*sys.modules["sphysics2d._core_single"].api.set_threads(n))
+    for api in _apis.values():
+        check(*api.set_threads(n))
 
 
 def threads() -> tuple[int, bool]:
