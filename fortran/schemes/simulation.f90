@@ -167,7 +167,8 @@ contains
                 + nbytes(w%ph) + nbytes(w%rref) + nbytes(w%sed) &
                 + nbytes(w%nuw) + nbytes(w%conc) + nbytes(w%cw) &
                 + nbytes(w%cd) + nbytes(w%irho) + nbytes(w%bxx) + nbytes(w%bxz) &
-                + nbytes(w%bzx) + nbytes(w%bzz) + sweep_scratch_bytes(w)
+                + nbytes(w%bzx) + nbytes(w%bzz) + nbytes(w%rt) &
+                + sweep_scratch_bytes(w)
             if (allocated(w%grid%cell_end)) bytes(3) = bytes(3) + 4.0_real64 &
                 * (size(w%grid%cell_end) + size(w%grid%order) &
                    + size(w%grid%cell_of) + size(w%grid%pcell))

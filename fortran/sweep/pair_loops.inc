@@ -9,44 +9,50 @@
 !>
 !> Each kind of scene has one loop that does the pressure, continuity,
 !> energy and XSPH terms together with the physics of that kind: each
-!> pair's gathers and scatters, not its arithmetic, set a loop's cost
-!> (README "Speed"), so a scene's terms share one pass.  The loops take
-!> plain array arguments: through derived-type components gfortran reloads
-!> the array descriptors inside the loop and cannot vectorise it.  Each
-!> returns particle s's own sums in acc (ax, az, ar, ux, wx, ate) and
-!> scatters the neighbours' into the arrays.
+!> pair's loads of its neighbour's fields and updates of its neighbour's
+!> sums, not its arithmetic, set a loop's cost (docs/design.md, "Fused pair
+!> loops"), so a scene's terms share one pass.  The loops that update the
+!> neighbours' sums are scalar on purpose: as `omp simd` loops their
+!> gathers and scatters (AVX-512 or emulated in AVX2) took 10-20 % more
+!> time than the plain loop ("Scalar pair loops" there).  The batch's
+!> kernel, gradients and the passes without updates of neighbours stay
+!> SIMD.  The loops take plain array arguments: through derived-type
+!> components gfortran reloads the array descriptors inside the loop.
+!> Each returns particle s's own sums in acc (ax, az, ar, ux, wx, ate) and
+!> updates the neighbours' in the arrays.
 
     !> Pressure (with the tensile term), continuity, XSPH, thermal energy
-    !> and Monaghan's artificial viscosity: SPHysics' water.  tb: scratch
-    !> for the tensile terms.
-    subroutine water_loop(fp, s, nbat, u, w, rho, pr, p, m, cs, ax, az, ar, &
+    !> and Monaghan's artificial viscosity: SPHysics' water.  rt: each
+    !> particle's tensile coefficient, read only for kernels with the
+    !> correction.
+    subroutine water_loop(fp, s, nbat, u, w, rho, pr, rt, m, cs, ax, az, ar, &
                           ux, wx, ate, jb, dxb, dzb, rr2b, wb, gxi, gzi, gxj, &
-                          gzj, tb, acc, visc_dt)
+                          gzj, acc, visc_dt)
         type(force_params_t), intent(in) :: fp
         integer(ip), intent(in) :: s, nbat
-        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), p(*), m(*), cs(*)
+        real(wp), intent(in) :: u(*), w(*), rho(*), pr(*), rt(*), m(*), cs(*)
         real(wp), intent(inout) :: ax(*), az(*), ar(*), ux(*), wx(*), ate(*)
         integer(ip), intent(in) :: jb(*)
         real(wp), intent(in) :: dxb(*), dzb(*), rr2b(*), wb(*)
         real(wp), intent(in) :: gxi(*), gzi(*), gxj(*), gzj(*)
-        real(wp), intent(inout) :: tb(*)
         real(wp), intent(inout) :: acc(6), visc_dt
         integer(ip) :: k, j
-        real(wp) :: ui, wi, rhoi, pri, mi, csi
+        real(wp) :: ui, wi, rhoi, pri, mi, csi, rti
         real(wp) :: axi, azi, ari, uxi, wxi, atei, vdt
         real(wp) :: dux, duz, dot, rhobar_inv, visc, coef, dfu, dfu_j, &
-                    inv_r2, eta2, ah
-        call tensile_loop(fp, s, nbat, pr, p, jb, wb, tb)
+                    inv_r2, eta2, ah, inv_wdp
+        logical :: tensile
         ui = u(s); wi = w(s); rhoi = rho(s)
         pri = pr(s); mi = m(s); csi = cs(s)
         eta2 = fp%eta2
         ah = -fp%alpha * 0.5_wp * fp%kernel%h
+        ! a loop-invariant test: gcc makes one loop for each kind of kernel
+        tensile = fp%kernel%tensile
+        rti = 0
+        if (tensile) rti = rt(s)
+        inv_wdp = fp%kernel%one_over_wdp
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         vdt = visc_dt
-        !$omp simd private(j, dux, duz, dot, rhobar_inv, &
-        !$omp& visc, coef, dfu, dfu_j, inv_r2) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
-        !$omp& reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             call pair_motion(ui, wi, u(j), w(j), rhoi, rho(j), dxb(k), &
@@ -54,7 +60,9 @@
                              rhobar_inv, vdt)
             visc = artificial_viscosity(ah, csi, cs(j), dot, inv_r2, &
                                         rhobar_inv)
-            coef = pressure_pair(pri, pr(j), tb(k)) + visc
+            coef = pri + pr(j)
+            if (tensile) coef = coef + tensile_pair(rti, rt(j), wb(k), inv_wdp)
+            coef = coef + visc
             axi = axi - m(j) * coef * gxi(k)
             azi = azi - m(j) * coef * gzi(k)
             ax(j) = ax(j) + mi * coef * gxj(k)
@@ -94,7 +102,6 @@
         gexp = nint(fp%gamma) - 2
         vi = m(s) / rho(s)
         sumi = 0
-        !$omp simd private(j, cont) reduction(+:sumi)
         do k = 1, nbat
             j = jb(k)
             cont = diffusion_pair(dhc, fl(j), rho(s), rho(j), dzb(k), grc2, &
@@ -130,8 +137,8 @@
         end do
     end subroutine tensile_loop
 
-    !> Each particle's tensile coefficient R (`laminar_loop`, `sps_loop`),
-    !> 0 for kernels without the correction.
+    !> Each particle's tensile coefficient R (`water_loop`, `laminar_loop`,
+    !> `sps_loop`), 0 for kernels without the correction.
     subroutine tensile_coefficients(tensile, n, pr, p, rt)
         logical, intent(in) :: tensile
         integer(ip), intent(in) :: n
@@ -171,10 +178,6 @@
         two_nu = 2 * fp%nu
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         vdt = visc_dt
-        !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, &
-        !$omp& coef, dfu, dfu_j, lam, lam_j, q) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei) &
-        !$omp& reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             call pair_motion(ui, wi, u(j), w(j), rhoi, rho(j), dxb(k), &
@@ -232,11 +235,6 @@
         vdt = visc_dt
         vi = mi / rhoi
         sxx = 0; sxz = 0; szx = 0; szz = 0
-        !$omp simd private(j, dux, duz, dot, inv_r2, rhobar_inv, &
-        !$omp& coef, dfu, dfu_j, lam, lam_j, q, fx, fz, fxj, fzj, vj, f, &
-        !$omp& fux, fuz) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, &
-        !$omp& szz) reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             call pair_motion(ui, wi, u(j), w(j), rhoi, rho(j), dxb(k), &
@@ -347,11 +345,6 @@
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         cwi = 0; cdi = 0; sxx = 0; sxz = 0; szx = 0; szz = 0
         vdt = visc_dt
-        !$omp simd private(j, dux, duz, gx, gz, dot, dfu, inv_r2, &
-        !$omp& rhobar_inv, vj, diff, pres, ei, ej, harm, wallf, &
-        !$omp& visc_geom, lam_h, lam_o, lam, e, cont, dug, dwg) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, cwi, cdi, sxx, &
-        !$omp& sxz, szx, szz) reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             call pair_motion(u(s), w(s), u(j), w(j), rho(s), rho(j), dxb(k), &
@@ -468,11 +461,6 @@
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; atei = 0
         sxx = 0; sxz = 0; szx = 0; szz = 0
         vdt = visc_dt
-        !$omp simd private(j, dux, duz, gx, gz, dot, inv_r2, rhobar_inv, &
-        !$omp& coef, dfu, ws, wj, tx, tz, cont, vj, wallf, dug, dwg, &
-        !$omp& ftx, ftz) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, atei, sxx, sxz, szx, &
-        !$omp& szz) reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             call pair_motion(u(s), w(s), u(j), w(j), rho(s), rho(j), dxb(k), &
@@ -538,10 +526,8 @@
         integer(ip) :: k, j
         real(wp) :: axi, azi, atei, lam, dux, duz, eij, f, both
         axi = 0; azi = 0; atei = 0
-        ! pass 1 (vectorised): the pairs of two granular particles, with the
+        ! pass 1: the pairs of two granular particles, with the
         ! harmonic mean; pass 2: the few wall pairs, with `wall_viscosity`
-        !$omp simd private(j, lam, dux, duz, eij, both) &
-        !$omp& reduction(+:axi, azi, atei)
         do k = 1, nbat
             j = jb(k)
             both = fl(s) * fl(j)
@@ -666,8 +652,6 @@
         integer(ip) :: k, j
         real(wp) :: axi, azi, atei, fx, fz, fxj, fzj, dux, duz
         axi = 0; azi = 0; atei = 0
-        !$omp simd private(j, fx, fz, fxj, fzj, dux, duz) &
-        !$omp& reduction(+:axi, azi, atei)
         do k = 1, nbat
             j = jb(k)
             call sps_pair(txx(s), txz(s), tzz(s), txx(j), txz(j), tzz(j), &
@@ -700,7 +684,6 @@
         integer(ip) :: k, j
         real(wp) :: vi, c, cj, both
         vi = 0
-        !$omp simd private(j, c, cj, both) reduction(+:vi)
         do k = 1, nbat
             j = jb(k)
             both = fl(s) * fl(j)
@@ -723,7 +706,6 @@
         integer(ip) :: k, j
         real(wp) :: si
         si = 0
-        !$omp simd private(j) reduction(+:si)
         do k = 1, nbat
             j = jb(k)
             si = si + fl(j) * wb(k) * m(j) / rho(j)
@@ -747,8 +729,6 @@
         sxx = 0; sxz = 0; szx = 0; szz = 0
         vi = m(s) / rho(s)
         wf1 = wall_factor - 1
-        !$omp simd private(j, dux, duz, vj, f) &
-        !$omp& reduction(+:sxx, sxz, szx, szz)
         do k = 1, nbat
             j = jb(k)
             vj = m(j) / rho(j)

@@ -26,9 +26,10 @@
 !> Shape of the sweep: the particles are gathered into cell order; for each
 !> particle the candidates of its half stencil (contiguous ranges, see
 !> `neighbours`) are compacted into a batch of true neighbours, the kernel
-!> is evaluated on the batch in one call, and the scene's pair loop runs
-!> over the batch with SIMD reductions.  Only about half of the candidates
-!> are neighbours, so the physics is never computed for the rest.
+!> is evaluated on the batch in one SIMD call, and the scene's pair loop
+!> runs over the batch (a scalar loop, see `pair_loops.inc`).  Only about
+!> half of the candidates are neighbours, so the physics is never computed
+!> for the rest.
 !>
 !> Threads: the sorted particles are cut into chunks of whole cell rows or
 !> columns (`plan_chunks`), and a pair's sums go to its two particles,
@@ -162,8 +163,9 @@ module sweep
         real(wp), allocatable :: x(:), z(:), u(:), w(:), rho(:), pr(:), &
                                  p(:), m(:), cs(:)
         real(wp), allocatable :: fl(:)   !< 1 for fluid, 0 for boundary
-        !> `laminar_loop`, `sps_loop`: each particle's tensile coefficient R
-        !> (Monaghan 2000; 0 for kernels without the correction)
+        !> `laminar_loop`, `sps_loop`, and `water_loop` with a tensile
+        !> kernel: each particle's tensile coefficient R (Monaghan 2000; 0
+        !> for kernels without the correction)
         real(wp), allocatable :: rt(:)
         !> floating bodies, dynamic boundaries: 0 for fixed boundary
         !> particles, 1 for the others (which pair with every particle)
@@ -331,8 +333,9 @@ contains
                             work%cs(1:n), work%m(1:n), work%fl(1:n), ghosts, &
                             r%rho_wall)
         end if
-        if (OPTIONAL_PHYSICS .and. (fp%kind == SWEEP_LAMINAR .or. &
-                                    fp%kind == SWEEP_SPS)) then
+        if ((OPTIONAL_PHYSICS .and. (fp%kind == SWEEP_LAMINAR .or. &
+                                     fp%kind == SWEEP_SPS)) .or. &
+            (sweep_kind(fp) == SWEEP_WATER .and. fp%kernel%tensile)) then
             if (.not. allocated(work%rt)) allocate (work%rt(pt%np))
             call tensile_coefficients(fp%kernel%tensile, n, work%pr, work%p, &
                                       work%rt)
@@ -725,6 +728,8 @@ contains
         real(wp), pointer, contiguous :: gxj(:), gzj(:)
         !> which particles pair (`gather_neighbours`)
         real(wp), pointer, contiguous :: kinds(:)
+        !> the tensile coefficients `water_loop` reads
+        real(wp), pointer, contiguous :: rt(:)
         nbat = 0
         nwall = 0
         ! (dynamic boundaries with floating bodies: work%el in place of
@@ -776,9 +781,7 @@ contains
         else
             gxj => b%gxi; gzj => b%gzi
         end if
-        ! the water-only build has one kind, and the compiler drops the rest
-        kind = fp%kind
-        if (.not. OPTIONAL_PHYSICS) kind = SWEEP_WATER
+        kind = sweep_kind(fp)
         select case (kind)
         case (SWEEP_RIEMANN, SWEEP_RIEMANN_SPS)
             ! the solver adds its own sums; acc takes the SPS stress
@@ -839,11 +842,14 @@ contains
                                            b%rr2b, b%fb, acc)
             end if
         case default
+            ! (rt is read only with a tensile kernel, and allocated only then)
+            rt => work%pr
+            if (fp%kernel%tensile) rt => work%rt
             call water_loop(fp, s, nbat, work%u, work%w, work%rho, work%pr, &
-                            work%p, work%m, work%cs, work%ax, work%az, &
+                            rt, work%m, work%cs, work%ax, work%az, &
                             work%ar, work%ux, work%wx, work%ate, b%jb, &
                             b%dxb, b%dzb, b%rr2b, b%wb, b%gxi, &
-                            b%gzi, gxj, gzj, b%tb, acc, visc_dt)
+                            b%gzi, gxj, gzj, acc, visc_dt)
         end select
         ! the sums only some scenes ask for, in arrays only they allocate
         if (OPTIONAL_PHYSICS .and. fp%water_diffusion) then
@@ -1010,6 +1016,14 @@ contains
         end do
         ok = far == 0
     end function list_still_valid
+
+    !> The kind of sweep (SWEEP_*) that runs: the scene's, or water in the
+    !> water-only build, where the compiler drops the other loops.
+    pure integer(ip) function sweep_kind(fp) result(kind)
+        type(force_params_t), intent(in) :: fp
+        kind = fp%kind
+        if (.not. OPTIONAL_PHYSICS) kind = SWEEP_WATER
+    end function sweep_kind
 
     !> Whether this scene's sweep keeps a pair list between evaluations
     !> (`compute_rates`).

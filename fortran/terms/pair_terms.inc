@@ -2,8 +2,8 @@
 !>
 !> Included by the pair loops (`sweep/pair_loops.inc`, in module `sweep`),
 !> so that gfortran inlines these elemental procedures into the loops'
-!> `omp simd` bodies; from a module of their own they would be calls into
-!> another object file, which neither inline nor vectorise.  A loop combines the terms of its scene kind and adds each
+!> bodies; from a module of their own they would be calls into another
+!> object file, which do not inline.  A loop combines the terms of its scene kind and adds each
 !> side's share to the sums.  (i, j): the pair; dx, dz = r_i - r_j; rr2 =
 !> |r_ij|^2; (dux, duz) = v_i - v_j; (gxi, gzi) the kernel gradient as i
 !> sees it, (gxj, gzj) as j does (the same unless corrected).

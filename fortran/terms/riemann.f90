@@ -422,7 +422,8 @@ contains
         end do
     end subroutine tait_states
 
-    !> The sums of Vila's form from the solver's states (a SIMD loop).
+    !> The sums of Vila's form from the solver's states (scalar: it updates
+    !> the neighbours' sums, see `pair_loops.inc`).
     subroutine vila_sums(nu, eta2, s, nbat, u, w, rho, vol, m, ax, az, ar, &
                          av, ae, ux, wx, jb, dxb, dzb, rr2b, wb, gxi, gzi, &
                          gxj, gzj, ulx, ulz, urx, urz, ra, uax, uaz, ea, pa, &
@@ -446,11 +447,6 @@ contains
         ui = u(s); wi = w(s); rhoi = rho(s); vi = vol(s); mi = m(s)
         axi = 0; azi = 0; ari = 0; uxi = 0; wxi = 0; aei = 0; avi = 0
         vdt = visc_dt
-        !$omp simd private(j, dux, duz, u0, w0, fx1, fx2, fz1, fz2, tx, tz, &
-        !$omp& sx, sz, d2i, d2j, rhobar_inv, visc, visc_i, visc_j, mjw, miw, &
-        !$omp& inv_r2) &
-        !$omp& reduction(+:axi, azi, ari, uxi, wxi, aei, avi) &
-        !$omp& reduction(max:vdt)
         do k = 1, nbat
             j = jb(k)
             dux = ui - u(j)
@@ -500,7 +496,7 @@ contains
     end subroutine vila_sums
 
     !> The TVD gradients of rho, rho u, rho w, E of Vila's form (next
-    !> evaluation's), both sides of each pair (a SIMD loop).
+    !> evaluation's), both sides of each pair (scalar, as `vila_sums`).
     subroutine vila_gradients(s, nbat, u, w, rho, en, vol, gs, jb, gxi, gzi, &
                               gxj, gzj, gs_i)
         integer(ip), intent(in) :: s, nbat
@@ -514,8 +510,6 @@ contains
                     vix, viz, vi
         vi = vol(s)
         g1 = 0; g2 = 0; g3 = 0; g4 = 0; g5 = 0; g6 = 0; g7 = 0; g8 = 0
-        !$omp simd private(j, d1, d2, d3, d4, vjx, vjz, vix, viz) &
-        !$omp& reduction(+:g1, g2, g3, g4, g5, g6, g7, g8)
         do k = 1, nbat
             j = jb(k)
             d1 = rho(s) - rho(j)
