@@ -12,9 +12,9 @@
 !> pair's loads of its neighbour's fields and updates of its neighbour's
 !> sums, not its arithmetic, set a loop's cost (docs/design.md, "Fused pair
 !> loops"), so a scene's terms share one pass.  The loops that update the
-!> neighbours' sums are scalar on purpose: as `omp simd` loops their
-!> gathers and scatters (AVX-512 or emulated in AVX2) took 10-20 % more
-!> time than the plain loop ("Scalar pair loops" there).  The batch's
+!> neighbours' sums are scalar on purpose: the plain loops run 7-19 %
+!> faster on Zen 5 than as `omp simd` loops with AVX-512 gathers and
+!> scatters ("Scalar pair loops" there).  The batch's
 !> kernel, gradients and the passes without updates of neighbours stay
 !> SIMD.  The loops take plain array arguments: through derived-type
 !> components gfortran reloads the array descriptors inside the loop.
