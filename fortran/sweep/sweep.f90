@@ -333,8 +333,7 @@ contains
                             work%cs(1:n), work%m(1:n), work%fl(1:n), ghosts, &
                             r%rho_wall)
         end if
-        if ((OPTIONAL_PHYSICS .and. (fp%kind == SWEEP_LAMINAR .or. &
-                                     fp%kind == SWEEP_SPS)) .or. &
+        if (any(sweep_kind(fp) == [SWEEP_LAMINAR, SWEEP_SPS]) .or. &
             (sweep_kind(fp) == SWEEP_WATER .and. fp%kernel%tensile)) then
             if (.not. allocated(work%rt)) allocate (work%rt(pt%np))
             call tensile_coefficients(fp%kernel%tensile, n, work%pr, work%p, &
@@ -598,9 +597,13 @@ contains
         do t = 1, nthreads
             associate (b => work%bt(t), m => work%batch_size)
                 allocate (b%jb(m), b%jw(m), b%dxw(m), b%dzw(m), b%dxb(m), &
-                          b%dzb(m), b%rr2b(m), b%wb(m), b%fb(m), b%tb(m), &
-                          b%gxi(m), b%gzi(m))
+                          b%dzb(m), b%rr2b(m), b%wb(m), b%fb(m), b%gxi(m), &
+                          b%gzi(m))
                 if (fp%kgc) allocate (b%gxj(m), b%gzj(m))
+                ! the batch of tensile terms: the granular and two-phase
+                ! loops' (the others read each particle's coefficient)
+                if (any(sweep_kind(fp) == [SWEEP_GRANULAR, SWEEP_TWO_PHASE])) &
+                    allocate (b%tb(m))
                 if (fp%rs%solver == RIEMANN_VILA) &
                     allocate (b%rbuf(VILA_SCRATCH * m))
             end associate
@@ -1390,9 +1393,10 @@ contains
             do t = 1, size(work%bt)
                 associate (b => work%bt(t))
                     bytes = bytes + WP_BYTES * (size(b%dxb) + size(b%dzb) &
-                        + size(b%rr2b) + size(b%wb) + size(b%fb) + size(b%tb) &
+                        + size(b%rr2b) + size(b%wb) + size(b%fb) &
                         + size(b%dxw) + size(b%dzw) + size(b%gxi) &
                         + size(b%gzi)) + 4.0_wp * (size(b%jb) + size(b%jw))
+                    if (allocated(b%tb)) bytes = bytes + WP_BYTES * size(b%tb)
                     if (allocated(b%gxj)) bytes = bytes + 2 * WP_BYTES * size(b%gxj)
                     if (allocated(b%rbuf)) bytes = bytes + WP_BYTES * size(b%rbuf)
                 end associate
