@@ -117,14 +117,15 @@ contains
     !> through the other (x0 moved alike, so that the step stays
     !> consistent; the original wrapped x only, and the corrector then put
     !> the particle back outside until the next step).
-    pure subroutine check_limits(pt, d, time, x0, z0, u0, w0, log)
+    subroutine check_limits(pt, d, time, x0, z0, u0, w0, log)
         type(particles_t), intent(inout) :: pt
         type(domain_t), intent(in) :: d
         real(wp), intent(in) :: time
         real(wp), intent(inout) :: x0(:), z0(:), u0(:), w0(:)
         type(lost_log_t), intent(inout) :: log
-        integer(ip) :: i
+        integer(ip) :: i, n_out
         if (d%periodic_x) then
+            !$omp parallel do schedule(static)
             do i = pt%nbf + 1, pt%np
                 if (pt%iflag(i) /= 1 .or. pt%z(i) < d%zmin) cycle
                 if (pt%x(i) >= d%xmax) then
@@ -136,6 +137,15 @@ contains
                 end if
             end do
         end if
+        ! a count on all threads; the particles that left (rare) are then
+        ! taken in index order, as the log keeps them
+        n_out = 0
+        !$omp parallel do schedule(static) reduction(+:n_out)
+        do i = pt%nb + 1, pt%np
+            if (pt%iflag(i) == 1 .and. (pt%x(i) > d%xmax .or. &
+                pt%x(i) < d%xmin .or. pt%z(i) < d%zmin)) n_out = n_out + 1
+        end do
+        if (n_out == 0) return
         do i = pt%nb + 1, pt%np
             if (pt%iflag(i) /= 1) cycle
             if (pt%x(i) > d%xmax .or. pt%x(i) < d%xmin .or. &

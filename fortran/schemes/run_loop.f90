@@ -290,7 +290,7 @@ contains
         integer(ip), intent(out) :: stat
         character(len=*), intent(inout) :: errmsg
         integer(ip) :: i, worst, nfluid, nbad
-        real(wp) :: lo, hi, dev, worst_dev, rref
+        real(wp) :: dev, worst_dev
         character(len=400) :: buf
         stat = SPH_OK
         if (sim%cg_iters < 0) then
@@ -312,19 +312,17 @@ contains
             call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
         end if
         associate (pt => sim%pt)
+            ! (the counts on all threads; the worst particle, when there is
+            ! one, found after)
             nbad = 0
-            worst = 0
+            !$omp parallel do schedule(static) reduction(+:nbad)
             do i = 1, pt%np
-                if (.not. (abs(pt%x(i)) <= huge(1.0_wp) .and. &
-                           abs(pt%z(i)) <= huge(1.0_wp) .and. &
-                           abs(pt%u(i)) <= huge(1.0_wp) .and. &
-                           abs(pt%w(i)) <= huge(1.0_wp) .and. &
-                           abs(pt%rho(i)) <= huge(1.0_wp))) then
-                    nbad = nbad + 1
-                    if (worst == 0) worst = i
-                end if
+                if (.not. finite_state(i)) nbad = nbad + 1
             end do
             if (nbad > 0) then
+                do worst = 1, pt%np
+                    if (.not. finite_state(worst)) exit
+                end do
                 write (buf, '(a,i0,a,es14.7,a,i0,a,i0,a,5es11.3)') &
                     'guard "non-finite": step ', sim%itime, ', t = ', &
                     sim%time, ': ', nbad, ' particles have NaN or Inf; '// &
@@ -333,28 +331,20 @@ contains
                     pt%rho(worst)
                 call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
             end if
-            lo = sim%cfg%rho_min_ratio * sim%cfg%rho0
-            hi = sim%cfg%rho_max_ratio * sim%cfg%rho0
-            worst = 0; worst_dev = 0; nbad = 0
+            nbad = 0
+            !$omp parallel do schedule(static) reduction(+:nbad)
             do i = pt%nb + 1, pt%np
-                if (pt%iflag(i) == 0) cycle
-                ! each phase against its own reference density
-                if (allocated(sim%phase)) then
-                    rref = sim%phase_rho0(sim%phase(i))
-                    lo = sim%cfg%rho_min_ratio * rref
-                    hi = sim%cfg%rho_max_ratio * rref
-                else
-                    rref = sim%cfg%rho0
-                end if
-                if (pt%rho(i) < lo .or. pt%rho(i) > hi) then
-                    nbad = nbad + 1
-                    dev = abs(pt%rho(i) / rref - 1)
+                if (density_out_of_band(i)) nbad = nbad + 1
+            end do
+            if (nbad > 0) then
+                worst = 0; worst_dev = 0
+                do i = pt%nb + 1, pt%np
+                    if (.not. density_out_of_band(i)) cycle
+                    dev = abs(pt%rho(i) / reference_density(i) - 1)
                     if (dev > worst_dev) then
                         worst = i; worst_dev = dev
                     end if
-                end if
-            end do
-            if (nbad > 0) then
+                end do
                 write (buf, '(a,i0,a,es14.7,a,i0,a,f5.3,a,f5.3,a,i0,a,es11.4,a,'// &
                        '2es12.4)') 'guard "density": step ', sim%itime, &
                     ', t = ', sim%time, ': ', nbad, &
@@ -400,5 +390,34 @@ contains
                 call set_error(stat, errmsg, SPH_BLOWUP, trim(buf)); return
             end if
         end associate
+    contains
+        !> Particle i's position, velocity and density are finite numbers.
+        pure logical function finite_state(i)
+            integer(ip), intent(in) :: i
+            finite_state = abs(sim%pt%x(i)) <= huge(1.0_wp) .and. &
+                           abs(sim%pt%z(i)) <= huge(1.0_wp) .and. &
+                           abs(sim%pt%u(i)) <= huge(1.0_wp) .and. &
+                           abs(sim%pt%w(i)) <= huge(1.0_wp) .and. &
+                           abs(sim%pt%rho(i)) <= huge(1.0_wp)
+        end function finite_state
+
+        !> The reference density of fluid particle i: its phase's.
+        pure real(wp) function reference_density(i) result(rref)
+            integer(ip), intent(in) :: i
+            rref = sim%cfg%rho0
+            if (allocated(sim%phase)) rref = sim%phase_rho0(sim%phase(i))
+        end function reference_density
+
+        !> Fluid particle i is in the sweep and its density outside the
+        !> band (rho_min_ratio, rho_max_ratio) of its reference density.
+        pure logical function density_out_of_band(i) result(out)
+            integer(ip), intent(in) :: i
+            real(wp) :: rref
+            out = .false.
+            if (sim%pt%iflag(i) == 0) return
+            rref = reference_density(i)
+            out = sim%pt%rho(i) < sim%cfg%rho_min_ratio * rref .or. &
+                  sim%pt%rho(i) > sim%cfg%rho_max_ratio * rref
+        end function density_out_of_band
     end subroutine check_guards
 end module run_loop

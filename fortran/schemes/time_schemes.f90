@@ -191,13 +191,15 @@ contains
     !> Apparent viscosity of the granular particles from the strain rate of
     !> the last evaluation (or zero strain) and the current pressure, for
     !> the next evaluation (lagged as SPHysics lags the SPS stress).
-    pure subroutine update_granular_viscosity(sim, have_gradients)
+    subroutine update_granular_viscosity(sim, have_gradients)
         type(simulation_t), intent(inout) :: sim
         logical, intent(in) :: have_gradients
-        integer(ip) :: i
-        real(wp) :: g
-        integer(ip) :: k
-        real(wp) :: p_eff
+        integer(ip) :: i, k, n_capped
+        real(wp) :: g, p_eff
+        ! (each particle on its own, on all threads; the capped ones counted)
+        n_capped = 0
+        !$omp parallel do schedule(static) private(g, k, p_eff) &
+        !$omp& reduction(+:n_capped)
         do i = sim%pt%nb + 1, sim%pt%np
             g = 0
             if (have_gradients) g = strain_rate_magnitude(sim%rates%dudx(i), &
@@ -207,7 +209,7 @@ contains
                 sim%eta(i) = granular_viscosity(sim%cfg%granular, g, &
                                                 sim%pt%p(i))
                 if (sim%eta(i) >= sim%cfg%granular%eta_max) &
-                    sim%capped = sim%capped + 1
+                    n_capped = n_capped + 1
                 cycle
             end if
             k = sim%phase(i)
@@ -218,14 +220,16 @@ contains
                 sim%eta(i) = granular_viscosity(sim%cfg%phases(k)%material, g, &
                                                 p_eff)
                 if (sim%eta(i) >= sim%cfg%phases(k)%material%eta_max) &
-                    sim%capped = sim%capped + 1
+                    n_capped = n_capped + 1
             else
                 sim%eta(i) = sim%pt%rho(i) * sim%cfg%phases(k)%nu
             end if
         end do
+        sim%capped = sim%capped + n_capped
         sim%eta_peak = max(sim%eta_peak, maxval(sim%eta))
         if (allocated(sim%btr) .and. have_gradients) then
             ! eta grad v^T / rho^2: B_ab = eta d_a v_b
+            !$omp parallel do schedule(static) private(g)
             do i = sim%pt%nb + 1, sim%pt%np
                 g = sim%eta(i) / sim%pt%rho(i)**2
                 sim%btr(1, i) = g * sim%rates%dudx(i)
@@ -240,12 +244,13 @@ contains
     !> used by the next evaluation (as SPHysics2D's `correct` does):
     !> tau = 2 nu_t S - 2/3 nu_t div u - 2/3 C_I dp^2 |S|^2 (Smagorinsky
     !> nu_t = (0.12 dp)^2 |S|, C_I = 0.0066), held as tau / rho.
-    pure subroutine update_sps_stress(sim)
+    subroutine update_sps_stress(sim)
         type(simulation_t), intent(inout) :: sim
         integer(ip) :: i
         real(wp) :: prr, nut, k_sps, blin, dp
         dp = sim%cfg%sps_dp
         associate (r => sim%rates)
+            !$omp parallel do schedule(static) private(prr, nut, k_sps, blin)
             do i = sim%pt%nb + 1, sim%pt%np
                 prr = 2 * (r%dudx(i)**2 + r%dwdz(i)**2) &
                       + (r%dudz(i) + r%dwdx(i))**2
@@ -412,6 +417,7 @@ contains
                                             sim%cfg%fp%viscous_implicit)) &
             call update_granular_viscosity(sim, .true.)
         g = sim%cfg%gravity
+        !$omp parallel do simd schedule(static)
         do i = sim%pt%nb + 1, sim%pt%np
             sim%udot(i) = sim%rates%ax(i) + sim%cfg%body_force_x * sim%pt%iflag(i)
             sim%wdot(i) = sim%rates%az(i) - g * sim%pt%iflag(i)
@@ -421,6 +427,7 @@ contains
         if (sim%cfg%kernel_correction == 1) then
             ! kernel correction: XSPH over the Shepard sum (self included),
             ! unless that sum is below 0.1 (SPHysics' ac_KC)
+            !$omp parallel do simd schedule(static) private(w_sum)
             do i = sim%pt%nb + 1, sim%pt%np
                 w_sum = sim%rates%swab(i) + sim%cfg%ker%w0 * sim%pt%mass(i) &
                         / sim%pt%rho(i)
@@ -457,21 +464,39 @@ contains
     !> dt_new = CFL min(dt_1, dt_2).
     subroutine time_step_test(sim)
         type(simulation_t), intent(inout) :: sim
-        integer(ip) :: i, i_fa
-        real(wp) :: fa, fa_max, cs_max, g, h
+        integer(ip) :: i, i_fa, i_t
+        real(wp) :: fa, fa_max, cs_max, g, h, fa_t
         g = sim%cfg%gravity
         h = sim%cfg%h
         fa_max = -1
         cs_max = -1
         i_fa = 0
+        ! On threads: each thread's last particle of the largest |a| in its
+        ! block, then of those the largest, the later on a tie: the
+        ! particle a serial pass finds (the last of the largest).
+        !$omp parallel default(shared) private(i, fa, fa_t, i_t) &
+        !$omp& reduction(max:cs_max)
+        fa_t = -1
+        i_t = 0
+        !$omp do schedule(static)
         do i = sim%pt%nb + 1, sim%pt%np
             fa = sqrt(sim%rates%ax(i)**2 + sim%rates%az(i)**2)
-            if (fa >= fa_max) then
-                i_fa = i
-                fa_max = fa
+            if (fa >= fa_t) then
+                i_t = i
+                fa_t = fa
             end if
             cs_max = max(cs_max, sim%pt%cs(i))
         end do
+        !$omp end do
+        !$omp critical (time_step_largest_force)
+        if (i_t > 0) then
+            if (fa_t > fa_max .or. (fa_t == fa_max .and. i_t > i_fa)) then
+                i_fa = i_t
+                fa_max = fa_t
+            end if
+        end if
+        !$omp end critical (time_step_largest_force)
+        !$omp end parallel
         if (allocated(sim%bodies%body)) call body_time_step(sim%bodies, &
             sim%pt, sim%rates, i_fa, fa_max, cs_max)
         if (i_fa > 0) then
@@ -516,12 +541,16 @@ contains
 
     !> Round the positions of particles lo..hi to single precision when the
     !> run holds them so (see module doc).
-    pure subroutine store_positions(sim, lo, hi)
+    subroutine store_positions(sim, lo, hi)
         type(simulation_t), intent(inout) :: sim
         integer(ip), intent(in) :: lo, hi
+        integer(ip) :: i
         if (sim%cfg%position_precision /= 1) return
-        sim%pt%x(lo:hi) = real(real(sim%pt%x(lo:hi), real32), wp)
-        sim%pt%z(lo:hi) = real(real(sim%pt%z(lo:hi), real32), wp)
+        !$omp parallel do simd schedule(static)
+        do i = lo, hi
+            sim%pt%x(i) = real(real(sim%pt%x(i), real32), wp)
+            sim%pt%z(i) = real(real(sim%pt%z(i), real32), wp)
+        end do
     end subroutine store_positions
 
     !> Half-step density (and thermal energy) of boundary particles.
@@ -715,6 +744,103 @@ contains
         end subroutine half_step
     end subroutine vila_step
 
+    !> The predictor-corrector's predictor: the state at the start of the
+    !> step kept (x0 .. te0), the fluid moved half a step with the rates of
+    !> the first evaluation.
+    subroutine predictor_half_step(sim, dt2)
+        type(simulation_t), intent(inout) :: sim
+        real(wp), intent(in) :: dt2
+        integer(ip) :: nb, np
+        nb = sim%pt%nb; np = sim%pt%np
+        associate (pt => sim%pt, r => sim%rates)
+            call keep_state(nb, pt%x, pt%z, pt%u, pt%w, pt%rho, pt%te, &
+                            sim%x0, sim%z0, sim%u0, sim%w0, sim%rho_old, sim%te0)
+            call keep_and_advance(np - nb, dt2, r%ar(nb + 1:), &
+                r%ate(nb + 1:), sim%xdot(nb + 1:), sim%zdot(nb + 1:), &
+                sim%udot(nb + 1:), sim%wdot(nb + 1:), pt%x(nb + 1:), &
+                pt%z(nb + 1:), pt%u(nb + 1:), pt%w(nb + 1:), pt%rho(nb + 1:), &
+                pt%te(nb + 1:), sim%x0(nb + 1:), sim%z0(nb + 1:), &
+                sim%u0(nb + 1:), sim%w0(nb + 1:), sim%rho_old(nb + 1:), &
+                sim%te0(nb + 1:))
+        end associate
+        call store_positions(sim, nb + 1, np)
+    end subroutine predictor_half_step
+
+    ! The passes of the predictor-corrector over the particles, on all
+    ! threads (each entry on its own: the same bits on any number of
+    ! threads).  Explicit-shape arrays tell the compiler that none overlaps
+    ! another, so that the loops vectorise.
+
+    !> phi0 = phi for n particles.
+    subroutine keep_state(n, x, z, u, w, rho, te, x0, z0, u0, w0, rho0, te0)
+        integer(ip), intent(in) :: n
+        real(wp), intent(in) :: x(n), z(n), u(n), w(n), rho(n), te(n)
+        real(wp), intent(out) :: x0(n), z0(n), u0(n), w0(n), rho0(n), te0(n)
+        integer(ip) :: i
+        !$omp parallel do simd schedule(static)
+        do i = 1, n
+            x0(i) = x(i); z0(i) = z(i); u0(i) = u(i); w0(i) = w(i)
+            rho0(i) = rho(i); te0(i) = te(i)
+        end do
+    end subroutine keep_state
+
+    !> phi0 = phi, then phi = phi0 + dt2 dphi/dt, for n particles.
+    subroutine keep_and_advance(n, dt2, ar, ate, xdot, zdot, udot, wdot, &
+                                x, z, u, w, rho, te, x0, z0, u0, w0, rho0, te0)
+        integer(ip), intent(in) :: n
+        real(wp), intent(in) :: dt2
+        real(wp), intent(in) :: ar(n), ate(n), xdot(n), zdot(n), udot(n), &
+                                wdot(n)
+        real(wp), intent(inout) :: x(n), z(n), u(n), w(n), rho(n), te(n)
+        real(wp), intent(out) :: x0(n), z0(n), u0(n), w0(n), rho0(n), te0(n)
+        integer(ip) :: i
+        !$omp parallel do simd schedule(static)
+        do i = 1, n
+            x0(i) = x(i); z0(i) = z(i); u0(i) = u(i); w0(i) = w(i)
+            rho0(i) = rho(i); te0(i) = te(i)
+            rho(i) = rho0(i) + dt2 * ar(i)
+            te(i) = te0(i) + dt2 * ate(i)
+            x(i) = x0(i) + dt2 * xdot(i)
+            z(i) = z0(i) + dt2 * zdot(i)
+            u(i) = u0(i) + dt2 * udot(i)
+            w(i) = w0(i) + dt2 * wdot(i)
+        end do
+    end subroutine keep_and_advance
+
+    !> The corrected half step phi_h = phi0 + dt2 dphi/dt, extrapolated to
+    !> the full step, phi = 2 phi_h - phi0, for n particles; with
+    !> single_positions the half-step positions are rounded to single
+    !> precision first, as they are stored in such a run.
+    subroutine correct_and_extrapolate(n, dt2, single_positions, ar, ate, &
+                                       xdot, zdot, udot, wdot, x0, z0, u0, &
+                                       w0, rho0, te0, x, z, u, w, rho, te)
+        integer(ip), intent(in) :: n
+        real(wp), intent(in) :: dt2
+        logical, intent(in) :: single_positions
+        real(wp), intent(in) :: ar(n), ate(n), xdot(n), zdot(n), udot(n), &
+                                wdot(n), x0(n), z0(n), u0(n), w0(n), rho0(n), &
+                                te0(n)
+        real(wp), intent(out) :: x(n), z(n), u(n), w(n), rho(n), te(n)
+        integer(ip) :: i
+        !$omp parallel do simd schedule(static)
+        do i = 1, n
+            x(i) = 2 * (x0(i) + dt2 * xdot(i)) - x0(i)
+            z(i) = 2 * (z0(i) + dt2 * zdot(i)) - z0(i)
+            u(i) = 2 * (u0(i) + dt2 * udot(i)) - u0(i)
+            w(i) = 2 * (w0(i) + dt2 * wdot(i)) - w0(i)
+            rho(i) = 2 * (rho0(i) + dt2 * ar(i)) - rho0(i)
+            te(i) = 2 * (te0(i) + dt2 * ate(i)) - te0(i)
+        end do
+        if (.not. single_positions) return
+        ! (a separate pass: with the rounding in it the loop above does not
+        ! vectorise)
+        !$omp parallel do simd schedule(static)
+        do i = 1, n
+            x(i) = 2 * real(real(x0(i) + dt2 * xdot(i), real32), wp) - x0(i)
+            z(i) = 2 * real(real(z0(i) + dt2 * zdot(i), real32), wp) - z0(i)
+        end do
+    end subroutine correct_and_extrapolate
+
     !> One step of the chosen scheme; time and itime are advanced.
     subroutine take_step(sim, stat, errmsg)
         type(simulation_t), intent(inout) :: sim
@@ -747,11 +873,7 @@ contains
             call time_step_test(sim)
             ddt_p = sim%dt_new
         end if
-        sim%x0 = sim%pt%x; sim%z0 = sim%pt%z
-        sim%u0 = sim%pt%u; sim%w0 = sim%pt%w
-        sim%rho_old = sim%pt%rho; sim%te0 = sim%pt%te
-        sim%pt%rho(nb1:np) = sim%rho_old(nb1:np) + dt2 * sim%rates%ar(nb1:np)
-        sim%pt%te(nb1:np) = sim%te0(nb1:np) + dt2 * sim%rates%ate(nb1:np)
+        call predictor_half_step(sim, dt2)
         call update_eos(sim, nb1, np)
         dbc_now = .false.
         if (sim%cfg%bc == BC_DALRYMPLE) then
@@ -763,11 +885,6 @@ contains
                 sim%nstep_dbc = 0
             end if
         end if
-        sim%pt%x(nb1:np) = sim%x0(nb1:np) + dt2 * sim%xdot(nb1:np)
-        sim%pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * sim%zdot(nb1:np)
-        sim%pt%u(nb1:np) = sim%u0(nb1:np) + dt2 * sim%udot(nb1:np)
-        sim%pt%w(nb1:np) = sim%w0(nb1:np) + dt2 * sim%wdot(nb1:np)
-        call store_positions(sim, nb1, np)
         call move_floating(sim, dt2)
         ! ---- second evaluation, at the half step ----
         sim%half_step_eval = .true.
@@ -946,29 +1063,21 @@ contains
         logical, intent(in) :: dbc_now
         integer(ip) :: nb1, np, nb
         np = sim%pt%np; nb = sim%pt%nb; nb1 = nb + 1
-        associate (pt => sim%pt)
-            pt%rho(nb1:np) = sim%rho_old(nb1:np) + dt2 * sim%rates%ar(nb1:np)
-            pt%te(nb1:np) = sim%te0(nb1:np) + dt2 * sim%rates%ate(nb1:np)
-            if (dbc_now) call dbc_half_step(sim, dt2)
-            pt%x(nb1:np) = sim%x0(nb1:np) + dt2 * sim%xdot(nb1:np)
-            pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * sim%zdot(nb1:np)
-            pt%u(nb1:np) = sim%u0(nb1:np) + dt2 * sim%udot(nb1:np)
-            pt%w(nb1:np) = sim%w0(nb1:np) + dt2 * sim%wdot(nb1:np)
-            call store_positions(sim, nb1, np)
-            ! extrapolate from the half step to the full step
-            pt%rho(nb1:np) = 2 * pt%rho(nb1:np) - sim%rho_old(nb1:np)
-            pt%te(nb1:np) = 2 * pt%te(nb1:np) - sim%te0(nb1:np)
+        associate (pt => sim%pt, r => sim%rates)
+            call correct_and_extrapolate(np - nb, dt2, &
+                sim%cfg%position_precision == 1, r%ar(nb1:), r%ate(nb1:), &
+                sim%xdot(nb1:), sim%zdot(nb1:), sim%udot(nb1:), &
+                sim%wdot(nb1:), sim%x0(nb1:), sim%z0(nb1:), sim%u0(nb1:), &
+                sim%w0(nb1:), sim%rho_old(nb1:), sim%te0(nb1:), pt%x(nb1:), &
+                pt%z(nb1:), pt%u(nb1:), pt%w(nb1:), pt%rho(nb1:), pt%te(nb1:))
             call update_eos(sim, nb1, np)
             if (dbc_now) then
+                call dbc_half_step(sim, dt2)
                 pt%rho(1:nb) = max(2 * pt%rho(1:nb) - sim%rho_old(1:nb), &
                                    sim%cfg%rho0)
                 pt%te(1:nb) = 2 * pt%te(1:nb) - sim%te0(1:nb)
                 call update_eos(sim, 1_ip, nb)
             end if
-            pt%x(nb1:np) = 2 * pt%x(nb1:np) - sim%x0(nb1:np)
-            pt%z(nb1:np) = 2 * pt%z(nb1:np) - sim%z0(nb1:np)
-            pt%u(nb1:np) = 2 * pt%u(nb1:np) - sim%u0(nb1:np)
-            pt%w(nb1:np) = 2 * pt%w(nb1:np) - sim%w0(nb1:np)
         end associate
     end subroutine corrector_finish
 

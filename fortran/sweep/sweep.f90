@@ -303,7 +303,8 @@ contains
         end if
         n = work%grid%n
         call ensure_work(work, pt%np, fp%sps, fp%gradients, fp%granular)
-        ! (copies, one entry each: the same bits on any number of threads)
+        ! (copies, one entry each: the same bits on any number of threads;
+        ! the sums zeroed in the same pass)
         !$omp parallel do schedule(static) private(i)
         do s = 1, n
             i = work%grid%order(s)
@@ -317,6 +318,8 @@ contains
             work%m(s) = pt%mass(i)
             work%cs(s) = pt%cs(i)
             work%fl(s) = merge(1.0_wp, 0.0_wp, i > pt%nb)
+            work%ax(s) = 0; work%az(s) = 0; work%ar(s) = 0
+            work%ux(s) = 0; work%wx(s) = 0; work%ate(s) = 0
         end do
         call ensure_batches(work, fp)
         if (present(ghosts)) then
@@ -340,12 +343,14 @@ contains
                                       work%rt)
         end if
         if (fp%granular) then
+            !$omp parallel do schedule(static)
             do s = 1, n
                 work%eta(s) = eta(work%grid%order(s))
             end do
         end if
         if (present(gam) .and. .not. fp%multiphase) then
             if (.not. allocated(work%gam)) allocate (work%gam(pt%np))
+            !$omp parallel do schedule(static)
             do s = 1, n
                 work%gam(s) = gam(work%grid%order(s))
             end do
@@ -357,6 +362,7 @@ contains
                       work%bzz(pt%np), source=0.0_wp)
         end if
         if (fp%granular_full) then
+            !$omp parallel do schedule(static) private(i)
             do s = 1, n
                 i = work%grid%order(s)
                 work%bxx(s) = btr(1, i); work%bxz(s) = btr(2, i)
@@ -385,6 +391,7 @@ contains
                 deallocate (r%conc)
                 allocate (r%conc(pt%np), source=0.0_wp)
             end if
+            !$omp parallel do schedule(static) private(i, k)
             do s = 1, n
                 i = work%grid%order(s)
                 k = phase(i)
@@ -400,6 +407,7 @@ contains
         if (fp%rs%solver /= RIEMANN_NONE) call gather_riemann(work, fp, pt%np, &
                                                            r, vol, energy, slopes)
         if (fp%sps) then
+            !$omp parallel do schedule(static) private(i)
             do s = 1, n
                 i = work%grid%order(s)
                 work%txx(s) = tau(1, i)
@@ -407,8 +415,6 @@ contains
                 work%tzz(s) = tau(3, i)
             end do
         end if
-        work%ax(1:n) = 0; work%az(1:n) = 0; work%ar(1:n) = 0
-        work%ux(1:n) = 0; work%wx(1:n) = 0; work%ate(1:n) = 0
         if (fp%gradients) then
             work%gxx(1:n) = 0; work%gxz(1:n) = 0
             work%gzx(1:n) = 0; work%gzz(1:n) = 0
@@ -459,6 +465,7 @@ contains
         if (fp%rs%solver /= RIEMANN_NONE) call scatter_riemann(work, fp, r)
         if (fp%kernel_sums) then
             r%swab = 0
+            !$omp parallel do schedule(static)
             do s = 1, n
                 r%swab(work%grid%order(s)) = work%sw(s)
             end do
@@ -469,12 +476,14 @@ contains
                 allocate (r%vort(pt%np))
             end if
             r%vort = 0
+            !$omp parallel do schedule(static)
             do s = 1, n
                 r%vort(work%grid%order(s)) = work%vt(s)
             end do
         end if
         if (fp%multiphase) then
             r%conc = 0
+            !$omp parallel do schedule(static) private(i)
             do s = 1, n
                 i = work%grid%order(s)
                 if (work%cw(s) > 0) r%conc(i) = work%cd(s) / work%cw(s)
@@ -484,6 +493,7 @@ contains
             if (n < pt%np) then
                 r%dudx = 0; r%dudz = 0; r%dwdx = 0; r%dwdz = 0
             end if
+            !$omp parallel do schedule(static) private(i)
             do s = 1, n
                 i = work%grid%order(s)
                 r%dudx(i) = work%gxx(s)
@@ -1004,13 +1014,21 @@ contains
     logical function list_still_valid(work, pt) result(ok)
         type(sweep_work_t), intent(in) :: work
         type(particles_t), intent(in) :: pt
-        integer(ip) :: s, i, n, far
+        integer(ip) :: s, i, n, far, in_sweep
         real(wp) :: dx, dz
         ok = .false.
         n = work%grid%n
-        if (work%nl /= n .or. count(pt%iflag /= 0) /= n) return
+        if (work%nl /= n) return
+        in_sweep = 0
+        !$omp parallel do schedule(static) reduction(+:in_sweep)
+        do i = 1, pt%np
+            if (pt%iflag(i) /= 0) in_sweep = in_sweep + 1
+        end do
+        if (in_sweep /= n) return
         ! (a NaN position counts as moved: the grid then reports it)
         far = 0
+        !$omp parallel do schedule(static) private(i, dx, dz) &
+        !$omp& reduction(+:far)
         do s = 1, n
             i = work%grid%order(s)
             dx = pt%x(i) - work%xl(s)
