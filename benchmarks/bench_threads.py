@@ -6,9 +6,11 @@ window of steps is timed; the runs alternate between one thread and N
 drift falls on both alike.  The fields are the same to the last bit on any
 number of threads (tests/test_threads.py), so only the time differs.
 
-Only the pair sweep runs on threads (fortran/sweep/sweep.f90, compute_rates);
-the implicit viscous solve of the mu(I) cases, the sorting into cells and
-the time integration stay serial, which bounds the gain (Amdahl).
+The pair sweep (fortran/sweep/sweep.f90, compute_rates) and the time
+scheme's passes over the particles run on threads; the implicit viscous
+solve of the mu(I) cases, the sorting into cells when a pair list is made
+anew and the MLS filter's matrices stay serial, which bounds the gain
+(Amdahl; docs/threads.md).
 
 Then the same with another process busy on one core (a loop in a second
 Python process): one thread, N threads throughout, and N threads with the
