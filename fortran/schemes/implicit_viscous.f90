@@ -64,7 +64,9 @@ contains
                    fill => work%iv%fill, fill_up => work%iv%fill_up, &
                    fluid => work%iv%fluid, sys => work%iv%sys, &
                    m => work%m)
-            ! v0: u* of the fluid, the given velocity of the others
+            ! v0: u* of the fluid, the given velocity of the others (the
+            ! passes over the particles on all threads, one entry each)
+            !$omp parallel do schedule(static) private(i)
             do s = 1, n
                 i = work%grid%order(s)
                 fluid(s) = work%fl(s) > 0.5_wp .and. iflag(i) /= 0
@@ -86,6 +88,7 @@ contains
                 end if
             end do
             call system_reserve(sys, nu, n)   ! (nu <= n)
+            !$omp parallel do schedule(static) private(s, i)
             do k = 1, nu
                 s = node(k)
                 i = work%grid%order(s)
@@ -172,6 +175,7 @@ contains
                 end do
                 end associate
             end do
+            !$omp parallel do schedule(static) private(i)
             do s = 1, n
                 if (.not. fluid(s)) cycle
                 i = work%grid%order(s)

@@ -291,6 +291,7 @@ contains
             end if
             return
         end if
+        !$omp parallel do schedule(static) private(k)
         do i = lo, hi
             k = sim%phase(i)
             if (k > 0) then
@@ -302,8 +303,12 @@ contains
                 sim%pt%cs(i) = tait_sound_speed(sim%cfg%eos, sim%pt%rho(i))
             end if
         end do
-        if (allocated(sim%p_back)) sim%pt%p(lo:hi) = sim%pt%p(lo:hi) &
-                                                     + sim%p_back(lo:hi)
+        if (allocated(sim%p_back)) then
+            !$omp parallel do schedule(static)
+            do i = lo, hi
+                sim%pt%p(i) = sim%pt%p(i) + sim%p_back(i)
+            end do
+        end if
     end subroutine update_eos
 
     !> backpressure = 2: the pore pressure of the sediment from the water
