@@ -75,12 +75,13 @@ contains
                 else
                     v0(1, s) = work%u(s); v0(2, s) = work%w(s)
                 end if
+                dv(:, s) = 0
             end do
             ! sigma_i m_i = dt d_i, d: each particle's sum of kappa (the
             ! sweep gathered it)
             nu = 0
-            idx = 0
             do s = 1, n
+                idx(s) = 0
                 if (fluid(s) .and. dt * d(s) > SIGMA_STIFF * m(s)) then
                     nu = nu + 1
                     idx(s) = nu
@@ -104,7 +105,6 @@ contains
             ! gather in dv.
             fill(1:nu) = 0
             fill_up(1:nu) = 0
-            dv = 0
             do c = 1, work%nchunk
                 if (work%ch(c)%npair == 0) cycle
                 associate (vpi => work%ch(c)%vpi, vpj => work%ch(c)%vpj, &

@@ -1095,6 +1095,8 @@ contains
         real(wp) :: eps_r
         np = sim%pt%np; nb = sim%pt%nb; nb1 = nb + 1
         associate (pt => sim%pt)
+            ! (the passes over the fluid on all threads, one entry each)
+            !$omp parallel do schedule(static) private(eps_r)
             do i = nb1, np
                 eps_r = -sim%rates%ar(i) / pt%rho(i)
                 pt%rho(i) = sim%rho_old(i) * (2 - eps_r * dt) / (2 + eps_r * dt)
@@ -1110,8 +1112,8 @@ contains
                 end do
                 call update_eos(sim, 1_ip, nb)
             end if
-            pt%u(nb1:np) = sim%u0(nb1:np) + dt * sim%udot(nb1:np)
-            pt%w(nb1:np) = sim%w0(nb1:np) + dt * sim%wdot(nb1:np)
+            call kick(np - nb, dt, sim%u0(nb1:), sim%w0(nb1:), &
+                      sim%udot(nb1:), sim%wdot(nb1:), pt%u(nb1:), pt%w(nb1:))
             if (sim%cfg%fp%viscous_implicit) then
                 ! the granular viscosity over the step, implicit in u
                 call implicit_viscous_step(sim%work, pt%u, pt%w, pt%iflag, &
@@ -1125,10 +1127,38 @@ contains
                     sim%cg_iters_max = max(sim%cg_iters_max, sim%cg_iters)
                 end if
             end if
-            pt%x(nb1:np) = sim%x0(nb1:np) + dt2 * (sim%u0(nb1:np) + pt%u(nb1:np))
-            pt%z(nb1:np) = sim%z0(nb1:np) + dt2 * (sim%w0(nb1:np) + pt%w(nb1:np))
+            call drift(np - nb, dt2, sim%x0(nb1:), sim%z0(nb1:), &
+                       sim%u0(nb1:), sim%w0(nb1:), pt%u(nb1:), pt%w(nb1:), &
+                       pt%x(nb1:), pt%z(nb1:))
         end associate
     end subroutine symplectic_finish
+
+    !> The symplectic step's kick, u = u0 + dt du/dt, for n particles (on
+    !> all threads; explicit-shape arrays, as `keep_state`).
+    subroutine kick(n, dt, u0, w0, udot, wdot, u, w)
+        integer(ip), intent(in) :: n
+        real(wp), intent(in) :: dt, u0(n), w0(n), udot(n), wdot(n)
+        real(wp), intent(out) :: u(n), w(n)
+        integer(ip) :: i
+        !$omp parallel do simd schedule(static)
+        do i = 1, n
+            u(i) = u0(i) + dt * udot(i)
+            w(i) = w0(i) + dt * wdot(i)
+        end do
+    end subroutine kick
+
+    !> The symplectic step's drift, x = x0 + dt2 (u0 + u), for n particles.
+    subroutine drift(n, dt2, x0, z0, u0, w0, u, w, x, z)
+        integer(ip), intent(in) :: n
+        real(wp), intent(in) :: dt2, x0(n), z0(n), u0(n), w0(n), u(n), w(n)
+        real(wp), intent(out) :: x(n), z(n)
+        integer(ip) :: i
+        !$omp parallel do simd schedule(static)
+        do i = 1, n
+            x(i) = x0(i) + dt2 * (u0(i) + u(i))
+            z(i) = z0(i) + dt2 * (w0(i) + w(i))
+        end do
+    end subroutine drift
 
     !> Density filter of the fluid, then its pressure and sound speed.
     subroutine apply_density_filter(sim, stat, errmsg)

@@ -401,8 +401,8 @@ contains
                 work%nuw(s) = nu_water(max(k, 1)) * merge(1, 0, k > 0)
                 work%conc(s) = r%conc(i)
                 work%irho(s) = 1 / work%rho(s)
+                work%cw(s) = 0; work%cd(s) = 0
             end do
-            work%cw(1:n) = 0; work%cd(1:n) = 0
         end if
         if (fp%rs%solver /= RIEMANN_NONE) call gather_riemann(work, fp, pt%np, &
                                                            r, vol, energy, slopes)
@@ -416,8 +416,11 @@ contains
             end do
         end if
         if (fp%gradients) then
-            work%gxx(1:n) = 0; work%gxz(1:n) = 0
-            work%gzx(1:n) = 0; work%gzz(1:n) = 0
+            !$omp parallel do simd schedule(static)
+            do s = 1, n
+                work%gxx(s) = 0; work%gxz(s) = 0
+                work%gzx(s) = 0; work%gzz(s) = 0
+            end do
         end if
         if (list_mode /= 2) call plan_chunks(work)
         if (fp%kgc) call kgc_matrices(work, work%bt(1), fp)
@@ -482,11 +485,15 @@ contains
             end do
         end if
         if (fp%multiphase) then
-            r%conc = 0
+            if (n < pt%np) r%conc = 0
             !$omp parallel do schedule(static) private(i)
             do s = 1, n
                 i = work%grid%order(s)
-                if (work%cw(s) > 0) r%conc(i) = work%cd(s) / work%cw(s)
+                if (work%cw(s) > 0) then
+                    r%conc(i) = work%cd(s) / work%cw(s)
+                else
+                    r%conc(i) = 0
+                end if
             end do
         end if
         if (fp%gradients) then
