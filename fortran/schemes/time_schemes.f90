@@ -758,15 +758,14 @@ contains
         integer(ip) :: nb, np
         nb = sim%pt%nb; np = sim%pt%np
         associate (pt => sim%pt, r => sim%rates)
-            call keep_state(nb, pt%x, pt%z, pt%u, pt%w, pt%rho, pt%te, &
+            call keep_state(np, pt%x, pt%z, pt%u, pt%w, pt%rho, pt%te, &
                             sim%x0, sim%z0, sim%u0, sim%w0, sim%rho_old, sim%te0)
-            call keep_and_advance(np - nb, dt2, r%ar(nb + 1:), &
-                r%ate(nb + 1:), sim%xdot(nb + 1:), sim%zdot(nb + 1:), &
-                sim%udot(nb + 1:), sim%wdot(nb + 1:), pt%x(nb + 1:), &
-                pt%z(nb + 1:), pt%u(nb + 1:), pt%w(nb + 1:), pt%rho(nb + 1:), &
-                pt%te(nb + 1:), sim%x0(nb + 1:), sim%z0(nb + 1:), &
+            call advance(np - nb, dt2, r%ar(nb + 1:), r%ate(nb + 1:), &
+                sim%xdot(nb + 1:), sim%zdot(nb + 1:), sim%udot(nb + 1:), &
+                sim%wdot(nb + 1:), sim%x0(nb + 1:), sim%z0(nb + 1:), &
                 sim%u0(nb + 1:), sim%w0(nb + 1:), sim%rho_old(nb + 1:), &
-                sim%te0(nb + 1:))
+                sim%te0(nb + 1:), pt%x(nb + 1:), pt%z(nb + 1:), pt%u(nb + 1:), &
+                pt%w(nb + 1:), pt%rho(nb + 1:), pt%te(nb + 1:))
         end associate
         call store_positions(sim, nb + 1, np)
     end subroutine predictor_half_step
@@ -789,28 +788,26 @@ contains
         end do
     end subroutine keep_state
 
-    !> phi0 = phi, then phi = phi0 + dt2 dphi/dt, for n particles.
-    subroutine keep_and_advance(n, dt2, ar, ate, xdot, zdot, udot, wdot, &
-                                x, z, u, w, rho, te, x0, z0, u0, w0, rho0, te0)
+    !> phi = phi0 + dt2 dphi/dt, for n particles.
+    subroutine advance(n, dt2, ar, ate, xdot, zdot, udot, wdot, x0, z0, u0, &
+                       w0, rho0, te0, x, z, u, w, rho, te)
         integer(ip), intent(in) :: n
         real(wp), intent(in) :: dt2
         real(wp), intent(in) :: ar(n), ate(n), xdot(n), zdot(n), udot(n), &
-                                wdot(n)
-        real(wp), intent(inout) :: x(n), z(n), u(n), w(n), rho(n), te(n)
-        real(wp), intent(out) :: x0(n), z0(n), u0(n), w0(n), rho0(n), te0(n)
+                                wdot(n), x0(n), z0(n), u0(n), w0(n), rho0(n), &
+                                te0(n)
+        real(wp), intent(out) :: x(n), z(n), u(n), w(n), rho(n), te(n)
         integer(ip) :: i
         !$omp parallel do simd schedule(static)
         do i = 1, n
-            x0(i) = x(i); z0(i) = z(i); u0(i) = u(i); w0(i) = w(i)
-            rho0(i) = rho(i); te0(i) = te(i)
-            rho(i) = rho0(i) + dt2 * ar(i)
-            te(i) = te0(i) + dt2 * ate(i)
             x(i) = x0(i) + dt2 * xdot(i)
             z(i) = z0(i) + dt2 * zdot(i)
             u(i) = u0(i) + dt2 * udot(i)
             w(i) = w0(i) + dt2 * wdot(i)
+            rho(i) = rho0(i) + dt2 * ar(i)
+            te(i) = te0(i) + dt2 * ate(i)
         end do
-    end subroutine keep_and_advance
+    end subroutine advance
 
     !> The corrected half step phi_h = phi0 + dt2 dphi/dt, extrapolated to
     !> the full step, phi = 2 phi_h - phi0, for n particles; with
