@@ -356,8 +356,6 @@
             dfu = continuity_pair(gx, gz, dux, duz)
             ! 1 for two fluid particles of different phases
             diff = fl(s) * fl(j) * merge(1.0_wp, 0.0_wp, ph(s) /= ph(j))
-            pres = multiphase_pressure(p(s), p(j), diff, kk, rref(s), &
-                                       rref(j), irho(s), irho(j)) + tb(k)
             ! a boundary side takes the viscosity of the fluid side, and
             ! (no-slip walls) mirrors the fluid velocity
             wallf = wall_mirror(wf1, fl(s), fl(j))
@@ -366,10 +364,20 @@
             harm = harmonic_viscosity(ei, ej)
             visc_geom = fb(k) * rr2b(k) * inv_r2 * wallf
             lam_h = 2 * harm * irho(s) * irho(j) * visc_geom
-            lam_o = owen_viscosity(sed(s), sed(j), rref(s), rref(j), nuw(s), &
-                                   nuw(j), conc(s), conc(j), rhobar_inv, &
-                                   visc_geom)
-            lam = diff * ows * lam_o + (1 - diff * ows) * lam_h
+            ! the interface terms (R_ij, Owen's viscosity) only where the
+            ! phases meet, a few pairs in a hundred: elsewhere they are
+            ! exactly zero (diff 0), and their two divisions are skipped
+            if (diff > 0) then
+                pres = multiphase_pressure(p(s), p(j), diff, kk, rref(s), &
+                                           rref(j), irho(s), irho(j)) + tb(k)
+                lam_o = owen_viscosity(sed(s), sed(j), rref(s), rref(j), &
+                                       nuw(s), nuw(j), conc(s), conc(j), &
+                                       rhobar_inv, visc_geom)
+                lam = diff * ows * lam_o + (1 - diff * ows) * lam_h
+            else
+                pres = (p(s) + p(j)) * irho(s) * irho(j) + tb(k)
+                lam = lam_h
+            end if
             ! with the implicit step, only the pairs that touch the
             ! sediment go to it; the others (water-water, water-wall:
             ! sigma ~ 1e-6) stay explicit here
