@@ -142,14 +142,11 @@ contains
         n_out = 0
         !$omp parallel do schedule(static) reduction(+:n_out)
         do i = pt%nb + 1, pt%np
-            if (pt%iflag(i) == 1 .and. (pt%x(i) > d%xmax .or. &
-                pt%x(i) < d%xmin .or. pt%z(i) < d%zmin)) n_out = n_out + 1
+            if (leaving(i)) n_out = n_out + 1
         end do
         if (n_out == 0) return
         do i = pt%nb + 1, pt%np
-            if (pt%iflag(i) /= 1) cycle
-            if (pt%x(i) > d%xmax .or. pt%x(i) < d%xmin .or. &
-                pt%z(i) < d%zmin) then
+            if (leaving(i)) then
                 pt%iflag(i) = 0
                 pt%u(i) = 0; pt%w(i) = 0
                 u0(i) = 0; w0(i) = 0
@@ -163,5 +160,12 @@ contains
                 end if
             end if
         end do
+    contains
+        !> Fluid particle i is still in the run and beyond the limits.
+        pure logical function leaving(i)
+            integer(ip), intent(in) :: i
+            leaving = pt%iflag(i) == 1 .and. (pt%x(i) > d%xmax .or. &
+                      pt%x(i) < d%xmin .or. pt%z(i) < d%zmin)
+        end function leaving
     end subroutine check_limits
 end module boundaries

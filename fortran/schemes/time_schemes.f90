@@ -809,39 +809,23 @@ contains
         end do
     end subroutine advance
 
-    !> The corrected half step phi_h = phi0 + dt2 dphi/dt, extrapolated to
-    !> the full step, phi = 2 phi_h - phi0, for n particles; with
-    !> single_positions the half-step positions are rounded to single
-    !> precision first, as they are stored in such a run.
-    subroutine correct_and_extrapolate(n, dt2, single_positions, ar, ate, &
-                                       xdot, zdot, udot, wdot, x0, z0, u0, &
-                                       w0, rho0, te0, x, z, u, w, rho, te)
+    !> phi = 2 phi - phi0, for n particles: the step extrapolated from the
+    !> half step.
+    subroutine extrapolate(n, x0, z0, u0, w0, rho0, te0, x, z, u, w, rho, te)
         integer(ip), intent(in) :: n
-        real(wp), intent(in) :: dt2
-        logical, intent(in) :: single_positions
-        real(wp), intent(in) :: ar(n), ate(n), xdot(n), zdot(n), udot(n), &
-                                wdot(n), x0(n), z0(n), u0(n), w0(n), rho0(n), &
-                                te0(n)
-        real(wp), intent(out) :: x(n), z(n), u(n), w(n), rho(n), te(n)
+        real(wp), intent(in) :: x0(n), z0(n), u0(n), w0(n), rho0(n), te0(n)
+        real(wp), intent(inout) :: x(n), z(n), u(n), w(n), rho(n), te(n)
         integer(ip) :: i
         !$omp parallel do simd schedule(static)
         do i = 1, n
-            x(i) = 2 * (x0(i) + dt2 * xdot(i)) - x0(i)
-            z(i) = 2 * (z0(i) + dt2 * zdot(i)) - z0(i)
-            u(i) = 2 * (u0(i) + dt2 * udot(i)) - u0(i)
-            w(i) = 2 * (w0(i) + dt2 * wdot(i)) - w0(i)
-            rho(i) = 2 * (rho0(i) + dt2 * ar(i)) - rho0(i)
-            te(i) = 2 * (te0(i) + dt2 * ate(i)) - te0(i)
+            x(i) = 2 * x(i) - x0(i)
+            z(i) = 2 * z(i) - z0(i)
+            u(i) = 2 * u(i) - u0(i)
+            w(i) = 2 * w(i) - w0(i)
+            rho(i) = 2 * rho(i) - rho0(i)
+            te(i) = 2 * te(i) - te0(i)
         end do
-        if (.not. single_positions) return
-        ! (a separate pass: with the rounding in it the loop above does not
-        ! vectorise)
-        !$omp parallel do simd schedule(static)
-        do i = 1, n
-            x(i) = 2 * real(real(x0(i) + dt2 * xdot(i), real32), wp) - x0(i)
-            z(i) = 2 * real(real(z0(i) + dt2 * zdot(i), real32), wp) - z0(i)
-        end do
-    end subroutine correct_and_extrapolate
+    end subroutine extrapolate
 
     !> One step of the chosen scheme; time and itime are advanced.
     subroutine take_step(sim, stat, errmsg)
@@ -1066,12 +1050,18 @@ contains
         integer(ip) :: nb1, np, nb
         np = sim%pt%np; nb = sim%pt%nb; nb1 = nb + 1
         associate (pt => sim%pt, r => sim%rates)
-            call correct_and_extrapolate(np - nb, dt2, &
-                sim%cfg%position_precision == 1, r%ar(nb1:), r%ate(nb1:), &
+            ! the corrected half step (positions stored at the run's
+            ! precision), then the full step from it
+            call advance(np - nb, dt2, r%ar(nb1:), r%ate(nb1:), &
                 sim%xdot(nb1:), sim%zdot(nb1:), sim%udot(nb1:), &
                 sim%wdot(nb1:), sim%x0(nb1:), sim%z0(nb1:), sim%u0(nb1:), &
                 sim%w0(nb1:), sim%rho_old(nb1:), sim%te0(nb1:), pt%x(nb1:), &
                 pt%z(nb1:), pt%u(nb1:), pt%w(nb1:), pt%rho(nb1:), pt%te(nb1:))
+            call store_positions(sim, nb1, np)
+            call extrapolate(np - nb, sim%x0(nb1:), sim%z0(nb1:), &
+                sim%u0(nb1:), sim%w0(nb1:), sim%rho_old(nb1:), sim%te0(nb1:), &
+                pt%x(nb1:), pt%z(nb1:), pt%u(nb1:), pt%w(nb1:), pt%rho(nb1:), &
+                pt%te(nb1:))
             call update_eos(sim, nb1, np)
             if (dbc_now) then
                 call dbc_half_step(sim, dt2)

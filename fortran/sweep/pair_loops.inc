@@ -373,7 +373,7 @@
                 lam_o = owen_viscosity(sed(s), sed(j), rref(s), rref(j), &
                                        nuw(s), nuw(j), conc(s), conc(j), &
                                        rhobar_inv, visc_geom)
-                lam = diff * ows * lam_o + (1 - diff * ows) * lam_h
+                lam = ows * lam_o + (1 - ows) * lam_h
             else
                 pres = (p(s) + p(j)) * irho(s) * irho(j) + tb(k)
                 lam = lam_h
